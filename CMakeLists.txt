@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.22)
+project(d2delta VERSION 0.1.0 LANGUAGES CXX)
+
+# Every executable lands in build/bin, every library in build/lib.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(D2DELTA_BUILD_TESTS "Build the tests" ON)
+option(D2DELTA_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(D2DELTA_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+
+include(GNUInstallDirs)
+include(cmake/D2deltaWarnings.cmake)
+
+find_package(absl CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+
+add_subdirectory(core)
+
+if(D2DELTA_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+
+if(D2DELTA_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
+
+# Exported package: find_package(d2delta) gives d2delta::core and friends.
+include(CMakePackageConfigHelpers)
+
+install(EXPORT d2deltaTargets NAMESPACE d2delta::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/d2delta)
+configure_package_config_file(cmake/d2deltaConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/d2deltaConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/d2delta)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/d2deltaConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/d2deltaConfig.cmake
+              ${PROJECT_BINARY_DIR}/d2deltaConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/d2delta)

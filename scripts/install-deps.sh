@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package d2delta needs to build, test and run.
+# Idempotent: packages already present are skipped, so a second run is quick.
+# Usage: sudo ./scripts/install-deps.sh   (as root on Debian 12)
+set -euo pipefail
+
+packages=(
+  # Build
+  build-essential cmake pkg-config git
+  # Core and server libraries
+  libabsl-dev libeigen3-dev libceres-dev
+  libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc grpc-proto
+  libyaml-cpp-dev libcli11-dev
+  # Tests, benchmarks, lint
+  libgtest-dev libgmock-dev libbenchmark-dev clang-format
+  # Python client and its tests
+  python3 python3-grpcio python3-protobuf python3-numpy python3-pytest python3-grpc-tools
+)
+
+# Node.js and npm (JavaScript example, buf lint). A machine may already carry a
+# Node.js build of its own that bundles npm and conflicts with Debian's npm
+# package, so Debian's are only added when the commands are missing.
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  packages+=(nodejs npm)
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+if [ "$(id -u)" -ne 0 ]; then
+  echo "install-deps: missing packages: ${missing[*]}" >&2
+  echo "install-deps: run as root (or with sudo) to install them" >&2
+  exit 1
+fi
+
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}"
