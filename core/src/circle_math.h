@@ -41,7 +41,9 @@ inline CircleIntersection IntersectCircles(Point2Mm c0, double r0, Point2Mm c1,
   CircleIntersection out;
   const double dx = c1.x_mm - c0.x_mm;
   const double dy = c1.y_mm - c0.y_mm;
-  const double dist = std::hypot(dx, dy);
+  // sqrt of the sum of squares rather than hypot: several times faster, and
+  // robot-frame coordinates are far from overflowing a double.
+  const double dist = std::sqrt(dx * dx + dy * dy);
   out.distance_mm = dist;
   // Tangency within rounding (a point on the workspace boundary computed by
   // FK, say) counts as meeting: h is then clamped to 0 below.
@@ -69,6 +71,7 @@ inline CircleIntersection IntersectCircles(Point2Mm c0, double r0, Point2Mm c1,
 /// Wraps `angle` into [mid - pi, mid + pi).
 inline double WrapAround(double angle, double mid) {
   constexpr double kTwoPi = 6.283185307179586;
+  if (angle >= mid - M_PI && angle < mid + M_PI) return angle;  // usual case
   double t = angle - mid + M_PI;
   t -= kTwoPi * std::floor(t / kTwoPi);
   return mid - M_PI + t;

@@ -68,16 +68,15 @@ absl::Status CheckFinite(const char* field, double value) {
       absl::StrCat(field, " = ", Num(value), " is not a finite number"));
 }
 
-Configuration ConfigurationOf(const RobotGeometry& g, JointAngles joints,
-                              ToolPoint tool) {
+namespace {
+
+// The configuration with known elbows (no trigonometry repeated).
+Configuration BuildConfiguration(const RobotGeometry& g, JointAngles joints,
+                                 Point2Mm f, Point2Mm c, ToolPoint tool) {
   Configuration out;
   out.joints = joints;
   out.tool = tool;
-  const Point2Mm a = g.a();
-  const Point2Mm b = g.b();
-  const Point2Mm f = LeftElbow(g, g.Theta1FromJoint(joints.theta1_rad));
-  const Point2Mm c = RightElbow(g, g.Theta4FromJoint(joints.theta4_rad));
-  const Point2Mm half_bar = {0.5 * g.l6_mm(), 0.0};
+  const Point2Mm half_bar = internal::HalfBar(g);
   const Point2Mm e = tool - half_bar;
   const Point2Mm d = tool + half_bar;
   out.elbow_left = f;
@@ -90,15 +89,20 @@ Configuration ConfigurationOf(const RobotGeometry& g, JointAngles joints,
   out.theta3_rad = std::atan2(-cd.y_mm, -cd.x_mm);
   // Mode signs; an exact zero (on a singularity) is given the paper's mode.
   out.working_mode.left =
-      Cross(f - a, fe) < 0.0 ? ElbowMode::kIn : ElbowMode::kOut;
+      Cross(f - g.a(), fe) < 0.0 ? ElbowMode::kIn : ElbowMode::kOut;
   out.working_mode.right =
-      Cross(c - b, cd) > 0.0 ? ElbowMode::kIn : ElbowMode::kOut;
-  const Point2Mm f_shift = f + half_bar;
-  const Point2Mm c_shift = c - half_bar;
-  out.assembly_mode = Cross(c_shift - f_shift, tool - f_shift) > 0.0
-                          ? AssemblyMode::kUp
-                          : AssemblyMode::kDown;
+      Cross(c - g.b(), cd) > 0.0 ? ElbowMode::kIn : ElbowMode::kOut;
+  out.assembly_mode = AssemblyOf(g, f, c, tool);
   return out;
+}
+
+}  // namespace
+
+Configuration ConfigurationOf(const RobotGeometry& g, JointAngles joints,
+                              ToolPoint tool) {
+  return BuildConfiguration(
+      g, joints, LeftElbow(g, g.Theta1FromJoint(joints.theta1_rad)),
+      RightElbow(g, g.Theta4FromJoint(joints.theta4_rad)), tool);
 }
 
 absl::StatusOr<Configuration> ForwardKinematics(const RobotGeometry& g,
@@ -110,13 +114,11 @@ absl::StatusOr<Configuration> ForwardKinematics(const RobotGeometry& g,
                                                 JointAngles joints,
                                                 AssemblyMode assembly_mode) {
   if (absl::Status s = CheckFiniteJoints(joints); !s.ok()) return s;
-  const Point2Mm half_bar = {0.5 * g.l6_mm(), 0.0};
-  const Point2Mm f_shift =
-      LeftElbow(g, g.Theta1FromJoint(joints.theta1_rad)) + half_bar;
-  const Point2Mm c_shift =
-      RightElbow(g, g.Theta4FromJoint(joints.theta4_rad)) - half_bar;
+  const Point2Mm half_bar = internal::HalfBar(g);
+  const Point2Mm f = LeftElbow(g, g.Theta1FromJoint(joints.theta1_rad));
+  const Point2Mm c = RightElbow(g, g.Theta4FromJoint(joints.theta4_rad));
   const internal::CircleIntersection hit =
-      IntersectCircles(f_shift, g.l2_mm(), c_shift, g.l3_mm());
+      IntersectCircles(f + half_bar, g.l2_mm(), c - half_bar, g.l3_mm());
   if (!hit.meets) {
     const std::string where = absl::StrCat(
         "joint angles (theta1_rad = ", Num(joints.theta1_rad),
@@ -133,7 +135,7 @@ absl::StatusOr<Configuration> ForwardKinematics(const RobotGeometry& g,
         " mm by ", Num(hit.too_close_mm), " mm"));
   }
   Configuration out =
-      ConfigurationOf(g, joints, hit.Point(Sign(assembly_mode)));
+      BuildConfiguration(g, joints, f, c, hit.Point(Sign(assembly_mode)));
   // On the Type-2 boundary both solutions coincide; report the requested one.
   out.assembly_mode = assembly_mode;
   return out;
@@ -243,7 +245,7 @@ absl::StatusOr<AllIkSolutions> InverseKinematicsAll(const RobotGeometry& g,
     const Point2Mm c = internal::RightElbowOf(right, mode.right);
     sol.working_mode = mode;
     sol.joints = JointsFromElbows(g, f, c);
-    sol.within_limits = CheckJointLimits(g, sol.joints).ok();
+    sol.within_limits = internal::WithinLimits(g.limits(), sol.joints);
     sol.assembly_mode = AssemblyOf(g, f, c, tool);
   }
   return out;

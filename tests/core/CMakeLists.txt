@@ -1,4 +1,4 @@
 foreach(unit geometry kinematics differential singularity workspace
-        workspace_boundary path_check)
+        workspace_boundary path_check batch_kinematics)
   d2delta_add_test(${unit}_test ${unit}_test.cc d2delta::core)
 endforeach()

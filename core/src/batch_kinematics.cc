@@ -1,0 +1,191 @@
+#include "d2delta/core/batch_kinematics.h"
+
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "arm_math.h"
+#include "circle_math.h"
+#include "fast_atan2.h"
+
+// The loops below are branch-free on purpose: every point computes every
+// step and the status is selected at the end, so the compiler can run two
+// points per SSE2 instruction (built with -O3 -fno-math-errno, see
+// core/CMakeLists.txt). Same formulas as the scalar path (arm_math.h).
+
+namespace d2delta::core {
+namespace {
+
+constexpr double kTwoPi = 6.283185307179586;
+constexpr double kInvTwoPi = 0.15915494309189535;
+// Adding and subtracting 1.5 * 2^52 rounds to the nearest integer without a
+// call (valid for |x| < 2^51; angles here are a few turns at most).
+constexpr double kRoundMagic = 6755399441055744.0;
+
+inline double RoundNearest(double x) { return (x + kRoundMagic) - kRoundMagic; }
+
+// Wraps into [mid - pi, mid + pi] (the scalar path's half-open interval up
+// to a tie exactly at mid + pi, which lies outside any joint range).
+inline double Wrap(double angle, double mid) {
+  return angle + kTwoPi * RoundNearest((mid - angle) * kInvTwoPi);
+}
+
+inline bool Finite(double v) { return v - v == 0.0; }
+
+// Constants of one arm's circle pair: pivot P (radius r0) and the tool-side
+// joint at o + shift (radius r1).
+struct ArmConstants {
+  double px, py, r0, r1, shift_x, k, min_d, max_d;
+  double side;  // which intersection: +1 / -1
+};
+
+ArmConstants Arm(Point2Mm pivot, double r0, double r1, double shift_x,
+                 int side) {
+  const double slack = internal::kTangencyRelative * (r0 + r1);
+  return {pivot.x_mm,
+          pivot.y_mm,
+          r0,
+          r1,
+          shift_x,
+          (r0 - r1) * (r0 + r1),
+          std::fabs(r0 - r1) - slack,
+          r0 + r1 + slack,
+          static_cast<double>(side)};
+}
+
+// Elbow of one arm for tool point (x, y); `meets` when the circles meet.
+inline void SolveArm(const ArmConstants& c, double x, double y, double* ex,
+                     double* ey, bool* meets) {
+  const double dx = x + c.shift_x - c.px;
+  const double dy = y - c.py;
+  const double d2 = dx * dx + dy * dy;
+  const double d = std::sqrt(d2);
+  *meets = (d <= c.max_d) & (d >= c.min_d) & (d > 0.0);
+  const double inv = 1.0 / d;
+  const double a = (c.k + d2) * 0.5 * inv;
+  const double h2 = (c.r0 - a) * (c.r0 + a);
+  // max(h2, 0) without a branch: a ?: would let the compiler move the sqrt
+  // into a branch and give up vectorising.
+  const double h = std::sqrt(0.5 * (h2 + std::fabs(h2)));
+  const double ux = dx * inv, uy = dy * inv;
+  *ex = c.px + a * ux - c.side * h * uy;
+  *ey = c.py + a * uy + c.side * h * ux;
+}
+
+}  // namespace
+
+const char* ToString(BatchStatus s) {
+  switch (s) {
+    case BatchStatus::kOk:
+      return "ok";
+    case BatchStatus::kNotFinite:
+      return "not a finite number";
+    case BatchStatus::kUnreachable:
+      return "unreachable";
+    case BatchStatus::kJointLimit:
+      return "beyond a joint limit";
+    case BatchStatus::kAssemblyMode:
+      return "only in the other assembly mode";
+  }
+  return "unknown";
+}
+
+absl::Status InverseKinematicsBatch(const RobotGeometry& g,
+                                    absl::Span<const ToolPoint> tools,
+                                    absl::Span<JointAngles> joints,
+                                    absl::Span<BatchStatus> status) {
+  if (joints.size() != tools.size() || status.size() != tools.size()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "output sizes (joints ", joints.size(), ", status ", status.size(),
+        ") must equal the number of tool points (", tools.size(), ")"));
+  }
+  const double hb = 0.5 * g.l6_mm();
+  const WorkingMode mode = g.working_mode();
+  const ArmConstants left =
+      Arm(g.a(), g.l1_mm(), g.l2_mm(), -hb, -LeftSign(mode.left));
+  const ArmConstants right =
+      Arm(g.b(), g.l4_mm(), g.l3_mm(), hb, -RightSign(mode.right));
+  const GeometrySpec& spec = g.spec();
+  const double off1 = spec.theta1_offset_rad, off4 = spec.theta4_offset_rad;
+  const double mid1 = g.theta1_mid_rad(), mid4 = g.theta4_mid_rad();
+  constexpr double tol = internal::kLimitToleranceRad;
+  const double min1 = spec.limits.theta1_min_rad - tol;
+  const double max1 = spec.limits.theta1_max_rad + tol;
+  const double min4 = spec.limits.theta4_min_rad - tol;
+  const double max4 = spec.limits.theta4_max_rad + tol;
+  const double asm_sign = Sign(g.assembly_mode());
+  const double ax = left.px, bx = right.px;
+
+  // Chunks: a vectorisable pass computes angles and a status code (as a
+  // double, so the loop has one data type), a scalar pass converts codes.
+  constexpr size_t kChunk = 256;
+  double code[kChunk];
+  const size_t n = tools.size();
+  for (size_t start = 0; start < n; start += kChunk) {
+    const size_t m = n - start < kChunk ? n - start : kChunk;
+    const ToolPoint* __restrict in = tools.data() + start;
+    JointAngles* __restrict out = joints.data() + start;
+    for (size_t i = 0; i < m; ++i) {
+      const double x = in[i].x_mm, y = in[i].y_mm;
+      const bool finite = Finite(x) & Finite(y);
+      double fx, fy, cx, cy;
+      bool left_meets, right_meets;
+      SolveArm(left, x, y, &fx, &fy, &left_meets);
+      SolveArm(right, x, y, &cx, &cy, &right_meets);
+      // F - A = L1 (-cos t1, sin t1); C - B = L4 (cos t4, -sin t4).
+      const double t1 = Wrap(internal::FastAtan2(fy, -(fx - ax)) - off1, mid1);
+      const double t4 = Wrap(internal::FastAtan2(-cy, cx - bx) - off4, mid4);
+      const bool reach = finite & left_meets & right_meets;
+      const bool limits =
+          (t1 >= min1) & (t1 <= max1) & (t4 >= min4) & (t4 <= max4);
+      // Assembly: cross(C' - F', o - F') > 0 is "up" (as AssemblyOf).
+      const double fsx = fx + hb, csx = cx - hb;
+      const double cross = (csx - fsx) * (y - fy) - (cy - fy) * (x - fsx);
+      const bool assembly = (cross > 0.0) == (asm_sign > 0.0);
+      // First failing check wins: 1 not finite, 2 unreachable, 3 limit,
+      // 4 assembly mode, 0 ok. Arithmetic on 0/1 values keeps it branch-free.
+      const double f = finite ? 1.0 : 0.0, r = reach ? 1.0 : 0.0;
+      const double l = limits ? 1.0 : 0.0, s = assembly ? 1.0 : 0.0;
+      code[i] = (1.0 - f) + 2.0 * f * (1.0 - r) + 3.0 * r * (1.0 - l) +
+                4.0 * r * l * (1.0 - s);
+      out[i].theta1_rad = reach ? t1 : 0.0;
+      out[i].theta4_rad = reach ? t4 : 0.0;
+    }
+    static_assert(static_cast<int>(BatchStatus::kNotFinite) == 1 &&
+                  static_cast<int>(BatchStatus::kUnreachable) == 2 &&
+                  static_cast<int>(BatchStatus::kJointLimit) == 3 &&
+                  static_cast<int>(BatchStatus::kAssemblyMode) == 4);
+    for (size_t i = 0; i < m; ++i) {
+      status[start + i] = static_cast<BatchStatus>(static_cast<int>(code[i]));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status ForwardKinematicsBatch(const RobotGeometry& g,
+                                    absl::Span<const JointAngles> joints,
+                                    absl::Span<ToolPoint> tools,
+                                    absl::Span<BatchStatus> status) {
+  if (tools.size() != joints.size() || status.size() != joints.size()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "output sizes (tools ", tools.size(), ", status ", status.size(),
+        ") must equal the number of joint pairs (", joints.size(), ")"));
+  }
+  for (size_t i = 0; i < joints.size(); ++i) {
+    const JointAngles q = joints[i];
+    if (!Finite(q.theta1_rad) || !Finite(q.theta4_rad)) {
+      status[i] = BatchStatus::kNotFinite;
+      tools[i] = {};
+      continue;
+    }
+    const Point2Mm hb = internal::HalfBar(g);
+    const Point2Mm f = internal::LeftElbow(g, g.Theta1FromJoint(q.theta1_rad));
+    const Point2Mm c = internal::RightElbow(g, g.Theta4FromJoint(q.theta4_rad));
+    const internal::CircleIntersection hit =
+        internal::IntersectCircles(f + hb, g.l2_mm(), c - hb, g.l3_mm());
+    status[i] = hit.meets ? BatchStatus::kOk : BatchStatus::kUnreachable;
+    tools[i] = hit.meets ? hit.Point(Sign(g.assembly_mode())) : ToolPoint{};
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace d2delta::core

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Runs the benchmarks and prints the ratios against the baselines measured in
+# the same run (targets in docs/performance.md).
+#   ./scripts/bench.sh            full run (about a minute)
+#   ./scripts/bench.sh --short    quick smoke run (CI), ratios are noisier
+#   ./scripts/bench.sh --check    full run, exit 1 if a target is missed
+set -euo pipefail
+source "$(dirname "$0")/common.sh"
+min_time=1.0
+check=""
+for arg in "$@"; do
+  case "$arg" in
+    --short) min_time=0.05 ;;
+    --check) check="--check" ;;
+    *) echo "unknown option $arg" >&2; exit 2 ;;
+  esac
+done
+[ -x "$BUILD_DIR/bin/bench_kinematics" ] || configure_and_build "$BUILD_DIR"
+out="$BUILD_DIR/bench_kinematics.json"
+"$BUILD_DIR/bin/bench_kinematics" --benchmark_min_time="$min_time" \
+  --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \
+  --benchmark_out="$out" --benchmark_out_format=json >/dev/null
+"$PYTHON" "$ROOT/bench/report_ratios.py" "$out" $check
