@@ -1,6 +1,7 @@
 # d2delta::core: geometry, kinematics, workspace. No gRPC, no protobuf.
 add_library(d2delta_core
   src/types.cc
+  src/error_info.cc
   src/geometry.cc
   src/kinematics.cc
   src/differential.cc

@@ -11,6 +11,9 @@ packages=(
   libabsl-dev libeigen3-dev libceres-dev
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc grpc-proto
   libyaml-cpp-dev libcli11-dev
+  # google/rpc/{status,error_details}.proto (plain proto3 copies; Debian ships
+  # no other package with them)
+  golang-github-gogo-googleapis-dev
   # Tests, benchmarks, lint
   libgtest-dev libgmock-dev libbenchmark-dev clang-format
   # Python client and its tests

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
+#include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
 #include "format.h"
 
@@ -15,13 +16,11 @@ using internal::Num;
 constexpr double kTwoPi = 6.283185307179586;
 
 absl::Status CheckLength(const char* field, double value_mm) {
-  if (!std::isfinite(value_mm)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(field, " = ", Num(value_mm), " is not a finite number"));
-  }
+  if (absl::Status s = CheckFinite(field, value_mm); !s.ok()) return s;
   if (value_mm <= 0.0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(field, " = ", Num(value_mm), " must be > 0 mm"));
+    return WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+                             field, " = ", Num(value_mm), " must be > 0 mm")),
+                         kReasonInvalidValue, field);
   }
   return absl::OkStatus();
 }
@@ -36,15 +35,17 @@ absl::Status CheckRange(const char* joint, double min_rad, double max_rad) {
     return s;
   }
   if (!(min_rad < max_rad)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(min_field, " = ", Num(min_rad), " must be below ",
-                     max_field, " = ", Num(max_rad)));
+    return WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+                             min_field, " = ", Num(min_rad), " must be below ",
+                             max_field, " = ", Num(max_rad))),
+                         kReasonInvalidValue, min_field);
   }
   if (max_rad - min_rad >= kTwoPi) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(joint, " range [", Num(min_rad), ", ", Num(max_rad),
-                     "] spans ", Num(max_rad - min_rad),
-                     " rad; it must span less than one turn (2 pi)"));
+    return WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+                             joint, " range [", Num(min_rad), ", ",
+                             Num(max_rad), "] spans ", Num(max_rad - min_rad),
+                             " rad; it must span less than one turn (2 pi)")),
+                         kReasonInvalidValue, max_field);
   }
   return absl::OkStatus();
 }
@@ -52,8 +53,10 @@ absl::Status CheckRange(const char* joint, double min_rad, double max_rad) {
 absl::Status CheckOffset(const char* field, double offset_rad) {
   if (absl::Status s = CheckFinite(field, offset_rad); !s.ok()) return s;
   if (std::fabs(offset_rad) > M_PI) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        field, " = ", Num(offset_rad), " must lie within [-pi, pi]"));
+    return WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat(field, " = ", Num(offset_rad),
+                                                " must lie within [-pi, pi]")),
+        kReasonInvalidValue, field);
   }
   return absl::OkStatus();
 }
@@ -103,8 +106,10 @@ absl::StatusOr<RobotGeometry> RobotGeometry::Create(const GeometrySpec& spec) {
   if (!IsEnumValue(spec.assembly_mode) ||
       !IsEnumValue(spec.working_mode.left) ||
       !IsEnumValue(spec.working_mode.right)) {
-    return absl::InvalidArgumentError(
-        "assembly_mode / working_mode holds a value that is not a mode");
+    return WithErrorInfo(
+        absl::InvalidArgumentError(
+            "assembly_mode / working_mode holds a value that is not a mode"),
+        kReasonInvalidValue, "assembly_mode");
   }
 
   // The mechanism must assemble, in the configured modes, somewhere inside
@@ -127,16 +132,22 @@ absl::StatusOr<RobotGeometry> RobotGeometry::Create(const GeometrySpec& spec) {
     }
   }
   if (assembles == 0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "the mechanism does not assemble anywhere inside the joint limits "
-        "(distal circles never meet on a 65 x 65 joint grid): ",
-        candidate.DebugString()));
+    return WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat(
+            "the mechanism does not assemble anywhere inside the joint limits "
+            "(distal circles never meet on a 65 x 65 joint grid): ",
+            candidate.DebugString())),
+        kReasonInvalidGeometry);
   }
-  return absl::InvalidArgumentError(absl::StrCat(
-      "the mechanism assembles inside the joint limits, but never in working "
-      "mode ",
-      ToString(spec.working_mode.left), "/", ToString(spec.working_mode.right),
-      " (checked on a 65 x 65 joint grid): ", candidate.DebugString()));
+  return WithErrorInfo(
+      absl::InvalidArgumentError(absl::StrCat(
+          "the mechanism assembles inside the joint limits, but never in "
+          "working "
+          "mode ",
+          ToString(spec.working_mode.left), "/",
+          ToString(spec.working_mode.right),
+          " (checked on a 65 x 65 joint grid): ", candidate.DebugString())),
+      kReasonInvalidGeometry);
 }
 
 RobotGeometry RobotGeometry::Default() { return RobotGeometry(GeometrySpec{}); }

@@ -1,0 +1,38 @@
+#ifndef D2DELTA_CORE_ERROR_INFO_H_
+#define D2DELTA_CORE_ERROR_INFO_H_
+
+/// @file
+/// Machine-readable details on core errors, carried as absl::Status payloads:
+/// a reason (UPPER_SNAKE, stable across releases) and the name of the input
+/// field at fault, local to the call ("theta1_rad", "x_mm", "l2_mm"). The
+/// server turns them into google.rpc.ErrorInfo / BadRequest details without
+/// parsing messages.
+
+#include <string>
+
+#include "absl/status/status.h"
+
+namespace d2delta::core {
+
+/// Reasons used by the core.
+inline constexpr char kReasonNotFinite[] = "NOT_FINITE";
+inline constexpr char kReasonInvalidValue[] = "INVALID_VALUE";
+inline constexpr char kReasonBeyondReach[] = "BEYOND_REACH";
+inline constexpr char kReasonJointLimit[] = "JOINT_LIMIT";
+inline constexpr char kReasonAssemblyMode[] = "ASSEMBLY_MODE";
+inline constexpr char kReasonDoesNotAssemble[] = "DOES_NOT_ASSEMBLE";
+inline constexpr char kReasonSingularity[] = "SINGULARITY";
+inline constexpr char kReasonInvalidGeometry[] = "INVALID_GEOMETRY";
+
+/// Attaches `reason` and (if not empty) `field` to `status` and returns it.
+absl::Status WithErrorInfo(absl::Status status, const std::string& reason,
+                           const std::string& field = "");
+
+/// The reason attached by WithErrorInfo, or "" if none.
+std::string ErrorReason(const absl::Status& status);
+/// The field attached by WithErrorInfo, or "" if none.
+std::string ErrorField(const absl::Status& status);
+
+}  // namespace d2delta::core
+
+#endif  // D2DELTA_CORE_ERROR_INFO_H_
