@@ -25,6 +25,9 @@ find_package(absl CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 
 add_subdirectory(core)
+add_subdirectory(proto)
+add_subdirectory(server)
+add_subdirectory(client)
 
 if(D2DELTA_BUILD_TESTS)
   enable_testing()

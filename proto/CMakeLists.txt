@@ -1,0 +1,95 @@
+# d2delta::proto: C++ messages and gRPC stubs of proto/d2delta/**, plus the
+# google.rpc status/details messages (from Debian's
+# golang-github-gogo-googleapis-dev, plain proto3 files). Python stubs go to
+# build/python. Generated code gets no warning flags and is a SYSTEM include.
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+
+set(D2DELTA_GOOGLEAPIS_DIR "/usr/share/gocode/src/github.com/gogo/googleapis"
+    CACHE PATH "Directory holding google/rpc/status.proto and error_details.proto")
+if(NOT EXISTS "${D2DELTA_GOOGLEAPIS_DIR}/google/rpc/status.proto")
+  message(FATAL_ERROR "google/rpc/status.proto not found under "
+    "${D2DELTA_GOOGLEAPIS_DIR}: run scripts/install-deps.sh "
+    "(package golang-github-gogo-googleapis-dev)")
+endif()
+
+set(D2DELTA_PROTOS
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/types.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/robot_service.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/kinematics_service.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/workspace_service.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/config/v1/server_config.proto)
+set(D2DELTA_SERVICE_PROTOS
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/robot_service.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/kinematics_service.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/workspace_service.proto)
+set(GOOGLE_RPC_PROTOS
+  ${D2DELTA_GOOGLEAPIS_DIR}/google/rpc/status.proto
+  ${D2DELTA_GOOGLEAPIS_DIR}/google/rpc/error_details.proto)
+set(D2DELTA_PROTO_IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} ${D2DELTA_GOOGLEAPIS_DIR})
+
+# google/rpc lies outside the source tree, where protobuf_generate() picks
+# wrong output paths: generate it with a plain command.
+set(_rpc_sources)
+foreach(name status error_details)
+  list(APPEND _rpc_sources
+    ${CMAKE_CURRENT_BINARY_DIR}/google/rpc/${name}.pb.cc
+    ${CMAKE_CURRENT_BINARY_DIR}/google/rpc/${name}.pb.h)
+endforeach()
+add_custom_command(
+  OUTPUT ${_rpc_sources}
+  COMMAND protobuf::protoc -I${D2DELTA_GOOGLEAPIS_DIR}
+          --cpp_out=${CMAKE_CURRENT_BINARY_DIR} ${GOOGLE_RPC_PROTOS}
+  DEPENDS ${GOOGLE_RPC_PROTOS}
+  COMMENT "Generating C++ for google/rpc/{status,error_details}.proto")
+
+add_library(d2delta_proto ${D2DELTA_PROTOS} ${_rpc_sources})
+add_library(d2delta::proto ALIAS d2delta_proto)
+set_target_properties(d2delta_proto PROPERTIES EXPORT_NAME proto)
+target_link_libraries(d2delta_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+target_include_directories(d2delta_proto SYSTEM PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}>)
+protobuf_generate(TARGET d2delta_proto LANGUAGE cpp
+  IMPORT_DIRS ${D2DELTA_PROTO_IMPORT_DIRS}
+  PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
+protobuf_generate(TARGET d2delta_proto LANGUAGE grpc
+  GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
+  PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
+  IMPORT_DIRS ${D2DELTA_PROTO_IMPORT_DIRS}
+  PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
+
+# Python: messages and stubs into build/python (next to the hand-written
+# package, copied there by client/python).
+set(D2DELTA_PYTHON_DIR ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "")
+find_program(GRPC_PYTHON_PLUGIN grpc_python_plugin REQUIRED)
+set(_py_outputs)
+foreach(proto ${D2DELTA_PROTOS} ${GOOGLE_RPC_PROTOS})
+  foreach(dir ${D2DELTA_PROTO_IMPORT_DIRS})
+    file(RELATIVE_PATH rel ${dir} ${proto})
+    if(NOT rel MATCHES "^\\.\\./")
+      break()
+    endif()
+  endforeach()
+  string(REGEX REPLACE "\\.proto$" "" stem ${rel})
+  list(APPEND _py_outputs ${D2DELTA_PYTHON_DIR}/${stem}_pb2.py)
+  if(proto IN_LIST D2DELTA_SERVICE_PROTOS)
+    list(APPEND _py_outputs ${D2DELTA_PYTHON_DIR}/${stem}_pb2_grpc.py)
+  endif()
+endforeach()
+add_custom_command(
+  OUTPUT ${_py_outputs}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${D2DELTA_PYTHON_DIR}
+  COMMAND protobuf::protoc -I${CMAKE_CURRENT_SOURCE_DIR} -I${D2DELTA_GOOGLEAPIS_DIR}
+          --python_out=${D2DELTA_PYTHON_DIR}
+          --grpc_python_out=${D2DELTA_PYTHON_DIR}
+          --plugin=protoc-gen-grpc_python=${GRPC_PYTHON_PLUGIN}
+          ${D2DELTA_PROTOS} ${GOOGLE_RPC_PROTOS}
+  DEPENDS ${D2DELTA_PROTOS} ${GOOGLE_RPC_PROTOS}
+  COMMENT "Generating Python stubs in ${D2DELTA_PYTHON_DIR}")
+add_custom_target(d2delta_python_stubs ALL DEPENDS ${_py_outputs})
+
+install(TARGETS d2delta_proto EXPORT d2deltaTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY d2delta DESTINATION ${CMAKE_INSTALL_DATADIR}/d2delta/proto
+        FILES_MATCHING PATTERN "*.proto")
