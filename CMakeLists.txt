@@ -23,6 +23,8 @@ include(cmake/D2deltaWarnings.cmake)
 
 find_package(absl CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(proto)

@@ -2,8 +2,8 @@
 # google.rpc status/details messages (from Debian's
 # golang-github-gogo-googleapis-dev, plain proto3 files). Python stubs go to
 # build/python. Generated code gets no warning flags and is a SYSTEM include.
-find_package(Protobuf REQUIRED)
-find_package(gRPC CONFIG REQUIRED)
+
+
 
 set(D2DELTA_GOOGLEAPIS_DIR "/usr/share/gocode/src/github.com/gogo/googleapis"
     CACHE PATH "Directory holding google/rpc/status.proto and error_details.proto")

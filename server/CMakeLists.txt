@@ -1,1 +1,37 @@
+# d2delta::server: thin gRPC adapters over the core, and d2deltad.
+find_package(yaml-cpp REQUIRED)
 
+execute_process(COMMAND git rev-parse --short HEAD
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  OUTPUT_VARIABLE D2DELTA_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
+  ERROR_QUIET)
+if(NOT D2DELTA_GIT_COMMIT)
+  set(D2DELTA_GIT_COMMIT "unknown")
+endif()
+configure_file(src/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.h)
+
+add_library(d2delta_server
+  src/log.cc
+  src/status_mapping.cc
+  src/convert.cc
+  src/config.cc
+  src/robot_service.cc
+  src/kinematics_service.cc
+  src/workspace_service.cc
+  src/server.cc)
+add_library(d2delta::server ALIAS d2delta_server)
+set_target_properties(d2delta_server PROPERTIES EXPORT_NAME server)
+target_include_directories(d2delta_server
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(d2delta_server
+  PUBLIC d2delta::core d2delta::proto gRPC::grpc++ absl::time
+  PRIVATE gRPC::grpc++_reflection yaml-cpp)
+d2delta_target_warnings(d2delta_server)
+
+add_executable(d2deltad src/d2deltad_main.cc)
+target_include_directories(d2deltad PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(d2deltad PRIVATE d2delta::server CLI11::CLI11)
+d2delta_target_warnings(d2deltad)
+
+install(TARGETS d2deltad RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

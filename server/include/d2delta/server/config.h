@@ -1,0 +1,71 @@
+#ifndef D2DELTA_SERVER_CONFIG_H_
+#define D2DELTA_SERVER_CONFIG_H_
+
+/// @file
+/// The server configuration: a YAML file whose schema is the proto message
+/// d2delta.config.v1.ServerConfig (YAML -> JSON -> JsonStringToMessage, so
+/// unknown keys and wrong types are rejected), plus command-line overrides,
+/// resolved into validated settings. docs/configuration.md documents every
+/// key; deploy/config/d2deltad.yaml is the example.
+
+#include <optional>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "d2delta/config/v1/server_config.pb.h"
+#include "d2delta/core/geometry.h"
+#include "d2delta/core/singularity.h"
+#include "d2delta/server/log.h"
+
+namespace d2delta::server {
+
+/// Everything the server needs, validated.
+struct ServerSettings {
+  std::string listen_address = "127.0.0.1:50051";
+  core::RobotGeometry nominal_geometry = core::RobotGeometry::Default();
+  /// The geometry in use: the nominal one, or the state directory's
+  /// geometry.json when present.
+  core::RobotGeometry geometry = core::RobotGeometry::Default();
+  std::string geometry_source = "config";
+  core::SingularityMargins default_margins;
+  std::string state_dir = "state";
+  std::string backend = "sim";
+  LogLevel log_level = LogLevel::kInfo;
+  int max_batch_points = 100000;
+  int max_receive_message_bytes = 8 << 20;
+  int max_send_message_bytes = 32 << 20;
+  int max_grid_cells = 1000000;
+};
+
+/// Command-line values that override the file.
+struct ConfigOverrides {
+  std::optional<std::string> listen_address;
+  std::optional<std::string> state_dir;
+  std::optional<std::string> log_level;
+  std::optional<std::string> backend;
+};
+
+/// Parses YAML text into the config message. `source` names the file in
+/// messages. @return INVALID_ARGUMENT with source, line/key and reason.
+absl::StatusOr<config::v1::ServerConfig> ParseConfigYaml(
+    absl::string_view yaml, absl::string_view source);
+
+/// Reads and parses a file. @return NOT_FOUND if it cannot be read.
+absl::StatusOr<config::v1::ServerConfig> LoadConfigFile(
+    const std::string& path);
+
+/// Applies defaults and overrides, validates every value, creates the state
+/// directory if needed and loads its geometry override. Never returns a
+/// half-valid result. @return INVALID_ARGUMENT naming the key and reason, or
+/// FAILED_PRECONDITION for an unusable state directory.
+absl::StatusOr<ServerSettings> ResolveSettings(
+    const config::v1::ServerConfig& config, const ConfigOverrides& overrides,
+    absl::string_view source);
+
+/// Name of the geometry override file inside the state directory.
+inline constexpr char kStateGeometryFile[] = "geometry.json";
+
+}  // namespace d2delta::server
+
+#endif  // D2DELTA_SERVER_CONFIG_H_

@@ -1,0 +1,60 @@
+#ifndef D2DELTA_SERVER_SERVER_H_
+#define D2DELTA_SERVER_SERVER_H_
+
+/// @file
+/// d2deltad's gRPC server: the services, health checking and reflection,
+/// with explicit message size limits. Used by the binary and by tests.
+
+#include <grpcpp/grpcpp.h>
+
+#include <memory>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "absl/time/time.h"
+#include "d2delta/server/config.h"
+#include "d2delta/server/log.h"
+#include "d2delta/server/service_context.h"
+#include "d2delta/server/services.h"
+
+namespace d2delta::server {
+
+class Server {
+ public:
+  /// Builds and starts the server on settings.listen_address.
+  /// @return UNAVAILABLE if the address cannot be bound.
+  static absl::StatusOr<std::unique_ptr<Server>> Start(
+      const ServerSettings& settings, const Logger* log);
+
+  ~Server();
+
+  /// The port actually bound (the chosen one when the address asked for 0).
+  int port() const { return port_; }
+  /// host:port actually bound.
+  std::string address() const { return address_; }
+
+  /// Health goes NOT_SERVING, new calls are refused, in-flight calls get
+  /// until `grace` to finish and are then cancelled. Idempotent.
+  void Shutdown(absl::Duration grace);
+  /// Blocks until the server has shut down.
+  void Wait();
+
+ private:
+  Server(const ServerSettings& settings, const Logger* log);
+
+  ServerSettings settings_;
+  const Logger* log_;
+  GeometryStore geometry_;
+  ServiceContext context_;
+  RobotServiceImpl robot_service_;
+  KinematicsServiceImpl kinematics_service_;
+  WorkspaceServiceImpl workspace_service_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+  std::string address_;
+  bool shut_down_ = false;
+};
+
+}  // namespace d2delta::server
+
+#endif  // D2DELTA_SERVER_SERVER_H_

@@ -1,0 +1,101 @@
+#ifndef D2DELTA_SERVER_SERVICES_H_
+#define D2DELTA_SERVER_SERVICES_H_
+
+/// @file
+/// The gRPC service adapters (callback API). Each method converts the
+/// request, calls the core, converts the result; no kinematics here.
+
+#include "d2delta/server/service_context.h"
+#include "d2delta/v1/kinematics_service.grpc.pb.h"
+#include "d2delta/v1/robot_service.grpc.pb.h"
+#include "d2delta/v1/workspace_service.grpc.pb.h"
+
+namespace d2delta::server {
+
+class RobotServiceImpl final : public v1::RobotService::CallbackService {
+ public:
+  explicit RobotServiceImpl(ServiceContext context) : sc_(context) {}
+  grpc::ServerUnaryReactor* GetRobotInfo(
+      grpc::CallbackServerContext* ctx, const v1::GetRobotInfoRequest* request,
+      v1::GetRobotInfoResponse* response) override;
+
+ private:
+  ServiceContext sc_;
+};
+
+class KinematicsServiceImpl final
+    : public v1::KinematicsService::CallbackService {
+ public:
+  explicit KinematicsServiceImpl(ServiceContext context) : sc_(context) {}
+  grpc::ServerUnaryReactor* ForwardKinematics(
+      grpc::CallbackServerContext* ctx,
+      const v1::ForwardKinematicsRequest* request,
+      v1::ForwardKinematicsResponse* response) override;
+  grpc::ServerUnaryReactor* InverseKinematics(
+      grpc::CallbackServerContext* ctx,
+      const v1::InverseKinematicsRequest* request,
+      v1::InverseKinematicsResponse* response) override;
+  grpc::ServerUnaryReactor* ComputeJacobian(
+      grpc::CallbackServerContext* ctx,
+      const v1::ComputeJacobianRequest* request,
+      v1::ComputeJacobianResponse* response) override;
+  grpc::ServerUnaryReactor* ForwardMotion(
+      grpc::CallbackServerContext* ctx, const v1::ForwardMotionRequest* request,
+      v1::ForwardMotionResponse* response) override;
+  grpc::ServerUnaryReactor* InverseMotion(
+      grpc::CallbackServerContext* ctx, const v1::InverseMotionRequest* request,
+      v1::InverseMotionResponse* response) override;
+  grpc::ServerUnaryReactor* BatchForwardKinematics(
+      grpc::CallbackServerContext* ctx,
+      const v1::BatchForwardKinematicsRequest* request,
+      v1::BatchForwardKinematicsResponse* response) override;
+  grpc::ServerUnaryReactor* BatchInverseKinematics(
+      grpc::CallbackServerContext* ctx,
+      const v1::BatchInverseKinematicsRequest* request,
+      v1::BatchInverseKinematicsResponse* response) override;
+  grpc::ServerBidiReactor<v1::StreamInverseKinematicsRequest,
+                          v1::StreamInverseKinematicsResponse>*
+  StreamInverseKinematics(grpc::CallbackServerContext* ctx) override;
+
+ private:
+  ServiceContext sc_;
+};
+
+class WorkspaceServiceImpl final
+    : public v1::WorkspaceService::CallbackService {
+ public:
+  explicit WorkspaceServiceImpl(ServiceContext context) : sc_(context) {}
+  grpc::ServerUnaryReactor* CheckReachability(
+      grpc::CallbackServerContext* ctx,
+      const v1::CheckReachabilityRequest* request,
+      v1::CheckReachabilityResponse* response) override;
+  grpc::ServerUnaryReactor* GetWorkspaceBoundary(
+      grpc::CallbackServerContext* ctx,
+      const v1::GetWorkspaceBoundaryRequest* request,
+      v1::GetWorkspaceBoundaryResponse* response) override;
+  grpc::ServerUnaryReactor* GetWorkspaceExtremes(
+      grpc::CallbackServerContext* ctx,
+      const v1::GetWorkspaceExtremesRequest* request,
+      v1::GetWorkspaceExtremesResponse* response) override;
+  grpc::ServerUnaryReactor* GetInscribedRectangle(
+      grpc::CallbackServerContext* ctx,
+      const v1::GetInscribedRectangleRequest* request,
+      v1::GetInscribedRectangleResponse* response) override;
+  grpc::ServerUnaryReactor* SampleWorkspaceGrid(
+      grpc::CallbackServerContext* ctx,
+      const v1::SampleWorkspaceGridRequest* request,
+      v1::SampleWorkspaceGridResponse* response) override;
+  grpc::ServerUnaryReactor* CheckSegment(
+      grpc::CallbackServerContext* ctx, const v1::CheckSegmentRequest* request,
+      v1::CheckSegmentResponse* response) override;
+  grpc::ServerUnaryReactor* CheckArc(grpc::CallbackServerContext* ctx,
+                                     const v1::CheckArcRequest* request,
+                                     v1::CheckArcResponse* response) override;
+
+ private:
+  ServiceContext sc_;
+};
+
+}  // namespace d2delta::server
+
+#endif  // D2DELTA_SERVER_SERVICES_H_

@@ -1,0 +1,37 @@
+#ifndef D2DELTA_SERVER_STATUS_MAPPING_H_
+#define D2DELTA_SERVER_STATUS_MAPPING_H_
+
+/// @file
+/// The one place where core errors become gRPC statuses. The code is kept
+/// (absl and gRPC share the numbering); the message is kept; the details
+/// (grpc-status-details-bin, a google.rpc.Status) carry a google.rpc.ErrorInfo
+/// (reason from the core's error_info.h payload, domain "d2delta.v1",
+/// metadata "field") and, for INVALID_ARGUMENT, a google.rpc.BadRequest with
+/// the request field path.
+
+#include <grpcpp/support/status.h>
+
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/strings/string_view.h"
+
+namespace d2delta::server {
+
+inline constexpr char kErrorDomain[] = "d2delta.v1";
+
+/// An INVALID_ARGUMENT about request field `path` ("joints.theta1_rad").
+absl::Status InvalidField(absl::string_view path, absl::string_view message);
+
+/// Prefixes the core's local field name with the request path of the value
+/// that was passed to the core: ("joints", "theta1_rad") ->
+/// "joints.theta1_rad". The message is prefixed the same way when it starts
+/// with the field name.
+absl::Status WithFieldPrefix(absl::Status status, absl::string_view prefix);
+
+/// absl::Status -> grpc::Status with rich details.
+grpc::Status ToGrpcStatus(const absl::Status& status);
+
+}  // namespace d2delta::server
+
+#endif  // D2DELTA_SERVER_STATUS_MAPPING_H_

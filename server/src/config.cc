@@ -1,0 +1,280 @@
+#include "d2delta/server/config.h"
+
+#include <google/protobuf/util/json_util.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "absl/strings/str_cat.h"
+#include "d2delta/core/error_info.h"
+#include "d2delta/server/convert.h"
+
+namespace d2delta::server {
+namespace {
+
+std::string JsonQuote(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    switch (c) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          out += buf;
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+// A plain (unquoted) YAML scalar as JSON: numbers and booleans bare, the rest
+// as strings. Quoted scalars stay strings.
+std::string ScalarToJson(const YAML::Node& n) {
+  const std::string& v = n.Scalar();
+  if (n.Tag() == "!") return JsonQuote(v);
+  if (v == "true" || v == "false") return v;
+  if (v == "null" || v == "~") return "null";
+  char* end = nullptr;
+  errno = 0;
+  const double d = std::strtod(v.c_str(), &end);
+  if (!v.empty() && end == v.c_str() + v.size() && errno == 0 &&
+      std::isfinite(d)) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", d);
+    return buf;
+  }
+  return JsonQuote(v);
+}
+
+std::string ToJson(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Null:
+    case YAML::NodeType::Undefined:
+      return "null";
+    case YAML::NodeType::Scalar:
+      return ScalarToJson(n);
+    case YAML::NodeType::Sequence: {
+      std::string out = "[";
+      for (size_t i = 0; i < n.size(); ++i) {
+        if (i) out += ",";
+        out += ToJson(n[i]);
+      }
+      return out + "]";
+    }
+    case YAML::NodeType::Map: {
+      std::string out = "{";
+      bool first = true;
+      for (const auto& kv : n) {
+        if (!first) out += ",";
+        first = false;
+        out += JsonQuote(kv.first.as<std::string>()) + ":" + ToJson(kv.second);
+      }
+      return out + "}";
+    }
+  }
+  return "null";
+}
+
+absl::Status ConfigError(absl::string_view source, absl::string_view key,
+                         absl::string_view reason) {
+  return core::WithErrorInfo(
+      absl::InvalidArgumentError(absl::StrCat(source, ": ", key, ": ", reason)),
+      core::kReasonInvalidValue, std::string(key));
+}
+
+int OrDefault(int value, int fallback) { return value == 0 ? fallback : value; }
+
+absl::Status CheckPositive(absl::string_view source, absl::string_view key,
+                           int value) {
+  if (value < 0) {
+    return ConfigError(
+        source, key, absl::StrCat(value, " must be > 0 (0 or unset: default)"));
+  }
+  return absl::OkStatus();
+}
+
+// Creates the directory if needed and proves it is writable.
+absl::Status PrepareStateDir(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "state_dir \"", dir, "\" cannot be created: ", ec.message()));
+  }
+  const std::string probe = dir + "/.write-test";
+  std::FILE* f = std::fopen(probe.c_str(), "w");
+  if (f == nullptr) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "state_dir \"", dir, "\" is not writable: ", std::strerror(errno)));
+  }
+  std::fclose(f);
+  std::remove(probe.c_str());
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<config::v1::ServerConfig> ParseConfigYaml(
+    absl::string_view yaml, absl::string_view source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(std::string(yaml));
+  } catch (const YAML::Exception& e) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(source, ":", e.mark.line + 1, ":", e.mark.column + 1,
+                     ": not valid YAML: ", e.msg));
+  }
+  config::v1::ServerConfig config;
+  if (root.IsNull()) return config;  // an empty file: all defaults
+  if (!root.IsMap()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(source, ": the top level must be a mapping of keys"));
+  }
+  google::protobuf::util::JsonParseOptions options;
+  options.ignore_unknown_fields = false;
+  const auto status = google::protobuf::util::JsonStringToMessage(
+      ToJson(root), &config, options);
+  if (!status.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(source, ": ", std::string(status.message())));
+  }
+  return config;
+}
+
+absl::StatusOr<config::v1::ServerConfig> LoadConfigFile(
+    const std::string& path) {
+  std::ifstream in(path);
+  if (!in) {
+    return absl::NotFoundError(absl::StrCat(
+        "config file \"", path, "\" cannot be read: ", std::strerror(errno)));
+  }
+  std::stringstream text;
+  text << in.rdbuf();
+  return ParseConfigYaml(text.str(), path);
+}
+
+absl::StatusOr<ServerSettings> ResolveSettings(
+    const config::v1::ServerConfig& config, const ConfigOverrides& overrides,
+    absl::string_view source) {
+  ServerSettings s;
+  if (!config.listen_address().empty())
+    s.listen_address = config.listen_address();
+  if (overrides.listen_address) s.listen_address = *overrides.listen_address;
+  if (s.listen_address.find(':') == std::string::npos) {
+    return ConfigError(source, "listen_address",
+                       absl::StrCat("\"", s.listen_address,
+                                    "\" must be host:port (port 0: any free)"));
+  }
+
+  if (!config.backend().empty()) s.backend = config.backend();
+  if (overrides.backend) s.backend = *overrides.backend;
+  if (s.backend != "sim") {
+    return ConfigError(source, "backend",
+                       absl::StrCat("\"", s.backend,
+                                    "\" is not a known backend (known: sim)"));
+  }
+
+  std::string level = config.log_level().empty() ? "info" : config.log_level();
+  if (overrides.log_level) level = *overrides.log_level;
+  absl::StatusOr<LogLevel> parsed = ParseLogLevel(level);
+  if (!parsed.ok())
+    return ConfigError(source, "log_level", parsed.status().message());
+  s.log_level = *parsed;
+
+  const config::v1::Limits& l = config.limits();
+  for (const auto& [key, value] :
+       {std::pair<const char*, int>{"limits.max_batch_points",
+                                    l.max_batch_points()},
+        {"limits.max_receive_message_bytes", l.max_receive_message_bytes()},
+        {"limits.max_send_message_bytes", l.max_send_message_bytes()},
+        {"limits.max_grid_cells", l.max_grid_cells()}}) {
+    if (absl::Status st = CheckPositive(source, key, value); !st.ok())
+      return st;
+  }
+  s.max_batch_points = OrDefault(l.max_batch_points(), s.max_batch_points);
+  s.max_receive_message_bytes =
+      OrDefault(l.max_receive_message_bytes(), s.max_receive_message_bytes);
+  s.max_send_message_bytes =
+      OrDefault(l.max_send_message_bytes(), s.max_send_message_bytes);
+  s.max_grid_cells = OrDefault(l.max_grid_cells(), s.max_grid_cells);
+
+  absl::StatusOr<core::SingularityMargins> margins = FromProto(
+      config.default_margins(), core::SingularityMargins{}, "default_margins");
+  if (!margins.ok()) {
+    return ConfigError(source, core::ErrorField(margins.status()),
+                       margins.status().message());
+  }
+  s.default_margins = *margins;
+
+  absl::StatusOr<core::GeometrySpec> spec =
+      MergeGeometry(config.geometry(), core::GeometrySpec{}, "geometry");
+  if (!spec.ok()) {
+    return ConfigError(source, core::ErrorField(spec.status()),
+                       spec.status().message());
+  }
+  absl::StatusOr<core::RobotGeometry> nominal =
+      core::RobotGeometry::Create(*spec);
+  if (!nominal.ok()) {
+    const std::string field = core::ErrorField(nominal.status());
+    return ConfigError(source, field.empty() ? "geometry" : "geometry." + field,
+                       nominal.status().message());
+  }
+  s.nominal_geometry = *nominal;
+  s.geometry = *nominal;
+
+  if (!config.state_dir().empty()) s.state_dir = config.state_dir();
+  if (overrides.state_dir) s.state_dir = *overrides.state_dir;
+  if (absl::Status st = PrepareStateDir(s.state_dir); !st.ok()) return st;
+
+  // A geometry saved in the state directory (an applied calibration)
+  // overrides the nominal one; a broken file stops the start.
+  const std::string state_geometry = s.state_dir + "/" + kStateGeometryFile;
+  std::ifstream in(state_geometry);
+  if (in) {
+    std::stringstream text;
+    text << in.rdbuf();
+    v1::Geometry saved;
+    google::protobuf::util::JsonParseOptions options;
+    options.ignore_unknown_fields = false;
+    const auto parse = google::protobuf::util::JsonStringToMessage(
+        text.str(), &saved, options);
+    if (!parse.ok()) {
+      return absl::FailedPreconditionError(
+          absl::StrCat(state_geometry, ": ", std::string(parse.message())));
+    }
+    absl::StatusOr<core::GeometrySpec> merged =
+        MergeGeometry(saved, nominal->spec(), "geometry");
+    absl::StatusOr<core::RobotGeometry> g =
+        merged.ok() ? core::RobotGeometry::Create(*merged)
+                    : absl::StatusOr<core::RobotGeometry>(merged.status());
+    if (!g.ok()) {
+      return absl::FailedPreconditionError(
+          absl::StrCat(state_geometry, ": ", g.status().message()));
+    }
+    s.geometry = *g;
+    s.geometry_source = state_geometry;
+  }
+  return s;
+}
+
+}  // namespace d2delta::server

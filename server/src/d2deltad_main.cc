@@ -1,0 +1,98 @@
+// d2deltad: the d2delta motion-control server.
+//
+//   d2deltad [--config FILE] [--listen ADDR] [--state-dir DIR]
+//            [--log-level LEVEL] [--backend NAME]
+//
+// Prints "d2deltad listening on HOST:PORT" on stdout once it serves (with
+// --listen 127.0.0.1:0 the port is the one the kernel chose). SIGINT/SIGTERM:
+// health goes NOT_SERVING, calls in flight get 2 s, then the server exits.
+
+#include <pthread.h>
+
+#include <csignal>
+#include <cstdio>
+#include <string>
+#include <thread>
+
+#include "CLI/CLI.hpp"
+#include "absl/strings/str_cat.h"
+#include "absl/time/time.h"
+#include "d2delta/server/config.h"
+#include "d2delta/server/log.h"
+#include "d2delta/server/server.h"
+#include "version.h"
+
+int main(int argc, char** argv) {
+  using namespace d2delta::server;  // NOLINT: the binary's entry point.
+  CLI::App app{"d2deltad: D2 robot motion-control server (gRPC)"};
+  std::string config_path;
+  std::string listen, state_dir, log_level, backend;
+  app.add_option("--config", config_path, "YAML configuration file");
+  app.add_option("--listen", listen, "host:port to listen on (port 0: any)");
+  app.add_option("--state-dir", state_dir, "directory for the server's data");
+  app.add_option("--log-level", log_level, "debug, info, warning or error");
+  app.add_option("--backend", backend, "hardware backend (sim)");
+  app.set_version_flag("--version", kVersion);
+  CLI11_PARSE(app, argc, argv);
+
+  // Block the stop signals in every thread; one thread waits for them.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  Logger log;
+  d2delta::config::v1::ServerConfig config;
+  const std::string source = config_path.empty() ? "(defaults)" : config_path;
+  if (!config_path.empty()) {
+    absl::StatusOr<d2delta::config::v1::ServerConfig> loaded =
+        LoadConfigFile(config_path);
+    if (!loaded.ok()) {
+      std::fprintf(stderr, "d2deltad: %s\n",
+                   std::string(loaded.status().message()).c_str());
+      return 2;
+    }
+    config = *loaded;
+  }
+  ConfigOverrides overrides;
+  if (!listen.empty()) overrides.listen_address = listen;
+  if (!state_dir.empty()) overrides.state_dir = state_dir;
+  if (!log_level.empty()) overrides.log_level = log_level;
+  if (!backend.empty()) overrides.backend = backend;
+  absl::StatusOr<ServerSettings> settings =
+      ResolveSettings(config, overrides, source);
+  if (!settings.ok()) {
+    std::fprintf(stderr, "d2deltad: %s\n",
+                 std::string(settings.status().message()).c_str());
+    return 2;
+  }
+  log.set_level(settings->log_level);
+
+  absl::StatusOr<std::unique_ptr<Server>> server =
+      Server::Start(*settings, &log);
+  if (!server.ok()) {
+    std::fprintf(stderr, "d2deltad: %s\n",
+                 std::string(server.status().message()).c_str());
+    return 1;
+  }
+  log.Info("start",
+           absl::StrCat("version=", kVersion, " address=", (*server)->address(),
+                        " backend=", settings->backend,
+                        " state_dir=", settings->state_dir, " geometry=\"",
+                        settings->geometry.DebugString(),
+                        "\" geometry_source=", settings->geometry_source));
+  std::printf("d2deltad listening on %s\n", (*server)->address().c_str());
+  std::fflush(stdout);
+
+  std::thread stopper([&] {
+    int sig = 0;
+    sigwait(&signals, &sig);
+    log.Info("stop", absl::StrCat("signal=", sig, " grace_ms=2000"));
+    (*server)->Shutdown(absl::Seconds(2));
+  });
+  (*server)->Wait();
+  stopper.join();
+  log.Info("stopped");
+  return 0;
+}

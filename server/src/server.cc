@@ -1,0 +1,87 @@
+#include "d2delta/server/server.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/health_check_service_interface.h>
+
+#include <chrono>
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+
+namespace d2delta::server {
+namespace {
+
+ServiceContext MakeContext(const ServerSettings* settings, GeometryStore* g,
+                           const Logger* log) {
+  ServiceContext c;
+  c.settings = settings;
+  c.geometry = g;
+  c.log = log;
+  c.start_time = absl::Now();
+  return c;
+}
+
+constexpr const char* kServiceNames[] = {"d2delta.v1.RobotService",
+                                         "d2delta.v1.KinematicsService",
+                                         "d2delta.v1.WorkspaceService"};
+
+}  // namespace
+
+Server::Server(const ServerSettings& settings, const Logger* log)
+    : settings_(settings),
+      log_(log),
+      geometry_(settings.geometry, settings.geometry_source),
+      context_(MakeContext(&settings_, &geometry_, log)),
+      robot_service_(context_),
+      kinematics_service_(context_),
+      workspace_service_(context_) {}
+
+Server::~Server() {
+  Shutdown(absl::ZeroDuration());
+  Wait();
+}
+
+absl::StatusOr<std::unique_ptr<Server>> Server::Start(
+    const ServerSettings& settings, const Logger* log) {
+  std::unique_ptr<Server> s(new Server(settings, log));
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  // Plaintext: TLS and tokens arrive with the security issue; until then
+  // the default address is loopback only.
+  builder.AddListeningPort(settings.listen_address,
+                           grpc::InsecureServerCredentials(), &s->port_);
+  builder.SetMaxReceiveMessageSize(settings.max_receive_message_bytes);
+  builder.SetMaxSendMessageSize(settings.max_send_message_bytes);
+  builder.RegisterService(&s->robot_service_);
+  builder.RegisterService(&s->kinematics_service_);
+  builder.RegisterService(&s->workspace_service_);
+  s->server_ = builder.BuildAndStart();
+  if (s->server_ == nullptr || s->port_ == 0) {
+    return absl::UnavailableError(
+        absl::StrCat("cannot listen on ", settings.listen_address,
+                     " (address in use, or not a local address?)"));
+  }
+  const std::string host =
+      settings.listen_address.substr(0, settings.listen_address.rfind(':'));
+  s->address_ = absl::StrCat(host, ":", s->port_);
+  grpc::HealthCheckServiceInterface* health =
+      s->server_->GetHealthCheckService();
+  health->SetServingStatus(true);
+  for (const char* name : kServiceNames) health->SetServingStatus(name, true);
+  return s;
+}
+
+void Server::Shutdown(absl::Duration grace) {
+  if (shut_down_ || server_ == nullptr) return;
+  shut_down_ = true;
+  server_->GetHealthCheckService()->SetServingStatus(false);
+  server_->Shutdown(std::chrono::system_clock::now() +
+                    absl::ToChronoMilliseconds(grace));
+}
+
+void Server::Wait() {
+  if (server_ != nullptr) server_->Wait();
+}
+
+}  // namespace d2delta::server

@@ -1,0 +1,82 @@
+#include "d2delta/server/status_mapping.h"
+
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "d2delta/core/error_info.h"
+#include "google/rpc/error_details.pb.h"
+#include "google/rpc/status.pb.h"
+
+namespace d2delta::server {
+namespace {
+
+// ErrorInfo.reason when the core attached none: the code's name.
+const char* DefaultReason(absl::StatusCode code) {
+  switch (code) {
+    case absl::StatusCode::kInvalidArgument:
+      return "INVALID_ARGUMENT";
+    case absl::StatusCode::kOutOfRange:
+      return "OUT_OF_RANGE";
+    case absl::StatusCode::kFailedPrecondition:
+      return "FAILED_PRECONDITION";
+    case absl::StatusCode::kNotFound:
+      return "NOT_FOUND";
+    case absl::StatusCode::kResourceExhausted:
+      return "RESOURCE_EXHAUSTED";
+    case absl::StatusCode::kDeadlineExceeded:
+      return "DEADLINE_EXCEEDED";
+    case absl::StatusCode::kCancelled:
+      return "CANCELLED";
+    case absl::StatusCode::kUnavailable:
+      return "UNAVAILABLE";
+    default:
+      return "INTERNAL";
+  }
+}
+
+}  // namespace
+
+absl::Status InvalidField(absl::string_view path, absl::string_view message) {
+  return core::WithErrorInfo(absl::InvalidArgumentError(message),
+                             core::kReasonInvalidValue, std::string(path));
+}
+
+absl::Status WithFieldPrefix(absl::Status status, absl::string_view prefix) {
+  if (status.ok() || prefix.empty()) return status;
+  const std::string field = core::ErrorField(status);
+  if (field.empty()) return status;
+  const std::string path = absl::StrCat(prefix, ".", field);
+  std::string message(status.message());
+  if (absl::StartsWith(message, field)) {
+    message = absl::StrCat(prefix, ".", message);
+  }
+  absl::Status out(status.code(), message);
+  return core::WithErrorInfo(out, core::ErrorReason(status), path);
+}
+
+grpc::Status ToGrpcStatus(const absl::Status& status) {
+  if (status.ok()) return grpc::Status::OK;
+  const auto code = static_cast<grpc::StatusCode>(status.code());
+  const std::string message(status.message());
+  const std::string field = core::ErrorField(status);
+  std::string reason = core::ErrorReason(status);
+  if (reason.empty()) reason = DefaultReason(status.code());
+
+  google::rpc::Status details;
+  details.set_code(static_cast<int>(code));
+  details.set_message(message);
+  google::rpc::ErrorInfo info;
+  info.set_reason(reason);
+  info.set_domain(kErrorDomain);
+  if (!field.empty()) (*info.mutable_metadata())["field"] = field;
+  details.add_details()->PackFrom(info);
+  if (status.code() == absl::StatusCode::kInvalidArgument && !field.empty()) {
+    google::rpc::BadRequest bad;
+    auto* violation = bad.add_field_violations();
+    violation->set_field(field);
+    violation->set_description(message);
+    details.add_details()->PackFrom(bad);
+  }
+  return grpc::Status(code, message, details.SerializeAsString());
+}
+
+}  // namespace d2delta::server
