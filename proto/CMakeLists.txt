@@ -28,22 +28,41 @@ set(GOOGLE_RPC_PROTOS
   ${D2DELTA_GOOGLEAPIS_DIR}/google/rpc/error_details.proto)
 set(D2DELTA_PROTO_IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} ${D2DELTA_GOOGLEAPIS_DIR})
 
-# google/rpc lies outside the source tree, where protobuf_generate() picks
-# wrong output paths: generate it with a plain command.
-set(_rpc_sources)
+# google/rpc and grpc/health lie outside the source tree, where
+# protobuf_generate() picks wrong output paths: generate them with plain
+# commands (health also gets its gRPC client stub for d2ctl).
+set(GRPC_PROTO_DIR "/usr/share/grpc-proto" CACHE PATH
+    "Directory holding grpc/health/v1/health.proto (Debian grpc-proto)")
+set(_external_sources)
 foreach(name status error_details)
-  list(APPEND _rpc_sources
+  list(APPEND _external_sources
     ${CMAKE_CURRENT_BINARY_DIR}/google/rpc/${name}.pb.cc
     ${CMAKE_CURRENT_BINARY_DIR}/google/rpc/${name}.pb.h)
 endforeach()
 add_custom_command(
-  OUTPUT ${_rpc_sources}
+  OUTPUT ${_external_sources}
   COMMAND protobuf::protoc -I${D2DELTA_GOOGLEAPIS_DIR}
           --cpp_out=${CMAKE_CURRENT_BINARY_DIR} ${GOOGLE_RPC_PROTOS}
   DEPENDS ${GOOGLE_RPC_PROTOS}
   COMMENT "Generating C++ for google/rpc/{status,error_details}.proto")
+set(_health_proto ${GRPC_PROTO_DIR}/grpc/health/v1/health.proto)
+set(_health_sources
+  ${CMAKE_CURRENT_BINARY_DIR}/grpc/health/v1/health.pb.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/grpc/health/v1/health.pb.h
+  ${CMAKE_CURRENT_BINARY_DIR}/grpc/health/v1/health.grpc.pb.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/grpc/health/v1/health.grpc.pb.h)
+add_custom_command(
+  OUTPUT ${_health_sources}
+  COMMAND protobuf::protoc -I${GRPC_PROTO_DIR}
+          --cpp_out=${CMAKE_CURRENT_BINARY_DIR}
+          --grpc_out=${CMAKE_CURRENT_BINARY_DIR}
+          --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>
+          ${_health_proto}
+  DEPENDS ${_health_proto}
+  COMMENT "Generating C++ for grpc/health/v1/health.proto")
+list(APPEND _external_sources ${_health_sources})
 
-add_library(d2delta_proto ${D2DELTA_PROTOS} ${_rpc_sources})
+add_library(d2delta_proto ${D2DELTA_PROTOS} ${_external_sources})
 add_library(d2delta::proto ALIAS d2delta_proto)
 set_target_properties(d2delta_proto PROPERTIES EXPORT_NAME proto)
 target_link_libraries(d2delta_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
