@@ -63,8 +63,7 @@ absl::StatusOr<std::string> Client::Health(const std::string& service) {
   absl::StatusOr<grpc::health::v1::HealthCheckResponse> r =
       Call(*stub, &grpc::health::v1::Health::Stub::Check, request);
   if (!r.ok()) return r.status();
-  return grpc::health::v1::HealthCheckResponse::ServingStatus_Name(
-      r->status());
+  return grpc::health::v1::HealthCheckResponse::ServingStatus_Name(r->status());
 }
 
 absl::StatusOr<v1::GetRobotInfoResponse> Client::GetRobotInfo() {
@@ -72,10 +71,10 @@ absl::StatusOr<v1::GetRobotInfoResponse> Client::GetRobotInfo() {
               v1::GetRobotInfoRequest{});
 }
 
-#define D2_CLIENT_METHOD(stub, Service, Method)                      \
-  absl::StatusOr<v1::Method##Response> Client::Method(               \
-      const v1::Method##Request& request) {                          \
-    return Call(*stub, &v1::Service::Stub::Method, request);         \
+#define D2_CLIENT_METHOD(stub, Service, Method)              \
+  absl::StatusOr<v1::Method##Response> Client::Method(       \
+      const v1::Method##Request& request) {                  \
+    return Call(*stub, &v1::Service::Stub::Method, request); \
   }
 
 D2_CLIENT_METHOD(kinematics_, KinematicsService, ForwardKinematics)

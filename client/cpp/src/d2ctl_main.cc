@@ -17,13 +17,13 @@
 // INVALID_ARGUMENT; 3 OUT_OF_RANGE / FAILED_PRECONDITION; 4 server
 // unavailable or deadline exceeded; 5 any other error.
 
+#include <google/protobuf/util/json_util.h>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <string>
-
-#include <google/protobuf/util/json_util.h>
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/str_format.h"
@@ -147,10 +147,10 @@ int Workspace(Client& client, const std::string& svg_path, double theta1,
                 c.tool().y_mm(), c.description().c_str());
   }
   const v1::Rectangle& r = rect->rectangle();
-  std::printf("inscribed rectangle: x in [%.3f, %.3f], y in [%.3f, %.3f] mm "
-              "(%.1f mm^2)\n",
-              r.x_min_mm(), r.x_max_mm(), r.y_min_mm(), r.y_max_mm(),
-              rect->area_mm2());
+  std::printf(
+      "inscribed rectangle: x in [%.3f, %.3f], y in [%.3f, %.3f] mm "
+      "(%.1f mm^2)\n",
+      r.x_min_mm(), r.x_max_mm(), r.y_min_mm(), r.y_max_mm(), rect->area_mm2());
   if (!svg_path.empty()) std::printf("picture: %s\n", svg_path.c_str());
   return 0;
 }
@@ -224,21 +224,23 @@ int main(int argc, char** argv) {
   if (info->parsed()) {
     return Show(client.GetRobotInfo(), [](const v1::GetRobotInfoResponse& r) {
       const v1::Geometry& g = r.geometry();
-      std::printf("d2deltad %s (%s, %s), backend %s\n", r.build().version().c_str(),
-                  r.build().git_commit().c_str(), r.build().build_type().c_str(),
-                  r.backend().c_str());
-      std::printf("geometry (%s): L1=%.4f L2=%.4f L3=%.4f L4=%.4f L5=%.4f "
-                  "L6=%.4f mm\n",
-                  r.geometry_source().c_str(), g.l1_mm(), g.l2_mm(), g.l3_mm(),
-                  g.l4_mm(), g.l5_mm(), g.l6_mm());
-      std::printf("limits: theta1 in [%.6f, %.6f], theta4 in [%.6f, %.6f] rad\n",
-                  g.limits().theta1_min_rad(), g.limits().theta1_max_rad(),
-                  g.limits().theta4_min_rad(), g.limits().theta4_max_rad());
-      std::printf("offsets: (%.6f, %.6f) rad; modes: assembly %s, working "
-                  "%s/%s\n",
-                  g.theta1_offset_rad(), g.theta4_offset_rad(),
-                  Mode(g.assembly_mode()), Mode(g.working_mode().left()),
-                  Mode(g.working_mode().right()));
+      std::printf("d2deltad %s (%s, %s), backend %s\n",
+                  r.build().version().c_str(), r.build().git_commit().c_str(),
+                  r.build().build_type().c_str(), r.backend().c_str());
+      std::printf(
+          "geometry (%s): L1=%.4f L2=%.4f L3=%.4f L4=%.4f L5=%.4f "
+          "L6=%.4f mm\n",
+          r.geometry_source().c_str(), g.l1_mm(), g.l2_mm(), g.l3_mm(),
+          g.l4_mm(), g.l5_mm(), g.l6_mm());
+      std::printf(
+          "limits: theta1 in [%.6f, %.6f], theta4 in [%.6f, %.6f] rad\n",
+          g.limits().theta1_min_rad(), g.limits().theta1_max_rad(),
+          g.limits().theta4_min_rad(), g.limits().theta4_max_rad());
+      std::printf(
+          "offsets: (%.6f, %.6f) rad; modes: assembly %s, working "
+          "%s/%s\n",
+          g.theta1_offset_rad(), g.theta4_offset_rad(), Mode(g.assembly_mode()),
+          Mode(g.working_mode().left()), Mode(g.working_mode().right()));
       std::printf("default margins: type1 %.4f rad, type2 %.4f rad\n",
                   r.default_margins().type1_rad(),
                   r.default_margins().type2_rad());
@@ -257,15 +259,15 @@ int main(int argc, char** argv) {
                   std::printf("F = (%.6f, %.6f), C = (%.6f, %.6f) mm\n",
                               p.elbow_left().x_mm(), p.elbow_left().y_mm(),
                               p.elbow_right().x_mm(), p.elbow_right().y_mm());
-                  std::printf("theta2 = %.9f, theta3 = %.9f rad; assembly %s, "
-                              "working %s/%s\n",
-                              p.theta2_rad(), p.theta3_rad(),
-                              Mode(p.assembly_mode()),
-                              Mode(p.working_mode().left()),
-                              Mode(p.working_mode().right()));
-                  std::printf("limits: %s\n", r.within_limits()
-                                                  ? "inside"
-                                                  : r.limit_violation().c_str());
+                  std::printf(
+                      "theta2 = %.9f, theta3 = %.9f rad; assembly %s, "
+                      "working %s/%s\n",
+                      p.theta2_rad(), p.theta3_rad(), Mode(p.assembly_mode()),
+                      Mode(p.working_mode().left()),
+                      Mode(p.working_mode().right()));
+                  std::printf("limits: %s\n",
+                              r.within_limits() ? "inside"
+                                                : r.limit_violation().c_str());
                   return 0;
                 });
   }
@@ -279,14 +281,13 @@ int main(int argc, char** argv) {
     return Show(client.InverseKinematics(request),
                 [](const v1::InverseKinematicsResponse& r) {
                   for (const v1::IkSolution& s : r.solutions()) {
-                    std::printf("%s/%s: theta = (%.12f, %.12f) rad, assembly "
-                                "%s, %s\n",
-                                Mode(s.working_mode().left()),
-                                Mode(s.working_mode().right()),
-                                s.joints().theta1_rad(), s.joints().theta4_rad(),
-                                Mode(s.assembly_mode()),
-                                s.within_limits() ? "within limits"
-                                                  : "beyond limits");
+                    std::printf(
+                        "%s/%s: theta = (%.12f, %.12f) rad, assembly "
+                        "%s, %s\n",
+                        Mode(s.working_mode().left()),
+                        Mode(s.working_mode().right()), s.joints().theta1_rad(),
+                        s.joints().theta4_rad(), Mode(s.assembly_mode()),
+                        s.within_limits() ? "within limits" : "beyond limits");
                   }
                   return 0;
                 });
@@ -295,27 +296,27 @@ int main(int argc, char** argv) {
     v1::ComputeJacobianRequest request;
     request.mutable_joints()->set_theta1_rad(a);
     request.mutable_joints()->set_theta4_rad(b);
-    return Show(client.ComputeJacobian(request),
-                [](const v1::ComputeJacobianResponse& r) {
-                  const v1::Matrix2& j = r.tool_jacobian_mm_per_rad();
-                  const v1::SingularityMeasures& m = r.singularity();
-                  if (r.has_tool_jacobian_mm_per_rad()) {
-                    std::printf("J = [%.6f %.6f; %.6f %.6f] mm/rad\n", j.m00(),
-                                j.m01(), j.m10(), j.m11());
-                  } else {
-                    std::printf("J undefined (Type-2 singularity)\n");
-                  }
-                  std::printf("type1 left/right %.4f/%.4f deg, type2 %.4f deg, "
-                              "condition number %s\n",
-                              m.type1_left_rad() * 180 / M_PI,
-                              m.type1_right_rad() * 180 / M_PI,
-                              m.type2_rad() * 180 / M_PI,
-                              m.has_condition_number()
-                                  ? absl::StrFormat("%.4f", m.condition_number())
-                                        .c_str()
-                                  : "infinite");
-                  return 0;
-                });
+    return Show(
+        client.ComputeJacobian(request),
+        [](const v1::ComputeJacobianResponse& r) {
+          const v1::Matrix2& j = r.tool_jacobian_mm_per_rad();
+          const v1::SingularityMeasures& m = r.singularity();
+          if (r.has_tool_jacobian_mm_per_rad()) {
+            std::printf("J = [%.6f %.6f; %.6f %.6f] mm/rad\n", j.m00(), j.m01(),
+                        j.m10(), j.m11());
+          } else {
+            std::printf("J undefined (Type-2 singularity)\n");
+          }
+          std::printf(
+              "type1 left/right %.4f/%.4f deg, type2 %.4f deg, "
+              "condition number %s\n",
+              m.type1_left_rad() * 180 / M_PI, m.type1_right_rad() * 180 / M_PI,
+              m.type2_rad() * 180 / M_PI,
+              m.has_condition_number()
+                  ? absl::StrFormat("%.4f", m.condition_number()).c_str()
+                  : "infinite");
+          return 0;
+        });
   }
   if (reach->parsed()) {
     v1::CheckReachabilityRequest request;

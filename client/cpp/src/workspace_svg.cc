@@ -69,8 +69,10 @@ std::string RenderWorkspaceSvg(const WorkspacePicture& p, double px_per_mm) {
       "\" height=\"", Num(height), "\" viewBox=\"0 0 ", Num(width), " ",
       Num(height), "\" font-family=\"sans-serif\" font-size=\"12\">\n",
       "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n",
-      Text(f.pad, 16, "D2 workspace: shading = condition number of the tool "
-                      "Jacobian", "font-weight=\"bold\""));
+      Text(f.pad, 16,
+           "D2 workspace: shading = condition number of the tool "
+           "Jacobian",
+           "font-weight=\"bold\""));
 
   std::string points;
   for (const v1::ToolPoint& v : p.boundary.outer().vertices()) {
@@ -84,17 +86,18 @@ std::string RenderWorkspaceSvg(const WorkspacePicture& p, double px_per_mm) {
   svg += "<g id=\"cells\" clip-path=\"url(#inside)\">\n";
   for (const v1::GridCell& c : p.grid.cells()) {
     if (!c.reachable() || !c.has_condition_number()) continue;
-    svg += absl::StrCat(
-        "<rect x=\"", Num(f.X(c.center().x_mm()) - cell_px / 2), "\" y=\"",
-        Num(f.Y(c.center().y_mm()) - cell_px / 2), "\" width=\"",
-        Num(cell_px + 0.5), "\" height=\"", Num(cell_px + 0.5), "\" fill=\"",
-        ConditionColour(c.condition_number()), "\"/>\n");
+    svg += absl::StrCat("<rect x=\"", Num(f.X(c.center().x_mm()) - cell_px / 2),
+                        "\" y=\"", Num(f.Y(c.center().y_mm()) - cell_px / 2),
+                        "\" width=\"", Num(cell_px + 0.5), "\" height=\"",
+                        Num(cell_px + 0.5), "\" fill=\"",
+                        ConditionColour(c.condition_number()), "\"/>\n");
   }
   svg += "</g>\n";
 
   // Boundary.
-  svg += absl::StrCat("<polygon id=\"boundary\" points=\"", points,
-                      "\" style=\"fill:none;stroke:#1f3b73;stroke-width:2\"/>\n");
+  svg +=
+      absl::StrCat("<polygon id=\"boundary\" points=\"", points,
+                   "\" style=\"fill:none;stroke:#1f3b73;stroke-width:2\"/>\n");
 
   // Extremes.
   for (const v1::CornerExtreme& c : p.extremes.corners()) {
@@ -111,7 +114,8 @@ std::string RenderWorkspaceSvg(const WorkspacePicture& p, double px_per_mm) {
 
   // Base and robot at the pose.
   const double ax = -0.5 * g.l5_mm(), bx = 0.5 * g.l5_mm();
-  svg += Line(f, ax, 0, bx, 0, "stroke:#555;stroke-width:6;stroke-linecap:round");
+  svg +=
+      Line(f, ax, 0, bx, 0, "stroke:#555;stroke-width:6;stroke-linecap:round");
   const v1::Configuration& q = p.pose;
   const char* arm = "stroke:#c0392b;stroke-width:5;stroke-linecap:round";
   const char* link = "stroke:#e67e22;stroke-width:3;stroke-linecap:round";
@@ -126,7 +130,8 @@ std::string RenderWorkspaceSvg(const WorkspacePicture& p, double px_per_mm) {
               "stroke:#333;stroke-width:4;stroke-linecap:round");
   for (double px : {ax, bx}) svg += Dot(f, px, 0, 5, "fill:#222");
   svg += Dot(f, q.elbow_left().x_mm(), q.elbow_left().y_mm(), 3.5, "fill:#222");
-  svg += Dot(f, q.elbow_right().x_mm(), q.elbow_right().y_mm(), 3.5, "fill:#222");
+  svg +=
+      Dot(f, q.elbow_right().x_mm(), q.elbow_right().y_mm(), 3.5, "fill:#222");
   svg += Dot(f, q.tool().x_mm(), q.tool().y_mm(), 4, "fill:#000");
   svg += Text(f.X(ax) - 8, f.Y(0) - 8, "A", "text-anchor=\"end\"");
   svg += Text(f.X(bx) + 8, f.Y(0) - 8, "B");
@@ -138,16 +143,18 @@ std::string RenderWorkspaceSvg(const WorkspacePicture& p, double px_per_mm) {
 
   // Scale bar and legend.
   const double base_y = (y1 - y0) * px_per_mm + f.pad + 30;
-  svg += absl::StrCat("<line x1=\"", Num(f.pad), "\" y1=\"", Num(base_y),
-                      "\" x2=\"", Num(f.pad + 50 * px_per_mm), "\" y2=\"",
-                      Num(base_y), "\" style=\"stroke:#000;stroke-width:2\"/>\n");
+  svg +=
+      absl::StrCat("<line x1=\"", Num(f.pad), "\" y1=\"", Num(base_y),
+                   "\" x2=\"", Num(f.pad + 50 * px_per_mm), "\" y2=\"",
+                   Num(base_y), "\" style=\"stroke:#000;stroke-width:2\"/>\n");
   svg += Text(f.pad, base_y + 16, "50 mm");
   const double lx = f.pad + 50 * px_per_mm + 40;
   for (int i = 0; i <= 10; ++i) {
     const double kappa = std::pow(10.0, i / 10.0);
-    svg += absl::StrCat("<rect x=\"", Num(lx + i * 18), "\" y=\"",
-                        Num(base_y - 10), "\" width=\"18\" height=\"12\" fill=\"",
-                        ConditionColour(kappa), "\"/>\n");
+    svg +=
+        absl::StrCat("<rect x=\"", Num(lx + i * 18), "\" y=\"",
+                     Num(base_y - 10), "\" width=\"18\" height=\"12\" fill=\"",
+                     ConditionColour(kappa), "\"/>\n");
   }
   svg += Text(lx, base_y + 16, "condition number 1");
   svg += Text(lx + 11 * 18, base_y + 16, "10+", "text-anchor=\"end\"");

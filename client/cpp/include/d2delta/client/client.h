@@ -8,10 +8,10 @@
 /// reason and field are kept as payloads (d2delta/core/error_info.h:
 /// ErrorReason(), ErrorField()).
 
+#include <grpcpp/grpcpp.h>
+
 #include <memory>
 #include <string>
-
-#include <grpcpp/grpcpp.h>
 
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
