@@ -25,3 +25,43 @@ configure_and_build() {
   cmake -S "$ROOT" -B "$dir" "$@" >/dev/null
   cmake --build "$dir" -j"$JOBS"
 }
+
+# npm packages of package-lock.json (buf, @grpc/grpc-js, @grpc/proto-loader)
+# into node_modules; skipped when the lock file has not changed since.
+ensure_npm() {
+  local stamp="$ROOT/node_modules/.d2delta-lock"
+  if [ -f "$stamp" ] && cmp -s "$stamp" "$ROOT/package-lock.json"; then
+    return 0
+  fi
+  (cd "$ROOT" && npm ci --no-audit --no-fund --loglevel=error)
+  cp "$ROOT/package-lock.json" "$stamp"
+}
+
+# start_server [d2deltad args...]: starts build/bin/d2deltad on a free
+# loopback port; sets SERVER_PID and SERVER_TARGET. stop_server ends it.
+start_server() {
+  local out
+  out="$(mktemp)"
+  SERVER_STATE="$(mktemp -d)"
+  "$BUILD_DIR/bin/d2deltad" --listen 127.0.0.1:0 --state-dir "$SERVER_STATE" \
+    "$@" >"$out" 2>"$out.err" &
+  SERVER_PID=$!
+  for _ in $(seq 100); do
+    if grep -q "listening on" "$out"; then break; fi
+    sleep 0.05
+  done
+  SERVER_TARGET="$(awk '/listening on/ {print $4}' "$out")"
+  if [ -z "$SERVER_TARGET" ]; then
+    echo "d2deltad did not start:" >&2
+    cat "$out.err" >&2
+    return 1
+  fi
+}
+
+stop_server() {
+  if [ -n "${SERVER_PID:-}" ]; then
+    kill -TERM "$SERVER_PID" 2>/dev/null || true
+    wait "$SERVER_PID" 2>/dev/null || true
+    SERVER_PID=""
+  fi
+}

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds, and runs the whole test suite.
-#   ./scripts/test.sh          everything CI runs (format, C++ tests, the
-#                              sanitizer build and its tests, a benchmark smoke
-#                              run with the ratio report)
-#   ./scripts/test.sh --quick  inner loop: format, build, C++ tests only
+#   ./scripts/test.sh          everything CI runs: format, proto lint, C++ tests,
+#                              Python tests, the JS example, the Python wheel in
+#                              a fresh venv, the sanitizer build and its tests,
+#                              and a benchmark smoke run with the ratio report
+#   ./scripts/test.sh --quick  inner loop: skips the wheel, sanitizers, benchmarks
 # Budget (docs/testing.md): well inside the 45 minutes CI allows on 2 cores.
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
@@ -18,9 +19,15 @@ start=$SECONDS
 
 step "dependencies"
 ensure_deps
+ensure_npm
+trap stop_server EXIT
 
 step "format (clang-format, Google style)"
 "$ROOT/scripts/check-format.sh"
+
+step "proto lint (buf, STANDARD rules)"
+(cd "$ROOT/proto" && npx --no-install buf lint)
+echo "buf lint: clean"
 
 step "build ($BUILD_DIR)"
 configure_and_build "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo
@@ -28,7 +35,26 @@ configure_and_build "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo
 step "C++ tests"
 (cd "$BUILD_DIR" && ctest --output-on-failure -j"$JOBS")
 
+step "Python tests (build/python)"
+(cd "$ROOT" && D2DELTA_BUILD_DIR="$BUILD_DIR" "$PYTHON" -m pytest -q tests/python)
+
+step "JavaScript example (Node, @grpc/grpc-js)"
+start_server
+node "$ROOT/client/js/example.js" "$SERVER_TARGET"
+stop_server
+
 if [ "$quick" -eq 0 ]; then
+  step "Python wheel, installed into a fresh venv"
+  rm -rf "$BUILD_DIR/wheel" "$BUILD_DIR/venv"
+  "$PYTHON" -m pip wheel --quiet --no-build-isolation --no-deps \
+    -w "$BUILD_DIR/wheel" "$BUILD_DIR/python"
+  "$PYTHON" -m venv --system-site-packages "$BUILD_DIR/venv"
+  "$BUILD_DIR/venv/bin/python" -m pip install --quiet --no-deps \
+    --no-index "$BUILD_DIR"/wheel/d2delta-*.whl
+  (cd "$ROOT/tests/python" && D2DELTA_PYTHON_INSTALLED=1 \
+    D2DELTA_BUILD_DIR="$BUILD_DIR" "$BUILD_DIR/venv/bin/python" -m pytest -q \
+    -p no:cacheprovider .)
+
   step "C++ tests under AddressSanitizer + UBSan (build-asan)"
   configure_and_build "$ROOT/build-asan" -DCMAKE_BUILD_TYPE=Debug \
     -DD2DELTA_SANITIZE=ON -DD2DELTA_BUILD_BENCHMARKS=OFF
