@@ -45,22 +45,23 @@ add_custom_command(
           --cpp_out=${CMAKE_CURRENT_BINARY_DIR} ${GOOGLE_RPC_PROTOS}
   DEPENDS ${GOOGLE_RPC_PROTOS}
   COMMENT "Generating C++ for google/rpc/{status,error_details}.proto")
-set(_health_proto ${GRPC_PROTO_DIR}/grpc/health/v1/health.proto)
-set(_health_sources
-  ${CMAKE_CURRENT_BINARY_DIR}/grpc/health/v1/health.pb.cc
-  ${CMAKE_CURRENT_BINARY_DIR}/grpc/health/v1/health.pb.h
-  ${CMAKE_CURRENT_BINARY_DIR}/grpc/health/v1/health.grpc.pb.cc
-  ${CMAKE_CURRENT_BINARY_DIR}/grpc/health/v1/health.grpc.pb.h)
-add_custom_command(
-  OUTPUT ${_health_sources}
-  COMMAND protobuf::protoc -I${GRPC_PROTO_DIR}
-          --cpp_out=${CMAKE_CURRENT_BINARY_DIR}
-          --grpc_out=${CMAKE_CURRENT_BINARY_DIR}
-          --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>
-          ${_health_proto}
-  DEPENDS ${_health_proto}
-  COMMENT "Generating C++ for grpc/health/v1/health.proto")
-list(APPEND _external_sources ${_health_sources})
+# Health (d2ctl health). Not reflection: libgrpc++_reflection already
+# defines its messages, and a second copy would clash at start-up.
+foreach(stem health/v1/health)
+  set(_proto ${GRPC_PROTO_DIR}/grpc/${stem}.proto)
+  set(_out ${CMAKE_CURRENT_BINARY_DIR}/grpc/${stem})
+  add_custom_command(
+    OUTPUT ${_out}.pb.cc ${_out}.pb.h ${_out}.grpc.pb.cc ${_out}.grpc.pb.h
+    COMMAND protobuf::protoc -I${GRPC_PROTO_DIR}
+            --cpp_out=${CMAKE_CURRENT_BINARY_DIR}
+            --grpc_out=${CMAKE_CURRENT_BINARY_DIR}
+            --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>
+            ${_proto}
+    DEPENDS ${_proto}
+    COMMENT "Generating C++ for grpc/${stem}.proto")
+  list(APPEND _external_sources
+    ${_out}.pb.cc ${_out}.pb.h ${_out}.grpc.pb.cc ${_out}.grpc.pb.h)
+endforeach()
 
 add_library(d2delta_proto ${D2DELTA_PROTOS} ${_external_sources})
 add_library(d2delta::proto ALIAS d2delta_proto)

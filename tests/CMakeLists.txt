@@ -11,3 +11,4 @@ function(d2delta_add_test name source)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(server)

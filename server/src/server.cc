@@ -51,6 +51,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   // the default address is loopback only.
   builder.AddListeningPort(settings.listen_address,
                            grpc::InsecureServerCredentials(), &s->port_);
+  // No SO_REUSEPORT: a second server on the same port must fail to start,
+  // not silently share the traffic.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.SetMaxReceiveMessageSize(settings.max_receive_message_bytes);
   builder.SetMaxSendMessageSize(settings.max_send_message_bytes);
   builder.RegisterService(&s->robot_service_);

@@ -196,3 +196,18 @@ def test_bad_config_is_rejected_at_start(tmp_path):
                          timeout=10)
     assert out.returncode == 2
     assert "listen_adress" in out.stderr
+
+
+def test_reflection_lists_every_service(server):
+    # ServerReflectionRequest{list_services: ""} is field 7, length 0. The
+    # reply names each service; checking the bytes avoids needing the
+    # reflection stubs, which Debian's python3-grpcio does not ship.
+    with grpc.insecure_channel(server.target) as channel:
+        call = channel.stream_stream(
+            "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo",
+            request_serializer=lambda b: b, response_deserializer=lambda b: b)
+        replies = list(call(iter([b"\x3a\x00"]), timeout=5))
+    assert len(replies) == 1
+    for name in (b"d2delta.v1.RobotService", b"d2delta.v1.KinematicsService",
+                 b"d2delta.v1.WorkspaceService", b"grpc.health.v1.Health"):
+        assert name in replies[0], name

@@ -1,0 +1,2 @@
+d2delta_add_test(config_test config_test.cc d2delta::server)
+d2delta_add_test(server_test server_test.cc d2delta::server d2delta::client)

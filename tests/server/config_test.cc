@@ -1,0 +1,144 @@
+#include "d2delta/server/config.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace d2delta::server {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+
+std::string TempDir(const char* name) {
+  const auto dir = std::filesystem::temp_directory_path() / name;
+  std::filesystem::remove_all(dir);
+  return dir.string();
+}
+
+absl::StatusOr<ServerSettings> Resolve(const std::string& yaml,
+                                       const std::string& state_dir) {
+  absl::StatusOr<config::v1::ServerConfig> c = ParseConfigYaml(yaml, "test.yaml");
+  if (!c.ok()) return c.status();
+  ConfigOverrides o;
+  o.state_dir = state_dir;
+  return ResolveSettings(*c, o, "test.yaml");
+}
+
+TEST(ConfigTest, EmptyFileGivesTheDefaults) {
+  const ServerSettings s = Resolve("", TempDir("d2cfg-empty")).value();
+  EXPECT_EQ(s.listen_address, "127.0.0.1:50051");
+  EXPECT_EQ(s.backend, "sim");
+  EXPECT_EQ(s.geometry.l2_mm(), 151.744);
+  EXPECT_EQ(s.geometry_source, "config");
+  EXPECT_EQ(s.max_batch_points, 100000);
+  EXPECT_TRUE(std::filesystem::is_directory(s.state_dir));
+}
+
+TEST(ConfigTest, EveryKeyIsRead) {
+  const std::string yaml = R"(
+listen_address: 0.0.0.0:6000
+backend: sim
+log_level: debug
+geometry:
+  l1_mm: 60
+  l6_mm: 38.5
+  limits:
+    theta1_min_rad: -1.5
+  theta4_offset_rad: 0.01
+  working_mode:
+    left: ELBOW_MODE_OUT
+default_margins:
+  type1_rad: 0.04
+limits:
+  max_batch_points: 500
+  max_grid_cells: 1000
+)";
+  const ServerSettings s = Resolve(yaml, TempDir("d2cfg-all")).value();
+  EXPECT_EQ(s.listen_address, "0.0.0.0:6000");
+  EXPECT_EQ(s.log_level, LogLevel::kDebug);
+  EXPECT_EQ(s.geometry.l1_mm(), 60.0);
+  EXPECT_EQ(s.geometry.l6_mm(), 38.5);
+  EXPECT_EQ(s.geometry.l2_mm(), 151.744);  // untouched keys keep defaults
+  EXPECT_EQ(s.geometry.limits().theta1_min_rad, -1.5);
+  EXPECT_EQ(s.geometry.spec().theta4_offset_rad, 0.01);
+  EXPECT_EQ(s.default_margins.type1_rad, 0.04);
+  EXPECT_EQ(s.default_margins.type2_rad, 0.10);
+  EXPECT_EQ(s.max_batch_points, 500);
+  EXPECT_EQ(s.max_grid_cells, 1000);
+}
+
+TEST(ConfigTest, UnknownKeysAndBadValuesNameKeyAndReason) {
+  const std::string dir = TempDir("d2cfg-bad");
+  struct Case {
+    const char* yaml;
+    std::vector<const char*> words;
+  } cases[] = {
+      {"listen_adress: x:1\n", {"test.yaml", "listen_adress"}},
+      {"geometry:\n  l9_mm: 3\n", {"l9_mm"}},
+      {"geometry:\n  l2_mm: -3\n", {"geometry.l2_mm", "> 0"}},
+      {"geometry:\n  l2_mm: abc\n", {"test.yaml", "l2_mm"}},
+      {"backend: modbus\n", {"backend", "modbus", "known: sim"}},
+      {"log_level: loud\n", {"log_level", "loud"}},
+      {"listen_address: nowhere\n", {"listen_address", "host:port"}},
+      {"limits:\n  max_batch_points: -1\n", {"limits.max_batch_points"}},
+      {"default_margins:\n  type2_rad: 3\n", {"default_margins.type2_rad"}},
+      {"geometry:\n  assembly_mode: SIDEWAYS\n", {"assembly_mode"}},
+      {"geometry: [1, 2\n", {"test.yaml:", "not valid YAML"}},
+      {"- a\n- b\n", {"mapping"}},
+  };
+  for (const Case& c : cases) {
+    absl::StatusOr<ServerSettings> s = Resolve(c.yaml, dir);
+    ASSERT_FALSE(s.ok()) << c.yaml;
+    EXPECT_EQ(s.status().code(), absl::StatusCode::kInvalidArgument) << c.yaml;
+    for (const char* w : c.words) {
+      EXPECT_THAT(std::string(s.status().message()), HasSubstr(w)) << c.yaml;
+    }
+  }
+}
+
+TEST(ConfigTest, FlagsOverrideTheFile) {
+  absl::StatusOr<config::v1::ServerConfig> c =
+      ParseConfigYaml("listen_address: 127.0.0.1:1\nlog_level: error\n", "f");
+  ConfigOverrides o;
+  o.listen_address = "127.0.0.1:0";
+  o.log_level = "debug";
+  o.state_dir = TempDir("d2cfg-flags");
+  const ServerSettings s = ResolveSettings(*c, o, "f").value();
+  EXPECT_EQ(s.listen_address, "127.0.0.1:0");
+  EXPECT_EQ(s.log_level, LogLevel::kDebug);
+}
+
+TEST(ConfigTest, StateGeometryOverridesTheNominalOne) {
+  const std::string dir = TempDir("d2cfg-state");
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/geometry.json") << R"({"l2_mm": 151.9, "l3_mm": 151.6})";
+  const ServerSettings s = Resolve("", dir).value();
+  EXPECT_EQ(s.nominal_geometry.l2_mm(), 151.744);
+  EXPECT_EQ(s.geometry.l2_mm(), 151.9);
+  EXPECT_EQ(s.geometry.l3_mm(), 151.6);
+  EXPECT_EQ(s.geometry.l1_mm(), 57.927);
+  EXPECT_THAT(s.geometry_source, HasSubstr("geometry.json"));
+  // A broken state file stops the start rather than being ignored.
+  std::ofstream(dir + "/geometry.json") << R"({"l2_mm": -1})";
+  absl::StatusOr<ServerSettings> bad = Resolve("", dir);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(bad.status().message()),
+              AllOf(HasSubstr("geometry.json"), HasSubstr("l2_mm")));
+}
+
+TEST(ConfigTest, AnUnwritableStateDirIsRefused) {
+  absl::StatusOr<config::v1::ServerConfig> c = ParseConfigYaml("", "f");
+  ConfigOverrides o;
+  o.state_dir = "/proc/d2delta-cannot-exist";
+  absl::StatusOr<ServerSettings> s = ResolveSettings(*c, o, "f");
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(s.status().message()), HasSubstr("state_dir"));
+}
+
+}  // namespace
+}  // namespace d2delta::server
