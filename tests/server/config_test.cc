@@ -20,7 +20,8 @@ std::string TempDir(const char* name) {
 
 absl::StatusOr<ServerSettings> Resolve(const std::string& yaml,
                                        const std::string& state_dir) {
-  absl::StatusOr<config::v1::ServerConfig> c = ParseConfigYaml(yaml, "test.yaml");
+  absl::StatusOr<config::v1::ServerConfig> c =
+      ParseConfigYaml(yaml, "test.yaml");
   if (!c.ok()) return c.status();
   ConfigOverrides o;
   o.state_dir = state_dir;
@@ -114,7 +115,8 @@ TEST(ConfigTest, FlagsOverrideTheFile) {
 TEST(ConfigTest, StateGeometryOverridesTheNominalOne) {
   const std::string dir = TempDir("d2cfg-state");
   std::filesystem::create_directories(dir);
-  std::ofstream(dir + "/geometry.json") << R"({"l2_mm": 151.9, "l3_mm": 151.6})";
+  std::ofstream(dir + "/geometry.json")
+      << R"({"l2_mm": 151.9, "l3_mm": 151.6})";
   const ServerSettings s = Resolve("", dir).value();
   EXPECT_EQ(s.nominal_geometry.l2_mm(), 151.744);
   EXPECT_EQ(s.geometry.l2_mm(), 151.9);

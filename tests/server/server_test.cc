@@ -145,7 +145,8 @@ TEST_F(ServerTest, InvalidInputCarriesBadRequestDetails) {
   EXPECT_THAT(s.error_message(), HasSubstr("tool.x_mm = nan"));
   google::rpc::Status details;
   ASSERT_TRUE(details.ParseFromString(s.error_details()));
-  EXPECT_EQ(details.code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+  EXPECT_EQ(details.code(),
+            static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
   bool has_info = false, has_bad_request = false;
   for (const auto& any : details.details()) {
     google::rpc::ErrorInfo info;
@@ -335,7 +336,8 @@ TEST_F(ServerTest, WorkspaceCallsEqualTheCore) {
   gr.mutable_region()->set_y_min_mm(-215);
   gr.mutable_region()->set_y_max_mm(-85);
   gr.set_cell_mm(5);
-  const v1::SampleWorkspaceGridResponse grid = c.SampleWorkspaceGrid(gr).value();
+  const v1::SampleWorkspaceGridResponse grid =
+      c.SampleWorkspaceGrid(gr).value();
   EXPECT_EQ(grid.columns() * grid.rows(), grid.cells_size());
   EXPECT_GT(grid.reachable_cells(), 600);
 
@@ -444,9 +446,9 @@ TEST(ServerLifecycleTest, ShutdownEndsOpenStreamsWithinTheGrace) {
   const auto start = std::chrono::steady_clock::now();
   server->Shutdown(absl::Milliseconds(500));
   server->Wait();
-  const double seconds = std::chrono::duration<double>(
-                             std::chrono::steady_clock::now() - start)
-                             .count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   EXPECT_LT(seconds, 3.0);
   EXPECT_FALSE(stream->Finish().ok());  // cancelled by the shutdown
 }
@@ -459,7 +461,8 @@ TEST(ServerLifecycleTest, ABusyPortIsUnavailable) {
   Logger log(LogLevel::kError);
   std::unique_ptr<Server> first = Server::Start(settings, &log).value();
   settings.listen_address = first->address();
-  absl::StatusOr<std::unique_ptr<Server>> second = Server::Start(settings, &log);
+  absl::StatusOr<std::unique_ptr<Server>> second =
+      Server::Start(settings, &log);
   ASSERT_FALSE(second.ok());
   EXPECT_EQ(second.status().code(), absl::StatusCode::kUnavailable);
   EXPECT_THAT(std::string(second.status().message()),
