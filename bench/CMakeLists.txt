@@ -1,3 +1,12 @@
 add_executable(bench_kinematics kinematics_bench.cc)
 target_link_libraries(bench_kinematics PRIVATE d2delta::core benchmark::benchmark)
 d2delta_target_warnings(bench_kinematics)
+
+add_executable(bench_rpc rpc_bench.cc)
+target_link_libraries(bench_rpc PRIVATE d2delta::server d2delta::client
+                      benchmark::benchmark)
+d2delta_target_warnings(bench_rpc)
+
+add_executable(bench_rpc_memory rpc_memory.cc)
+target_link_libraries(bench_rpc_memory PRIVATE d2delta::client)
+d2delta_target_warnings(bench_rpc_memory)

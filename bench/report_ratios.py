@@ -10,6 +10,13 @@ import sys
 # (name, numerator, denominator, target, direction): ratio = time(num) /
 # time(den); "max" means ratio <= target, "min" means ratio >= target.
 TARGETS = [
+    ("unary IK RPC / empty RPC (same server, channel)", "BM_IkRpc",
+     "BM_EmptyRpc", 1.1, "max"),
+    # Throughput ratios: points/s over loopback / points/s in process.
+    ("stream IK RPC / in-process batch IK (throughput)",
+     "BM_InProcessBatchIk", "BM_StreamIkRpc", 0.2, "min"),
+    ("unary batch IK RPC / in-process batch IK (throughput)",
+     "BM_InProcessBatchIk", "BM_BatchIkRpc", 0.2, "min"),
     ("checked IK / bare closed-form IK", "BM_InverseKinematics",
      "BM_BareClosedFormIk", 1.5, "max"),
     ("Newton-Raphson IK / checked IK", "BM_NewtonIk", "BM_InverseKinematics",
@@ -19,30 +26,40 @@ TARGETS = [
 ]
 
 
+def load(paths):
+    benchmarks = []
+    for path in paths:
+        with open(path) as f:
+            benchmarks += json.load(f)["benchmarks"]
+    return benchmarks
+
+
 def main(argv):
-    path = argv[1]
-    check = "--check" in argv[2:]
-    with open(path) as f:
-        data = json.load(f)
+    paths = [a for a in argv[1:] if not a.startswith("--")]
+    check = "--check" in argv[1:]
     ns_per_item = {}
     counters = {}
-    for b in data["benchmarks"]:
+    for b in load(paths):
         if b.get("aggregate_name", "median") != "median":
             continue
         name = b["run_name"] if "run_name" in b else b["name"]
+        name = name.replace("/real_time", "")
         ns_per_item[name] = 1e9 / b["items_per_second"]
         counters[name] = {k: v for k, v in b.items() if k.endswith("_fraction")}
     print("per point (median of 3):")
     for name, ns in ns_per_item.items():
         extra = "".join(f"  {k}={v:g}" for k, v in counters[name].items())
-        print(f"  {name:32s} {ns:8.1f} ns{extra}")
+        rate = 1e3 / ns
+        print(f"  {name:32s} {ns:10.1f} ns  ({rate:8.3f} M/s){extra}")
     print("ratios (same run):")
     missed = 0
     for label, num, den, target, direction in TARGETS:
+        if num not in ns_per_item or den not in ns_per_item:
+            continue
         ratio = ns_per_item[num] / ns_per_item[den]
         ok = ratio <= target if direction == "max" else ratio >= target
         rule = f"<= {target}" if direction == "max" else f">= {target}"
-        print(f"  {label:40s} {ratio:6.2f}  target {rule:7s} "
+        print(f"  {label:56s} {ratio:6.2f}  target {rule:7s} "
               f"{'met' if ok else 'MISSED'}")
         missed += not ok
     if check and missed:

@@ -15,9 +15,17 @@ for arg in "$@"; do
     *) echo "unknown option $arg" >&2; exit 2 ;;
   esac
 done
-[ -x "$BUILD_DIR/bin/bench_kinematics" ] || configure_and_build "$BUILD_DIR"
-out="$BUILD_DIR/bench_kinematics.json"
-"$BUILD_DIR/bin/bench_kinematics" --benchmark_min_time="$min_time" \
-  --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \
-  --benchmark_out="$out" --benchmark_out_format=json >/dev/null
-"$PYTHON" "$ROOT/bench/report_ratios.py" "$out" $check
+[ -x "$BUILD_DIR/bin/bench_rpc" ] || configure_and_build "$BUILD_DIR"
+outs=()
+for bench in bench_kinematics bench_rpc; do
+  out="$BUILD_DIR/$bench.json"
+  "$BUILD_DIR/bin/$bench" --benchmark_min_time="$min_time" \
+    --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \
+    --benchmark_out="$out" --benchmark_out_format=json >/dev/null 2>&1
+  outs+=("$out")
+done
+"$PYTHON" "$ROOT/bench/report_ratios.py" "${outs[@]}" $check
+if [ "$min_time" != "0.05" ]; then
+  echo "server memory (bench_rpc_memory, 1e6 calls):"
+  "$BUILD_DIR/bin/bench_rpc_memory" --calls 1000000 | sed 's/^/  /'
+fi

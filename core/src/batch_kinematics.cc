@@ -115,16 +115,20 @@ absl::Status InverseKinematicsBatch(const RobotGeometry& g,
   const double asm_sign = Sign(g.assembly_mode());
   const double ax = left.px, bx = right.px;
 
-  // Chunks: a vectorisable pass computes angles and a status code (as a
-  // double, so the loop has one data type), a scalar pass converts codes.
-  constexpr size_t kChunk = 256;
-  double code[kChunk];
+  static_assert(static_cast<int>(BatchStatus::kNotFinite) == 1 &&
+                static_cast<int>(BatchStatus::kUnreachable) == 2 &&
+                static_cast<int>(BatchStatus::kJointLimit) == 3 &&
+                static_cast<int>(BatchStatus::kAssemblyMode) == 4);
+  // One pass; the status is written as its byte value. (An earlier version
+  // staged codes in a stack array and converted them in a second pass: that
+  // made the speed depend on where the caller's arrays lay, 21 to 60 ns a
+  // point, which points at 4K aliasing between the stack and the arrays.)
   const size_t n = tools.size();
-  for (size_t start = 0; start < n; start += kChunk) {
-    const size_t m = n - start < kChunk ? n - start : kChunk;
-    const ToolPoint* __restrict in = tools.data() + start;
-    JointAngles* __restrict out = joints.data() + start;
-    for (size_t i = 0; i < m; ++i) {
+  {
+    const ToolPoint* __restrict in = tools.data();
+    JointAngles* __restrict out = joints.data();
+    uint8_t* __restrict st = reinterpret_cast<uint8_t*>(status.data());
+    for (size_t i = 0; i < n; ++i) {
       const double x = in[i].x_mm, y = in[i].y_mm;
       const bool finite = Finite(x) & Finite(y);
       double fx, fy, cx, cy;
@@ -145,17 +149,11 @@ absl::Status InverseKinematicsBatch(const RobotGeometry& g,
       // 4 assembly mode, 0 ok. Arithmetic on 0/1 values keeps it branch-free.
       const double f = finite ? 1.0 : 0.0, r = reach ? 1.0 : 0.0;
       const double l = limits ? 1.0 : 0.0, s = assembly ? 1.0 : 0.0;
-      code[i] = (1.0 - f) + 2.0 * f * (1.0 - r) + 3.0 * r * (1.0 - l) +
-                4.0 * r * l * (1.0 - s);
+      const double code = (1.0 - f) + 2.0 * f * (1.0 - r) +
+                          3.0 * r * (1.0 - l) + 4.0 * r * l * (1.0 - s);
+      st[i] = static_cast<uint8_t>(static_cast<int>(code));
       out[i].theta1_rad = reach ? t1 : 0.0;
       out[i].theta4_rad = reach ? t4 : 0.0;
-    }
-    static_assert(static_cast<int>(BatchStatus::kNotFinite) == 1 &&
-                  static_cast<int>(BatchStatus::kUnreachable) == 2 &&
-                  static_cast<int>(BatchStatus::kJointLimit) == 3 &&
-                  static_cast<int>(BatchStatus::kAssemblyMode) == 4);
-    for (size_t i = 0; i < m; ++i) {
-      status[start + i] = static_cast<BatchStatus>(static_cast<int>(code[i]));
     }
   }
   return absl::OkStatus();

@@ -42,9 +42,10 @@ Server::~Server() {
 }
 
 absl::StatusOr<std::unique_ptr<Server>> Server::Start(
-    const ServerSettings& settings, const Logger* log) {
+    const ServerSettings& settings, const Logger* log,
+    const ServerHooks& hooks) {
   std::unique_ptr<Server> s(new Server(settings, log));
-  grpc::EnableDefaultHealthCheckService(true);
+  grpc::EnableDefaultHealthCheckService(hooks.default_health_service);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   // Plaintext: TLS and tokens arrive with the security issue; until then
@@ -54,11 +55,17 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   // No SO_REUSEPORT: a second server on the same port must fail to start,
   // not silently share the traffic.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+  // A per-stream flow-control window that fits a large batch: unary batch
+  // calls then need no window-update round trips (measured: bench_rpc).
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 8 << 20);
   builder.SetMaxReceiveMessageSize(settings.max_receive_message_bytes);
   builder.SetMaxSendMessageSize(settings.max_send_message_bytes);
   builder.RegisterService(&s->robot_service_);
   builder.RegisterService(&s->kinematics_service_);
   builder.RegisterService(&s->workspace_service_);
+  for (grpc::Service* extra : hooks.extra_services) {
+    builder.RegisterService(extra);
+  }
   s->server_ = builder.BuildAndStart();
   if (s->server_ == nullptr || s->port_ == 0) {
     return absl::UnavailableError(
@@ -68,17 +75,20 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   const std::string host =
       settings.listen_address.substr(0, settings.listen_address.rfind(':'));
   s->address_ = absl::StrCat(host, ":", s->port_);
-  grpc::HealthCheckServiceInterface* health =
-      s->server_->GetHealthCheckService();
-  health->SetServingStatus(true);
-  for (const char* name : kServiceNames) health->SetServingStatus(name, true);
+  if (grpc::HealthCheckServiceInterface* health =
+          s->server_->GetHealthCheckService()) {
+    health->SetServingStatus(true);
+    for (const char* name : kServiceNames) health->SetServingStatus(name, true);
+  }
   return s;
 }
 
 void Server::Shutdown(absl::Duration grace) {
   if (shut_down_ || server_ == nullptr) return;
   shut_down_ = true;
-  server_->GetHealthCheckService()->SetServingStatus(false);
+  if (auto* health = server_->GetHealthCheckService()) {
+    health->SetServingStatus(false);
+  }
   server_->Shutdown(std::chrono::system_clock::now() +
                     absl::ToChronoMilliseconds(grace));
 }

@@ -29,10 +29,21 @@ absl::Status FromGrpcStatus(const grpc::Status& status) {
   return out;
 }
 
+namespace {
+
+std::shared_ptr<grpc::Channel> MakeChannel(const std::string& target) {
+  grpc::ChannelArguments args;
+  // Large batches fit the flow-control window: no window-update round trips.
+  args.SetInt(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 8 << 20);
+  args.SetMaxReceiveMessageSize(64 << 20);
+  return grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(),
+                                   args);
+}
+
+}  // namespace
+
 Client::Client(const ClientOptions& options)
-    : Client(grpc::CreateChannel(options.target,
-                                 grpc::InsecureChannelCredentials()),
-             options.timeout) {}
+    : Client(MakeChannel(options.target), options.timeout) {}
 
 Client::Client(std::shared_ptr<grpc::Channel> channel, absl::Duration timeout)
     : channel_(std::move(channel)),

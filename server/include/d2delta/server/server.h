@@ -9,6 +9,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
@@ -19,12 +20,22 @@
 
 namespace d2delta::server {
 
+/// Extension points for tests and benchmarks (the binary uses none).
+struct ServerHooks {
+  /// gRPC's default grpc.health.v1 service; a benchmark turns it off to
+  /// register its own minimal one as the empty-RPC baseline.
+  bool default_health_service = true;
+  /// Further services on the same server. Not owned; must outlive it.
+  std::vector<grpc::Service*> extra_services;
+};
+
 class Server {
  public:
   /// Builds and starts the server on settings.listen_address.
   /// @return UNAVAILABLE if the address cannot be bound.
   static absl::StatusOr<std::unique_ptr<Server>> Start(
-      const ServerSettings& settings, const Logger* log);
+      const ServerSettings& settings, const Logger* log,
+      const ServerHooks& hooks = {});
 
   ~Server();
 

@@ -1,0 +1,38 @@
+# d2deltad configuration (schema: proto/d2delta/config/v1/server_config.proto,
+# every key documented in docs/configuration.md). Unknown keys are errors.
+# Units: mm, rad. Every key is optional; shown here with its default.
+
+listen_address: 127.0.0.1:50051   # host:port; port 0 picks a free port
+backend: sim                      # only "sim" so far
+log_level: info                   # debug (one line per call), info, warning, error
+state_dir: /var/lib/d2delta       # written by the server; geometry.json there
+                                  # (an applied calibration) overrides `geometry`
+
+geometry:                         # the paper's fitted geometry
+  l1_mm: 57.927                   # left active arm AF
+  l2_mm: 151.744                  # left distal link FE
+  l3_mm: 151.744                  # right distal link CD
+  l4_mm: 57.927                   # right active arm BC
+  l5_mm: 71.112                   # base bar AB (only L5 - L6 is observable)
+  l6_mm: 40.0                     # end-effector bar ED
+  limits:                         # joint coordinates, inclusive
+    theta1_min_rad: -1.5707963267948966
+    theta1_max_rad: 0.7853981633974483
+    theta4_min_rad: -0.7853981633974483
+    theta4_max_rad: 1.5707963267948966
+  theta1_offset_rad: 0.0          # calibrated zero offsets: theta = joint + offset
+  theta4_offset_rad: 0.0
+  assembly_mode: ASSEMBLY_MODE_DOWN
+  working_mode:
+    left: ELBOW_MODE_OUT
+    right: ELBOW_MODE_OUT
+
+default_margins:                  # used when a request leaves margins unset
+  type1_rad: 0.05
+  type2_rad: 0.10
+
+limits:
+  max_batch_points: 100000        # points per batch call / stream message
+  max_receive_message_bytes: 8388608
+  max_send_message_bytes: 33554432
+  max_grid_cells: 1000000
