@@ -111,7 +111,8 @@ void BM_BatchIkRpc(benchmark::State& state) {
 }
 BENCHMARK(BM_BatchIkRpc)->UseRealTime();
 
-// Chunks of kBatch points in flight on one stream, `depth` ahead.
+// Chunks of kBatch points on one stream, pipelined: the next chunk is written
+// before the previous answer is read, as a throughput client would.
 void BM_StreamIkRpc(benchmark::State& state) {
   Fixture& f = F();
   v1::StreamInverseKinematicsRequest chunk;
@@ -120,11 +121,14 @@ void BM_StreamIkRpc(benchmark::State& state) {
   grpc::ClientContext ctx;
   auto stream = f.client->kinematics_stub().StreamInverseKinematics(&ctx);
   v1::StreamInverseKinematicsResponse response;
+  stream->Write(chunk);
   for (auto _ : state) {
     stream->Write(chunk);
     stream->Read(&response);
   }
   stream->WritesDone();
+  while (stream->Read(&response)) {
+  }
   (void)stream->Finish();
   state.SetItemsProcessed(state.iterations() * kBatch);
 }

@@ -1,16 +1,15 @@
 #!/usr/bin/env bash
-# Installs the dependencies, builds d2delta and starts it on the simulated
-# backend. Until the gRPC server exists (issue 3), this runs the kinematics
-# demo: the paper's reference values, the workspace and the certified circle.
-#   ./scripts/run.sh [d2kin arguments]     e.g. ./scripts/run.sh ik 10 -150
+# Installs the dependencies, builds d2delta and starts d2deltad on the
+# simulated backend in the foreground (Ctrl-C stops it cleanly).
+#   ./scripts/run.sh                      127.0.0.1:50051, state in ./state
+#   ./scripts/run.sh --listen 127.0.0.1:0 --log-level debug   (any d2deltad flag)
+# Then, in another terminal: build/bin/d2ctl info, build/bin/d2ctl ik 10 -150, ...
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
 step "dependencies"
 ensure_deps
 step "build ($BUILD_DIR)"
 configure_and_build "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo
-step "d2kin ${*:-demo}"
-if [ $# -eq 0 ]; then
-  exec "$BUILD_DIR/bin/d2kin" demo
-fi
-exec "$BUILD_DIR/bin/d2kin" "$@"
+step "d2deltad (backend sim; try: $BUILD_DIR/bin/d2ctl info)"
+cd "$ROOT"
+exec "$BUILD_DIR/bin/d2deltad" --backend sim --state-dir "$ROOT/state" "$@"

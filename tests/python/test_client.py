@@ -211,3 +211,59 @@ def test_reflection_lists_every_service(server):
     for name in (b"d2delta.v1.RobotService", b"d2delta.v1.KinematicsService",
                  b"d2delta.v1.WorkspaceService", b"grpc.health.v1.Health"):
         assert name in replies[0], name
+
+
+def test_d2ctl_workspace_picture_renders(server, tmp_path):
+    import shutil
+    import subprocess
+    import xml.etree.ElementTree as ET
+    from conftest import BUILD
+    svg = tmp_path / "workspace.svg"
+    out = subprocess.run([str(BUILD / "bin" / "d2ctl"), "--target",
+                          server.target, "workspace", "--svg", str(svg),
+                          "--pose-theta1", "-0.3", "--pose-theta4", "0.5"],
+                         capture_output=True, text=True, timeout=30)
+    assert out.returncode == 0, out.stderr
+    root = ET.parse(svg).getroot()  # well-formed XML
+    ns = {"s": "http://www.w3.org/2000/svg"}
+    boundary = root.find(".//s:polygon[@id='boundary']", ns)
+    assert boundary is not None
+    assert len(boundary.get("points").split()) > 500
+    cells = root.findall(".//s:g[@id='cells']/s:rect", ns)
+    assert len(cells) > 2000  # shaded by condition number
+    labels = "".join(t.text or "" for t in root.iter("{%s}text" % ns["s"]))
+    for name in ("A (-132.7, -90.3)", "B (132.7, -90.3)", "C (0.0, -99.9)",
+                 "D (0.0, -208.9)"):
+        assert name in labels
+    if shutil.which("rsvg-convert"):
+        png = tmp_path / "workspace.png"
+        subprocess.run(["rsvg-convert", str(svg), "-o", str(png)], check=True,
+                       timeout=30)
+        data = png.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n"
+        width = int.from_bytes(data[16:20], "big")
+        height = int.from_bytes(data[20:24], "big")
+        assert width > 800 and height > 600
+        assert len(data) > 30000  # a real picture, not an empty canvas
+
+
+def test_d2ctl_negative_numbers_json_and_exit_codes(server):
+    import json
+    import subprocess
+    from conftest import BUILD
+    d2ctl = [str(BUILD / "bin" / "d2ctl"), "--target", server.target]
+    out = subprocess.run(d2ctl + ["--json", "ik", "10", "-150"],
+                         capture_output=True, text=True, timeout=10)
+    assert out.returncode == 0, out.stderr
+    joints = json.loads(out.stdout)["solutions"][0]["joints"]
+    assert joints["theta1_rad"] == pytest.approx(-0.367604772570, abs=5e-13)
+    assert subprocess.run(d2ctl + ["ik", "0", "-300"], capture_output=True,
+                          timeout=10).returncode == 3
+    assert subprocess.run(d2ctl + ["reach", "0", "-300"], capture_output=True,
+                          timeout=10).returncode == 1
+    assert subprocess.run(d2ctl + ["fk", "nan", "0"], capture_output=True,
+                          timeout=10).returncode == 2
+    dead = subprocess.run([str(BUILD / "bin" / "d2ctl"), "--target",
+                           "127.0.0.1:1", "--timeout", "1", "health"],
+                          capture_output=True, timeout=10)
+    assert dead.returncode == 4
