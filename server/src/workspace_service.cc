@@ -31,6 +31,23 @@ absl::StatusOr<double> SizeOrDefault(double value, double fallback,
   return value;
 }
 
+// Margins from the request, the core's path check, its result into the
+// response: what CheckSegment and CheckArc share.
+template <typename Response, typename Check>
+absl::Status RunPathCheck(const ServiceContext& sc,
+                          const v1::SingularityMargins& requested,
+                          Response* response, Check&& check) {
+  absl::StatusOr<core::SingularityMargins> margins =
+      FromProto(requested, sc.settings->default_margins, "margins");
+  if (!margins.ok()) return margins.status();
+  core::PathCheckOptions options;
+  options.margins = *margins;
+  absl::StatusOr<core::PathCheckResult> r = check(*sc.geometry->Get(), options);
+  if (!r.ok()) return r.status();
+  *response->mutable_result() = server::ToProto(*r);
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 grpc::ServerUnaryReactor* WorkspaceServiceImpl::CheckReachability(
@@ -181,17 +198,12 @@ grpc::ServerUnaryReactor* WorkspaceServiceImpl::CheckSegment(
     grpc::CallbackServerContext* ctx, const v1::CheckSegmentRequest* request,
     v1::CheckSegmentResponse* response) {
   return internal::Unary(ctx, sc_, "CheckSegment", [&]() -> absl::Status {
-    const auto g = sc_.geometry->Get();
-    core::PathCheckOptions options;
-    absl::StatusOr<core::SingularityMargins> margins =
-        FromProto(request->margins(), sc_.settings->default_margins, "margins");
-    if (!margins.ok()) return margins.status();
-    options.margins = *margins;
-    absl::StatusOr<core::PathCheckResult> r = core::CheckSegment(
-        *g, {FromProto(request->start()), FromProto(request->end())}, options);
-    if (!r.ok()) return r.status();
-    *response->mutable_result() = server::ToProto(*r);
-    return absl::OkStatus();
+    return RunPathCheck(
+        sc_, request->margins(), response,
+        [&](const core::RobotGeometry& g, const core::PathCheckOptions& o) {
+          return core::CheckSegment(
+              g, {FromProto(request->start()), FromProto(request->end())}, o);
+        });
   });
 }
 
@@ -199,20 +211,15 @@ grpc::ServerUnaryReactor* WorkspaceServiceImpl::CheckArc(
     grpc::CallbackServerContext* ctx, const v1::CheckArcRequest* request,
     v1::CheckArcResponse* response) {
   return internal::Unary(ctx, sc_, "CheckArc", [&]() -> absl::Status {
-    const auto g = sc_.geometry->Get();
-    core::PathCheckOptions options;
-    absl::StatusOr<core::SingularityMargins> margins =
-        FromProto(request->margins(), sc_.settings->default_margins, "margins");
-    if (!margins.ok()) return margins.status();
-    options.margins = *margins;
-    absl::StatusOr<core::PathCheckResult> r =
-        core::CheckArc(*g,
-                       {FromProto(request->center()), request->radius_mm(),
-                        request->start_angle_rad(), request->sweep_rad()},
-                       options);
-    if (!r.ok()) return r.status();
-    *response->mutable_result() = server::ToProto(*r);
-    return absl::OkStatus();
+    return RunPathCheck(
+        sc_, request->margins(), response,
+        [&](const core::RobotGeometry& g, const core::PathCheckOptions& o) {
+          return core::CheckArc(
+              g,
+              {FromProto(request->center()), request->radius_mm(),
+               request->start_angle_rad(), request->sweep_rad()},
+              o);
+        });
   });
 }
 
