@@ -267,3 +267,19 @@ def test_d2ctl_negative_numbers_json_and_exit_codes(server):
                            "127.0.0.1:1", "--timeout", "1", "health"],
                           capture_output=True, timeout=10)
     assert dead.returncode == 4
+
+
+def test_the_python_example_runs(server):
+    import os
+    import subprocess
+    import sys
+    from conftest import ROOT
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
+    out = subprocess.run(
+        [sys.executable,
+         str(ROOT / "client" / "python" / "examples" / "kinematics_tour.py"),
+         server.target], capture_output=True, text=True, timeout=30, env=env)
+    assert out.returncode == 0, out.stderr
+    assert "two turns of the 20 mm circle: inside" in out.stdout
+    assert "OUT_OF_RANGE (BEYOND_REACH)" in out.stdout
