@@ -89,6 +89,80 @@ const char* ToString(BatchStatus s) {
   return "unknown";
 }
 
+namespace {
+
+// Everything the kernel needs from the geometry, as plain values.
+struct IkConstants {
+  ArmConstants left, right;
+  double hb, off1, off4, mid1, mid4, min1, max1, min4, max4, asm_sign;
+};
+
+IkConstants MakeIkConstants(const RobotGeometry& g) {
+  IkConstants k;
+  k.hb = 0.5 * g.l6_mm();
+  const WorkingMode mode = g.working_mode();
+  k.left = Arm(g.a(), g.l1_mm(), g.l2_mm(), -k.hb, -LeftSign(mode.left));
+  k.right = Arm(g.b(), g.l4_mm(), g.l3_mm(), k.hb, -RightSign(mode.right));
+  const GeometrySpec& spec = g.spec();
+  k.off1 = spec.theta1_offset_rad;
+  k.off4 = spec.theta4_offset_rad;
+  k.mid1 = g.theta1_mid_rad();
+  k.mid4 = g.theta4_mid_rad();
+  constexpr double tol = internal::kLimitToleranceRad;
+  k.min1 = spec.limits.theta1_min_rad - tol;
+  k.max1 = spec.limits.theta1_max_rad + tol;
+  k.min4 = spec.limits.theta4_min_rad - tol;
+  k.max4 = spec.limits.theta4_max_rad + tol;
+  k.asm_sign = Sign(g.assembly_mode());
+  return k;
+}
+
+static_assert(static_cast<int>(BatchStatus::kNotFinite) == 1 &&
+              static_cast<int>(BatchStatus::kUnreachable) == 2 &&
+              static_cast<int>(BatchStatus::kJointLimit) == 3 &&
+              static_cast<int>(BatchStatus::kAssemblyMode) == 4);
+
+// The checked IK of one point, branch-free; writes both angles (0 when
+// unreachable) and the status byte. Inlined into the loops below, which the
+// compiler vectorises.
+[[gnu::always_inline]] inline void IkPoint(const IkConstants k, double x,
+                                           double y, double* t1_out,
+                                           double* t4_out,
+                                           uint8_t* status_out) {
+  const bool finite = Finite(x) & Finite(y);
+  double fx, fy, cx, cy;
+  bool left_meets, right_meets;
+  SolveArm(k.left, x, y, &fx, &fy, &left_meets);
+  SolveArm(k.right, x, y, &cx, &cy, &right_meets);
+  // F - A = L1 (-cos t1, sin t1); C - B = L4 (cos t4, -sin t4).
+  const double t1 =
+      Wrap(internal::FastAtan2(fy, -(fx - k.left.px)) - k.off1, k.mid1);
+  const double t4 =
+      Wrap(internal::FastAtan2(-cy, cx - k.right.px) - k.off4, k.mid4);
+  const bool reach = finite & left_meets & right_meets;
+  const bool limits =
+      (t1 >= k.min1) & (t1 <= k.max1) & (t4 >= k.min4) & (t4 <= k.max4);
+  // Assembly: cross(C' - F', o - F') > 0 is "up" (as AssemblyOf).
+  const double fsx = fx + k.hb, csx = cx - k.hb;
+  const double cross = (csx - fsx) * (y - fy) - (cy - fy) * (x - fsx);
+  const bool assembly = (cross > 0.0) == (k.asm_sign > 0.0);
+  // First failing check wins: 1 not finite, 2 unreachable, 3 limit,
+  // 4 assembly mode, 0 ok. Arithmetic on 0/1 values keeps it branch-free.
+  const double f = finite ? 1.0 : 0.0, r = reach ? 1.0 : 0.0;
+  const double l = limits ? 1.0 : 0.0, s = assembly ? 1.0 : 0.0;
+  const double code = (1.0 - f) + 2.0 * f * (1.0 - r) + 3.0 * r * (1.0 - l) +
+                      4.0 * r * l * (1.0 - s);
+  *status_out = static_cast<uint8_t>(static_cast<int>(code));
+  *t1_out = reach ? t1 : 0.0;
+  *t4_out = reach ? t4 : 0.0;
+}
+
+}  // namespace
+
+// Both entry points write every output in one pass. (An earlier version
+// staged status codes in a stack array and converted them in a second pass:
+// that made the speed depend on where the caller's arrays lay, 21 to 60 ns a
+// point, which points at 4K aliasing between the stack and the arrays.)
 absl::Status InverseKinematicsBatch(const RobotGeometry& g,
                                     absl::Span<const ToolPoint> tools,
                                     absl::Span<JointAngles> joints,
@@ -98,64 +172,40 @@ absl::Status InverseKinematicsBatch(const RobotGeometry& g,
         "output sizes (joints ", joints.size(), ", status ", status.size(),
         ") must equal the number of tool points (", tools.size(), ")"));
   }
-  const double hb = 0.5 * g.l6_mm();
-  const WorkingMode mode = g.working_mode();
-  const ArmConstants left =
-      Arm(g.a(), g.l1_mm(), g.l2_mm(), -hb, -LeftSign(mode.left));
-  const ArmConstants right =
-      Arm(g.b(), g.l4_mm(), g.l3_mm(), hb, -RightSign(mode.right));
-  const GeometrySpec& spec = g.spec();
-  const double off1 = spec.theta1_offset_rad, off4 = spec.theta4_offset_rad;
-  const double mid1 = g.theta1_mid_rad(), mid4 = g.theta4_mid_rad();
-  constexpr double tol = internal::kLimitToleranceRad;
-  const double min1 = spec.limits.theta1_min_rad - tol;
-  const double max1 = spec.limits.theta1_max_rad + tol;
-  const double min4 = spec.limits.theta4_min_rad - tol;
-  const double max4 = spec.limits.theta4_max_rad + tol;
-  const double asm_sign = Sign(g.assembly_mode());
-  const double ax = left.px, bx = right.px;
-
-  static_assert(static_cast<int>(BatchStatus::kNotFinite) == 1 &&
-                static_cast<int>(BatchStatus::kUnreachable) == 2 &&
-                static_cast<int>(BatchStatus::kJointLimit) == 3 &&
-                static_cast<int>(BatchStatus::kAssemblyMode) == 4);
-  // One pass; the status is written as its byte value. (An earlier version
-  // staged codes in a stack array and converted them in a second pass: that
-  // made the speed depend on where the caller's arrays lay, 21 to 60 ns a
-  // point, which points at 4K aliasing between the stack and the arrays.)
+  const IkConstants k = MakeIkConstants(g);
+  const ToolPoint* __restrict in = tools.data();
+  JointAngles* __restrict out = joints.data();
+  uint8_t* __restrict st = reinterpret_cast<uint8_t*>(status.data());
   const size_t n = tools.size();
-  {
-    const ToolPoint* __restrict in = tools.data();
-    JointAngles* __restrict out = joints.data();
-    uint8_t* __restrict st = reinterpret_cast<uint8_t*>(status.data());
-    for (size_t i = 0; i < n; ++i) {
-      const double x = in[i].x_mm, y = in[i].y_mm;
-      const bool finite = Finite(x) & Finite(y);
-      double fx, fy, cx, cy;
-      bool left_meets, right_meets;
-      SolveArm(left, x, y, &fx, &fy, &left_meets);
-      SolveArm(right, x, y, &cx, &cy, &right_meets);
-      // F - A = L1 (-cos t1, sin t1); C - B = L4 (cos t4, -sin t4).
-      const double t1 = Wrap(internal::FastAtan2(fy, -(fx - ax)) - off1, mid1);
-      const double t4 = Wrap(internal::FastAtan2(-cy, cx - bx) - off4, mid4);
-      const bool reach = finite & left_meets & right_meets;
-      const bool limits =
-          (t1 >= min1) & (t1 <= max1) & (t4 >= min4) & (t4 <= max4);
-      // Assembly: cross(C' - F', o - F') > 0 is "up" (as AssemblyOf).
-      const double fsx = fx + hb, csx = cx - hb;
-      const double cross = (csx - fsx) * (y - fy) - (cy - fy) * (x - fsx);
-      const bool assembly = (cross > 0.0) == (asm_sign > 0.0);
-      // First failing check wins: 1 not finite, 2 unreachable, 3 limit,
-      // 4 assembly mode, 0 ok. Arithmetic on 0/1 values keeps it branch-free.
-      const double f = finite ? 1.0 : 0.0, r = reach ? 1.0 : 0.0;
-      const double l = limits ? 1.0 : 0.0, s = assembly ? 1.0 : 0.0;
-      const double code = (1.0 - f) + 2.0 * f * (1.0 - r) +
-                          3.0 * r * (1.0 - l) + 4.0 * r * l * (1.0 - s);
-      st[i] = static_cast<uint8_t>(static_cast<int>(code));
-      out[i].theta1_rad = reach ? t1 : 0.0;
-      out[i].theta4_rad = reach ? t4 : 0.0;
-    }
+  for (size_t i = 0; i < n; ++i) {
+    IkPoint(k, in[i].x_mm, in[i].y_mm, &out[i].theta1_rad, &out[i].theta4_rad,
+            &st[i]);
   }
+  return absl::OkStatus();
+}
+
+absl::Status InverseKinematicsBatch(const RobotGeometry& g,
+                                    absl::Span<const double> x_mm,
+                                    absl::Span<const double> y_mm,
+                                    absl::Span<double> theta1_rad,
+                                    absl::Span<double> theta4_rad,
+                                    absl::Span<BatchStatus> status) {
+  const size_t n = x_mm.size();
+  if (y_mm.size() != n || theta1_rad.size() != n || theta4_rad.size() != n ||
+      status.size() != n) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "column sizes (y_mm ", y_mm.size(), ", theta1_rad ", theta1_rad.size(),
+        ", theta4_rad ", theta4_rad.size(), ", status ", status.size(),
+        ") must equal the size of x_mm (", n, ")"));
+  }
+  const IkConstants k = MakeIkConstants(g);
+  const double* __restrict xs = x_mm.data();
+  const double* __restrict ys = y_mm.data();
+  double* __restrict t1 = theta1_rad.data();
+  double* __restrict t4 = theta4_rad.data();
+  uint8_t* __restrict st = reinterpret_cast<uint8_t*>(status.data());
+  for (size_t i = 0; i < n; ++i)
+    IkPoint(k, xs[i], ys[i], &t1[i], &t4[i], &st[i]);
   return absl::OkStatus();
 }
 

@@ -46,26 +46,24 @@ absl::Status BatchIk(const core::RobotGeometry& g, int max_points,
       !s.ok()) {
     return s;
   }
-  std::vector<core::ToolPoint> tools(n);
-  for (int i = 0; i < n; ++i) tools[i] = {request.x_mm(i), request.y_mm(i)};
-  std::vector<core::JointAngles> joints(n);
-  std::vector<core::BatchStatus> status(n);
+  // Straight from the request's packed columns into the response's: large
+  // temporaries would be fresh pages (page faults) on every call.
+  response->mutable_theta1_rad()->Resize(n, 0.0);
+  response->mutable_theta4_rad()->Resize(n, 0.0);
+  thread_local std::vector<core::BatchStatus> status;
+  status.resize(n);
   if (absl::Status s = core::InverseKinematicsBatch(
-          g, tools, absl::MakeSpan(joints), absl::MakeSpan(status));
+          g, absl::MakeConstSpan(request.x_mm().data(), n),
+          absl::MakeConstSpan(request.y_mm().data(), n),
+          absl::MakeSpan(response->mutable_theta1_rad()->mutable_data(), n),
+          absl::MakeSpan(response->mutable_theta4_rad()->mutable_data(), n),
+          absl::MakeSpan(status.data(), n));
       !s.ok()) {
     return s;
   }
-  response->mutable_theta1_rad()->Resize(n, 0.0);
-  response->mutable_theta4_rad()->Resize(n, 0.0);
   response->mutable_statuses()->Resize(n, 0);
-  double* t1 = response->mutable_theta1_rad()->mutable_data();
-  double* t4 = response->mutable_theta4_rad()->mutable_data();
   int* st = response->mutable_statuses()->mutable_data();
-  for (int i = 0; i < n; ++i) {
-    t1[i] = joints[i].theta1_rad;
-    t4[i] = joints[i].theta4_rad;
-    st[i] = ToProto(status[i]);
-  }
+  for (int i = 0; i < n; ++i) st[i] = ToProto(status[i]);
   return absl::OkStatus();
 }
 

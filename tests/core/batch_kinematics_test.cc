@@ -104,6 +104,43 @@ TEST(BatchIkTest, AngleAccuracyOverWholeCircle) {
   ExpectBatchMatchesScalar(g, tools);
 }
 
+TEST(BatchIkTest, ColumnsGiveTheSameAnswersAsPoints) {
+  const RobotGeometry g = PaperGeometry();
+  SeededRandom rng(9);
+  D2_TRACE_SEED(rng);
+  const size_t n = 5001;  // odd: the vector loop's remainder runs too
+  std::vector<ToolPoint> tools(n);
+  std::vector<double> x(n), y(n);
+  for (size_t i = 0; i < n; ++i) {
+    tools[i] = {rng.Uniform(-250, 250), rng.Uniform(-320, 120)};
+    x[i] = tools[i].x_mm;
+    y[i] = tools[i].y_mm;
+  }
+  x[7] = tools[7].x_mm = std::nan("");
+  std::vector<JointAngles> joints(n);
+  std::vector<BatchStatus> status(n), column_status(n);
+  std::vector<double> t1(n), t4(n);
+  ASSERT_TRUE(InverseKinematicsBatch(g, tools, absl::MakeSpan(joints),
+                                     absl::MakeSpan(status))
+                  .ok());
+  ASSERT_TRUE(InverseKinematicsBatch(g, x, y, absl::MakeSpan(t1),
+                                     absl::MakeSpan(t4),
+                                     absl::MakeSpan(column_status))
+                  .ok());
+  for (size_t i = 0; i < n; ++i) {
+    ASSERT_EQ(status[i], column_status[i]) << i;
+    ASSERT_EQ(joints[i].theta1_rad, t1[i]) << i;
+    ASSERT_EQ(joints[i].theta4_rad, t4[i]) << i;
+  }
+  EXPECT_EQ(status[7], BatchStatus::kNotFinite);
+  std::vector<double> short_column(n - 1);
+  EXPECT_EQ(
+      InverseKinematicsBatch(g, x, y, absl::MakeSpan(short_column),
+                             absl::MakeSpan(t4), absl::MakeSpan(column_status))
+          .code(),
+      absl::StatusCode::kInvalidArgument);
+}
+
 TEST(BatchIkTest, SizeMismatchIsInvalidArgument) {
   const RobotGeometry g = PaperGeometry();
   std::vector<ToolPoint> tools(3);

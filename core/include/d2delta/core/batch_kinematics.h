@@ -38,6 +38,16 @@ absl::Status InverseKinematicsBatch(const RobotGeometry& geometry,
                                     absl::Span<JointAngles> joints,
                                     absl::Span<BatchStatus> status);
 
+/// The same on columns (structure of arrays), e.g. straight from a request's
+/// packed arrays into a response's: all spans of equal length.
+/// @return INVALID_ARGUMENT if the sizes differ.
+absl::Status InverseKinematicsBatch(const RobotGeometry& geometry,
+                                    absl::Span<const double> x_mm,
+                                    absl::Span<const double> y_mm,
+                                    absl::Span<double> theta1_rad,
+                                    absl::Span<double> theta4_rad,
+                                    absl::Span<BatchStatus> status);
+
 /// FK in the geometry's assembly mode for every joint pair. kUnreachable when
 /// the distal circles do not meet. Joint limits are not checked.
 absl::Status ForwardKinematicsBatch(const RobotGeometry& geometry,
