@@ -12,6 +12,9 @@ add_library(d2delta_core
   src/workspace_boundary.cc
   src/inscribed_rectangle.cc
   src/batch_kinematics.cc
+  src/clock.cc
+  src/sim_backend.cc
+  src/backend_registry.cc
 )
 add_library(d2delta::core ALIAS d2delta_core)
 set_target_properties(d2delta_core PROPERTIES EXPORT_NAME core OUTPUT_NAME d2delta_core)

@@ -1,0 +1,99 @@
+#ifndef D2DELTA_CORE_BACKEND_H_
+#define D2DELTA_CORE_BACKEND_H_
+
+/// @file
+/// The one interface every hardware backend implements (the simulated robot,
+/// servo drives over Modbus, ...). Angles are joint coordinates (the
+/// backend's scaling and drive zero applied; calibrated offsets are the
+/// kinematics'). Methods are called from the control loop: they must not
+/// block for long and report problems as absl::Status codes:
+/// UNAVAILABLE (bus/communication, encoder dropout), FAILED_PRECONDITION
+/// (not enabled, faulted, emergency stop), INVALID_ARGUMENT (bad setpoint).
+
+#include <cstdint>
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "d2delta/core/types.h"
+
+namespace d2delta::core {
+
+/// Bits of JointState::fault_word.
+enum FaultBit : uint32_t {
+  kFaultDriveTheta1 = 1u << 0,     ///< Drive of joint 1 reports a fault.
+  kFaultDriveTheta4 = 1u << 1,     ///< Drive of joint 4 reports a fault.
+  kFaultEncoderDropout = 1u << 2,  ///< Position feedback lost.
+  kFaultCommTimeout = 1u << 3,     ///< No communication with the drives.
+  kFaultEmergencyStop = 1u << 4,   ///< Emergency-stop input active.
+};
+
+/// "drive theta1, encoder dropout" for a fault word; "none" for 0.
+std::string FaultWordToString(uint32_t fault_word);
+
+/// What the backend measured, with the time it was measured.
+struct JointState {
+  JointAngles position;
+  JointRates velocity;
+  int64_t timestamp_ns = 0;
+  uint32_t fault_word = 0;
+  bool enabled = false;
+};
+
+/// A position setpoint with velocity feed-forward.
+struct JointSetpoint {
+  JointAngles position;
+  JointRates velocity_feedforward;
+};
+
+/// What a backend can do.
+struct BackendCapabilities {
+  double max_cycle_hz = 1000.0;              ///< Fastest useful setpoint rate.
+  double max_velocity_rad_per_s = 0.0;       ///< Per joint (drive limit).
+  double max_acceleration_rad_per_s2 = 0.0;  ///< Per joint (torque limit).
+  int digital_outputs = 0;
+};
+
+class Backend {
+ public:
+  virtual ~Backend() = default;
+
+  /// Human-readable name ("sim", "modbus").
+  virtual std::string name() const = 0;
+  virtual BackendCapabilities capabilities() const = 0;
+
+  /// Connects to the hardware. Idempotent.
+  virtual absl::Status Open() = 0;
+  virtual void Close() = 0;
+
+  /// Powers the drives (position held where it is). FAILED_PRECONDITION while
+  /// a fault or the emergency stop is active.
+  virtual absl::Status Enable() = 0;
+  /// Removes power; the joints coast. Always succeeds.
+  virtual void Disable() = 0;
+
+  /// The latest feedback. UNAVAILABLE when there is none to trust (never
+  /// stale data presented as fresh).
+  virtual absl::StatusOr<JointState> ReadState() = 0;
+  /// Sends a setpoint. INVALID_ARGUMENT for a non-finite value;
+  /// FAILED_PRECONDITION when disabled or faulted; UNAVAILABLE on a bus
+  /// failure.
+  virtual absl::Status WriteSetpoint(const JointSetpoint& setpoint) = 0;
+
+  /// Clears latched faults whose cause is gone. FAILED_PRECONDITION if one
+  /// persists (the message says which).
+  virtual absl::Status ResetFaults() = 0;
+
+  /// Whether the joints' zero is known (homed); motion needs it.
+  virtual bool referenced() const = 0;
+  /// Whether the emergency-stop input is active.
+  virtual bool emergency_stop_active() const = 0;
+
+  /// Sets digital output `index` (0-based). INVALID_ARGUMENT for an index
+  /// outside [0, capabilities().digital_outputs).
+  virtual absl::Status SetDigitalOutput(int index, bool value) = 0;
+};
+
+}  // namespace d2delta::core
+
+#endif  // D2DELTA_CORE_BACKEND_H_

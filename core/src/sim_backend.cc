@@ -1,0 +1,366 @@
+#include "d2delta/core/sim_backend.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "d2delta/core/error_info.h"
+#include "d2delta/core/kinematics.h"
+#include "format.h"
+
+namespace d2delta::core {
+namespace {
+
+using internal::Num;
+
+absl::Status Positive(const char* field, double value) {
+  if (std::isfinite(value) && value > 0.0) return absl::OkStatus();
+  return WithErrorInfo(
+      absl::InvalidArgumentError(
+          absl::StrCat(field, " = ", Num(value), " must be finite and > 0")),
+      kReasonInvalidValue, field);
+}
+
+absl::Status NonNegative(const char* field, double value) {
+  if (std::isfinite(value) && value >= 0.0) return absl::OkStatus();
+  return WithErrorInfo(
+      absl::InvalidArgumentError(
+          absl::StrCat(field, " = ", Num(value), " must be finite and >= 0")),
+      kReasonInvalidValue, field);
+}
+
+}  // namespace
+
+std::string FaultWordToString(uint32_t w) {
+  if (w == 0) return "none";
+  std::string out;
+  const std::pair<uint32_t, const char*> names[] = {
+      {kFaultDriveTheta1, "drive theta1"},
+      {kFaultDriveTheta4, "drive theta4"},
+      {kFaultEncoderDropout, "encoder dropout"},
+      {kFaultCommTimeout, "communication timeout"},
+      {kFaultEmergencyStop, "emergency stop"}};
+  for (const auto& [bit, name] : names) {
+    if (w & bit) absl::StrAppend(&out, out.empty() ? "" : ", ", name);
+  }
+  return out;
+}
+
+absl::Status SimOptions::Validate() const {
+  for (const auto& [field, value] :
+       {std::pair<const char*, double>{"natural_frequency_hz",
+                                       natural_frequency_hz},
+        {"damping_ratio", damping_ratio},
+        {"max_velocity_rad_per_s", max_velocity_rad_per_s},
+        {"max_acceleration_rad_per_s2", max_acceleration_rad_per_s2},
+        {"coast_time_constant_s", coast_time_constant_s}}) {
+    if (absl::Status s = Positive(field, value); !s.ok()) return s;
+  }
+  for (const auto& [field, value] :
+       {std::pair<const char*, double>{"position_noise_rad",
+                                       position_noise_rad},
+        {"velocity_noise_rad_per_s", velocity_noise_rad_per_s},
+        {"latency_ns", static_cast<double>(latency_ns)},
+        {"counts_per_revolution",
+         static_cast<double>(counts_per_revolution)}}) {
+    if (absl::Status s = NonNegative(field, value); !s.ok()) return s;
+  }
+  if (step_ns <= 0 || step_ns > 1'000'000) {
+    return WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat(
+            "step_ns = ", step_ns, " must be within [1, 1000000] ns")),
+        kReasonInvalidValue, "step_ns");
+  }
+  if (digital_outputs < 0 || digital_outputs > 64) {
+    return WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat(
+            "digital_outputs = ", digital_outputs, " must be within [0, 64]")),
+        kReasonInvalidValue, "digital_outputs");
+  }
+  if (absl::Status s = CheckFinite("initial_position.theta1_rad",
+                                   initial_position.theta1_rad);
+      !s.ok()) {
+    return s;
+  }
+  return CheckFinite("initial_position.theta4_rad",
+                     initial_position.theta4_rad);
+}
+
+SimBackend::SimBackend(const SimOptions& options, const Clock* clock)
+    : options_(options),
+      clock_(clock),
+      referenced_(options.referenced),
+      rng_(options.noise_seed),
+      outputs_(static_cast<size_t>(options.digital_outputs), false) {
+  joints_[0].x = joints_[0].target = options.initial_position.theta1_rad;
+  joints_[1].x = joints_[1].target = options.initial_position.theta4_rad;
+  sim_time_ns_ = clock_->NowNs();
+  output_log_.reserve(1024);
+}
+
+BackendCapabilities SimBackend::capabilities() const {
+  BackendCapabilities c;
+  c.max_cycle_hz = 1e9 / static_cast<double>(options_.step_ns);
+  c.max_velocity_rad_per_s = options_.max_velocity_rad_per_s;
+  c.max_acceleration_rad_per_s2 = options_.max_acceleration_rad_per_s2;
+  c.digital_outputs = options_.digital_outputs;
+  return c;
+}
+
+absl::Status SimBackend::Open() {
+  std::lock_guard<std::mutex> lock(mu_);
+  AdvanceTo(clock_->NowNs());
+  open_ = true;
+  return absl::OkStatus();
+}
+
+void SimBackend::Close() {
+  std::lock_guard<std::mutex> lock(mu_);
+  enabled_ = false;
+  open_ = false;
+}
+
+uint32_t SimBackend::FaultWord() const {
+  return latched_ | (estop_ ? kFaultEmergencyStop : 0u) |
+         (dropout_active_ ? kFaultEncoderDropout : 0u) |
+         (comm_timeout_active_ ? kFaultCommTimeout : 0u);
+}
+
+absl::Status SimBackend::Enable() {
+  std::lock_guard<std::mutex> lock(mu_);
+  AdvanceTo(clock_->NowNs());
+  if (!open_) return absl::FailedPreconditionError("sim backend is not open");
+  if (const uint32_t f = FaultWord(); f != 0) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("cannot enable the drives: fault ", FaultWordToString(f)));
+  }
+  if (!enabled_) {
+    // Bumpless: hold where the joints are.
+    for (Joint& j : joints_) {
+      j.target = j.x;
+      j.ff = 0.0;
+    }
+    pending_size_ = 0;
+  }
+  enabled_ = true;
+  return absl::OkStatus();
+}
+
+void SimBackend::Disable() {
+  std::lock_guard<std::mutex> lock(mu_);
+  AdvanceTo(clock_->NowNs());
+  enabled_ = false;
+}
+
+double SimBackend::Accel(const Joint& j, double x, double v) const {
+  if (!enabled_) return -v / options_.coast_time_constant_s;
+  const double wn = 2.0 * M_PI * options_.natural_frequency_hz;
+  double a =
+      wn * wn * (j.target - x) + 2.0 * options_.damping_ratio * wn * (j.ff - v);
+  a = std::clamp(a, -options_.max_acceleration_rad_per_s2,
+                 options_.max_acceleration_rad_per_s2);
+  // The drive's velocity limit: no further acceleration beyond it.
+  const double vmax = options_.max_velocity_rad_per_s;
+  if ((v >= vmax && a > 0.0) || (v <= -vmax && a < 0.0)) a = 0.0;
+  return a;
+}
+
+void SimBackend::Step(double dt) {
+  for (Joint& j : joints_) {
+    // RK4 on (x, v).
+    const double x0 = j.x, v0 = j.v;
+    const double a1 = Accel(j, x0, v0);
+    const double a2 = Accel(j, x0 + 0.5 * dt * v0, v0 + 0.5 * dt * a1);
+    const double v2 = v0 + 0.5 * dt * a1;
+    const double a3 = Accel(j, x0 + 0.5 * dt * v2, v0 + 0.5 * dt * a2);
+    const double v3 = v0 + 0.5 * dt * a2;
+    const double a4 = Accel(j, x0 + dt * v3, v0 + dt * a3);
+    const double v4 = v0 + dt * a3;
+    j.x = x0 + dt / 6.0 * (v0 + 2.0 * v2 + 2.0 * v3 + v4);
+    j.v = std::clamp(v0 + dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+                     -options_.max_velocity_rad_per_s,
+                     options_.max_velocity_rad_per_s);
+  }
+}
+
+void SimBackend::AdvanceTo(int64_t t_ns) {
+  while (sim_time_ns_ < t_ns) {
+    // Apply setpoints whose transport delay has passed.
+    while (pending_size_ > 0 &&
+           pending_[pending_head_].apply_ns <= sim_time_ns_) {
+      const JointSetpoint& sp = pending_[pending_head_].setpoint;
+      if (enabled_) {
+        joints_[0].target = sp.position.theta1_rad;
+        joints_[0].ff = sp.velocity_feedforward.theta1_rad_per_s;
+        joints_[1].target = sp.position.theta4_rad;
+        joints_[1].ff = sp.velocity_feedforward.theta4_rad_per_s;
+      }
+      pending_head_ = (pending_head_ + 1) % pending_.size();
+      --pending_size_;
+    }
+    const int64_t step = std::min(options_.step_ns, t_ns - sim_time_ns_);
+    Step(static_cast<double>(step) * 1e-9);
+    sim_time_ns_ += step;
+  }
+}
+
+double SimBackend::Measure(double x) {
+  if (options_.position_noise_rad > 0.0) {
+    x += options_.position_noise_rad * normal_(rng_);
+  }
+  if (options_.counts_per_revolution > 0) {
+    const double q =
+        2.0 * M_PI / static_cast<double>(options_.counts_per_revolution);
+    x = std::round(x / q) * q;
+  }
+  return x;
+}
+
+absl::StatusOr<JointState> SimBackend::ReadState() {
+  std::lock_guard<std::mutex> lock(mu_);
+  AdvanceTo(clock_->NowNs());
+  if (!open_) return absl::FailedPreconditionError("sim backend is not open");
+  if (comm_timeout_active_) {
+    return absl::UnavailableError("no answer from the drives (timeout)");
+  }
+  if (dropout_active_) {
+    return absl::UnavailableError("encoder dropout: no position feedback");
+  }
+  JointState s;
+  s.position = {Measure(joints_[0].x), Measure(joints_[1].x)};
+  double w1 = joints_[0].v, w4 = joints_[1].v;
+  if (options_.velocity_noise_rad_per_s > 0.0) {
+    w1 += options_.velocity_noise_rad_per_s * normal_(rng_);
+    w4 += options_.velocity_noise_rad_per_s * normal_(rng_);
+  }
+  s.velocity = {w1, w4};
+  s.timestamp_ns = sim_time_ns_;
+  s.fault_word = FaultWord();
+  s.enabled = enabled_;
+  return s;
+}
+
+absl::Status SimBackend::WriteSetpoint(const JointSetpoint& sp) {
+  if (!std::isfinite(sp.position.theta1_rad) ||
+      !std::isfinite(sp.position.theta4_rad) ||
+      !std::isfinite(sp.velocity_feedforward.theta1_rad_per_s) ||
+      !std::isfinite(sp.velocity_feedforward.theta4_rad_per_s)) {
+    return absl::InvalidArgumentError("setpoint holds a non-finite value");
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  AdvanceTo(clock_->NowNs());
+  if (comm_timeout_active_) {
+    return absl::UnavailableError("no answer from the drives (timeout)");
+  }
+  if (!enabled_) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "drives are disabled (fault: ", FaultWordToString(FaultWord()), ")"));
+  }
+  if (pending_size_ == pending_.size()) {  // drop the oldest: latest wins
+    pending_head_ = (pending_head_ + 1) % pending_.size();
+    --pending_size_;
+  }
+  const size_t tail = (pending_head_ + pending_size_) % pending_.size();
+  pending_[tail] = {sim_time_ns_ + options_.latency_ns, sp};
+  ++pending_size_;
+  return absl::OkStatus();
+}
+
+absl::Status SimBackend::ResetFaults() {
+  std::lock_guard<std::mutex> lock(mu_);
+  // Latched bits clear only when their cause is gone.
+  latched_ &= (dropout_active_ ? kFaultEncoderDropout : 0u) |
+              (comm_timeout_active_ ? kFaultCommTimeout : 0u) |
+              (estop_ ? kFaultEmergencyStop : 0u);
+  if (const uint32_t f = FaultWord(); f != 0) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("fault persists: ", FaultWordToString(f)));
+  }
+  return absl::OkStatus();
+}
+
+bool SimBackend::referenced() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return referenced_;
+}
+
+bool SimBackend::emergency_stop_active() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return estop_;
+}
+
+absl::Status SimBackend::SetDigitalOutput(int index, bool value) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (index < 0 || index >= static_cast<int>(outputs_.size())) {
+    return WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat("digital output ", index,
+                                                " does not exist (the sim has ",
+                                                outputs_.size(), ")")),
+        kReasonInvalidValue, "index");
+  }
+  AdvanceTo(clock_->NowNs());
+  outputs_[static_cast<size_t>(index)] = value;
+  if (output_log_.size() < output_log_.capacity()) {
+    output_log_.push_back({index, value, sim_time_ns_});
+  }
+  return absl::OkStatus();
+}
+
+void SimBackend::InjectFault(SimFault fault) {
+  std::lock_guard<std::mutex> lock(mu_);
+  AdvanceTo(clock_->NowNs());
+  switch (fault) {
+    case SimFault::kDriveTheta1:
+      latched_ |= kFaultDriveTheta1;
+      enabled_ = false;  // a faulted drive disables itself
+      break;
+    case SimFault::kDriveTheta4:
+      latched_ |= kFaultDriveTheta4;
+      enabled_ = false;
+      break;
+    case SimFault::kEncoderDropout:
+      dropout_active_ = true;
+      latched_ |= kFaultEncoderDropout;
+      break;
+    case SimFault::kCommTimeout:
+      comm_timeout_active_ = true;
+      latched_ |= kFaultCommTimeout;
+      enabled_ = false;  // the drives' watchdog stops them
+      break;
+  }
+}
+
+void SimBackend::ClearFault(SimFault fault) {
+  std::lock_guard<std::mutex> lock(mu_);
+  AdvanceTo(clock_->NowNs());
+  if (fault == SimFault::kEncoderDropout) dropout_active_ = false;
+  if (fault == SimFault::kCommTimeout) comm_timeout_active_ = false;
+}
+
+void SimBackend::SetEmergencyStop(bool active) {
+  std::lock_guard<std::mutex> lock(mu_);
+  AdvanceTo(clock_->NowNs());
+  estop_ = active;
+  if (active) {
+    enabled_ = false;  // category 0: power off at once
+    latched_ |= kFaultEmergencyStop;
+  }
+}
+
+void SimBackend::SetReferenced(bool referenced) {
+  std::lock_guard<std::mutex> lock(mu_);
+  referenced_ = referenced;
+}
+
+JointAngles SimBackend::TruePosition() {
+  std::lock_guard<std::mutex> lock(mu_);
+  AdvanceTo(clock_->NowNs());
+  return {joints_[0].x, joints_[1].x};
+}
+
+std::vector<DigitalOutputEvent> SimBackend::DigitalOutputLog() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return output_log_;
+}
+
+}  // namespace d2delta::core

@@ -1,0 +1,253 @@
+#include "d2delta/core/sim_backend.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "d2delta/core/backend_registry.h"
+
+namespace d2delta::core {
+namespace {
+
+using ::testing::HasSubstr;
+
+SimOptions Quiet() {
+  SimOptions o;
+  o.counts_per_revolution = 0;  // exact readings unless a test asks
+  return o;
+}
+
+class SimTest : public ::testing::Test {
+ protected:
+  void Make(const SimOptions& o) {
+    ASSERT_TRUE(o.Validate().ok()) << o.Validate();
+    sim_ = std::make_unique<SimBackend>(o, &clock_);
+    ASSERT_TRUE(sim_->Open().ok());
+    ASSERT_TRUE(sim_->Enable().ok());
+  }
+  JointSetpoint To(double t1, double t4) {
+    return JointSetpoint{{t1, t4}, {0.0, 0.0}};
+  }
+  SteppedClock clock_;
+  std::unique_ptr<SimBackend> sim_;
+};
+
+// Small step, no limit binding: the position loop is the textbook
+// second-order system x'' = wn^2 (1 - x) - 2 zeta wn x'.
+TEST_F(SimTest, StepResponseMatchesTheAnalyticSecondOrderSystem) {
+  SimOptions o = Quiet();
+  Make(o);
+  const double step = 0.001;
+  ASSERT_TRUE(sim_->WriteSetpoint(To(step, -step)).ok());
+  const double wn = 2 * M_PI * o.natural_frequency_hz, z = o.damping_ratio;
+  const double wd = wn * std::sqrt(1 - z * z);
+  for (int ms = 1; ms <= 200; ++ms) {
+    clock_.AdvanceNs(1'000'000);
+    const double t = ms * 1e-3;
+    const double expected =
+        step * (1 - std::exp(-z * wn * t) *
+                        (std::cos(wd * t) +
+                         z / std::sqrt(1 - z * z) * std::sin(wd * t)));
+    const JointAngles q = sim_->TruePosition();
+    ASSERT_NEAR(q.theta1_rad, expected, 1e-9 * 1000 * step) << "t = " << t;
+    ASSERT_NEAR(q.theta4_rad, -expected, 1e-9 * 1000 * step);
+  }
+}
+
+TEST_F(SimTest, VelocityAndAccelerationLimitsHoldOnALargeStep) {
+  SimOptions o = Quiet();
+  Make(o);
+  ASSERT_TRUE(sim_->WriteSetpoint(To(1.0, -1.0)).ok());
+  double prev_v = 0.0, peak_v = 0.0;
+  for (int ms = 1; ms <= 2000; ++ms) {
+    clock_.AdvanceNs(1'000'000);
+    const JointState s = sim_->ReadState().value();
+    const double v = s.velocity.theta1_rad_per_s;
+    ASSERT_LE(std::fabs(v), o.max_velocity_rad_per_s + 1e-12);
+    ASSERT_LE(std::fabs(v - prev_v) / 1e-3,
+              o.max_acceleration_rad_per_s2 * (1 + 1e-9));
+    peak_v = std::fmax(peak_v, std::fabs(v));
+    prev_v = v;
+  }
+  EXPECT_NEAR(peak_v, o.max_velocity_rad_per_s, 1e-9);  // the limit binds
+  EXPECT_NEAR(sim_->TruePosition().theta1_rad, 1.0, 1e-6);
+}
+
+TEST_F(SimTest, ReadingsAreQuantisedToTheEncoderResolution) {
+  SimOptions o;
+  o.counts_per_revolution = 4096;
+  o.initial_position = {0.123456, -0.654321};
+  Make(o);
+  const double q = 2 * M_PI / 4096;
+  const JointState s = sim_->ReadState().value();
+  for (double x : {s.position.theta1_rad, s.position.theta4_rad}) {
+    EXPECT_NEAR(x / q, std::round(x / q), 1e-9);
+  }
+  EXPECT_NEAR(s.position.theta1_rad, 0.123456, q / 2 + 1e-12);
+}
+
+TEST_F(SimTest, NoiseHasTheConfiguredSpread) {
+  SimOptions o = Quiet();
+  o.position_noise_rad = 1e-4;
+  Make(o);
+  double sum = 0, sum2 = 0;
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const double x = sim_->ReadState()->position.theta1_rad;
+    sum += x;
+    sum2 += x * x;
+  }
+  const double mean = sum / n;
+  const double sd = std::sqrt(sum2 / n - mean * mean);
+  EXPECT_NEAR(mean, 0.0, 5 * 1e-4 / std::sqrt(n));
+  EXPECT_NEAR(sd, 1e-4, 0.03 * 1e-4);
+}
+
+TEST_F(SimTest, LatencyDelaysTheSetpoint) {
+  SimOptions o = Quiet();
+  o.latency_ns = 5'000'000;
+  Make(o);
+  ASSERT_TRUE(sim_->WriteSetpoint(To(0.001, 0.0)).ok());
+  clock_.AdvanceNs(4'900'000);
+  EXPECT_EQ(sim_->TruePosition().theta1_rad, 0.0);
+  clock_.AdvanceNs(1'000'000);
+  EXPECT_GT(sim_->TruePosition().theta1_rad, 0.0);
+}
+
+TEST_F(SimTest, TimestampsFollowTheInjectedClock) {
+  Make(Quiet());
+  clock_.AdvanceNs(1'234'000);
+  EXPECT_EQ(sim_->ReadState()->timestamp_ns, 1'234'000);
+}
+
+TEST_F(SimTest, ADriveFaultDisablesAndLatchesUntilReset) {
+  Make(Quiet());
+  sim_->InjectFault(SimFault::kDriveTheta4);
+  const JointState s = sim_->ReadState().value();
+  EXPECT_EQ(s.fault_word, kFaultDriveTheta4);
+  EXPECT_FALSE(s.enabled);
+  const absl::Status w = sim_->WriteSetpoint(To(0, 0));
+  EXPECT_EQ(w.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(w.message()), HasSubstr("drive theta4"));
+  EXPECT_EQ(sim_->Enable().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_TRUE(sim_->ResetFaults().ok());
+  EXPECT_TRUE(sim_->Enable().ok());
+  EXPECT_EQ(sim_->ReadState()->fault_word, 0u);
+}
+
+TEST_F(SimTest, EncoderDropoutGivesNoDataNeverStaleData) {
+  Make(Quiet());
+  sim_->InjectFault(SimFault::kEncoderDropout);
+  const absl::StatusOr<JointState> s = sim_->ReadState();
+  EXPECT_EQ(s.status().code(), absl::StatusCode::kUnavailable);
+  EXPECT_EQ(sim_->ResetFaults().code(), absl::StatusCode::kFailedPrecondition);
+  sim_->ClearFault(SimFault::kEncoderDropout);
+  EXPECT_EQ(sim_->ReadState()->fault_word, kFaultEncoderDropout);  // latched
+  EXPECT_TRUE(sim_->ResetFaults().ok());
+  EXPECT_EQ(sim_->ReadState()->fault_word, 0u);
+}
+
+TEST_F(SimTest, CommunicationTimeoutStopsTheDrivesByThemselves) {
+  Make(Quiet());
+  ASSERT_TRUE(sim_->WriteSetpoint(To(1.0, 0.0)).ok());
+  clock_.AdvanceS(0.05);
+  const double moving = sim_->ReadState()->velocity.theta1_rad_per_s;
+  ASSERT_GT(moving, 1.0);
+  sim_->InjectFault(SimFault::kCommTimeout);
+  EXPECT_EQ(sim_->ReadState().status().code(), absl::StatusCode::kUnavailable);
+  EXPECT_EQ(sim_->WriteSetpoint(To(0, 0)).code(),
+            absl::StatusCode::kUnavailable);
+  clock_.AdvanceS(1.0);  // 20 coast time constants
+  sim_->ClearFault(SimFault::kCommTimeout);
+  const JointState s = sim_->ReadState().value();
+  EXPECT_FALSE(s.enabled);
+  EXPECT_LT(std::fabs(s.velocity.theta1_rad_per_s), 1e-6 * moving + 1e-8);
+}
+
+TEST_F(SimTest, EmergencyStopDisablesAtOnceAndBlocksEnable) {
+  Make(Quiet());
+  sim_->SetEmergencyStop(true);
+  EXPECT_TRUE(sim_->emergency_stop_active());
+  EXPECT_FALSE(sim_->ReadState()->enabled);
+  EXPECT_EQ(sim_->ReadState()->fault_word & kFaultEmergencyStop,
+            kFaultEmergencyStop);
+  EXPECT_EQ(sim_->Enable().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(sim_->ResetFaults().code(), absl::StatusCode::kFailedPrecondition);
+  sim_->SetEmergencyStop(false);
+  EXPECT_TRUE(sim_->ResetFaults().ok());
+  EXPECT_TRUE(sim_->Enable().ok());
+}
+
+TEST_F(SimTest, EnableIsBumplessAfterCoasting) {
+  Make(Quiet());
+  ASSERT_TRUE(sim_->WriteSetpoint(To(0.5, 0.0)).ok());
+  clock_.AdvanceS(0.1);
+  sim_->Disable();
+  clock_.AdvanceS(0.5);  // coasts to rest somewhere
+  const double rest = sim_->TruePosition().theta1_rad;
+  ASSERT_TRUE(sim_->Enable().ok());
+  clock_.AdvanceS(0.5);
+  EXPECT_NEAR(sim_->TruePosition().theta1_rad, rest, 1e-4);  // held, no jump
+}
+
+TEST_F(SimTest, BadSetpointsAndOutputsAreRejected) {
+  Make(Quiet());
+  EXPECT_EQ(sim_->WriteSetpoint(To(NAN, 0)).code(),
+            absl::StatusCode::kInvalidArgument);
+  sim_->Disable();
+  EXPECT_EQ(sim_->WriteSetpoint(To(0, 0)).code(),
+            absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(sim_->SetDigitalOutput(4, true).code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST_F(SimTest, DigitalOutputsAreLoggedWithTheirTime) {
+  Make(Quiet());
+  clock_.AdvanceNs(2'000'000);
+  ASSERT_TRUE(sim_->SetDigitalOutput(1, true).ok());
+  clock_.AdvanceNs(3'000'000);
+  ASSERT_TRUE(sim_->SetDigitalOutput(1, false).ok());
+  const std::vector<DigitalOutputEvent> log = sim_->DigitalOutputLog();
+  ASSERT_EQ(log.size(), 2u);
+  EXPECT_EQ(log[0].time_ns, 2'000'000);
+  EXPECT_TRUE(log[0].value);
+  EXPECT_EQ(log[1].time_ns, 5'000'000);
+}
+
+TEST(SimOptionsTest, ValidationNamesTheField) {
+  SimOptions o;
+  o.damping_ratio = -1;
+  EXPECT_THAT(std::string(o.Validate().message()), HasSubstr("damping_ratio"));
+  o = SimOptions{};
+  o.step_ns = 0;
+  EXPECT_THAT(std::string(o.Validate().message()), HasSubstr("step_ns"));
+}
+
+TEST(BackendRegistryTest, CreatesByNameAndNamesTheKnownOnes) {
+  BackendRegistry registry;
+  RegisterBuiltinBackends(&registry);
+  SteppedClock clock;
+  BackendConfig config;
+  config.clock = &clock;
+  absl::StatusOr<std::unique_ptr<Backend>> sim = registry.Create(config);
+  ASSERT_TRUE(sim.ok()) << sim.status();
+  EXPECT_EQ((*sim)->name(), "sim");
+  config.name = "modbus";
+  absl::StatusOr<std::unique_ptr<Backend>> none = registry.Create(config);
+  EXPECT_EQ(none.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(std::string(none.status().message()), HasSubstr("known: sim"));
+  EXPECT_EQ(registry.Register("sim", nullptr).code(),
+            absl::StatusCode::kAlreadyExists);
+  config.name = "sim";
+  config.sim.max_velocity_rad_per_s = 0;
+  EXPECT_EQ(registry.Create(config).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  config.clock = nullptr;
+  EXPECT_EQ(registry.Create(config).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace d2delta::core
