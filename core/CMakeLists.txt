@@ -16,6 +16,7 @@ add_library(d2delta_core
   src/sim_backend.cc
   src/backend_registry.cc
   src/jerk_profile.cc
+  src/tool_path.cc
 )
 add_library(d2delta::core ALIAS d2delta_core)
 set_target_properties(d2delta_core PROPERTIES EXPORT_NAME core OUTPUT_NAME d2delta_core)
