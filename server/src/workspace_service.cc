@@ -19,6 +19,12 @@ v1::Polygon ToProto(const core::Polygon& p) {
   return out;
 }
 
+// The request's margins over the configured defaults (field "margins").
+absl::StatusOr<core::SingularityMargins> RequestMargins(
+    const ServiceContext& sc, const v1::SingularityMargins& requested) {
+  return FromProto(requested, sc.settings->default_margins, "margins");
+}
+
 // A non-negative optional size: 0 selects `fallback`.
 absl::StatusOr<double> SizeOrDefault(double value, double fallback,
                                      const char* field) {
@@ -38,7 +44,7 @@ absl::Status RunPathCheck(const ServiceContext& sc,
                           const v1::SingularityMargins& requested,
                           Response* response, Check&& check) {
   absl::StatusOr<core::SingularityMargins> margins =
-      FromProto(requested, sc.settings->default_margins, "margins");
+      RequestMargins(sc, requested);
   if (!margins.ok()) return margins.status();
   core::PathCheckOptions options;
   options.margins = *margins;
@@ -57,7 +63,7 @@ grpc::ServerUnaryReactor* WorkspaceServiceImpl::CheckReachability(
   return internal::Unary(ctx, sc_, "CheckReachability", [&]() -> absl::Status {
     const auto g = sc_.geometry->Get();
     absl::StatusOr<core::SingularityMargins> margins =
-        FromProto(request->margins(), sc_.settings->default_margins, "margins");
+        RequestMargins(sc_, request->margins());
     if (!margins.ok()) return margins.status();
     absl::StatusOr<core::Reachability> r =
         core::CheckReachability(*g, FromProto(request->tool()), *margins);
@@ -96,8 +102,8 @@ grpc::ServerUnaryReactor* WorkspaceServiceImpl::GetWorkspaceBoundary(
         }
         options.vertex_spacing_mm = *spacing;
         options.apply_singularity_margins = !request->ignore_margins();
-        absl::StatusOr<core::SingularityMargins> margins = FromProto(
-            request->margins(), sc_.settings->default_margins, "margins");
+        absl::StatusOr<core::SingularityMargins> margins =
+            RequestMargins(sc_, request->margins());
         if (!margins.ok()) return margins.status();
         options.margins = *margins;
         absl::StatusOr<core::WorkspaceBoundary> b =
@@ -144,8 +150,8 @@ grpc::ServerUnaryReactor* WorkspaceServiceImpl::GetInscribedRectangle(
             SizeOrDefault(request->cell_mm(), 0.5, "cell_mm");
         if (!cell.ok()) return cell.status();
         core::BoundaryOptions options;
-        absl::StatusOr<core::SingularityMargins> margins = FromProto(
-            request->margins(), sc_.settings->default_margins, "margins");
+        absl::StatusOr<core::SingularityMargins> margins =
+            RequestMargins(sc_, request->margins());
         if (!margins.ok()) return margins.status();
         options.margins = *margins;
         absl::StatusOr<core::WorkspaceBoundary> b =
@@ -153,7 +159,7 @@ grpc::ServerUnaryReactor* WorkspaceServiceImpl::GetInscribedRectangle(
         if (!b.ok()) return b.status();
         absl::StatusOr<core::RectangleMm> r =
             core::LargestInscribedRectangle(*g, *b, options, *cell);
-        if (!r.ok()) return WithFieldPrefix(r.status(), "");
+        if (!r.ok()) return r.status();
         *response->mutable_rectangle() = server::ToProto(*r);
         response->set_area_mm2(r->area_mm2());
         return absl::OkStatus();
@@ -167,8 +173,8 @@ grpc::ServerUnaryReactor* WorkspaceServiceImpl::SampleWorkspaceGrid(
   return internal::Unary(
       ctx, sc_, "SampleWorkspaceGrid", [&]() -> absl::Status {
         const auto g = sc_.geometry->Get();
-        absl::StatusOr<core::SingularityMargins> margins = FromProto(
-            request->margins(), sc_.settings->default_margins, "margins");
+        absl::StatusOr<core::SingularityMargins> margins =
+            RequestMargins(sc_, request->margins());
         if (!margins.ok()) return margins.status();
         absl::StatusOr<core::WorkspaceGrid> grid = core::SampleWorkspaceGrid(
             *g, FromProto(request->region()), request->cell_mm(), *margins,
