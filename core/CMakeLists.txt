@@ -17,6 +17,11 @@ add_library(d2delta_core
   src/backend_registry.cc
   src/jerk_profile.cc
   src/tool_path.cc
+  src/motion_math.cc
+  src/trajectory.cc
+  src/motion.cc
+  src/controller.cc
+  src/lease.cc
 )
 add_library(d2delta::core ALIAS d2delta_core)
 set_target_properties(d2delta_core PROPERTIES EXPORT_NAME core OUTPUT_NAME d2delta_core)

@@ -81,14 +81,54 @@ absl::StatusOr<JerkProfile> JerkProfile::RestToRest(double start, double end,
       v_peak > 0.0 ? std::max(0.0, (d - 2.0 * accel_distance(v_peak)) / v_peak)
                    : 0.0;
   p.dt_ = {tj, ta, tj, cruise, tj, ta, tj};
-  p.jerk_ = j_max;
-  p.knots_[0] = {0.0, 0.0, 0.0, 0.0};
+  for (int i = 0; i < 7; ++i) p.jerk_seg_[i] = kJerkSign[i] * j_max;
+  p.Integrate({0.0, 0.0, 0.0, 0.0});
+  return p;
+}
+
+void JerkProfile::Integrate(const AxisSample& initial) {
+  knots_[0] = initial;
   double total = 0.0;
   for (int i = 0; i < 7; ++i) {
-    p.knots_[i + 1] = Advance(p.knots_[i], kJerkSign[i] * j_max, p.dt_[i]);
-    total += p.dt_[i];
+    knots_[i + 1] = Advance(knots_[i], jerk_seg_[i], dt_[i]);
+    total += dt_[i];
   }
-  p.base_duration_s_ = total;
+  base_duration_s_ = total;
+}
+
+JerkProfile JerkProfile::Brake(double position, double velocity,
+                               double acceleration, const AxisLimits& limits) {
+  JerkProfile p;
+  // Work in the direction of motion: v0 >= 0.
+  p.direction_ = velocity < 0.0 ? -1.0 : 1.0;
+  const double v0 = p.direction_ * velocity;
+  const double a0 =
+      std::clamp(p.direction_ * acceleration, -limits.max_acceleration,
+                 limits.max_acceleration);
+  const double j = limits.max_jerk, a_max = limits.max_acceleration;
+  // Jerk -j takes the acceleration from a0 to -a_p, the plateau holds -a_p,
+  // jerk +j brings it back to 0 exactly when the velocity reaches 0:
+  //   v0 + (a0^2 - a_p^2) / (2j) - a_p^2 / (2j) - a_p * t_plateau = 0.
+  double a_p = std::sqrt(std::max(0.0, j * v0 + 0.5 * a0 * a0));
+  double plateau = 0.0;
+  if (a_p > a_max) {
+    a_p = a_max;
+    plateau = (v0 + (a0 * a0 - 2.0 * a_max * a_max) / (2.0 * j)) / a_max;
+  }
+  double t1 = (a0 + a_p) / j, t3 = a_p / j;
+  if (a0 < 0.0 && -a0 > a_p) {
+    // Already braking harder than a monotone stop allows: release the
+    // acceleration at once. On the profiles of this class (whose decelerating
+    // phases satisfy a^2 / 2j <= v) this happens only by rounding.
+    t1 = 0.0;
+    t3 = -a0 / j;
+    plateau = 0.0;
+  }
+  p.dt_ = {std::max(0.0, t1), std::max(0.0, plateau), t3, 0.0, 0.0, 0.0, 0.0};
+  p.jerk_seg_ = {-j, 0.0, j, 0.0, 0.0, 0.0, 0.0};
+  p.Integrate({0.0, v0, a0, 0.0});
+  p.start_ = position;
+  p.end_ = position + p.direction_ * p.knots_[7].position;
   return p;
 }
 
@@ -107,6 +147,8 @@ absl::StatusOr<JerkProfile> JerkProfile::StretchedTo(double duration_s) const {
 }
 
 AxisSample JerkProfile::At(double t_s) const {
+  // At and after the end: exactly the end, at rest (no rounding residue).
+  if (t_s >= duration_s()) return {end_, 0.0, 0.0, 0.0};
   const double k = time_scale_;
   double tau = std::clamp(t_s / k, 0.0, base_duration_s_);
   int i = 0;
@@ -115,7 +157,7 @@ AxisSample JerkProfile::At(double t_s) const {
     ++i;
   }
   tau = std::min(tau, dt_[i]);
-  const AxisSample s = Advance(knots_[i], kJerkSign[i] * jerk_, tau);
+  const AxisSample s = Advance(knots_[i], jerk_seg_[i], tau);
   // The end is exact: no rounding drift from summing segment states.
   const double position =
       (t_s >= duration_s()) ? end_ : start_ + direction_ * s.position;

@@ -216,17 +216,14 @@ double SimBackend::Measure(double x) {
   return x;
 }
 
-absl::StatusOr<JointState> SimBackend::ReadState() {
+absl::StatusCode SimBackend::ReadState(JointState* out) {
   std::lock_guard<std::mutex> lock(mu_);
   AdvanceTo(clock_->NowNs());
-  if (!open_) return absl::FailedPreconditionError("sim backend is not open");
-  if (comm_timeout_active_) {
-    return absl::UnavailableError("no answer from the drives (timeout)");
+  if (!open_) return absl::StatusCode::kFailedPrecondition;
+  if (comm_timeout_active_ || dropout_active_) {
+    return absl::StatusCode::kUnavailable;
   }
-  if (dropout_active_) {
-    return absl::UnavailableError("encoder dropout: no position feedback");
-  }
-  JointState s;
+  JointState& s = *out;
   s.position = {Measure(joints_[0].x), Measure(joints_[1].x)};
   double w1 = joints_[0].v, w4 = joints_[1].v;
   if (options_.velocity_noise_rad_per_s > 0.0) {
@@ -237,25 +234,20 @@ absl::StatusOr<JointState> SimBackend::ReadState() {
   s.timestamp_ns = sim_time_ns_;
   s.fault_word = FaultWord();
   s.enabled = enabled_;
-  return s;
+  return absl::StatusCode::kOk;
 }
 
-absl::Status SimBackend::WriteSetpoint(const JointSetpoint& sp) {
+absl::StatusCode SimBackend::WriteSetpoint(const JointSetpoint& sp) {
   if (!std::isfinite(sp.position.theta1_rad) ||
       !std::isfinite(sp.position.theta4_rad) ||
       !std::isfinite(sp.velocity_feedforward.theta1_rad_per_s) ||
       !std::isfinite(sp.velocity_feedforward.theta4_rad_per_s)) {
-    return absl::InvalidArgumentError("setpoint holds a non-finite value");
+    return absl::StatusCode::kInvalidArgument;
   }
   std::lock_guard<std::mutex> lock(mu_);
   AdvanceTo(clock_->NowNs());
-  if (comm_timeout_active_) {
-    return absl::UnavailableError("no answer from the drives (timeout)");
-  }
-  if (!enabled_) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "drives are disabled (fault: ", FaultWordToString(FaultWord()), ")"));
-  }
+  if (comm_timeout_active_) return absl::StatusCode::kUnavailable;
+  if (!enabled_) return absl::StatusCode::kFailedPrecondition;
   if (pending_size_ == pending_.size()) {  // drop the oldest: latest wins
     pending_head_ = (pending_head_ + 1) % pending_.size();
     --pending_size_;
@@ -263,7 +255,7 @@ absl::Status SimBackend::WriteSetpoint(const JointSetpoint& sp) {
   const size_t tail = (pending_head_ + pending_size_) % pending_.size();
   pending_[tail] = {sim_time_ns_ + options_.latency_ns, sp};
   ++pending_size_;
-  return absl::OkStatus();
+  return absl::StatusCode::kOk;
 }
 
 absl::Status SimBackend::ResetFaults() {

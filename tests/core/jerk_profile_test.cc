@@ -180,5 +180,76 @@ TEST(JerkProfileTest, InvalidInputIsRejectedWithTheField) {
   EXPECT_THAT(std::string(s.message()), HasSubstr("end"));
 }
 
+// Brake from cruise: -j ramp, plateau at -a, +j ramp. Closed forms:
+// T = v/a + a/j, distance = v T / 2 (the deceleration is symmetric).
+TEST(JerkProfileBrakeTest, FromCruiseHasTheClosedFormDurationAndDistance) {
+  const AxisLimits l{100.0, 1000.0, 20000.0};
+  const double v = 100.0;
+  const JerkProfile b = JerkProfile::Brake(5.0, v, 0.0, l);
+  const double t = v / l.max_acceleration + l.max_acceleration / l.max_jerk;
+  EXPECT_NEAR(b.duration_s(), t, 1e-12);
+  EXPECT_NEAR(b.end() - 5.0, v * t / 2.0, 1e-9);
+  EXPECT_NEAR(b.At(t).velocity, 0.0, 1e-9);
+}
+
+// Slow: no plateau, T = 2 sqrt(v / j), distance = v sqrt(v / j).
+TEST(JerkProfileBrakeTest, SlowStopIsTriangular) {
+  const AxisLimits l{100.0, 1000.0, 20000.0};
+  const double v = 10.0;  // < a^2 / j = 50
+  const JerkProfile b = JerkProfile::Brake(0.0, v, 0.0, l);
+  EXPECT_NEAR(b.duration_s(), 2.0 * std::sqrt(v / l.max_jerk), 1e-12);
+  EXPECT_NEAR(b.end(), v * std::sqrt(v / l.max_jerk), 1e-12);
+}
+
+TEST(JerkProfileBrakeTest, NegativeVelocityIsMirrored) {
+  const AxisLimits l{100.0, 1000.0, 20000.0};
+  const JerkProfile f = JerkProfile::Brake(0.0, 40.0, 300.0, l);
+  const JerkProfile r = JerkProfile::Brake(0.0, -40.0, -300.0, l);
+  EXPECT_NEAR(r.duration_s(), f.duration_s(), 1e-15);
+  EXPECT_NEAR(r.end(), -f.end(), 1e-12);
+}
+
+// From random states on random rest-to-rest profiles: the stop respects the
+// limits, never reverses, slows down monotonically once the acceleration is
+// brought to <= 0 (before that the speed may still grow by a0^2 / 2j), ends
+// at rest, and never needs more distance or time than the profile's own
+// remaining deceleration.
+TEST(JerkProfileBrakeTest, FromAnyStateOfAProfileItStopsWithinLimitsAndSooner) {
+  SeededRandom rng(4242);
+  D2_TRACE_SEED(rng);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const AxisLimits l{rng.Uniform(1, 300), rng.Uniform(10, 5000),
+                       rng.Uniform(100, 1e5)};
+    const double d = rng.Uniform(0.01, 500);
+    const JerkProfile p = JerkProfile::RestToRest(0.0, d, l).value();
+    const double t0 = rng.Uniform(0.0, p.duration_s());
+    const AxisSample s = p.At(t0);
+    const JerkProfile b =
+        JerkProfile::Brake(s.position, s.velocity, s.acceleration, l);
+    ASSERT_LE(b.end(), d + 1e-9 * (1 + d)) << "trial " << trial;
+    ASSERT_LE(b.duration_s(), p.duration_s() - t0 + 1e-9) << "trial " << trial;
+    double prev_v = s.velocity, prev_a = s.acceleration;
+    const int n = 400;
+    for (int k = 0; k <= n; ++k) {
+      const AxisSample x = b.At(b.duration_s() * k / n);
+      ASSERT_LE(std::fabs(x.acceleration), l.max_acceleration * (1 + 1e-9));
+      ASSERT_LE(std::fabs(x.jerk), l.max_jerk * (1 + 1e-9));
+      ASSERT_GE(x.velocity, -1e-9 * (1 + l.max_velocity));
+      if (x.acceleration <= 0.0 && prev_a <= 0.0) {
+        ASSERT_LE(x.velocity, prev_v + 1e-9 * (1 + l.max_velocity));
+      }
+      ASSERT_LE(x.velocity, s.velocity +
+                                std::max(0.0, s.acceleration) * s.acceleration /
+                                    (2 * l.max_jerk) +
+                                1e-9 * (1 + l.max_velocity));
+      prev_v = x.velocity;
+      prev_a = x.acceleration;
+    }
+    const AxisSample end = b.At(b.duration_s());
+    ASSERT_NEAR(end.velocity, 0.0, 1e-7 * (1 + l.max_velocity));
+    ASSERT_NEAR(end.acceleration, 0.0, 1e-7 * (1 + l.max_acceleration));
+  }
+}
+
 }  // namespace
 }  // namespace d2delta::core

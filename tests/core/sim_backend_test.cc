@@ -27,6 +27,18 @@ class SimTest : public ::testing::Test {
     ASSERT_TRUE(sim_->Open().ok());
     ASSERT_TRUE(sim_->Enable().ok());
   }
+  // The loop-facing calls return bare codes; as Status for readable tests.
+  absl::StatusOr<JointState> Read() {
+    JointState s;
+    const absl::StatusCode c = sim_->ReadState(&s);
+    if (c != absl::StatusCode::kOk) return absl::Status(c, "read failed");
+    return s;
+  }
+  absl::Status Write(const JointSetpoint& sp) {
+    const absl::StatusCode c = sim_->WriteSetpoint(sp);
+    return c == absl::StatusCode::kOk ? absl::OkStatus()
+                                      : absl::Status(c, "write failed");
+  }
   JointSetpoint To(double t1, double t4) {
     return JointSetpoint{{t1, t4}, {0.0, 0.0}};
   }
@@ -40,7 +52,7 @@ TEST_F(SimTest, StepResponseMatchesTheAnalyticSecondOrderSystem) {
   SimOptions o = Quiet();
   Make(o);
   const double step = 0.001;
-  ASSERT_TRUE(sim_->WriteSetpoint(To(step, -step)).ok());
+  ASSERT_TRUE(Write(To(step, -step)).ok());
   const double wn = 2 * M_PI * o.natural_frequency_hz, z = o.damping_ratio;
   const double wd = wn * std::sqrt(1 - z * z);
   for (int ms = 1; ms <= 200; ++ms) {
@@ -59,11 +71,11 @@ TEST_F(SimTest, StepResponseMatchesTheAnalyticSecondOrderSystem) {
 TEST_F(SimTest, VelocityAndAccelerationLimitsHoldOnALargeStep) {
   SimOptions o = Quiet();
   Make(o);
-  ASSERT_TRUE(sim_->WriteSetpoint(To(1.0, -1.0)).ok());
+  ASSERT_TRUE(Write(To(1.0, -1.0)).ok());
   double prev_v = 0.0, peak_v = 0.0;
   for (int ms = 1; ms <= 2000; ++ms) {
     clock_.AdvanceNs(1'000'000);
-    const JointState s = sim_->ReadState().value();
+    const JointState s = Read().value();
     const double v = s.velocity.theta1_rad_per_s;
     ASSERT_LE(std::fabs(v), o.max_velocity_rad_per_s + 1e-12);
     ASSERT_LE(std::fabs(v - prev_v) / 1e-3,
@@ -81,7 +93,7 @@ TEST_F(SimTest, ReadingsAreQuantisedToTheEncoderResolution) {
   o.initial_position = {0.123456, -0.654321};
   Make(o);
   const double q = 2 * M_PI / 4096;
-  const JointState s = sim_->ReadState().value();
+  const JointState s = Read().value();
   for (double x : {s.position.theta1_rad, s.position.theta4_rad}) {
     EXPECT_NEAR(x / q, std::round(x / q), 1e-9);
   }
@@ -95,7 +107,7 @@ TEST_F(SimTest, NoiseHasTheConfiguredSpread) {
   double sum = 0, sum2 = 0;
   const int n = 20000;
   for (int i = 0; i < n; ++i) {
-    const double x = sim_->ReadState()->position.theta1_rad;
+    const double x = Read()->position.theta1_rad;
     sum += x;
     sum2 += x * x;
   }
@@ -109,7 +121,7 @@ TEST_F(SimTest, LatencyDelaysTheSetpoint) {
   SimOptions o = Quiet();
   o.latency_ns = 5'000'000;
   Make(o);
-  ASSERT_TRUE(sim_->WriteSetpoint(To(0.001, 0.0)).ok());
+  ASSERT_TRUE(Write(To(0.001, 0.0)).ok());
   clock_.AdvanceNs(4'900'000);
   EXPECT_EQ(sim_->TruePosition().theta1_rad, 0.0);
   clock_.AdvanceNs(1'000'000);
@@ -119,49 +131,48 @@ TEST_F(SimTest, LatencyDelaysTheSetpoint) {
 TEST_F(SimTest, TimestampsFollowTheInjectedClock) {
   Make(Quiet());
   clock_.AdvanceNs(1'234'000);
-  EXPECT_EQ(sim_->ReadState()->timestamp_ns, 1'234'000);
+  EXPECT_EQ(Read()->timestamp_ns, 1'234'000);
 }
 
 TEST_F(SimTest, ADriveFaultDisablesAndLatchesUntilReset) {
   Make(Quiet());
   sim_->InjectFault(SimFault::kDriveTheta4);
-  const JointState s = sim_->ReadState().value();
+  const JointState s = Read().value();
   EXPECT_EQ(s.fault_word, kFaultDriveTheta4);
   EXPECT_FALSE(s.enabled);
-  const absl::Status w = sim_->WriteSetpoint(To(0, 0));
+  const absl::Status w = Write(To(0, 0));
   EXPECT_EQ(w.code(), absl::StatusCode::kFailedPrecondition);
-  EXPECT_THAT(std::string(w.message()), HasSubstr("drive theta4"));
   EXPECT_EQ(sim_->Enable().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(sim_->Enable().message()), HasSubstr("drive theta4"));
   EXPECT_TRUE(sim_->ResetFaults().ok());
   EXPECT_TRUE(sim_->Enable().ok());
-  EXPECT_EQ(sim_->ReadState()->fault_word, 0u);
+  EXPECT_EQ(Read()->fault_word, 0u);
 }
 
 TEST_F(SimTest, EncoderDropoutGivesNoDataNeverStaleData) {
   Make(Quiet());
   sim_->InjectFault(SimFault::kEncoderDropout);
-  const absl::StatusOr<JointState> s = sim_->ReadState();
+  const absl::StatusOr<JointState> s = Read();
   EXPECT_EQ(s.status().code(), absl::StatusCode::kUnavailable);
   EXPECT_EQ(sim_->ResetFaults().code(), absl::StatusCode::kFailedPrecondition);
   sim_->ClearFault(SimFault::kEncoderDropout);
-  EXPECT_EQ(sim_->ReadState()->fault_word, kFaultEncoderDropout);  // latched
+  EXPECT_EQ(Read()->fault_word, kFaultEncoderDropout);  // latched
   EXPECT_TRUE(sim_->ResetFaults().ok());
-  EXPECT_EQ(sim_->ReadState()->fault_word, 0u);
+  EXPECT_EQ(Read()->fault_word, 0u);
 }
 
 TEST_F(SimTest, CommunicationTimeoutStopsTheDrivesByThemselves) {
   Make(Quiet());
-  ASSERT_TRUE(sim_->WriteSetpoint(To(1.0, 0.0)).ok());
+  ASSERT_TRUE(Write(To(1.0, 0.0)).ok());
   clock_.AdvanceS(0.05);
-  const double moving = sim_->ReadState()->velocity.theta1_rad_per_s;
+  const double moving = Read()->velocity.theta1_rad_per_s;
   ASSERT_GT(moving, 1.0);
   sim_->InjectFault(SimFault::kCommTimeout);
-  EXPECT_EQ(sim_->ReadState().status().code(), absl::StatusCode::kUnavailable);
-  EXPECT_EQ(sim_->WriteSetpoint(To(0, 0)).code(),
-            absl::StatusCode::kUnavailable);
+  EXPECT_EQ(Read().status().code(), absl::StatusCode::kUnavailable);
+  EXPECT_EQ(Write(To(0, 0)).code(), absl::StatusCode::kUnavailable);
   clock_.AdvanceS(1.0);  // 20 coast time constants
   sim_->ClearFault(SimFault::kCommTimeout);
-  const JointState s = sim_->ReadState().value();
+  const JointState s = Read().value();
   EXPECT_FALSE(s.enabled);
   EXPECT_LT(std::fabs(s.velocity.theta1_rad_per_s), 1e-6 * moving + 1e-8);
 }
@@ -170,9 +181,8 @@ TEST_F(SimTest, EmergencyStopDisablesAtOnceAndBlocksEnable) {
   Make(Quiet());
   sim_->SetEmergencyStop(true);
   EXPECT_TRUE(sim_->emergency_stop_active());
-  EXPECT_FALSE(sim_->ReadState()->enabled);
-  EXPECT_EQ(sim_->ReadState()->fault_word & kFaultEmergencyStop,
-            kFaultEmergencyStop);
+  EXPECT_FALSE(Read()->enabled);
+  EXPECT_EQ(Read()->fault_word & kFaultEmergencyStop, kFaultEmergencyStop);
   EXPECT_EQ(sim_->Enable().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_EQ(sim_->ResetFaults().code(), absl::StatusCode::kFailedPrecondition);
   sim_->SetEmergencyStop(false);
@@ -182,7 +192,7 @@ TEST_F(SimTest, EmergencyStopDisablesAtOnceAndBlocksEnable) {
 
 TEST_F(SimTest, EnableIsBumplessAfterCoasting) {
   Make(Quiet());
-  ASSERT_TRUE(sim_->WriteSetpoint(To(0.5, 0.0)).ok());
+  ASSERT_TRUE(Write(To(0.5, 0.0)).ok());
   clock_.AdvanceS(0.1);
   sim_->Disable();
   clock_.AdvanceS(0.5);  // coasts to rest somewhere
@@ -194,11 +204,9 @@ TEST_F(SimTest, EnableIsBumplessAfterCoasting) {
 
 TEST_F(SimTest, BadSetpointsAndOutputsAreRejected) {
   Make(Quiet());
-  EXPECT_EQ(sim_->WriteSetpoint(To(NAN, 0)).code(),
-            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(Write(To(NAN, 0)).code(), absl::StatusCode::kInvalidArgument);
   sim_->Disable();
-  EXPECT_EQ(sim_->WriteSetpoint(To(0, 0)).code(),
-            absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(Write(To(0, 0)).code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_EQ(sim_->SetDigitalOutput(4, true).code(),
             absl::StatusCode::kInvalidArgument);
 }

@@ -5,10 +5,13 @@
 /// The one interface every hardware backend implements (the simulated robot,
 /// servo drives over Modbus, ...). Angles are joint coordinates (the
 /// backend's scaling and drive zero applied; calibrated offsets are the
-/// kinematics'). Methods are called from the control loop: they must not
-/// block for long and report problems as absl::Status codes:
+/// kinematics'). Every method is thread-safe. ReadState, WriteSetpoint and
+/// Disable are the control loop's: they never block for long, never
+/// allocate, and report problems as bare codes (the fault word says more):
 /// UNAVAILABLE (bus/communication, encoder dropout), FAILED_PRECONDITION
-/// (not enabled, faulted, emergency stop), INVALID_ARGUMENT (bad setpoint).
+/// (not open, not enabled, faulted, emergency stop), INVALID_ARGUMENT (bad
+/// setpoint). The others (Open, Enable, ResetFaults, ...) are called from
+/// service threads and return full messages.
 
 #include <cstdint>
 #include <string>
@@ -72,13 +75,14 @@ class Backend {
   /// Removes power; the joints coast. Always succeeds.
   virtual void Disable() = 0;
 
-  /// The latest feedback. UNAVAILABLE when there is none to trust (never
-  /// stale data presented as fresh).
-  virtual absl::StatusOr<JointState> ReadState() = 0;
+  /// Fills `state` with the latest feedback. UNAVAILABLE when there is none
+  /// to trust (never stale data presented as fresh); `state` is then
+  /// unspecified. No allocation.
+  virtual absl::StatusCode ReadState(JointState* state) = 0;
   /// Sends a setpoint. INVALID_ARGUMENT for a non-finite value;
   /// FAILED_PRECONDITION when disabled or faulted; UNAVAILABLE on a bus
-  /// failure.
-  virtual absl::Status WriteSetpoint(const JointSetpoint& setpoint) = 0;
+  /// failure. No allocation.
+  virtual absl::StatusCode WriteSetpoint(const JointSetpoint& setpoint) = 0;
 
   /// Clears latched faults whose cause is gone. FAILED_PRECONDITION if one
   /// persists (the message says which).

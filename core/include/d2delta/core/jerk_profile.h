@@ -3,9 +3,9 @@
 
 /// @file
 /// Time-optimal jerk-limited 1-D motion from rest to rest (the seven-segment
-/// "S-curve"), in any unit (rad for joints, mm for path length): the first
-/// building block of the trajectory layer. Moves from a moving state come
-/// next (issue 4).
+/// "S-curve"), in any unit (rad for joints, mm for path length), and the
+/// time-optimal jerk-limited stop from a moving state (the controller's
+/// category 1 and 2 stops).
 
 #include <array>
 
@@ -47,6 +47,20 @@ class JerkProfile {
   /// axes. @return INVALID_ARGUMENT if shorter than this profile.
   absl::StatusOr<JerkProfile> StretchedTo(double duration_s) const;
 
+  /// The time-optimal jerk-limited stop from (position, velocity,
+  /// acceleration) to rest: jerk -max_jerk down to a peak deceleration (at
+  /// most max_acceleration), a plateau if needed, +max_jerk back to zero
+  /// acceleration exactly when the velocity reaches zero. The acceleration is
+  /// clamped to the limit first. If the state already decelerates harder
+  /// than a monotone stop allows (a0^2 / 2j > v0), the deceleration is
+  /// released at once and the end velocity undershoots zero by at most
+  /// a0^2 / 2j - v0 (on the profiles of this class only by rounding: their
+  /// decelerating phases keep a^2 / 2j <= v). Closed form, no allocation,
+  /// usable on the control loop.
+  /// @pre limits.Validate().ok() and all inputs finite.
+  static JerkProfile Brake(double position, double velocity,
+                           double acceleration, const AxisLimits& limits);
+
   double duration_s() const { return time_scale_ * base_duration_s_; }
   double start() const { return start_; }
   double end() const { return end_; }
@@ -59,10 +73,11 @@ class JerkProfile {
 
  private:
   JerkProfile() = default;
+  void Integrate(const AxisSample& initial);  // knots_ and base duration
 
   double start_ = 0.0, end_ = 0.0;
-  double direction_ = 1.0;  // sign of end - start
-  double jerk_ = 0.0;       // magnitude of the unstretched jerk
+  double direction_ = 1.0;            // sign of end - start
+  std::array<double, 7> jerk_seg_{};  // signed jerk of each segment
   std::array<double, 7> dt_{};
   std::array<AxisSample, 8> knots_{};  // state at each segment start (+end)
   double base_duration_s_ = 0.0;
@@ -75,6 +90,20 @@ class JerkProfile {
 struct SynchronisedMove {
   JerkProfile theta1;
   JerkProfile theta4;
+  /// The time-optimal jerk-limited stop from (position, velocity,
+  /// acceleration) to rest: jerk -max_jerk down to a peak deceleration (at
+  /// most max_acceleration), a plateau if needed, +max_jerk back to zero
+  /// acceleration exactly when the velocity reaches zero. The acceleration is
+  /// clamped to the limit first. If the state already decelerates harder
+  /// than a monotone stop allows (a0^2 / 2j > v0), the deceleration is
+  /// released at once and the end velocity undershoots zero by at most
+  /// a0^2 / 2j - v0 (on the profiles of this class only by rounding: their
+  /// decelerating phases keep a^2 / 2j <= v). Closed form, no allocation,
+  /// usable on the control loop.
+  /// @pre limits.Validate().ok() and all inputs finite.
+  static JerkProfile Brake(double position, double velocity,
+                           double acceleration, const AxisLimits& limits);
+
   double duration_s() const { return theta1.duration_s(); }
 };
 absl::StatusOr<SynchronisedMove> SynchroniseRestToRest(

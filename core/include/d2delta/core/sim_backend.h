@@ -72,8 +72,8 @@ class SimBackend final : public Backend {
   void Close() override;
   absl::Status Enable() override;
   void Disable() override;
-  absl::StatusOr<JointState> ReadState() override;
-  absl::Status WriteSetpoint(const JointSetpoint& setpoint) override;
+  absl::StatusCode ReadState(JointState* state) override;
+  absl::StatusCode WriteSetpoint(const JointSetpoint& setpoint) override;
   absl::Status ResetFaults() override;
   bool referenced() const override;
   bool emergency_stop_active() const override;

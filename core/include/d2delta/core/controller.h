@@ -1,0 +1,234 @@
+#ifndef D2DELTA_CORE_CONTROLLER_H_
+#define D2DELTA_CORE_CONTROLLER_H_
+
+/// @file
+/// The motion controller: a fixed-rate servo loop that owns the backend's
+/// setpoints, and the state machine around it.
+///
+///   DISABLED --Enable--> IDLE --motion--> MOVING --end--> IDLE
+///   MOVING --stop cat 2 / lease lapse / preempt--> STOPPING --rest--> IDLE
+///   MOVING|STOPPING|IDLE --stop cat 1--> (STOPPING) --rest--> DISABLED
+///   any --stop cat 0 / emergency stop--> DISABLED (e-stop: FAULT)
+///   any --backend fault, following error, lost feedback--> FAULT (holds)
+///   FAULT --ResetFaults--> DISABLED
+///
+/// Each cycle (RunCycle): read the backend, take stop/enable/reset requests
+/// and a new motion if one waits (all lock-free or try-lock), sample the
+/// trajectory (IK), check following error, write the setpoint, record,
+/// publish a snapshot. The cycle never allocates, never waits on a lock a
+/// service thread can hold, and reports errors as codes; words come from
+/// the ToString functions off the loop.
+///
+/// These are software functions, not safety functions: a real cell needs
+/// its own safety circuit (docs/motion.md).
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "absl/status/status.h"
+#include "d2delta/core/backend.h"
+#include "d2delta/core/clock.h"
+#include "d2delta/core/jerk_profile.h"
+#include "d2delta/core/motion.h"
+
+namespace d2delta::core {
+
+enum class ControllerState : uint8_t {
+  kDisabled,
+  kIdle,
+  kMoving,
+  kStopping,
+  kFault
+};
+const char* ToString(ControllerState state);
+
+/// IEC 60204-1 stop categories.
+enum class StopCategory : uint8_t {
+  kCategory0 = 0,  ///< Remove power at once.
+  kCategory1 = 1,  ///< Controlled stop on the path, then remove power.
+  kCategory2 = 2,  ///< Controlled stop on the path, power stays on.
+};
+
+enum class ControllerFault : uint8_t {
+  kNone,
+  kBackendFault,      ///< The backend's fault word is set.
+  kFeedbackLost,      ///< ReadState failed (bus, encoder).
+  kWriteFailed,       ///< WriteSetpoint failed.
+  kDrivesDropped,     ///< Drives disabled themselves while in use.
+  kFollowingError,    ///< |measured - commanded| beyond tolerance.
+  kEmergencyStop,     ///< Emergency-stop input.
+  kTrajectoryFailed,  ///< The trajectory could not be evaluated (a bug).
+};
+const char* ToString(ControllerFault fault);
+
+struct ControllerOptions {
+  double cycle_hz = 1000.0;
+  /// Largest |measured - commanded| per joint before FAULT.
+  double following_error_rad = 0.02;
+  /// Ask for SCHED_FIFO at this priority for the loop thread (1..99); 0
+  /// keeps the default scheduler.
+  int realtime_priority = 50;
+  /// Called first on the loop thread (tests count allocations from there).
+  std::function<void()> on_loop_thread_start;
+
+  absl::Status Validate() const;
+};
+
+/// What the loop published at the end of its latest cycle.
+struct ControllerSnapshot {
+  int64_t time_ns = 0;
+  uint64_t cycle = 0;
+  ControllerState state = ControllerState::kDisabled;
+  ControllerFault fault = ControllerFault::kNone;
+  uint32_t fault_word = 0;
+  bool enabled = false;
+  bool referenced = false;
+  JointAngles measured;
+  JointRates measured_velocity;
+  JointAngles commanded;
+  JointRates commanded_velocity;
+  ToolPoint commanded_tool;  ///< Valid while a motion runs.
+  ToolVelocity commanded_tool_velocity;
+  bool has_commanded_tool = false;
+  double following_error_rad = 0.0;
+  uint64_t active_motion_id = 0;
+  uint64_t last_motion_id = 0;
+};
+
+/// Lateness of the loop thread's wake-ups (real-time loop only).
+struct LoopTiming {
+  uint64_t cycles = 0;
+  uint64_t late_cycles = 0;  ///< Woke more than one period late.
+  double p50_lateness_us = 0.0;
+  double p99_lateness_us = 0.0;
+  double max_lateness_us = 0.0;
+};
+
+class Controller {
+ public:
+  /// @pre options.Validate().ok(); backend opened; both outlive this.
+  Controller(const ControllerOptions& options, Backend* backend,
+             const Clock* clock);
+  ~Controller();
+  Controller(const Controller&) = delete;
+  Controller& operator=(const Controller&) = delete;
+
+  /// Runs RunCycle on a thread at cycle_hz (absolute-time sleeps on the
+  /// steady clock), SCHED_FIFO when permitted.
+  void Start();
+  /// Stops the thread (after a category 1 stop when moving). Idempotent.
+  void Shutdown();
+  /// "SCHED_FIFO priority 50" or why not ("default scheduler: EPERM ...").
+  std::string realtime_report() const;
+  LoopTiming loop_timing() const;
+
+  /// One cycle now. Tests call it with a SteppedClock instead of Start().
+  void RunCycle();
+
+  // --- Service side (any thread; none waits for the loop). ---
+
+  /// Powers the drives; the loop then adopts the measured position as the
+  /// setpoint (bumpless) and goes IDLE. OK when already enabled.
+  /// @return FAILED_PRECONDITION in FAULT, while stopping, or when the
+  ///   backend refuses (message says why).
+  absl::Status Enable();
+  /// Category 1 stop.
+  void Disable() { RequestStop(StopCategory::kCategory1); }
+  /// In FAULT: clears the backend's latched faults; the loop then goes
+  /// DISABLED. @return FAILED_PRECONDITION if not in FAULT or a fault
+  ///   persists.
+  absl::Status ResetFaults();
+  /// Lock-free; read by the loop on its next cycle.
+  void RequestStop(StopCategory category,
+                   MotionEndReason reason = MotionEndReason::kStopRequested);
+  /// Hands over a motion; the loop starts it on its next cycle if it is
+  /// IDLE at the trajectory's start, referenced, and before the start
+  /// deadline, else marks it kRejected. The controller keeps it alive.
+  /// @return FAILED_PRECONDITION when another motion is waiting to start.
+  absl::Status Submit(std::shared_ptr<Motion> motion);
+  /// Time after which a running motion is stopped (category 2, reason
+  /// kLeaseLapsed), and a waiting one is rejected; 0 = no deadline.
+  void SetLeaseDeadline(int64_t deadline_ns) {
+    lease_deadline_ns_.store(deadline_ns, std::memory_order_release);
+  }
+  ControllerSnapshot Snapshot() const;
+  double period_s() const { return 1.0 / options_.cycle_hz; }
+  const Clock& clock() const { return *clock_; }
+
+ private:
+  struct Brake {
+    JerkProfile profile;
+    int section = 0;
+    int64_t t0_ns = 0;
+    bool disable_after = false;
+    MotionEndReason reason = MotionEndReason::kStopRequested;
+  };
+  void EnterFault(ControllerFault fault, const JointState& js, bool have_js,
+                  int64_t now_ns);
+  void FinishActive(MotionOutcome outcome, MotionEndReason reason,
+                    int64_t now_ns);
+  void BeginBrake(StopCategory category, MotionEndReason reason,
+                  int64_t now_ns);
+  void TakeNewMotion(int64_t now_ns);
+  bool ComputeSetpoint(int64_t now_ns, JointSetpoint* sp);
+  void Publish(int64_t now_ns, const JointState& js, bool have_js);
+  void ThreadMain();
+
+  const ControllerOptions options_;
+  Backend* const backend_;
+  const Clock* const clock_;
+
+  // Loop-owned state.
+  ControllerState state_ = ControllerState::kDisabled;
+  ControllerFault fault_ = ControllerFault::kNone;
+  uint32_t fault_word_ = 0;
+  JointAngles hold_;
+  JointSetpoint last_setpoint_;
+  TrajectorySample sample_;
+  bool has_sample_ = false;
+  Motion* active_ = nullptr;
+  int64_t motion_t0_ns_ = 0;
+  PathState path_state_;
+  Brake brake_{JerkProfile::Brake(0.0, 0.0, 0.0, {1.0, 1.0, 1.0})};
+  bool braking_ = false;
+  double following_error_rad_ = 0.0;
+  uint64_t cycle_ = 0;
+  uint64_t motion_cycle_ = 0;
+  uint64_t last_motion_id_ = 0;
+  bool enabled_ = false;
+
+  // Requests from service threads.
+  std::atomic<int> stop_request_{-1};  // category | reason << 8, -1 none
+  std::atomic<bool> enable_request_{false};
+  std::atomic<bool> reset_request_{false};
+  std::atomic<Motion*> mailbox_{nullptr};
+  std::atomic<int64_t> lease_deadline_ns_{0};
+  std::mutex submit_mu_;  // service side only: keeps motions alive
+  std::shared_ptr<Motion> kept_[2];
+
+  // Published state.
+  mutable std::mutex snapshot_mu_;  // the loop only try_locks it
+  ControllerSnapshot snapshot_;
+  std::atomic<int> published_state_{
+      static_cast<int>(ControllerState::kDisabled)};
+
+  // Real-time thread.
+  std::thread thread_;
+  std::atomic<bool> running_{false};
+  std::string realtime_report_ = "not started";
+  static constexpr int kLatenessBins = 10000;  // 1 us bins up to 10 ms
+  std::array<std::atomic<uint32_t>, kLatenessBins + 1> lateness_histogram_{};
+  std::atomic<uint64_t> timed_cycles_{0};
+  std::atomic<uint64_t> late_cycles_{0};
+  std::atomic<int64_t> max_lateness_ns_{0};
+};
+
+}  // namespace d2delta::core
+
+#endif  // D2DELTA_CORE_CONTROLLER_H_

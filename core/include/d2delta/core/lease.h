@@ -1,0 +1,66 @@
+#ifndef D2DELTA_CORE_LEASE_H_
+#define D2DELTA_CORE_LEASE_H_
+
+/// @file
+/// The motion lease: one operator at a time may change the robot's motion.
+/// A lease is acquired with a time to live, kept alive by renewing it
+/// (heartbeat) and released; if it lapses, `on_deadline` has already told
+/// the controller the time after which it must stop (so the lapse is acted
+/// on by the loop within one cycle, not when someone next asks).
+
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "d2delta/core/clock.h"
+
+namespace d2delta::core {
+
+struct LeaseInfo {
+  std::string lease_id;  ///< Opaque token; proves holding.
+  std::string holder;    ///< Who holds it (free text, for humans).
+  int64_t expires_ns = 0;
+  int64_t ttl_ns = 0;
+};
+
+class LeaseManager {
+ public:
+  /// @param on_deadline receives the expiry time after every change (0 when
+  ///   nobody holds the lease). @pre clock outlives this.
+  LeaseManager(const Clock* clock, std::function<void(int64_t)> on_deadline);
+
+  /// @return INVALID_ARGUMENT for an empty holder or ttl_ns <= 0;
+  ///   FAILED_PRECONDITION naming the current holder while a live lease
+  ///   exists (also for the same holder name: holding is proven by the id,
+  ///   so a client renews with its id rather than acquiring again).
+  absl::StatusOr<LeaseInfo> Acquire(const std::string& holder, int64_t ttl_ns);
+  /// Extends the lease by its ttl from now. @return FAILED_PRECONDITION if
+  ///   `lease_id` is not the live lease (lapsed, released or never held);
+  ///   the message names the holder, if any.
+  absl::StatusOr<LeaseInfo> Renew(const std::string& lease_id);
+  /// Gives the lease up; a running motion is stopped. @return as Renew.
+  absl::Status Release(const std::string& lease_id);
+  /// OK when `lease_id` is the live lease. @return FAILED_PRECONDITION
+  ///   naming the holder ("the lease is held by 'cell-hmi'") or saying that
+  ///   none is held.
+  absl::Status Check(const std::string& lease_id) const;
+  /// The live lease, if any.
+  std::optional<LeaseInfo> Current() const;
+
+ private:
+  bool LiveLocked() const;  // mu_ held
+  absl::Status NotHeldLocked(const std::string& lease_id) const;
+
+  const Clock* clock_;
+  std::function<void(int64_t)> on_deadline_;
+  mutable std::mutex mu_;
+  std::optional<LeaseInfo> lease_;
+  uint64_t counter_ = 0;
+};
+
+}  // namespace d2delta::core
+
+#endif  // D2DELTA_CORE_LEASE_H_

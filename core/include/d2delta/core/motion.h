@@ -1,0 +1,131 @@
+#ifndef D2DELTA_CORE_MOTION_H_
+#define D2DELTA_CORE_MOTION_H_
+
+/// @file
+/// One motion handed to the controller: the validated trajectory, its
+/// start deadline, and what happened to it (outcome, times, the execution
+/// record). Shared between the service threads (which create, wait on and
+/// read it) and the control loop (which runs it). The loop writes only
+/// atomics and the preallocated record, so it never allocates or locks.
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "absl/types/span.h"
+#include "d2delta/core/backend.h"
+#include "d2delta/core/trajectory.h"
+#include "d2delta/core/types.h"
+
+namespace d2delta::core {
+
+enum class MotionOutcome : uint8_t {
+  kQueued,     ///< Handed over, not started yet.
+  kRunning,    ///< Moving (or braking).
+  kSucceeded,  ///< Reached the end of the trajectory.
+  kStopped,    ///< Ended early by a stop (request or lease lapse).
+  kPreempted,  ///< Ended early for a newer motion.
+  kAborted,    ///< Ended by a fault (backend, following error).
+  kRejected,   ///< Never started (deadline passed, controller not ready).
+};
+const char* ToString(MotionOutcome outcome);
+inline bool IsFinal(MotionOutcome o) {
+  return o != MotionOutcome::kQueued && o != MotionOutcome::kRunning;
+}
+
+/// Why a motion ended (numbers on the loop; words off it).
+enum class MotionEndReason : uint8_t {
+  kNone,
+  kCompleted,
+  kStopRequested,
+  kLeaseLapsed,
+  kPreempted,
+  kFault,
+  kDeadlineExceeded,
+  kNotReady,  ///< Not idle, not referenced, or not at the start.
+};
+const char* ToString(MotionEndReason reason);
+
+/// One control cycle of a motion: what was commanded (with the path state,
+/// from which the full planned sample is recomputed off the loop) and what
+/// was measured.
+struct RecordSample {
+  int64_t t_ns = 0;  ///< Since the motion started.
+  PathState path;
+  JointAngles commanded;
+  JointRates commanded_velocity;
+  JointAngles measured;
+  JointRates measured_velocity;
+  uint8_t braking = 0;  ///< 1 while stopping.
+};
+
+class Motion {
+ public:
+  /// @param record_capacity samples preallocated for the execution record;
+  ///   the loop records every `record_every`-th cycle until it is full.
+  /// @pre trajectory != nullptr; record_every >= 1.
+  Motion(uint64_t id, std::shared_ptr<const Trajectory> trajectory,
+         int64_t start_deadline_ns, size_t record_capacity, int record_every);
+
+  uint64_t id() const { return id_; }
+  const Trajectory& trajectory() const { return *trajectory_; }
+  std::shared_ptr<const Trajectory> shared_trajectory() const {
+    return trajectory_;
+  }
+  int64_t start_deadline_ns() const { return start_deadline_ns_; }
+
+  MotionOutcome outcome() const {
+    return outcome_.load(std::memory_order_acquire);
+  }
+  MotionEndReason end_reason() const {
+    return end_reason_.load(std::memory_order_acquire);
+  }
+  int64_t started_ns() const {
+    return started_ns_.load(std::memory_order_acquire);
+  }
+  int64_t ended_ns() const { return ended_ns_.load(std::memory_order_acquire); }
+  uint32_t fault_word() const {
+    return fault_word_.load(std::memory_order_acquire);
+  }
+  /// Largest |measured - commanded| of either joint while it ran (rad).
+  double max_following_error_rad() const {
+    return max_following_error_rad_.load(std::memory_order_acquire);
+  }
+  /// The samples recorded so far (safe while it runs: the loop publishes
+  /// each sample before counting it).
+  absl::Span<const RecordSample> record() const {
+    return absl::MakeConstSpan(record_.data(),
+                               record_size_.load(std::memory_order_acquire));
+  }
+  int record_every() const { return record_every_; }
+  bool record_truncated() const {
+    return record_truncated_.load(std::memory_order_acquire);
+  }
+
+  // The loop's side (no allocation).
+  void MarkStarted(int64_t now_ns);
+  void Finish(MotionOutcome outcome, MotionEndReason reason, int64_t now_ns,
+              uint32_t fault_word);
+  void Record(const RecordSample& sample, uint64_t cycle_index);
+  void NoteFollowingError(double error_rad);
+
+ private:
+  const uint64_t id_;
+  const std::shared_ptr<const Trajectory> trajectory_;
+  const int64_t start_deadline_ns_;
+  const int record_every_;
+  std::vector<RecordSample> record_;  // sized once, never resized
+  std::atomic<size_t> record_size_{0};
+  std::atomic<bool> record_truncated_{false};
+  std::atomic<MotionOutcome> outcome_{MotionOutcome::kQueued};
+  std::atomic<MotionEndReason> end_reason_{MotionEndReason::kNone};
+  std::atomic<int64_t> started_ns_{0};
+  std::atomic<int64_t> ended_ns_{0};
+  std::atomic<uint32_t> fault_word_{0};
+  std::atomic<double> max_following_error_rad_{0.0};
+};
+
+}  // namespace d2delta::core
+
+#endif  // D2DELTA_CORE_MOTION_H_

@@ -1,0 +1,520 @@
+#include "d2delta/core/controller.h"
+
+#include <pthread.h>
+#include <sched.h>
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "d2delta/core/error_info.h"
+#include "format.h"
+
+namespace d2delta::core {
+namespace {
+
+using internal::Num;
+
+// A motion must start where the controller holds (the service plans from
+// the published commanded position, so they agree exactly unless a motion
+// ran in between).
+constexpr double kStartMatchRad = 1e-9;
+
+int64_t SteadyNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+double MaxAbsDiff(JointAngles a, JointAngles b) {
+  return std::max(std::fabs(a.theta1_rad - b.theta1_rad),
+                  std::fabs(a.theta4_rad - b.theta4_rad));
+}
+
+}  // namespace
+
+const char* ToString(ControllerState s) {
+  switch (s) {
+    case ControllerState::kDisabled:
+      return "DISABLED";
+    case ControllerState::kIdle:
+      return "IDLE";
+    case ControllerState::kMoving:
+      return "MOVING";
+    case ControllerState::kStopping:
+      return "STOPPING";
+    case ControllerState::kFault:
+      return "FAULT";
+  }
+  return "UNKNOWN";
+}
+
+const char* ToString(ControllerFault f) {
+  switch (f) {
+    case ControllerFault::kNone:
+      return "none";
+    case ControllerFault::kBackendFault:
+      return "backend fault";
+    case ControllerFault::kFeedbackLost:
+      return "feedback lost";
+    case ControllerFault::kWriteFailed:
+      return "setpoint write failed";
+    case ControllerFault::kDrivesDropped:
+      return "drives disabled themselves";
+    case ControllerFault::kFollowingError:
+      return "following error";
+    case ControllerFault::kEmergencyStop:
+      return "emergency stop";
+    case ControllerFault::kTrajectoryFailed:
+      return "trajectory evaluation failed";
+  }
+  return "unknown";
+}
+
+absl::Status ControllerOptions::Validate() const {
+  if (!std::isfinite(cycle_hz) || cycle_hz < 10.0 || cycle_hz > 10000.0) {
+    return WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat("cycle_hz = ", Num(cycle_hz),
+                                                " must be in [10, 10000]")),
+        kReasonInvalidValue, "cycle_hz");
+  }
+  if (!std::isfinite(following_error_rad) || !(following_error_rad > 0.0)) {
+    return WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+                             "following_error_rad = ", Num(following_error_rad),
+                             " must be finite and > 0")),
+                         kReasonInvalidValue, "following_error_rad");
+  }
+  if (realtime_priority < 0 || realtime_priority > 99) {
+    return WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat(
+            "realtime_priority = ", realtime_priority, " must be in [0, 99]")),
+        kReasonInvalidValue, "realtime_priority");
+  }
+  return absl::OkStatus();
+}
+
+Controller::Controller(const ControllerOptions& options, Backend* backend,
+                       const Clock* clock)
+    : options_(options), backend_(backend), clock_(clock) {
+  snapshot_.referenced = backend_->referenced();
+}
+
+Controller::~Controller() { Shutdown(); }
+
+// ---------------------------------------------------------------------------
+// Service side.
+
+absl::Status Controller::Enable() {
+  const auto state = static_cast<ControllerState>(
+      published_state_.load(std::memory_order_acquire));
+  if (state == ControllerState::kFault) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("controller is in FAULT (", ToString(Snapshot().fault),
+                     "); reset faults first"));
+  }
+  if (state == ControllerState::kStopping) {
+    return absl::FailedPreconditionError(
+        "controller is stopping; enable when it is DISABLED");
+  }
+  if (state != ControllerState::kDisabled) return absl::OkStatus();
+  if (absl::Status s = backend_->Enable(); !s.ok()) return s;
+  enable_request_.store(true, std::memory_order_release);
+  return absl::OkStatus();
+}
+
+absl::Status Controller::ResetFaults() {
+  const auto state = static_cast<ControllerState>(
+      published_state_.load(std::memory_order_acquire));
+  if (state != ControllerState::kFault) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "controller is not in FAULT (state ", ToString(state), ")"));
+  }
+  if (absl::Status s = backend_->ResetFaults(); !s.ok()) return s;
+  reset_request_.store(true, std::memory_order_release);
+  return absl::OkStatus();
+}
+
+void Controller::RequestStop(StopCategory category, MotionEndReason reason) {
+  const int code = static_cast<int>(category) | static_cast<int>(reason) << 8;
+  // A stronger (lower-numbered) stop is never overwritten by a weaker one.
+  int current = stop_request_.load(std::memory_order_acquire);
+  while (current < 0 || (code & 0xff) < (current & 0xff)) {
+    if (stop_request_.compare_exchange_weak(current, code,
+                                            std::memory_order_acq_rel)) {
+      return;
+    }
+  }
+}
+
+absl::Status Controller::Submit(std::shared_ptr<Motion> motion) {
+  std::lock_guard<std::mutex> lock(submit_mu_);
+  if (kept_[0] != nullptr && !IsFinal(kept_[0]->outcome())) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "motion ", kept_[0]->id(), " is ", ToString(kept_[0]->outcome()),
+        "; stop it or ask to preempt"));
+  }
+  kept_[1] = std::move(kept_[0]);
+  kept_[0] = motion;
+  mailbox_.store(motion.get(), std::memory_order_release);
+  return absl::OkStatus();
+}
+
+ControllerSnapshot Controller::Snapshot() const {
+  std::lock_guard<std::mutex> lock(snapshot_mu_);
+  return snapshot_;
+}
+
+// ---------------------------------------------------------------------------
+// The cycle.
+
+void Controller::RunCycle() {
+  const int64_t now = clock_->NowNs();
+  ++cycle_;
+  JointState js;
+  const absl::StatusCode read = backend_->ReadState(&js);
+  const bool have_js = read == absl::StatusCode::kOk;
+
+  // 1. Faults reported by the backend reach FAULT in this cycle.
+  if (state_ != ControllerState::kFault) {
+    const bool estop = backend_->emergency_stop_active() ||
+                       (have_js && (js.fault_word & kFaultEmergencyStop) != 0);
+    if (estop) {
+      backend_->Disable();  // category 0
+      enabled_ = false;
+      EnterFault(ControllerFault::kEmergencyStop, js, have_js, now);
+    } else if (!have_js && !(state_ == ControllerState::kDisabled &&
+                             read == absl::StatusCode::kFailedPrecondition)) {
+      EnterFault(ControllerFault::kFeedbackLost, js, have_js, now);
+    } else if (have_js && js.fault_word != 0) {
+      EnterFault(ControllerFault::kBackendFault, js, have_js, now);
+    } else if (have_js && enabled_ && !js.enabled) {
+      EnterFault(ControllerFault::kDrivesDropped, js, have_js, now);
+    }
+  }
+  if (have_js) fault_word_ = js.fault_word;
+
+  // 2. Requests.
+  const int stop = stop_request_.exchange(-1, std::memory_order_acq_rel);
+  if (reset_request_.exchange(false, std::memory_order_acq_rel) &&
+      state_ == ControllerState::kFault && have_js && js.fault_word == 0 &&
+      !backend_->emergency_stop_active()) {
+    state_ = ControllerState::kDisabled;
+    fault_ = ControllerFault::kNone;
+    enabled_ = false;
+  }
+  if (stop >= 0 && state_ != ControllerState::kFault) {
+    const auto category = static_cast<StopCategory>(stop & 0xff);
+    const auto reason = static_cast<MotionEndReason>(stop >> 8);
+    if (category == StopCategory::kCategory0) {
+      backend_->Disable();
+      enabled_ = false;
+      FinishActive(reason == MotionEndReason::kPreempted
+                       ? MotionOutcome::kPreempted
+                       : MotionOutcome::kStopped,
+                   reason, now);
+      state_ = ControllerState::kDisabled;
+    } else if (state_ == ControllerState::kMoving) {
+      BeginBrake(category, reason, now);
+    } else if (state_ == ControllerState::kStopping) {
+      brake_.disable_after |= category == StopCategory::kCategory1;
+    } else if (state_ == ControllerState::kIdle &&
+               category == StopCategory::kCategory1) {
+      backend_->Disable();
+      enabled_ = false;
+      state_ = ControllerState::kDisabled;
+    }
+  }
+  if (enable_request_.exchange(false, std::memory_order_acq_rel) &&
+      state_ == ControllerState::kDisabled && have_js && js.enabled) {
+    hold_ = js.position;  // bumpless: start from where the joints are
+    last_setpoint_ = {hold_, {0.0, 0.0}};
+    enabled_ = true;
+    state_ = ControllerState::kIdle;
+  }
+  const int64_t lease = lease_deadline_ns_.load(std::memory_order_acquire);
+  if (state_ == ControllerState::kMoving && lease != 0 && now > lease) {
+    BeginBrake(StopCategory::kCategory2, MotionEndReason::kLeaseLapsed, now);
+  }
+  if (stop >= 0) {
+    // A stop also cancels a motion that waits to start.
+    if (Motion* m = mailbox_.exchange(nullptr, std::memory_order_acq_rel)) {
+      m->Finish(MotionOutcome::kRejected, MotionEndReason::kStopRequested, now,
+                0);
+    }
+  }
+  TakeNewMotion(now);
+
+  // 3. Setpoint.
+  if (state_ == ControllerState::kIdle || state_ == ControllerState::kMoving ||
+      state_ == ControllerState::kStopping) {
+    JointSetpoint sp;
+    const bool done = ComputeSetpoint(now, &sp);
+    if (state_ != ControllerState::kFault) {
+      following_error_rad_ =
+          have_js ? MaxAbsDiff(js.position, last_setpoint_.position) : 0.0;
+      if (active_ != nullptr) active_->NoteFollowingError(following_error_rad_);
+      if (following_error_rad_ > options_.following_error_rad) {
+        EnterFault(ControllerFault::kFollowingError, js, have_js, now);
+      } else if (backend_->WriteSetpoint(sp) != absl::StatusCode::kOk) {
+        EnterFault(ControllerFault::kWriteFailed, js, have_js, now);
+      } else {
+        last_setpoint_ = sp;
+        if (active_ != nullptr) {
+          RecordSample r;
+          r.t_ns = now - motion_t0_ns_;
+          r.path = path_state_;
+          r.commanded = sp.position;
+          r.commanded_velocity = sp.velocity_feedforward;
+          r.measured = js.position;
+          r.measured_velocity = js.velocity;
+          r.braking = braking_ ? 1 : 0;
+          active_->Record(r, motion_cycle_++);
+        }
+        if (done) {
+          hold_ = sp.position;
+          last_setpoint_.velocity_feedforward = {0.0, 0.0};
+          if (!braking_) {
+            FinishActive(MotionOutcome::kSucceeded, MotionEndReason::kCompleted,
+                         now);
+            state_ = ControllerState::kIdle;
+          } else {
+            FinishActive(brake_.reason == MotionEndReason::kPreempted
+                             ? MotionOutcome::kPreempted
+                             : MotionOutcome::kStopped,
+                         brake_.reason, now);
+            braking_ = false;
+            state_ = ControllerState::kIdle;
+            if (brake_.disable_after) {
+              backend_->Disable();
+              enabled_ = false;
+              state_ = ControllerState::kDisabled;
+            }
+          }
+        }
+      }
+    }
+  } else if (state_ == ControllerState::kFault && have_js && js.enabled) {
+    // Hold where the fault found the joints, if the drives still listen.
+    backend_->WriteSetpoint({hold_, {0.0, 0.0}});
+  }
+  Publish(now, js, have_js);
+}
+
+bool Controller::ComputeSetpoint(int64_t now_ns, JointSetpoint* sp) {
+  if (state_ == ControllerState::kIdle || active_ == nullptr) {
+    *sp = {hold_, {0.0, 0.0}};
+    has_sample_ = false;
+    return false;
+  }
+  const Trajectory& traj = active_->trajectory();
+  bool done;
+  if (!braking_) {
+    const double t = static_cast<double>(now_ns - motion_t0_ns_) * 1e-9;
+    path_state_ = traj.StateAt(t);
+    done = t >= traj.duration_s();
+  } else {
+    const double tb = static_cast<double>(now_ns - brake_.t0_ns) * 1e-9;
+    const AxisSample a = brake_.profile.At(tb);
+    path_state_ = {brake_.section,
+                   std::min(a.position, traj.section_end(brake_.section)),
+                   std::max(a.velocity, 0.0), a.acceleration};
+    done = tb >= brake_.profile.duration_s();
+  }
+  if (!traj.Evaluate(path_state_, false, &sample_)) {
+    JointState none;
+    EnterFault(ControllerFault::kTrajectoryFailed, none, false, now_ns);
+    *sp = {hold_, {0.0, 0.0}};
+    return false;
+  }
+  has_sample_ = true;
+  *sp = {sample_.joints, sample_.joint_velocity};
+  if (done) sp->velocity_feedforward = {0.0, 0.0};
+  return done;
+}
+
+void Controller::BeginBrake(StopCategory category, MotionEndReason reason,
+                            int64_t now_ns) {
+  if (active_ == nullptr) return;
+  const Trajectory& traj = active_->trajectory();
+  const PathState st =
+      traj.StateAt(static_cast<double>(now_ns - motion_t0_ns_) * 1e-9);
+  brake_.profile = JerkProfile::Brake(st.s, st.s_dot, st.s_ddot,
+                                      traj.section_limits(st.section));
+  brake_.section = st.section;
+  brake_.t0_ns = now_ns;
+  brake_.disable_after = category == StopCategory::kCategory1;
+  brake_.reason = reason;
+  braking_ = true;
+  state_ = ControllerState::kStopping;
+}
+
+void Controller::TakeNewMotion(int64_t now_ns) {
+  Motion* m = mailbox_.exchange(nullptr, std::memory_order_acq_rel);
+  if (m == nullptr) return;
+  MotionEndReason reject = MotionEndReason::kNone;
+  const int64_t lease = lease_deadline_ns_.load(std::memory_order_acquire);
+  if (state_ != ControllerState::kIdle || !backend_->referenced()) {
+    reject = MotionEndReason::kNotReady;
+  } else if (now_ns > m->start_deadline_ns()) {
+    reject = MotionEndReason::kDeadlineExceeded;
+  } else if (lease != 0 && now_ns > lease) {
+    reject = MotionEndReason::kLeaseLapsed;
+  } else if (MaxAbsDiff(m->trajectory().start_joints(), hold_) >
+             kStartMatchRad) {
+    reject = MotionEndReason::kNotReady;
+  }
+  if (reject != MotionEndReason::kNone) {
+    m->Finish(MotionOutcome::kRejected, reject, now_ns, 0);
+    return;
+  }
+  active_ = m;
+  motion_t0_ns_ = now_ns;
+  motion_cycle_ = 0;
+  braking_ = false;
+  last_motion_id_ = m->id();
+  m->MarkStarted(now_ns);
+  state_ = ControllerState::kMoving;
+}
+
+void Controller::FinishActive(MotionOutcome outcome, MotionEndReason reason,
+                              int64_t now_ns) {
+  if (active_ == nullptr) return;
+  Motion* m = active_;
+  active_ = nullptr;
+  braking_ = false;
+  m->Finish(outcome, reason, now_ns, fault_word_);  // last touch of m
+}
+
+void Controller::EnterFault(ControllerFault fault, const JointState& js,
+                            bool have_js, int64_t now_ns) {
+  if (have_js) fault_word_ = js.fault_word;
+  FinishActive(MotionOutcome::kAborted, MotionEndReason::kFault, now_ns);
+  hold_ = have_js ? js.position : last_setpoint_.position;
+  fault_ = fault;
+  state_ = ControllerState::kFault;
+}
+
+void Controller::Publish(int64_t now_ns, const JointState& js, bool have_js) {
+  published_state_.store(static_cast<int>(state_), std::memory_order_release);
+  std::unique_lock<std::mutex> lock(snapshot_mu_, std::try_to_lock);
+  if (!lock.owns_lock()) return;  // a reader is copying: next cycle
+  ControllerSnapshot& s = snapshot_;
+  s.time_ns = now_ns;
+  s.cycle = cycle_;
+  s.state = state_;
+  s.fault = fault_;
+  s.fault_word = fault_word_;
+  s.enabled = have_js ? js.enabled : false;
+  s.referenced = backend_->referenced();
+  if (have_js) {
+    s.measured = js.position;
+    s.measured_velocity = js.velocity;
+  }
+  s.commanded = last_setpoint_.position;
+  s.commanded_velocity = last_setpoint_.velocity_feedforward;
+  s.has_commanded_tool = has_sample_ && active_ != nullptr;
+  if (s.has_commanded_tool) {
+    s.commanded_tool = sample_.tool;
+    s.commanded_tool_velocity = sample_.tool_velocity;
+  }
+  s.following_error_rad = following_error_rad_;
+  s.active_motion_id = active_ != nullptr ? active_->id() : 0;
+  s.last_motion_id = last_motion_id_;
+}
+
+// ---------------------------------------------------------------------------
+// The real-time thread.
+
+void Controller::Start() {
+  if (running_.exchange(true)) return;
+  thread_ = std::thread([this] { ThreadMain(); });
+  if (options_.realtime_priority > 0) {
+    sched_param param{};
+    param.sched_priority = options_.realtime_priority;
+    const int err =
+        pthread_setschedparam(thread_.native_handle(), SCHED_FIFO, &param);
+    realtime_report_ =
+        err == 0
+            ? absl::StrCat("SCHED_FIFO priority ", options_.realtime_priority)
+            : absl::StrCat("default scheduler: SCHED_FIFO refused (",
+                           std::strerror(err),
+                           "; needs CAP_SYS_NICE or an rtprio limit)");
+  } else {
+    realtime_report_ = "default scheduler (realtime_priority = 0)";
+  }
+}
+
+void Controller::Shutdown() {
+  if (!running_.load()) return;
+  RequestStop(StopCategory::kCategory1);
+  const int64_t give_up = SteadyNowNs() + 3'000'000'000;
+  while (SteadyNowNs() < give_up) {
+    const auto s = static_cast<ControllerState>(published_state_.load());
+    if (s == ControllerState::kDisabled || s == ControllerState::kFault) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  running_.store(false);
+  if (thread_.joinable()) thread_.join();
+}
+
+std::string Controller::realtime_report() const { return realtime_report_; }
+
+void Controller::ThreadMain() {
+  if (options_.on_loop_thread_start) options_.on_loop_thread_start();
+  const int64_t period_ns =
+      static_cast<int64_t>(std::llround(1e9 / options_.cycle_hz));
+  int64_t next = SteadyNowNs() + period_ns;
+  while (running_.load(std::memory_order_acquire)) {
+    timespec ts{static_cast<time_t>(next / 1'000'000'000),
+                static_cast<long>(next % 1'000'000'000)};  // NOLINT
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) ==
+           EINTR) {
+    }
+    const int64_t late = std::max<int64_t>(0, SteadyNowNs() - next);
+    const size_t bin =
+        static_cast<size_t>(std::min<int64_t>(late / 1000, kLatenessBins));
+    lateness_histogram_[bin].fetch_add(1, std::memory_order_relaxed);
+    timed_cycles_.fetch_add(1, std::memory_order_relaxed);
+    if (late > period_ns) late_cycles_.fetch_add(1, std::memory_order_relaxed);
+    if (late > max_lateness_ns_.load(std::memory_order_relaxed)) {
+      max_lateness_ns_.store(late, std::memory_order_relaxed);
+    }
+    RunCycle();
+    next += period_ns;
+    const int64_t now = SteadyNowNs();
+    if (now > next + period_ns) {
+      // Fell behind by more than a cycle: skip the lost wake-ups rather
+      // than running them back to back.
+      next += ((now - next) / period_ns) * period_ns;
+    }
+  }
+}
+
+LoopTiming Controller::loop_timing() const {
+  LoopTiming t;
+  t.cycles = timed_cycles_.load();
+  t.late_cycles = late_cycles_.load();
+  t.max_lateness_us = static_cast<double>(max_lateness_ns_.load()) * 1e-3;
+  uint64_t total = 0;
+  for (const auto& b : lateness_histogram_) total += b.load();
+  uint64_t seen = 0;
+  bool have50 = false;
+  for (size_t i = 0; i < lateness_histogram_.size(); ++i) {
+    seen += lateness_histogram_[i].load();
+    if (!have50 && seen * 2 >= total && total > 0) {
+      t.p50_lateness_us = static_cast<double>(i);
+      have50 = true;
+    }
+    if (seen * 100 >= total * 99 && total > 0) {
+      t.p99_lateness_us = static_cast<double>(i);
+      break;
+    }
+  }
+  return t;
+}
+
+}  // namespace d2delta::core

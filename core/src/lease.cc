@@ -1,0 +1,102 @@
+#include "d2delta/core/lease.h"
+
+#include <random>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "d2delta/core/error_info.h"
+
+namespace d2delta::core {
+
+LeaseManager::LeaseManager(const Clock* clock,
+                           std::function<void(int64_t)> on_deadline)
+    : clock_(clock), on_deadline_(std::move(on_deadline)) {}
+
+bool LeaseManager::LiveLocked() const {
+  return lease_.has_value() && clock_->NowNs() <= lease_->expires_ns;
+}
+
+absl::Status LeaseManager::NotHeldLocked(const std::string& lease_id) const {
+  if (LiveLocked()) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "lease '", lease_id, "' is not the live lease; the lease is held by '",
+        lease_->holder, "'"));
+  }
+  if (lease_.has_value() && lease_->lease_id == lease_id) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "lease '", lease_id, "' of '", lease_->holder,
+        "' lapsed (no heartbeat within ",
+        static_cast<double>(lease_->ttl_ns) * 1e-9, " s); acquire a new one"));
+  }
+  return absl::FailedPreconditionError(absl::StrCat(
+      "lease '", lease_id, "' is not held; no lease is held: acquire one"));
+}
+
+absl::StatusOr<LeaseInfo> LeaseManager::Acquire(const std::string& holder,
+                                                int64_t ttl_ns) {
+  if (holder.empty()) {
+    return WithErrorInfo(absl::InvalidArgumentError("holder must not be empty"),
+                         kReasonInvalidValue, "holder");
+  }
+  if (ttl_ns <= 0) {
+    return WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat(
+            "ttl = ", static_cast<double>(ttl_ns) * 1e-9, " s must be > 0")),
+        kReasonInvalidValue, "ttl");
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  if (LiveLocked()) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "the lease is held by '", lease_->holder, "' for another ",
+        static_cast<double>(lease_->expires_ns - clock_->NowNs()) * 1e-9,
+        " s (unless renewed)"));
+  }
+  // Unguessable enough for a cell network; authentication is issue 9's.
+  std::random_device rd;
+  LeaseInfo info;
+  info.lease_id = absl::StrFormat("%016x%08x", (uint64_t{rd()} << 32) | rd(),
+                                  static_cast<uint32_t>(++counter_));
+  info.holder = holder;
+  info.ttl_ns = ttl_ns;
+  info.expires_ns = clock_->NowNs() + ttl_ns;
+  lease_ = info;
+  on_deadline_(info.expires_ns);
+  return info;
+}
+
+absl::StatusOr<LeaseInfo> LeaseManager::Renew(const std::string& lease_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!LiveLocked() || lease_->lease_id != lease_id) {
+    return NotHeldLocked(lease_id);
+  }
+  lease_->expires_ns = clock_->NowNs() + lease_->ttl_ns;
+  on_deadline_(lease_->expires_ns);
+  return *lease_;
+}
+
+absl::Status LeaseManager::Release(const std::string& lease_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!LiveLocked() || lease_->lease_id != lease_id) {
+    return NotHeldLocked(lease_id);
+  }
+  lease_.reset();
+  // "Now" as the deadline: a running motion stops, a waiting one is
+  // rejected; the next Acquire sets a fresh deadline.
+  on_deadline_(clock_->NowNs());
+  return absl::OkStatus();
+}
+
+absl::Status LeaseManager::Check(const std::string& lease_id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (LiveLocked() && lease_->lease_id == lease_id) return absl::OkStatus();
+  return NotHeldLocked(lease_id);
+}
+
+std::optional<LeaseInfo> LeaseManager::Current() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!LiveLocked()) return std::nullopt;
+  return lease_;
+}
+
+}  // namespace d2delta::core

@@ -1,0 +1,514 @@
+#include "d2delta/core/trajectory.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "absl/types/span.h"
+#include "d2delta/core/batch_kinematics.h"
+#include "d2delta/core/error_info.h"
+#include "d2delta/core/kinematics.h"
+#include "d2delta/core/path_check.h"
+#include "format.h"
+#include "motion_math.h"
+
+namespace d2delta::core {
+namespace {
+
+using internal::Num;
+
+// Joint-space lines are checked by FK at this spacing (rad).
+constexpr double kJointLineCheckStepRad = 1e-3;
+// Spacing of the grid on which the tool-path limits are derived (mm); the
+// verification at the control period then guards the result.
+constexpr double kLimitGridStepMm = 0.25;
+// Relative slack when comparing a verified sample with a limit (rounding).
+constexpr double kLimitSlack = 1e-9;
+// Share of the tool acceleration the centripetal part may take at cruise:
+// v^2 |kappa| <= a sqrt(3) / 2 leaves at least a / 2 for speeding up.
+const double kCentripetalShare = std::sqrt(3.0) / 2.0;
+// Each failed verification slows the offending section by this factor.
+constexpr double kSlowDown = 0.9;
+constexpr int kMaxTimingPasses = 30;
+
+absl::Status PositiveFinite(const char* field, double value) {
+  if (!std::isfinite(value) || !(value > 0.0)) {
+    return WithErrorInfo(
+        absl::InvalidArgumentError(
+            absl::StrCat(field, " = ", Num(value), " must be finite and > 0")),
+        kReasonInvalidValue, field);
+  }
+  return absl::OkStatus();
+}
+
+struct LimitField {
+  const char* name;
+  double MotionLimits::*member;
+};
+constexpr LimitField kLimitFields[] = {
+    {"tool_speed_mm_per_s", &MotionLimits::tool_speed_mm_per_s},
+    {"tool_acceleration_mm_per_s2", &MotionLimits::tool_acceleration_mm_per_s2},
+    {"tool_jerk_mm_per_s3", &MotionLimits::tool_jerk_mm_per_s3},
+    {"joint_velocity_rad_per_s", &MotionLimits::joint_velocity_rad_per_s},
+    {"joint_acceleration_rad_per_s2",
+     &MotionLimits::joint_acceleration_rad_per_s2},
+    {"joint_jerk_rad_per_s3", &MotionLimits::joint_jerk_rad_per_s3},
+};
+
+double Distance(ToolPoint a, ToolPoint b) {
+  return std::hypot(a.x_mm - b.x_mm, a.y_mm - b.y_mm);
+}
+
+}  // namespace
+
+absl::Status MotionLimits::Validate() const {
+  for (const LimitField& f : kLimitFields) {
+    if (absl::Status s = PositiveFinite(f.name, this->*f.member); !s.ok()) {
+      return s;
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status MotionLimits::Contains(const MotionLimits& request) const {
+  if (absl::Status s = request.Validate(); !s.ok()) return s;
+  for (const LimitField& f : kLimitFields) {
+    if (request.*f.member > this->*f.member) {
+      return WithErrorInfo(
+          absl::OutOfRangeError(absl::StrCat(
+              f.name, " = ", Num(request.*f.member),
+              " exceeds the configured limit ", Num(this->*f.member))),
+          kReasonInvalidValue, f.name);
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status PlanOptions::Validate() const {
+  if (absl::Status s = margins.Validate(); !s.ok()) return s;
+  if (absl::Status s = PositiveFinite("period_s", period_s); !s.ok()) return s;
+  if (!std::isfinite(report_interval_s) || report_interval_s < 0.0) {
+    return WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat(
+            "report_interval_s = ", Num(report_interval_s), " must be >= 0")),
+        kReasonInvalidValue, "report_interval_s");
+  }
+  if (max_report_samples < 0) {
+    return WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat(
+            "max_report_samples = ", max_report_samples, " must be >= 0")),
+        kReasonInvalidValue, "max_report_samples");
+  }
+  return PositiveFinite("start_tolerance_mm", start_tolerance_mm);
+}
+
+// ---------------------------------------------------------------------------
+// Planning.
+
+absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanJointMove(
+    std::shared_ptr<const RobotGeometry> geometry, JointAngles from,
+    JointAngles to, const MotionLimits& limits, const PlanOptions& options,
+    PlanReport* report) {
+  if (absl::Status s = limits.Validate(); !s.ok()) return s;
+  if (absl::Status s = options.Validate(); !s.ok()) return s;
+  for (const auto& [field, value] :
+       {std::pair<const char*, double>{"target.theta1_rad", to.theta1_rad},
+        {"target.theta4_rad", to.theta4_rad},
+        {"start.theta1_rad", from.theta1_rad},
+        {"start.theta4_rad", from.theta4_rad}}) {
+    if (absl::Status s = CheckFinite(field, value); !s.ok()) return s;
+  }
+  if (absl::Status s = CheckJointLimits(*geometry, to); !s.ok()) {
+    return absl::Status(s.code(), absl::StrCat("target: ", s.message()));
+  }
+  std::shared_ptr<Trajectory> t(new Trajectory());
+  t->kind_ = Kind::kJointLine;
+  t->geometry_ = std::move(geometry);
+  t->start_joints_ = from;
+  t->end_joints_ = to;
+  t->length_ = std::max(std::fabs(to.theta1_rad - from.theta1_rad),
+                        std::fabs(to.theta4_rad - from.theta4_rad));
+  // Assembly and the Type-2 margin along the line, on a fine grid.
+  const int n =
+      static_cast<int>(std::ceil(t->length_ / kJointLineCheckStepRad));
+  for (int k = 0; k <= n; ++k) {
+    const double u = n > 0 ? static_cast<double>(k) / n : 0.0;
+    const JointAngles q{
+        from.theta1_rad + u * (to.theta1_rad - from.theta1_rad),
+        from.theta4_rad + u * (to.theta4_rad - from.theta4_rad)};
+    absl::StatusOr<SingularityMeasures> m =
+        MeasureSingularity(*t->geometry_, q, options.margins);
+    const double s = u * t->length_;
+    if (!m.ok()) {
+      return WithErrorInfo(absl::OutOfRangeError(absl::StrCat(
+                               "joint move does not assemble at s = ", Num(s),
+                               " rad (theta1 ", Num(q.theta1_rad), ", theta4 ",
+                               Num(q.theta4_rad), "): ", m.status().message())),
+                           kReasonDoesNotAssemble, "target");
+    }
+    if (m->type2_rad < options.margins.type2_rad) {
+      return WithErrorInfo(
+          absl::OutOfRangeError(absl::StrCat(
+              "joint move enters the Type-2 margin at s = ", Num(s),
+              " rad (theta1 ", Num(q.theta1_rad), ", theta4 ",
+              Num(q.theta4_rad), "): distal links ", Num(m->type2_rad),
+              " rad from collinear, margin ", Num(options.margins.type2_rad))),
+          kReasonSingularity, "target");
+    }
+  }
+  Section section;
+  section.s_begin = 0.0;
+  section.s_end = t->length_;
+  section.limits = {limits.joint_velocity_rad_per_s,
+                    limits.joint_acceleration_rad_per_s2,
+                    limits.joint_jerk_rad_per_s3};
+  section.binding = "joint limits";
+  t->sections_.push_back(section);
+  if (absl::Status s = t->TimeSections(limits, options); !s.ok()) return s;
+  if (report != nullptr) {
+    std::vector<int> over;
+    if (absl::Status s = t->Verify(limits, options, report, &over); !s.ok()) {
+      return s;
+    }
+  }
+  return std::shared_ptr<const Trajectory>(std::move(t));
+}
+
+absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanToolPath(
+    std::shared_ptr<const RobotGeometry> geometry, JointAngles from,
+    ToolPath path, const MotionLimits& limits, const PlanOptions& options,
+    PlanReport* report) {
+  if (absl::Status s = limits.Validate(); !s.ok()) return s;
+  if (absl::Status s = options.Validate(); !s.ok()) return s;
+  absl::StatusOr<Configuration> start = ForwardKinematics(*geometry, from);
+  if (!start.ok()) return start.status();
+  const ToolPoint path_start = path.At(0.0).position;
+  const double gap = Distance(start->tool, path_start);
+  if (gap > options.start_tolerance_mm) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "the tool is at (", Num(start->tool.x_mm), ", ", Num(start->tool.y_mm),
+        "), ", Num(gap), " mm from the path's start (", Num(path_start.x_mm),
+        ", ", Num(path_start.y_mm), "); tolerance ",
+        Num(options.start_tolerance_mm), " mm: move there first"));
+  }
+  PathCheckOptions check;
+  check.margins = options.margins;
+  absl::StatusOr<PathCheckResult> checked =
+      CheckPath(*geometry, path.AsUnitSpeedPath(), check);
+  if (!checked.ok()) return checked.status();
+  if (!checked->inside) {
+    return WithErrorInfo(
+        absl::OutOfRangeError(checked->message),
+        checked->violated_constraint.find("singular") != std::string::npos
+            ? kReasonSingularity
+            : kReasonBeyondReach,
+        "path");
+  }
+  std::shared_ptr<Trajectory> t(new Trajectory());
+  t->kind_ = Kind::kToolPath;
+  t->geometry_ = std::move(geometry);
+  t->start_joints_ = from;
+  t->length_ = path.length_mm();
+  // Sections end at sharp corners (the tangent jumps): the motion stops
+  // there. Curvature jumps (line to blend arc) keep moving.
+  std::vector<double> cuts;
+  for (double b : path.Breakpoints()) {
+    const Point2Mm t0 = path.At(b - 1e-9).tangent;
+    const Point2Mm t1 = path.At(b + 1e-9).tangent;
+    if (Dot(t0, t1) < 1.0 - 1e-9) cuts.push_back(b);
+  }
+  cuts.push_back(t->length_);
+  double s0 = 0.0;
+  for (double c : cuts) {
+    Section section;
+    section.s_begin = s0;
+    section.s_end = c;
+    t->sections_.push_back(section);
+    s0 = c;
+  }
+  t->path_ = std::move(path);
+  absl::StatusOr<JointAngles> end =
+      InverseKinematics(*t->geometry_, t->path_->At(t->length_).position);
+  if (!end.ok()) return end.status();  // excluded by CheckPath
+  t->end_joints_ = *end;
+  // Derive each section's limits from q' and q'' on a grid.
+  const double qd_max = limits.joint_velocity_rad_per_s;
+  const double qdd_max = limits.joint_acceleration_rad_per_s2;
+  const double a_tool = limits.tool_acceleration_mm_per_s2;
+  for (Section& sec : t->sections_) {
+    const double len = sec.s_end - sec.s_begin;
+    const int n =
+        std::max(2, static_cast<int>(std::ceil(len / kLimitGridStepMm)));
+    std::vector<internal::PathDerivatives> grid;
+    grid.reserve(static_cast<size_t>(n) + 1);
+    double v = limits.tool_speed_mm_per_s;
+    sec.binding = "tool speed";
+    double kappa_max = 0.0;
+    for (int k = 0; k <= n; ++k) {
+      const double s = sec.s_begin + len * k / n;
+      absl::StatusOr<internal::PathDerivatives> d =
+          internal::JointPathDerivatives(*t->geometry_, t->path_->At(s));
+      if (!d.ok()) return d.status();  // excluded by CheckPath's margins
+      grid.push_back(*d);
+      kappa_max = std::max(kappa_max, std::fabs(d->curvature_per_mm));
+      for (int i = 0; i < 2; ++i) {
+        const double q1 = std::fabs(d->q1[i]);
+        if (q1 * v > qd_max) {
+          v = qd_max / q1;
+          sec.binding =
+              i == 0 ? "joint velocity theta1" : "joint velocity theta4";
+        }
+      }
+    }
+    if (kappa_max > 0.0 && v * v * kappa_max > kCentripetalShare * a_tool) {
+      v = std::sqrt(kCentripetalShare * a_tool / kappa_max);
+      sec.binding = "curvature (tool acceleration)";
+    }
+    // The path acceleration left over by the centripetal terms; if the
+    // joints' centripetal part alone eats more than half their limit, slow
+    // down until it does not.
+    double a = 0.0;
+    for (int pass = 0; pass < kMaxTimingPasses; ++pass) {
+      a = std::sqrt(
+          std::max(0.0, a_tool * a_tool - std::pow(v * v * kappa_max, 2)));
+      bool slowed = false;
+      for (const internal::PathDerivatives& d : grid) {
+        for (int i = 0; i < 2; ++i) {
+          const double centripetal = std::fabs(d.q2[i]) * v * v;
+          if (centripetal > 0.5 * qdd_max) {
+            v *= std::sqrt(0.5 * qdd_max / centripetal) * 0.999;
+            sec.binding = i == 0 ? "joint acceleration theta1"
+                                 : "joint acceleration theta4";
+            slowed = true;
+            break;
+          }
+          const double q1 = std::fabs(d.q1[i]);
+          if (q1 > 0.0) a = std::min(a, (qdd_max - centripetal) / q1);
+        }
+        if (slowed) break;
+      }
+      if (!slowed) break;
+    }
+    sec.limits = {v, a, limits.tool_jerk_mm_per_s3};
+  }
+  if (absl::Status s = t->TimeSections(limits, options); !s.ok()) return s;
+  if (report != nullptr) {
+    std::vector<int> over;
+    if (absl::Status s = t->Verify(limits, options, report, &over); !s.ok()) {
+      return s;
+    }
+  }
+  return std::shared_ptr<const Trajectory>(std::move(t));
+}
+
+absl::Status Trajectory::TimeSections(const MotionLimits& limits,
+                                      const PlanOptions& options) {
+  for (int pass = 0; pass < kMaxTimingPasses; ++pass) {
+    double t = 0.0;
+    for (Section& sec : sections_) {
+      sec.t_begin_s = t;
+      sec.profile.reset();
+      if (sec.s_end > sec.s_begin) {
+        absl::StatusOr<JerkProfile> p =
+            JerkProfile::RestToRest(sec.s_begin, sec.s_end, sec.limits);
+        if (!p.ok()) return p.status();
+        sec.profile = *p;
+        t += p->duration_s();
+      }
+    }
+    duration_s_ = t;
+    std::vector<int> over;
+    if (absl::Status s = Verify(limits, options, nullptr, &over); !s.ok()) {
+      return s;
+    }
+    if (over.empty()) return absl::OkStatus();
+    for (int i : over) {
+      AxisLimits& l = sections_[static_cast<size_t>(i)].limits;
+      l.max_velocity *= kSlowDown;
+      l.max_acceleration *= kSlowDown * kSlowDown;
+    }
+  }
+  return absl::InternalError(
+      absl::StrCat("time parameterisation did not meet the limits after ",
+                   kMaxTimingPasses, " passes"));
+}
+
+// ---------------------------------------------------------------------------
+// Verification at the control period (and the dry-run report).
+
+absl::Status Trajectory::Verify(const MotionLimits& limits,
+                                const PlanOptions& options, PlanReport* report,
+                                std::vector<int>* over) const {
+  const double dt = options.period_s;
+  const int n = static_cast<int>(std::ceil(duration_s_ / dt));
+  PlanReport local;
+  PlanReport& r = report != nullptr ? *report : local;
+  r = PlanReport();
+  r.duration_s = duration_s_;
+  r.length = length_;
+  r.sections = section_count();
+  for (const Section& s : sections_) r.binding_limits.push_back(s.binding);
+  r.min_type1_margin_rad = r.min_type2_margin_rad = M_PI / 2;
+  const bool tool = kind_ == Kind::kToolPath;
+  int next_report = 0;
+  const int report_every =
+      options.report_interval_s > 0.0
+          ? std::max(1, static_cast<int>(
+                            std::lround(options.report_interval_s / dt)))
+          : 0;
+  std::vector<char> flagged(sections_.size(), 0);
+  for (int k = 0; k <= n; ++k) {
+    const double t = std::min(k * dt, duration_s_);
+    const PathState st = StateAt(t);
+    TrajectorySample sample;
+    if (!Evaluate(st, true, &sample)) {
+      return absl::InternalError(absl::StrCat(
+          "planned trajectory cannot be evaluated at t = ", Num(t), " s"));
+    }
+    const double qd[2] = {sample.joint_velocity.theta1_rad_per_s,
+                          sample.joint_velocity.theta4_rad_per_s};
+    const double qdd[2] = {sample.joint_acceleration.theta1_rad_per_s2,
+                           sample.joint_acceleration.theta4_rad_per_s2};
+    bool bad = false;
+    for (int i = 0; i < 2; ++i) {
+      r.peak_joint_velocity_rad_per_s[i] =
+          std::max(r.peak_joint_velocity_rad_per_s[i], std::fabs(qd[i]));
+      r.peak_joint_acceleration_rad_per_s2[i] =
+          std::max(r.peak_joint_acceleration_rad_per_s2[i], std::fabs(qdd[i]));
+      bad |= std::fabs(qd[i]) >
+             limits.joint_velocity_rad_per_s * (1 + kLimitSlack);
+      bad |= std::fabs(qdd[i]) >
+             limits.joint_acceleration_rad_per_s2 * (1 + kLimitSlack);
+    }
+    const double speed = std::hypot(sample.tool_velocity.vx_mm_per_s,
+                                    sample.tool_velocity.vy_mm_per_s);
+    const double accel = std::hypot(sample.tool_acceleration.ax_mm_per_s2,
+                                    sample.tool_acceleration.ay_mm_per_s2);
+    r.peak_tool_speed_mm_per_s = std::max(r.peak_tool_speed_mm_per_s, speed);
+    r.peak_tool_acceleration_mm_per_s2 =
+        std::max(r.peak_tool_acceleration_mm_per_s2, accel);
+    if (tool) {
+      bad |= speed > limits.tool_speed_mm_per_s * (1 + kLimitSlack);
+      bad |= accel > limits.tool_acceleration_mm_per_s2 * (1 + kLimitSlack);
+    }
+    if (bad && !flagged[static_cast<size_t>(st.section)]) {
+      flagged[static_cast<size_t>(st.section)] = 1;
+      over->push_back(st.section);
+    }
+    if (report != nullptr) {
+      const SingularityMeasures m = MeasureSingularity(
+          *geometry_, ConfigurationOf(*geometry_, sample.joints, sample.tool),
+          options.margins);
+      r.min_type1_margin_rad = std::min(r.min_type1_margin_rad, m.type1_rad());
+      r.min_type2_margin_rad = std::min(r.min_type2_margin_rad, m.type2_rad);
+      if (report_every > 0 && (k == next_report || k == n) &&
+          static_cast<int>(r.samples.size()) < options.max_report_samples) {
+        r.samples.push_back(sample);
+        next_report += report_every;
+      }
+    }
+  }
+  return absl::OkStatus();
+}
+
+// ---------------------------------------------------------------------------
+// Sampling (control loop: no allocation).
+
+PathState Trajectory::StateAt(double t_s) const {
+  PathState st;
+  if (sections_.empty()) return st;
+  t_s = std::clamp(t_s, 0.0, duration_s_);
+  size_t i = sections_.size() - 1;
+  while (i > 0 && sections_[i].t_begin_s > t_s) --i;
+  // Prefer the section that is running (a zero-length one never is).
+  while (i > 0 && !sections_[i].profile.has_value()) --i;
+  const Section& sec = sections_[i];
+  st.section = static_cast<int>(i);
+  if (!sec.profile.has_value()) {
+    st.s = sec.s_begin;
+    return st;
+  }
+  const AxisSample a = sec.profile->At(t_s - sec.t_begin_s);
+  st.s = a.position;
+  st.s_dot = a.velocity;
+  st.s_ddot = a.acceleration;
+  return st;
+}
+
+bool Trajectory::Evaluate(const PathState& st, bool with_acceleration,
+                          TrajectorySample* out) const {
+  out->s = st.s;
+  out->s_dot = st.s_dot;
+  out->s_ddot = st.s_ddot;
+  const RobotGeometry& g = *geometry_;
+  if (kind_ == Kind::kJointLine) {
+    const double u = length_ > 0.0 ? 1.0 / length_ : 0.0;
+    const double d1 = (end_joints_.theta1_rad - start_joints_.theta1_rad) * u;
+    const double d4 = (end_joints_.theta4_rad - start_joints_.theta4_rad) * u;
+    const double s = std::clamp(st.s, 0.0, length_);
+    out->joints = {start_joints_.theta1_rad + d1 * s,
+                   start_joints_.theta4_rad + d4 * s};
+    if (s >= length_) out->joints = end_joints_;
+    out->joint_velocity = {d1 * st.s_dot, d4 * st.s_dot};
+    out->joint_acceleration = {d1 * st.s_ddot, d4 * st.s_ddot};
+    ToolPoint tool;
+    BatchStatus status;
+    if (!ForwardKinematicsBatch(g, absl::MakeConstSpan(&out->joints, 1),
+                                absl::MakeSpan(&tool, 1),
+                                absl::MakeSpan(&status, 1))
+             .ok() ||
+        status != BatchStatus::kOk) {
+      return false;
+    }
+    out->tool = tool;
+    const Configuration c = ConfigurationOf(g, out->joints, tool);
+    if (!internal::ToolVelocityOf(g, c, out->joint_velocity,
+                                  &out->tool_velocity)) {
+      return false;
+    }
+    if (with_acceleration) {
+      absl::StatusOr<ToolMotion> m = ForwardMotion(
+          g, {out->joints, out->joint_velocity, out->joint_acceleration});
+      if (!m.ok()) return false;
+      out->tool_acceleration = m->acceleration;
+    }
+    return true;
+  }
+  const PathPoint p = path_->At(st.s);
+  const Point2Mm n{-p.tangent.y_mm, p.tangent.x_mm};
+  const double centripetal = p.curvature_per_mm * st.s_dot * st.s_dot;
+  out->tool = p.position;
+  out->tool_velocity = {p.tangent.x_mm * st.s_dot, p.tangent.y_mm * st.s_dot};
+  out->tool_acceleration = {p.tangent.x_mm * st.s_ddot + n.x_mm * centripetal,
+                            p.tangent.y_mm * st.s_ddot + n.y_mm * centripetal};
+  BatchStatus status;
+  if (!InverseKinematicsBatch(g, absl::MakeConstSpan(&out->tool, 1),
+                              absl::MakeSpan(&out->joints, 1),
+                              absl::MakeSpan(&status, 1))
+           .ok() ||
+      status != BatchStatus::kOk) {
+    return false;
+  }
+  const Configuration c = ConfigurationOf(g, out->joints, out->tool);
+  if (!internal::JointVelocityOf(g, c, out->tool_velocity,
+                                 &out->joint_velocity)) {
+    return false;
+  }
+  if (with_acceleration) {
+    absl::StatusOr<JointMotion> m = InverseMotion(
+        g, {out->tool, out->tool_velocity, out->tool_acceleration});
+    if (!m.ok()) return false;
+    out->joint_acceleration = m->acceleration;
+  }
+  return true;
+}
+
+bool Trajectory::SampleAt(double t_s, bool with_acceleration,
+                          TrajectorySample* out) const {
+  const PathState st = StateAt(t_s);
+  out->t_s = t_s;
+  return Evaluate(st, with_acceleration, out);
+}
+
+}  // namespace d2delta::core

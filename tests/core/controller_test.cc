@@ -1,0 +1,421 @@
+#include "d2delta/core/controller.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "d2delta/core/kinematics.h"
+#include "d2delta/core/sim_backend.h"
+#include "tests/core/test_util.h"
+
+namespace d2delta::core {
+namespace {
+
+using testing::PaperGeometry;
+using testing::SeededRandom;
+
+constexpr int64_t kPeriodNs = 1'000'000;
+
+// A controller on a stepped clock and a noise-free simulated robot; every
+// cycle's setpoint is captured through a recording backend wrapper.
+class ControllerTest : public ::testing::Test {
+ protected:
+  struct Recorder final : Backend {
+    explicit Recorder(SimBackend* s) : sim(s) {}
+    std::string name() const override { return "recorder"; }
+    BackendCapabilities capabilities() const override {
+      return sim->capabilities();
+    }
+    absl::Status Open() override { return sim->Open(); }
+    void Close() override { sim->Close(); }
+    absl::Status Enable() override { return sim->Enable(); }
+    void Disable() override {
+      ++disables;
+      sim->Disable();
+    }
+    absl::StatusCode ReadState(JointState* s) override {
+      return sim->ReadState(s);
+    }
+    absl::StatusCode WriteSetpoint(const JointSetpoint& sp) override {
+      setpoints.push_back(sp);
+      return sim->WriteSetpoint(sp);
+    }
+    absl::Status ResetFaults() override { return sim->ResetFaults(); }
+    bool referenced() const override { return sim->referenced(); }
+    bool emergency_stop_active() const override {
+      return sim->emergency_stop_active();
+    }
+    absl::Status SetDigitalOutput(int i, bool v) override {
+      return sim->SetDigitalOutput(i, v);
+    }
+    SimBackend* sim;
+    std::vector<JointSetpoint> setpoints;
+    int disables = 0;
+  };
+
+  void SetUp() override { Make(SimOptions()); }
+
+  void Make(SimOptions o, ControllerOptions co = ControllerOptions()) {
+    o.counts_per_revolution = 0;
+    o.initial_position = IkOf({0, -150});
+    sim_ = std::make_unique<SimBackend>(o, &clock_);
+    rec_ = std::make_unique<Recorder>(sim_.get());
+    ASSERT_TRUE(rec_->Open().ok());
+    controller_ = std::make_unique<Controller>(co, rec_.get(), &clock_);
+    Cycle();
+  }
+
+  static JointAngles IkOf(ToolPoint p) {
+    return InverseKinematics(PaperGeometry(), p).value();
+  }
+
+  void Cycle(int n = 1) {
+    for (int i = 0; i < n; ++i) {
+      clock_.AdvanceNs(kPeriodNs);
+      controller_->RunCycle();
+    }
+  }
+  ControllerState State() { return controller_->Snapshot().state; }
+
+  void EnableNow() {
+    ASSERT_TRUE(controller_->Enable().ok());
+    Cycle();
+    ASSERT_EQ(State(), ControllerState::kIdle);
+  }
+
+  std::shared_ptr<Motion> Line(ToolPoint to, MotionLimits l = MotionLimits()) {
+    const JointAngles from = controller_->Snapshot().commanded;
+    const ToolPoint start =
+        ForwardKinematics(PaperGeometry(), from).value().tool;
+    auto t = Trajectory::PlanToolPath(
+        geometry_, from, ToolPath::Line(start, to).value(), l, PlanOptions());
+    EXPECT_TRUE(t.ok()) << t.status();
+    return std::make_shared<Motion>(++id_, *t, clock_.NowNs() + 1'000'000'000,
+                                    100000, 1);
+  }
+
+  std::shared_ptr<Motion> Joints(JointAngles to,
+                                 MotionLimits l = MotionLimits()) {
+    auto t = Trajectory::PlanJointMove(
+        geometry_, controller_->Snapshot().commanded, to, l, PlanOptions());
+    EXPECT_TRUE(t.ok()) << t.status();
+    return std::make_shared<Motion>(++id_, *t, clock_.NowNs() + 1'000'000'000,
+                                    100000, 1);
+  }
+
+  // Runs until the motion is final (bounded).
+  void RunToEnd(const Motion& m, int max_cycles = 200000) {
+    for (int i = 0; i < max_cycles && !IsFinal(m.outcome()); ++i) Cycle();
+    ASSERT_TRUE(IsFinal(m.outcome()));
+  }
+
+  std::shared_ptr<const RobotGeometry> geometry_ =
+      std::make_shared<const RobotGeometry>(PaperGeometry());
+  SteppedClock clock_;
+  std::unique_ptr<SimBackend> sim_;
+  std::unique_ptr<Recorder> rec_;
+  std::unique_ptr<Controller> controller_;
+  uint64_t id_ = 0;
+};
+
+TEST_F(ControllerTest, EnableIsBumpless) {
+  EXPECT_EQ(State(), ControllerState::kDisabled);
+  EnableNow();
+  const ControllerSnapshot s = controller_->Snapshot();
+  EXPECT_EQ(s.commanded.theta1_rad, s.measured.theta1_rad);
+  EXPECT_EQ(s.commanded.theta4_rad, s.measured.theta4_rad);
+  ASSERT_FALSE(rec_->setpoints.empty());
+  EXPECT_EQ(rec_->setpoints.front().position.theta1_rad, s.measured.theta1_rad);
+}
+
+TEST_F(ControllerTest, MotionIsRefusedUntilReferenced) {
+  sim_->SetReferenced(false);
+  EnableNow();
+  auto m = Line({10, -150});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle();
+  EXPECT_EQ(m->outcome(), MotionOutcome::kRejected);
+  EXPECT_EQ(m->end_reason(), MotionEndReason::kNotReady);
+  EXPECT_EQ(State(), ControllerState::kIdle);
+}
+
+TEST_F(ControllerTest, AMotionThatArrivesAfterItsDeadlineNeverRuns) {
+  EnableNow();
+  auto t =
+      Trajectory::PlanJointMove(geometry_, controller_->Snapshot().commanded,
+                                {0.1, 0.1}, MotionLimits(), PlanOptions())
+          .value();
+  auto m = std::make_shared<Motion>(1, t, clock_.NowNs() + 500'000, 10, 1);
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  const size_t before = rec_->setpoints.size();
+  Cycle();  // 1 ms later: past the 0.5 ms deadline
+  EXPECT_EQ(m->outcome(), MotionOutcome::kRejected);
+  EXPECT_EQ(m->end_reason(), MotionEndReason::kDeadlineExceeded);
+  // Held still.
+  EXPECT_EQ(rec_->setpoints.back().position.theta1_rad,
+            rec_->setpoints[before - 1].position.theta1_rad);
+}
+
+// Thousands of random moves through the loop: every setpoint finite, inside
+// the joint limits, and (by finite differences at the control period)
+// within the joint velocity and acceleration limits; joint moves also within
+// the jerk limit. Truth is the limits, not the planner's own numbers.
+TEST_F(ControllerTest, RandomMovesKeepEverySetpointWithinLimits) {
+  EnableNow();
+  SeededRandom rng(7);
+  D2_TRACE_SEED(rng);
+  MotionLimits l;
+  const RobotGeometry g = PaperGeometry();
+  const double dt = 1e-3;
+  int moves = 0;
+  for (int trial = 0; trial < 1000; ++trial) {
+    MotionLimits req = l;
+    req.tool_speed_mm_per_s = rng.Uniform(20, l.tool_speed_mm_per_s);
+    req.joint_velocity_rad_per_s = rng.Uniform(0.5, l.joint_velocity_rad_per_s);
+    std::shared_ptr<Motion> m;
+    const bool joint_move = trial % 3 == 0;
+    if (joint_move) {
+      m = Joints({rng.Uniform(-1.4, 0.7), rng.Uniform(-0.7, 1.4)}, req);
+    } else {
+      const ToolPoint to{rng.Uniform(-50, 50), rng.Uniform(-195, -115)};
+      const JointAngles from = controller_->Snapshot().commanded;
+      const ToolPoint start = ForwardKinematics(g, from).value().tool;
+      auto seg = ToolPath::Line(start, to);
+      if (!seg.ok()) continue;
+      auto t =
+          Trajectory::PlanToolPath(geometry_, from, *seg, req, PlanOptions());
+      if (!t.ok()) continue;  // outside: rejections are tested elsewhere
+      m = std::make_shared<Motion>(++id_, *t, clock_.NowNs() + 1'000'000'000,
+                                   10, 1);
+    }
+    if (m == nullptr) continue;
+    const size_t first = rec_->setpoints.size();
+    ASSERT_TRUE(controller_->Submit(m).ok());
+    RunToEnd(*m);
+    ASSERT_EQ(m->outcome(), MotionOutcome::kSucceeded)
+        << "trial " << trial << " " << ToString(m->end_reason());
+    ++moves;
+    const auto& sp = rec_->setpoints;
+    for (size_t k = first; k < sp.size(); ++k) {
+      const JointAngles q = sp[k].position;
+      ASSERT_TRUE(std::isfinite(q.theta1_rad) && std::isfinite(q.theta4_rad));
+      ASSERT_TRUE(CheckJointLimits(g, q).ok()) << "trial " << trial;
+      if (k < first + 1) continue;
+      const double v[2] = {(q.theta1_rad - sp[k - 1].position.theta1_rad) / dt,
+                           (q.theta4_rad - sp[k - 1].position.theta4_rad) / dt};
+      for (double x : v) {
+        ASSERT_LE(std::fabs(x), req.joint_velocity_rad_per_s * 1.001 + 1e-9)
+            << "trial " << trial << " k " << k - first;
+      }
+      if (k < first + 2) continue;
+      const double a[2] = {(q.theta1_rad - 2 * sp[k - 1].position.theta1_rad +
+                            sp[k - 2].position.theta1_rad) /
+                               (dt * dt),
+                           (q.theta4_rad - 2 * sp[k - 1].position.theta4_rad +
+                            sp[k - 2].position.theta4_rad) /
+                               (dt * dt)};
+      for (double x : a) {
+        ASSERT_LE(std::fabs(x), req.joint_acceleration_rad_per_s2 * 1.01 + 1e-6)
+            << "trial " << trial << " k " << k - first;
+      }
+      if (!joint_move || k < first + 3) continue;
+      const double j =
+          (q.theta1_rad - 3 * sp[k - 1].position.theta1_rad +
+           3 * sp[k - 2].position.theta1_rad - sp[k - 3].position.theta1_rad) /
+          (dt * dt * dt);
+      ASSERT_LE(std::fabs(j), req.joint_jerk_rad_per_s3 * 1.01 + 1e-3)
+          << "trial " << trial;
+    }
+  }
+  EXPECT_GT(moves, 600);
+}
+
+// Category 2: decelerate along the path within the limits, stay enabled.
+TEST_F(ControllerTest, Category2StopBrakesOnThePathAndStaysEnabled) {
+  EnableNow();
+  const ToolPoint a =
+      ForwardKinematics(PaperGeometry(), controller_->Snapshot().commanded)
+          .value()
+          .tool;
+  const ToolPoint b{40, -150};
+  auto m = Line(b);
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(80);  // at cruise
+  ASSERT_EQ(State(), ControllerState::kMoving);
+  controller_->RequestStop(StopCategory::kCategory2);
+  Cycle();
+  EXPECT_EQ(State(), ControllerState::kStopping);
+  RunToEnd(*m);
+  EXPECT_EQ(m->outcome(), MotionOutcome::kStopped);
+  EXPECT_EQ(State(), ControllerState::kIdle);
+  EXPECT_TRUE(controller_->Snapshot().enabled);
+  // Every commanded point lies on the segment (FK of the setpoints).
+  for (const RecordSample& r : m->record()) {
+    const ToolPoint o =
+        ForwardKinematics(PaperGeometry(), r.commanded).value().tool;
+    const double cross = (b.x_mm - a.x_mm) * (o.y_mm - a.y_mm) -
+                         (b.y_mm - a.y_mm) * (o.x_mm - a.x_mm);
+    ASSERT_NEAR(cross / std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm), 0.0,
+                1e-9);
+  }
+  // It stopped before the end, and stays there.
+  const ToolPoint end =
+      ForwardKinematics(PaperGeometry(), controller_->Snapshot().commanded)
+          .value()
+          .tool;
+  EXPECT_LT(end.x_mm, b.x_mm - 1.0);
+}
+
+TEST_F(ControllerTest, Category1StopsThenDisablesCategory0DisablesAtOnce) {
+  EnableNow();
+  auto m = Line({40, -150});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(80);
+  controller_->RequestStop(StopCategory::kCategory1);
+  Cycle();
+  EXPECT_EQ(State(), ControllerState::kStopping);
+  RunToEnd(*m);
+  EXPECT_EQ(State(), ControllerState::kDisabled);
+  EnableNow();
+  auto m2 = Line({-40, -150});
+  ASSERT_TRUE(controller_->Submit(m2).ok());
+  Cycle(80);
+  const int disables = rec_->disables;
+  controller_->RequestStop(StopCategory::kCategory0);
+  Cycle();
+  EXPECT_EQ(State(), ControllerState::kDisabled);
+  EXPECT_EQ(rec_->disables, disables + 1);
+  EXPECT_EQ(m2->outcome(), MotionOutcome::kStopped);
+}
+
+TEST_F(ControllerTest, LeaseLapseStartsTheStopWithinOneCycleOfTheDeadline) {
+  EnableNow();
+  auto m = Line({40, -150});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(50);
+  const int64_t deadline = clock_.NowNs() + 10 * kPeriodNs + kPeriodNs / 2;
+  controller_->SetLeaseDeadline(deadline);
+  while (clock_.NowNs() <= deadline) {
+    Cycle();
+    if (clock_.NowNs() <= deadline) {
+      ASSERT_EQ(State(), ControllerState::kMoving);
+    }
+  }
+  // The first cycle after the deadline already brakes.
+  EXPECT_EQ(State(), ControllerState::kStopping);
+  RunToEnd(*m);
+  EXPECT_EQ(m->end_reason(), MotionEndReason::kLeaseLapsed);
+}
+
+TEST_F(ControllerTest, PreemptionReportsPreempted) {
+  EnableNow();
+  auto m = Line({40, -150});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(50);
+  auto m2 = Joints({0.0, 0.0});
+  EXPECT_EQ(controller_->Submit(m2).code(),
+            absl::StatusCode::kFailedPrecondition);
+  controller_->RequestStop(StopCategory::kCategory2,
+                           MotionEndReason::kPreempted);
+  RunToEnd(*m);
+  EXPECT_EQ(m->outcome(), MotionOutcome::kPreempted);
+  auto m3 = Joints({0.0, 0.0});
+  ASSERT_TRUE(controller_->Submit(m3).ok());
+  RunToEnd(*m3);
+  EXPECT_EQ(m3->outcome(), MotionOutcome::kSucceeded);
+}
+
+// Every injected fault reaches FAULT in the first cycle after it, aborts
+// the motion, and the commanded position holds from then on.
+TEST_F(ControllerTest, EachFaultReachesFaultWithinOneCycleAndHolds) {
+  struct Case {
+    const char* name;
+    std::function<void(SimBackend*)> inject;
+    ControllerFault expected;
+  };
+  const std::vector<Case> cases = {
+      {"drive theta1",
+       [](SimBackend* s) { s->InjectFault(SimFault::kDriveTheta1); },
+       ControllerFault::kBackendFault},
+      {"drive theta4",
+       [](SimBackend* s) { s->InjectFault(SimFault::kDriveTheta4); },
+       ControllerFault::kBackendFault},
+      {"encoder dropout",
+       [](SimBackend* s) { s->InjectFault(SimFault::kEncoderDropout); },
+       ControllerFault::kFeedbackLost},
+      {"comm timeout",
+       [](SimBackend* s) { s->InjectFault(SimFault::kCommTimeout); },
+       ControllerFault::kFeedbackLost},
+      {"emergency stop", [](SimBackend* s) { s->SetEmergencyStop(true); },
+       ControllerFault::kEmergencyStop},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    Make(SimOptions());
+    EnableNow();
+    auto m = Line({40, -150});
+    ASSERT_TRUE(controller_->Submit(m).ok());
+    Cycle(60);
+    c.inject(sim_.get());
+    Cycle();
+    const ControllerSnapshot s = controller_->Snapshot();
+    EXPECT_EQ(s.state, ControllerState::kFault);
+    EXPECT_EQ(s.fault, c.expected);
+    EXPECT_EQ(m->outcome(), MotionOutcome::kAborted);
+    const JointAngles held = s.commanded;
+    const size_t n = rec_->setpoints.size();
+    Cycle(20);
+    EXPECT_EQ(State(), ControllerState::kFault);
+    for (size_t k = n; k < rec_->setpoints.size(); ++k) {
+      // Any setpoint after the fault is the hold position, not the path.
+      EXPECT_LT(
+          std::fabs(rec_->setpoints[k].position.theta1_rad - held.theta1_rad),
+          0.01);
+      EXPECT_EQ(rec_->setpoints[k].velocity_feedforward.theta1_rad_per_s, 0.0);
+    }
+    // A motion is refused in FAULT.
+    auto t = Trajectory::PlanJointMove(geometry_, held, {0.0, 0.0},
+                                       MotionLimits(), PlanOptions());
+    if (t.ok()) {
+      auto m2 = std::make_shared<Motion>(99, *t, clock_.NowNs() + 1'000'000'000,
+                                         10, 1);
+      ASSERT_TRUE(controller_->Submit(m2).ok());
+      Cycle();
+      EXPECT_EQ(m2->outcome(), MotionOutcome::kRejected);
+    }
+  }
+}
+
+TEST_F(ControllerTest, ResetAfterAFaultReturnsToDisabled) {
+  EnableNow();
+  sim_->InjectFault(SimFault::kDriveTheta1);
+  Cycle();
+  ASSERT_EQ(State(), ControllerState::kFault);
+  EXPECT_EQ(controller_->Enable().code(),
+            absl::StatusCode::kFailedPrecondition);
+  ASSERT_TRUE(controller_->ResetFaults().ok());
+  Cycle();
+  EXPECT_EQ(State(), ControllerState::kDisabled);
+  EnableNow();
+}
+
+TEST_F(ControllerTest, FollowingErrorBeyondToleranceFaults) {
+  SimOptions slow;
+  slow.natural_frequency_hz = 0.5;  // a drive that cannot keep up
+  ControllerOptions co;
+  co.following_error_rad = 0.005;
+  Make(slow, co);
+  EnableNow();
+  auto m = Joints({0.5, 0.5});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  RunToEnd(*m);
+  EXPECT_EQ(m->outcome(), MotionOutcome::kAborted);
+  EXPECT_EQ(controller_->Snapshot().fault, ControllerFault::kFollowingError);
+  EXPECT_GT(m->max_following_error_rad(), 0.005);
+}
+
+}  // namespace
+}  // namespace d2delta::core
