@@ -15,9 +15,13 @@ add_library(d2delta_server
   src/status_mapping.cc
   src/convert.cc
   src/config.cc
+  src/motion_config.cc
   src/robot_service.cc
   src/kinematics_service.cc
   src/workspace_service.cc
+  src/motion_runtime.cc
+  src/motion_convert.cc
+  src/motion_service.cc
   src/server.cc)
 add_library(d2delta::server ALIAS d2delta_server)
 set_target_properties(d2delta_server PROPERTIES EXPORT_NAME server)

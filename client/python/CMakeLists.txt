@@ -1,7 +1,8 @@
 # Stages the Python package in build/python: the hand-written wrapper next to
 # the generated stubs (proto/CMakeLists.txt), plus pyproject.toml so a wheel
 # can be built from there (scripts/test.sh).
-set(_py_sources d2delta/__init__.py d2delta/_client.py pyproject.toml)
+set(_py_sources d2delta/__init__.py d2delta/_client.py d2delta/_motion.py
+                pyproject.toml)
 set(_staged)
 foreach(f ${_py_sources})
   add_custom_command(OUTPUT ${D2DELTA_PYTHON_DIR}/${f}

@@ -212,6 +212,7 @@ void Controller::RunCycle() {
     if (category == StopCategory::kCategory0) {
       backend_->Disable();
       enabled_ = false;
+      if (active_ != nullptr) active_->MarkStopping(cycle_);
       FinishActive(reason == MotionEndReason::kPreempted
                        ? MotionOutcome::kPreempted
                        : MotionOutcome::kStopped,
@@ -349,6 +350,7 @@ void Controller::BeginBrake(StopCategory category, MotionEndReason reason,
   brake_.disable_after = category == StopCategory::kCategory1;
   brake_.reason = reason;
   braking_ = true;
+  active_->MarkStopping(cycle_);
   state_ = ControllerState::kStopping;
 }
 

@@ -14,6 +14,7 @@
 #include "absl/strings/str_cat.h"
 #include "d2delta/core/error_info.h"
 #include "d2delta/server/convert.h"
+#include "motion_config.h"
 
 namespace d2delta::server {
 namespace {
@@ -273,6 +274,9 @@ absl::StatusOr<ServerSettings> ResolveSettings(
     }
     s.geometry = *g;
     s.geometry_source = state_geometry;
+  }
+  if (absl::Status st = ResolveMotionSettings(config, source, &s); !st.ok()) {
+    return st;
   }
   return s;
 }

@@ -21,9 +21,9 @@ ServiceContext MakeContext(const ServerSettings* settings, GeometryStore* g,
   return c;
 }
 
-constexpr const char* kServiceNames[] = {"d2delta.v1.RobotService",
-                                         "d2delta.v1.KinematicsService",
-                                         "d2delta.v1.WorkspaceService"};
+constexpr const char* kServiceNames[] = {
+    "d2delta.v1.RobotService", "d2delta.v1.KinematicsService",
+    "d2delta.v1.WorkspaceService", "d2delta.v1.MotionService"};
 
 }  // namespace
 
@@ -45,6 +45,15 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
     const ServerSettings& settings, const Logger* log,
     const ServerHooks& hooks) {
   std::unique_ptr<Server> s(new Server(settings, log));
+  absl::StatusOr<std::unique_ptr<MotionRuntime>> runtime =
+      MotionRuntime::Create(s->settings_, log);
+  if (!runtime.ok()) return runtime.status();
+  s->runtime_ = std::move(*runtime);
+  s->context_.motion = s->runtime_.get();
+  s->motion_service_ = std::make_unique<MotionServiceImpl>(s->context_);
+  if (s->settings_.motion.debug_service) {
+    s->debug_service_ = std::make_unique<DebugServiceImpl>(s->context_);
+  }
   grpc::EnableDefaultHealthCheckService(hooks.default_health_service);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
@@ -63,6 +72,10 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   builder.RegisterService(&s->robot_service_);
   builder.RegisterService(&s->kinematics_service_);
   builder.RegisterService(&s->workspace_service_);
+  builder.RegisterService(s->motion_service_.get());
+  if (s->debug_service_ != nullptr) {
+    builder.RegisterService(s->debug_service_.get());
+  }
   for (grpc::Service* extra : hooks.extra_services) {
     builder.RegisterService(extra);
   }
@@ -91,6 +104,9 @@ void Server::Shutdown(absl::Duration grace) {
   }
   server_->Shutdown(std::chrono::system_clock::now() +
                     absl::ToChronoMilliseconds(grace));
+  // After the calls: a controlled stop (category 1) of anything still
+  // moving, then the backend closes.
+  if (runtime_ != nullptr) runtime_->Shutdown();
 }
 
 void Server::Wait() {

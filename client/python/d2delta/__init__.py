@@ -9,10 +9,14 @@
 Units are mm and rad; messages are the generated protobuf classes of
 d2delta.v1 (field names carry units). Every failed call raises D2DeltaError,
 which carries the gRPC status code, the message, and the server's ErrorInfo
-reason and field ("tool.x_mm").
+
+
+Motion: `with robot.lease("me"): robot.enable(); robot.move_line(10, -150)`
+(see _motion.py for the whole set: move_joints/line/arc/circle/path, plan,
+stop, wait, watch, record, record_csv).
 """
-
 from ._client import D2DeltaError, Robot, connect
+from ._motion import RECORD_CSV_COLUMNS, Lease
 
-__all__ = ["D2DeltaError", "Robot", "connect"]
+__all__ = ["D2DeltaError", "Lease", "RECORD_CSV_COLUMNS", "Robot", "connect"]
 __version__ = "0.1.0"

@@ -12,6 +12,8 @@ from d2delta.v1 import types_pb2 as types
 from d2delta.v1 import workspace_service_pb2 as _w
 from d2delta.v1 import workspace_service_pb2_grpc as _wg
 
+from ._motion import MotionMixin, motion_stubs
+
 try:  # the rich error details; optional so a bare install still works
     from google.rpc import error_details_pb2 as _details
     from google.rpc import status_pb2 as _status
@@ -51,8 +53,10 @@ def _elbow(mode):
     return {"out": types.ELBOW_MODE_OUT, "in": types.ELBOW_MODE_IN}[mode]
 
 
-class Robot:
-    """A connection to d2deltad. Use connect(); close() or use `with`."""
+class Robot(MotionMixin):
+    """A connection to d2deltad. Use connect(); close() or use `with`.
+    Motion methods (lease, enable, move_*, plan, stop, watch, record) come
+    from MotionMixin (_motion.py)."""
 
     def __init__(self, channel, timeout):
         self._channel = channel
@@ -60,6 +64,8 @@ class Robot:
         self._robot = _rg.RobotServiceStub(channel)
         self._kin = _kg.KinematicsServiceStub(channel)
         self._ws = _wg.WorkspaceServiceStub(channel)
+        self._motion, self._debug = motion_stubs(channel)
+        self._lease_id = ""
 
     def __enter__(self):
         return self

@@ -98,6 +98,10 @@ class Motion {
     return absl::MakeConstSpan(record_.data(),
                                record_size_.load(std::memory_order_acquire));
   }
+  /// Controller cycle in which a stop began braking this motion (0: none).
+  uint64_t stop_cycle() const {
+    return stop_cycle_.load(std::memory_order_acquire);
+  }
   int record_every() const { return record_every_; }
   bool record_truncated() const {
     return record_truncated_.load(std::memory_order_acquire);
@@ -109,6 +113,9 @@ class Motion {
               uint32_t fault_word);
   void Record(const RecordSample& sample, uint64_t cycle_index);
   void NoteFollowingError(double error_rad);
+  void MarkStopping(uint64_t cycle) {
+    stop_cycle_.store(cycle, std::memory_order_release);
+  }
 
  private:
   const uint64_t id_;
@@ -124,6 +131,7 @@ class Motion {
   std::atomic<int64_t> ended_ns_{0};
   std::atomic<uint32_t> fault_word_{0};
   std::atomic<double> max_following_error_rad_{0.0};
+  std::atomic<uint64_t> stop_cycle_{0};
 };
 
 }  // namespace d2delta::core

@@ -14,11 +14,25 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "d2delta/config/v1/server_config.pb.h"
+#include "d2delta/core/controller.h"
 #include "d2delta/core/geometry.h"
+#include "d2delta/core/sim_backend.h"
 #include "d2delta/core/singularity.h"
+#include "d2delta/core/trajectory.h"
 #include "d2delta/server/log.h"
 
 namespace d2delta::server {
+
+/// Motion execution settings (config key `motion`).
+struct MotionSettings {
+  core::ControllerOptions controller;
+  /// Ceiling of every motion's limits.
+  core::MotionLimits limits;
+  int64_t lease_ttl_ns = 500'000'000;
+  int records_kept = 16;
+  int record_max_samples = 120000;
+  bool debug_service = true;
+};
 
 /// Everything the server needs, validated.
 struct ServerSettings {
@@ -36,6 +50,10 @@ struct ServerSettings {
   int max_receive_message_bytes = 8 << 20;
   int max_send_message_bytes = 32 << 20;
   int max_grid_cells = 1000000;
+  MotionSettings motion;
+  /// The simulated robot (backend "sim"); its initial position defaults to
+  /// the joints of (0, -155).
+  core::SimOptions sim;
 };
 
 /// Command-line values that override the file.

@@ -15,6 +15,7 @@
 #include "absl/time/time.h"
 #include "d2delta/server/config.h"
 #include "d2delta/server/log.h"
+#include "d2delta/server/motion_runtime.h"
 #include "d2delta/server/service_context.h"
 #include "d2delta/server/services.h"
 
@@ -49,6 +50,8 @@ class Server {
   void Shutdown(absl::Duration grace);
   /// Blocks until the server has shut down.
   void Wait();
+  /// The motion runtime (tests and benchmarks look at the controller).
+  MotionRuntime& motion() { return *runtime_; }
 
  private:
   Server(const ServerSettings& settings, const Logger* log);
@@ -60,6 +63,9 @@ class Server {
   RobotServiceImpl robot_service_;
   KinematicsServiceImpl kinematics_service_;
   WorkspaceServiceImpl workspace_service_;
+  std::unique_ptr<MotionRuntime> runtime_;
+  std::unique_ptr<MotionServiceImpl> motion_service_;
+  std::unique_ptr<DebugServiceImpl> debug_service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
   std::string address_;

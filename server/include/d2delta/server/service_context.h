@@ -48,11 +48,14 @@ class GeometryStore {
   std::string source_;
 };
 
+class MotionRuntime;
+
 struct ServiceContext {
   const ServerSettings* settings = nullptr;
   GeometryStore* geometry = nullptr;
   const Logger* log = nullptr;
   absl::Time start_time;
+  MotionRuntime* motion = nullptr;
 };
 
 }  // namespace d2delta::server

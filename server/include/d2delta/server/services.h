@@ -5,8 +5,11 @@
 /// The gRPC service adapters (callback API). Each method converts the
 /// request, calls the core, converts the result; no kinematics here.
 
+#include <memory>
+
 #include "d2delta/server/service_context.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
+#include "d2delta/v1/motion_service.grpc.pb.h"
 #include "d2delta/v1/robot_service.grpc.pb.h"
 #include "d2delta/v1/workspace_service.grpc.pb.h"
 
@@ -91,6 +94,57 @@ class WorkspaceServiceImpl final
   grpc::ServerUnaryReactor* CheckArc(grpc::CallbackServerContext* ctx,
                                      const v1::CheckArcRequest* request,
                                      v1::CheckArcResponse* response) override;
+
+ private:
+  ServiceContext sc_;
+};
+
+namespace internal {
+class Ticker;
+}
+
+/// Motion execution (motion_service.proto). Needs sc.motion.
+class MotionServiceImpl final : public v1::MotionService::CallbackService {
+ public:
+  explicit MotionServiceImpl(ServiceContext context);
+  ~MotionServiceImpl() override;
+
+#define D2DELTA_UNARY(Method)                                          \
+  grpc::ServerUnaryReactor* Method(grpc::CallbackServerContext* ctx,   \
+                                   const v1::Method##Request* request, \
+                                   v1::Method##Response* response) override;
+  D2DELTA_UNARY(AcquireLease)
+  D2DELTA_UNARY(RenewLease)
+  D2DELTA_UNARY(ReleaseLease)
+  D2DELTA_UNARY(Enable)
+  D2DELTA_UNARY(Disable)
+  D2DELTA_UNARY(ResetFaults)
+  D2DELTA_UNARY(MoveJoints)
+  D2DELTA_UNARY(MoveLinear)
+  D2DELTA_UNARY(MoveArc)
+  D2DELTA_UNARY(MovePath)
+  D2DELTA_UNARY(PlanMotion)
+  D2DELTA_UNARY(Stop)
+  D2DELTA_UNARY(WaitMotion)
+  D2DELTA_UNARY(GetMotion)
+  D2DELTA_UNARY(GetExecutionRecord)
+#undef D2DELTA_UNARY
+  grpc::ServerWriteReactor<v1::StreamStateResponse>* StreamState(
+      grpc::CallbackServerContext* ctx,
+      const v1::StreamStateRequest* request) override;
+
+ private:
+  ServiceContext sc_;
+  std::unique_ptr<internal::Ticker> ticker_;
+};
+
+/// Fault injection into the simulated backend (served only when enabled).
+class DebugServiceImpl final : public v1::DebugService::CallbackService {
+ public:
+  explicit DebugServiceImpl(ServiceContext context) : sc_(context) {}
+  grpc::ServerUnaryReactor* InjectFault(
+      grpc::CallbackServerContext* ctx, const v1::InjectFaultRequest* request,
+      v1::InjectFaultResponse* response) override;
 
  private:
   ServiceContext sc_;

@@ -1,0 +1,289 @@
+"""Motion calls of the Python client (mixed into Robot).
+
+    with robot.lease("my-script"):          # heartbeat runs in the background
+        robot.enable()
+        robot.move_line(20, -155)            # waits until the motion ends
+        m = robot.move_circle((0, -155), radius_mm=20, start_angle_rad=0,
+                              turns=2, tool_speed_mm_per_s=100)
+        robot.record_csv(m.motion_id, "circle.csv")
+
+Moves wait for their end by default (wait=False returns once started) and
+raise D2DeltaError when the motion does not succeed (code ABORTED with the
+outcome in the message), so a script stops at the first surprise.
+"""
+
+import csv
+import threading
+
+import grpc
+from google.protobuf import duration_pb2
+
+from d2delta.v1 import motion_service_pb2 as _m
+from d2delta.v1 import motion_service_pb2_grpc as _mg
+from d2delta.v1 import types_pb2 as types
+
+_LIMIT_FIELDS = ("tool_speed_mm_per_s", "tool_acceleration_mm_per_s2",
+                 "tool_jerk_mm_per_s3", "joint_velocity_rad_per_s",
+                 "joint_acceleration_rad_per_s2", "joint_jerk_rad_per_s3")
+
+_FAULTS = {
+    "drive_theta1": _m.SIMULATED_FAULT_DRIVE_THETA1,
+    "drive_theta4": _m.SIMULATED_FAULT_DRIVE_THETA4,
+    "encoder_dropout": _m.SIMULATED_FAULT_ENCODER_DROPOUT,
+    "comm_timeout": _m.SIMULATED_FAULT_COMM_TIMEOUT,
+    "emergency_stop": _m.SIMULATED_FAULT_EMERGENCY_STOP,
+}
+
+#: Columns of the execution-record CSV (same as `d2ctl record --csv`).
+RECORD_CSV_COLUMNS = (
+    "time_s", "braking",
+    "planned_x_mm", "planned_y_mm", "planned_vx_mm_per_s", "planned_vy_mm_per_s",
+    "planned_ax_mm_per_s2", "planned_ay_mm_per_s2",
+    "measured_x_mm", "measured_y_mm", "measured_vx_mm_per_s",
+    "measured_vy_mm_per_s", "measured_ax_mm_per_s2", "measured_ay_mm_per_s2",
+    "commanded_theta1_rad", "commanded_theta4_rad",
+    "measured_theta1_rad", "measured_theta4_rad")
+
+
+def _duration(seconds):
+    d = duration_pb2.Duration()
+    d.FromNanoseconds(int(round(seconds * 1e9)))
+    return d
+
+
+def _point(p):
+    return types.ToolPoint(x_mm=p[0], y_mm=p[1])
+
+
+def _limits(kwargs):
+    unknown = set(kwargs) - set(_LIMIT_FIELDS)
+    if unknown:
+        raise TypeError(f"unknown limit(s): {sorted(unknown)}; "
+                        f"known: {_LIMIT_FIELDS}")
+    return _m.MotionLimits(**kwargs)
+
+
+class Lease:
+    """The motion lease, kept alive by a heartbeat thread. A context manager:
+    leaving the block releases it (which stops a running motion)."""
+
+    def __init__(self, robot, holder, ttl_s):
+        self._robot = robot
+        request = _m.AcquireLeaseRequest(holder=holder)
+        if ttl_s is not None:
+            request.ttl.CopyFrom(_duration(ttl_s))
+        self.info = robot._call(robot._motion.AcquireLease, request).lease
+        self.lease_id = self.info.lease_id
+        period = self.info.ttl.ToNanoseconds() * 1e-9 / 3.0
+        self._stop = threading.Event()
+        self.error = None
+        self._thread = threading.Thread(target=self._beat, args=(period,),
+                                        daemon=True)
+        self._thread.start()
+        robot._lease_id = self.lease_id
+
+    def _beat(self, period):
+        while not self._stop.wait(period):
+            try:
+                self._robot._motion.RenewLease(
+                    _m.RenewLeaseRequest(lease_id=self.lease_id),
+                    timeout=max(period, 0.05))
+            except grpc.RpcError as e:  # lapsed or server gone: stop beating
+                self.error = e
+                return
+
+    def release(self):
+        self._stop.set()
+        self._thread.join()
+        if self._robot._lease_id == self.lease_id:
+            self._robot._lease_id = ""
+        try:
+            self._robot._motion.ReleaseLease(
+                _m.ReleaseLeaseRequest(lease_id=self.lease_id), timeout=5)
+        except grpc.RpcError:
+            pass  # already lapsed
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.release()
+
+
+class MotionMixin:
+    """Motion methods; expects self._call, self._motion, self._lease_id."""
+
+    # --- lease and power ---------------------------------------------------
+    def lease(self, holder, ttl_s=None):
+        """Acquires the lease (use as a context manager)."""
+        return Lease(self, holder, ttl_s)
+
+    def enable(self):
+        """Powers the drives (bumpless); returns the RobotState."""
+        return self._call(self._motion.Enable,
+                          _m.EnableRequest(lease_id=self._lease_id)).state
+
+    def disable(self):
+        """Category 1 stop (no lease needed)."""
+        self._call(self._motion.Disable, _m.DisableRequest())
+
+    def reset_faults(self):
+        return self._call(self._motion.ResetFaults,
+                          _m.ResetFaultsRequest(lease_id=self._lease_id)).state
+
+    # --- moves ---------------------------------------------------------------
+    def _move(self, method, request_type, move, preempt, wait, limits):
+        request = request_type(lease_id=self._lease_id, move=move,
+                               limits=_limits(limits), preempt=preempt)
+        status = self._call(method, request).motion
+        return self.wait(status.motion_id) if wait else status
+
+    def move_joints(self, theta1_rad, theta4_rad, *, preempt=False, wait=True,
+                    **limits):
+        move = _m.JointMove(target=types.JointAngles(theta1_rad=theta1_rad,
+                                                     theta4_rad=theta4_rad))
+        return self._move(self._motion.MoveJoints, _m.MoveJointsRequest, move,
+                          preempt, wait, limits)
+
+    def move_line(self, x_mm, y_mm, *, preempt=False, wait=True, **limits):
+        move = _m.LinearMove(target=types.ToolPoint(x_mm=x_mm, y_mm=y_mm))
+        return self._move(self._motion.MoveLinear, _m.MoveLinearRequest, move,
+                          preempt, wait, limits)
+
+    @staticmethod
+    def _arc(center, sweep_rad, turns, radius_mm, start_angle_rad):
+        move = _m.ArcMove(center=_point(center), sweep_rad=sweep_rad or 0.0,
+                          turns=turns or 0.0)
+        if radius_mm is not None:
+            move.radius_mm = radius_mm
+        if start_angle_rad is not None:
+            move.start_angle_rad = start_angle_rad
+        return move
+
+    def move_arc(self, center, sweep_rad=None, *, turns=None, radius_mm=None,
+                 start_angle_rad=None, preempt=False, wait=True, **limits):
+        """Arc about `center` from where the tool is (sweep or turns)."""
+        move = self._arc(center, sweep_rad, turns, radius_mm, start_angle_rad)
+        return self._move(self._motion.MoveArc, _m.MoveArcRequest, move,
+                          preempt, wait, limits)
+
+    def move_circle(self, center, radius_mm, start_angle_rad=0.0, turns=1.0,
+                    **kwargs):
+        """A circle as specified; the tool must be at its start point."""
+        return self.move_arc(center, turns=turns, radius_mm=radius_mm,
+                             start_angle_rad=start_angle_rad, **kwargs)
+
+    def move_path(self, waypoints, blend_mm=0.0, *, preempt=False, wait=True,
+                  **limits):
+        move = _m.PathMove(waypoints=[_point(p) for p in waypoints],
+                           blend_mm=blend_mm)
+        return self._move(self._motion.MovePath, _m.MovePathRequest, move,
+                          preempt, wait, limits)
+
+    def plan(self, *, joints=None, line=None, arc=None, path=None, blend_mm=0.0,
+             start=None, sample_interval_s=0.01, **limits):
+        """Dry run. Give one of joints=(t1, t4), line=(x, y),
+        arc=dict(center=..., sweep_rad=... | turns=...), path=[(x, y), ...]."""
+        request = _m.PlanMotionRequest(limits=_limits(limits))
+        request.sample_interval.CopyFrom(_duration(sample_interval_s))
+        if joints is not None:
+            request.joints.target.theta1_rad, request.joints.target.theta4_rad = joints
+        elif line is not None:
+            request.linear.target.x_mm, request.linear.target.y_mm = line
+        elif arc is not None:
+            request.arc.CopyFrom(self._arc(arc["center"], arc.get("sweep_rad"),
+                                           arc.get("turns"), arc.get("radius_mm"),
+                                           arc.get("start_angle_rad")))
+        elif path is not None:
+            request.path.CopyFrom(_m.PathMove(
+                waypoints=[_point(p) for p in path], blend_mm=blend_mm))
+        if start is not None:
+            request.start.theta1_rad, request.start.theta4_rad = start
+        return self._call(self._motion.PlanMotion, request)
+
+    # --- stop, wait, status --------------------------------------------------
+    def stop(self, category=2):
+        """Stops now: category 0 (power off), 1 (stop, then off), 2 (stop)."""
+        cat = {0: _m.STOP_CATEGORY_0, 1: _m.STOP_CATEGORY_1,
+               2: _m.STOP_CATEGORY_2}[category]
+        return self._call(self._motion.Stop, _m.StopRequest(category=cat))
+
+    def wait(self, motion_id, timeout_s=None, check=True):
+        """Waits until the motion ends; raises D2DeltaError (ABORTED) unless
+        it succeeded (check=False returns the status whatever happened)."""
+        from ._client import D2DeltaError  # noqa: circular at import time
+        try:
+            status = self._motion.WaitMotion(
+                _m.WaitMotionRequest(motion_id=motion_id),
+                timeout=timeout_s if timeout_s is not None else 3600.0).motion
+        except grpc.RpcError as error:
+            raise D2DeltaError.from_rpc_error(error) from None
+        if check and status.outcome != _m.MOTION_OUTCOME_SUCCEEDED:
+            raise D2DeltaError(
+                grpc.StatusCode.ABORTED,
+                f"motion {motion_id} {_m.MotionOutcome.Name(status.outcome)}: "
+                f"{status.end_reason}")
+        return status
+
+    def motion(self, motion_id):
+        return self._call(self._motion.GetMotion,
+                          _m.GetMotionRequest(motion_id=motion_id)).motion
+
+    def state(self):
+        """One RobotState (the first message of the state stream)."""
+        for s in self.watch(interval_s=0.001):
+            return s
+
+    def watch(self, interval_s=0.01):
+        """Yields RobotState messages at the requested interval (>= 1 ms)."""
+        from ._client import D2DeltaError  # noqa: circular at import time
+        request = _m.StreamStateRequest(interval=_duration(interval_s))
+        stream = self._motion.StreamState(request)
+        try:
+            for message in stream:
+                yield message.state
+        except grpc.RpcError as error:
+            if error.code() != grpc.StatusCode.CANCELLED:
+                raise D2DeltaError.from_rpc_error(error) from None
+        finally:
+            stream.cancel()
+
+    # --- records -------------------------------------------------------------
+    def record(self, motion_id):
+        """GetExecutionRecordResponse: planned vs measured samples."""
+        return self._call(self._motion.GetExecutionRecord,
+                          _m.GetExecutionRecordRequest(motion_id=motion_id))
+
+    def record_csv(self, motion_id, path):
+        """Writes the record as CSV (RECORD_CSV_COLUMNS); returns the rows."""
+        rec = self.record(motion_id)
+        rows = []
+        for s in rec.samples:
+            p, m = s.planned_tool, s.measured_tool
+            rows.append((
+                s.time_s, int(s.braking),
+                p.position.x_mm, p.position.y_mm, p.velocity.vx_mm_per_s,
+                p.velocity.vy_mm_per_s, p.acceleration.ax_mm_per_s2,
+                p.acceleration.ay_mm_per_s2,
+                m.position.x_mm, m.position.y_mm, m.velocity.vx_mm_per_s,
+                m.velocity.vy_mm_per_s, m.acceleration.ax_mm_per_s2,
+                m.acceleration.ay_mm_per_s2,
+                s.commanded.theta1_rad, s.commanded.theta4_rad,
+                s.measured_joints.position.theta1_rad,
+                s.measured_joints.position.theta4_rad))
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(RECORD_CSV_COLUMNS)
+            w.writerows(rows)
+        return rows
+
+    # --- debug ---------------------------------------------------------------
+    def inject_fault(self, fault, clear=False):
+        """Simulated backend only: 'drive_theta1', 'drive_theta4',
+        'encoder_dropout', 'comm_timeout', 'emergency_stop'."""
+        self._call(self._debug.InjectFault,
+                   _m.InjectFaultRequest(fault=_FAULTS[fault], clear=clear))
+
+
+def motion_stubs(channel):
+    return _mg.MotionServiceStub(channel), _mg.DebugServiceStub(channel)

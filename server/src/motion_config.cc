@@ -1,0 +1,141 @@
+#include "motion_config.h"
+
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "d2delta/core/error_info.h"
+#include "d2delta/core/kinematics.h"
+
+namespace d2delta::server {
+namespace {
+
+absl::Status KeyError(absl::string_view source, absl::string_view section,
+                      const absl::Status& status) {
+  const std::string field = core::ErrorField(status);
+  const std::string key =
+      field.empty() ? std::string(section) : absl::StrCat(section, ".", field);
+  return core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+                                 source, ": ", key, ": ", status.message())),
+                             core::kReasonInvalidValue, key);
+}
+
+int64_t DurationNs(const google::protobuf::Duration& d) {
+  return d.seconds() * 1'000'000'000 + d.nanos();
+}
+
+}  // namespace
+
+absl::StatusOr<core::MotionLimits> MergeLimits(
+    const v1::MotionLimits& r, const core::MotionLimits& ceiling) {
+  core::MotionLimits l = ceiling;
+  if (r.has_tool_speed_mm_per_s())
+    l.tool_speed_mm_per_s = r.tool_speed_mm_per_s();
+  if (r.has_tool_acceleration_mm_per_s2())
+    l.tool_acceleration_mm_per_s2 = r.tool_acceleration_mm_per_s2();
+  if (r.has_tool_jerk_mm_per_s3())
+    l.tool_jerk_mm_per_s3 = r.tool_jerk_mm_per_s3();
+  if (r.has_joint_velocity_rad_per_s())
+    l.joint_velocity_rad_per_s = r.joint_velocity_rad_per_s();
+  if (r.has_joint_acceleration_rad_per_s2())
+    l.joint_acceleration_rad_per_s2 = r.joint_acceleration_rad_per_s2();
+  if (r.has_joint_jerk_rad_per_s3())
+    l.joint_jerk_rad_per_s3 = r.joint_jerk_rad_per_s3();
+  if (absl::Status s = ceiling.Contains(l); !s.ok()) return s;
+  return l;
+}
+
+absl::Status ResolveMotionSettings(const config::v1::ServerConfig& config,
+                                   absl::string_view source,
+                                   ServerSettings* settings) {
+  MotionSettings& m = settings->motion;
+  const config::v1::Motion& c = config.motion();
+  if (c.has_cycle_hz()) m.controller.cycle_hz = c.cycle_hz();
+  if (c.has_following_error_rad())
+    m.controller.following_error_rad = c.following_error_rad();
+  if (c.has_realtime_priority())
+    m.controller.realtime_priority = c.realtime_priority();
+  if (absl::Status s = m.controller.Validate(); !s.ok()) {
+    return KeyError(source, "motion", s);
+  }
+  if (c.has_lease_ttl()) {
+    m.lease_ttl_ns = DurationNs(c.lease_ttl());
+    if (m.lease_ttl_ns <= 0) {
+      return KeyError(
+          source, "motion",
+          core::WithErrorInfo(absl::InvalidArgumentError("must be > 0"),
+                              core::kReasonInvalidValue, "lease_ttl"));
+    }
+  }
+  // Unset limit fields keep the built-in defaults; set ones are the new
+  // ceiling (validated, no ceiling above them).
+  core::MotionLimits big;
+  big.tool_speed_mm_per_s = big.tool_acceleration_mm_per_s2 =
+      big.tool_jerk_mm_per_s3 = big.joint_velocity_rad_per_s =
+          big.joint_acceleration_rad_per_s2 = big.joint_jerk_rad_per_s3 = 1e300;
+  v1::MotionLimits requested = c.limits();
+  absl::StatusOr<core::MotionLimits> merged = MergeLimits(requested, big);
+  if (!merged.ok()) return KeyError(source, "motion.limits", merged.status());
+  const core::MotionLimits defaults;
+  m.limits = *merged;
+  if (!requested.has_tool_speed_mm_per_s())
+    m.limits.tool_speed_mm_per_s = defaults.tool_speed_mm_per_s;
+  if (!requested.has_tool_acceleration_mm_per_s2())
+    m.limits.tool_acceleration_mm_per_s2 = defaults.tool_acceleration_mm_per_s2;
+  if (!requested.has_tool_jerk_mm_per_s3())
+    m.limits.tool_jerk_mm_per_s3 = defaults.tool_jerk_mm_per_s3;
+  if (!requested.has_joint_velocity_rad_per_s())
+    m.limits.joint_velocity_rad_per_s = defaults.joint_velocity_rad_per_s;
+  if (!requested.has_joint_acceleration_rad_per_s2())
+    m.limits.joint_acceleration_rad_per_s2 =
+        defaults.joint_acceleration_rad_per_s2;
+  if (!requested.has_joint_jerk_rad_per_s3())
+    m.limits.joint_jerk_rad_per_s3 = defaults.joint_jerk_rad_per_s3;
+  if (c.has_records_kept()) m.records_kept = c.records_kept();
+  if (c.has_record_max_samples()) m.record_max_samples = c.record_max_samples();
+  if (m.records_kept < 1 || m.records_kept > 1000) {
+    return KeyError(
+        source, "motion",
+        core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+                                m.records_kept, " must be in [1, 1000]")),
+                            core::kReasonInvalidValue, "records_kept"));
+  }
+  if (m.record_max_samples < 100 || m.record_max_samples > 10'000'000) {
+    return KeyError(source, "motion",
+                    core::WithErrorInfo(
+                        absl::InvalidArgumentError(absl::StrCat(
+                            m.record_max_samples, " must be in [100, 1e7]")),
+                        core::kReasonInvalidValue, "record_max_samples"));
+  }
+  m.debug_service =
+      c.has_debug_service() ? c.debug_service() : settings->backend == "sim";
+
+  core::SimOptions& sim = settings->sim;
+  const config::v1::Sim& sc = config.sim();
+  if (sc.has_natural_frequency_hz())
+    sim.natural_frequency_hz = sc.natural_frequency_hz();
+  if (sc.has_damping_ratio()) sim.damping_ratio = sc.damping_ratio();
+  if (sc.has_max_velocity_rad_per_s())
+    sim.max_velocity_rad_per_s = sc.max_velocity_rad_per_s();
+  if (sc.has_max_acceleration_rad_per_s2())
+    sim.max_acceleration_rad_per_s2 = sc.max_acceleration_rad_per_s2();
+  if (sc.has_counts_per_revolution())
+    sim.counts_per_revolution = sc.counts_per_revolution();
+  if (sc.has_position_noise_rad())
+    sim.position_noise_rad = sc.position_noise_rad();
+  if (sc.has_velocity_noise_rad_per_s())
+    sim.velocity_noise_rad_per_s = sc.velocity_noise_rad_per_s();
+  if (sc.has_latency()) sim.latency_ns = DurationNs(sc.latency());
+  if (sc.has_initial_position()) {
+    sim.initial_position = {sc.initial_position().theta1_rad(),
+                            sc.initial_position().theta4_rad()};
+  } else {
+    absl::StatusOr<core::JointAngles> home =
+        core::InverseKinematics(settings->geometry, {0.0, -155.0});
+    if (home.ok()) sim.initial_position = *home;
+  }
+  if (absl::Status s = sim.Validate(); !s.ok())
+    return KeyError(source, "sim", s);
+  return absl::OkStatus();
+}
+
+}  // namespace d2delta::server

@@ -1,0 +1,311 @@
+#include "motion_convert.h"
+
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "d2delta/core/backend.h"
+#include "d2delta/core/differential.h"
+#include "d2delta/core/kinematics.h"
+#include "d2delta/server/convert.h"
+#include "d2delta/server/status_mapping.h"
+
+namespace d2delta::server::internal {
+namespace {
+
+absl::Status Finite(const char* path, double v) {
+  if (std::isfinite(v)) return absl::OkStatus();
+  return InvalidField(path, absl::StrCat(path, " = ", v, " must be finite"));
+}
+
+absl::Status FinitePoint(const std::string& path, const v1::ToolPoint& p) {
+  if (absl::Status s = Finite((path + ".x_mm").c_str(), p.x_mm()); !s.ok())
+    return s;
+  return Finite((path + ".y_mm").c_str(), p.y_mm());
+}
+
+}  // namespace
+
+google::protobuf::Timestamp SteadyToTimestamp(int64_t steady_ns,
+                                              const core::Clock& clock) {
+  const int64_t wall_now =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(
+          std::chrono::system_clock::now().time_since_epoch())
+          .count();
+  const int64_t wall = wall_now - (clock.NowNs() - steady_ns);
+  google::protobuf::Timestamp t;
+  t.set_seconds(wall / 1'000'000'000);
+  t.set_nanos(static_cast<int32_t>(wall % 1'000'000'000));
+  return t;
+}
+
+google::protobuf::Duration SecondsToDuration(double seconds) {
+  const int64_t ns = static_cast<int64_t>(std::llround(seconds * 1e9));
+  google::protobuf::Duration d;
+  d.set_seconds(ns / 1'000'000'000);
+  d.set_nanos(static_cast<int32_t>(ns % 1'000'000'000));
+  return d;
+}
+
+int64_t DurationToNs(const google::protobuf::Duration& d) {
+  return d.seconds() * 1'000'000'000 + d.nanos();
+}
+
+absl::StatusOr<MoveSpec> FromProto(const v1::JointMove& m) {
+  if (!m.has_target())
+    return InvalidField("move.target", "move.target is required");
+  if (absl::Status s =
+          Finite("move.target.theta1_rad", m.target().theta1_rad());
+      !s.ok())
+    return s;
+  if (absl::Status s =
+          Finite("move.target.theta4_rad", m.target().theta4_rad());
+      !s.ok())
+    return s;
+  MoveSpec spec;
+  spec.kind = MoveSpec::Kind::kJoints;
+  spec.joint_target = server::FromProto(m.target());
+  return spec;
+}
+
+absl::StatusOr<MoveSpec> FromProto(const v1::LinearMove& m) {
+  if (!m.has_target())
+    return InvalidField("move.target", "move.target is required");
+  if (absl::Status s = FinitePoint("move.target", m.target()); !s.ok())
+    return s;
+  MoveSpec spec;
+  spec.kind = MoveSpec::Kind::kLinear;
+  spec.tool_target = server::FromProto(m.target());
+  return spec;
+}
+
+absl::StatusOr<MoveSpec> FromProto(const v1::ArcMove& m) {
+  if (!m.has_center())
+    return InvalidField("move.center", "move.center is required");
+  if (absl::Status s = FinitePoint("move.center", m.center()); !s.ok())
+    return s;
+  if (absl::Status s = Finite("move.sweep_rad", m.sweep_rad()); !s.ok())
+    return s;
+  if (absl::Status s = Finite("move.turns", m.turns()); !s.ok()) return s;
+  if (m.sweep_rad() != 0.0 && m.turns() != 0.0) {
+    return InvalidField("move.turns",
+                        "give either move.sweep_rad or move.turns, not both");
+  }
+  MoveSpec spec;
+  spec.kind = MoveSpec::Kind::kArc;
+  spec.center = server::FromProto(m.center());
+  spec.sweep_rad =
+      m.sweep_rad() != 0.0 ? m.sweep_rad() : 2.0 * M_PI * m.turns();
+  if (spec.sweep_rad == 0.0) {
+    return InvalidField("move.sweep_rad",
+                        "move.sweep_rad or move.turns must be non-zero");
+  }
+  if (m.has_radius_mm()) {
+    if (absl::Status s = Finite("move.radius_mm", m.radius_mm()); !s.ok())
+      return s;
+    spec.radius_mm = m.radius_mm();
+  }
+  if (m.has_start_angle_rad()) {
+    if (absl::Status s = Finite("move.start_angle_rad", m.start_angle_rad());
+        !s.ok())
+      return s;
+    spec.start_angle_rad = m.start_angle_rad();
+  }
+  return spec;
+}
+
+absl::StatusOr<MoveSpec> FromProto(const v1::PathMove& m, int max_points) {
+  if (m.waypoints_size() == 0) {
+    return InvalidField("move.waypoints", "move.waypoints is empty");
+  }
+  if (m.waypoints_size() > max_points) {
+    return InvalidField("move.waypoints",
+                        absl::StrCat("move.waypoints has ", m.waypoints_size(),
+                                     " points, more than the limit of ",
+                                     max_points, " (limits.max_batch_points)"));
+  }
+  MoveSpec spec;
+  spec.kind = MoveSpec::Kind::kPath;
+  for (int i = 0; i < m.waypoints_size(); ++i) {
+    if (absl::Status s = FinitePoint(absl::StrCat("move.waypoints[", i, "]"),
+                                     m.waypoints(i));
+        !s.ok())
+      return s;
+    spec.waypoints.push_back(server::FromProto(m.waypoints(i)));
+  }
+  if (!std::isfinite(m.blend_mm()) || m.blend_mm() < 0.0) {
+    return InvalidField("move.blend_mm",
+                        absl::StrCat("move.blend_mm = ", m.blend_mm(),
+                                     " must be finite and >= 0"));
+  }
+  spec.blend_mm = m.blend_mm();
+  return spec;
+}
+
+v1::ControllerState ToProto(core::ControllerState s) {
+  switch (s) {
+    case core::ControllerState::kDisabled:
+      return v1::CONTROLLER_STATE_DISABLED;
+    case core::ControllerState::kIdle:
+      return v1::CONTROLLER_STATE_IDLE;
+    case core::ControllerState::kMoving:
+      return v1::CONTROLLER_STATE_MOVING;
+    case core::ControllerState::kStopping:
+      return v1::CONTROLLER_STATE_STOPPING;
+    case core::ControllerState::kFault:
+      return v1::CONTROLLER_STATE_FAULT;
+  }
+  return v1::CONTROLLER_STATE_UNSPECIFIED;
+}
+
+v1::MotionOutcome ToProto(core::MotionOutcome o) {
+  switch (o) {
+    case core::MotionOutcome::kQueued:
+      return v1::MOTION_OUTCOME_QUEUED;
+    case core::MotionOutcome::kRunning:
+      return v1::MOTION_OUTCOME_RUNNING;
+    case core::MotionOutcome::kSucceeded:
+      return v1::MOTION_OUTCOME_SUCCEEDED;
+    case core::MotionOutcome::kStopped:
+      return v1::MOTION_OUTCOME_STOPPED;
+    case core::MotionOutcome::kPreempted:
+      return v1::MOTION_OUTCOME_PREEMPTED;
+    case core::MotionOutcome::kAborted:
+      return v1::MOTION_OUTCOME_ABORTED;
+    case core::MotionOutcome::kRejected:
+      return v1::MOTION_OUTCOME_REJECTED;
+  }
+  return v1::MOTION_OUTCOME_UNSPECIFIED;
+}
+
+v1::Lease ToProto(const core::LeaseInfo& lease, const core::Clock& clock) {
+  v1::Lease out;
+  out.set_lease_id(lease.lease_id);
+  out.set_holder(lease.holder);
+  *out.mutable_ttl() =
+      SecondsToDuration(static_cast<double>(lease.ttl_ns) * 1e-9);
+  *out.mutable_expire_time() = SteadyToTimestamp(lease.expires_ns, clock);
+  return out;
+}
+
+v1::MotionStatus ToProto(const MotionEntry& entry, const core::Clock& clock) {
+  const core::Motion& m = *entry.motion;
+  v1::MotionStatus out;
+  out.set_motion_id(m.id());
+  out.set_kind(ToString(entry.kind));
+  const core::MotionOutcome outcome = m.outcome();  // read first: then final
+  out.set_outcome(ToProto(outcome));
+  if (core::IsFinal(outcome)) {
+    std::string why = core::ToString(m.end_reason());
+    if (m.end_reason() == core::MotionEndReason::kFault &&
+        m.fault_word() != 0) {
+      why = absl::StrCat(why, ": ", core::FaultWordToString(m.fault_word()));
+    }
+    out.set_end_reason(why);
+    *out.mutable_end_time() = SteadyToTimestamp(m.ended_ns(), clock);
+  }
+  *out.mutable_planned_duration() =
+      SecondsToDuration(m.trajectory().duration_s());
+  if (m.started_ns() != 0) {
+    *out.mutable_start_time() = SteadyToTimestamp(m.started_ns(), clock);
+  }
+  out.set_max_following_error_rad(m.max_following_error_rad());
+  out.set_fault_word(m.fault_word());
+  out.set_stop_cycle(m.stop_cycle());
+  return out;
+}
+
+v1::RobotState ToProto(const core::ControllerSnapshot& s,
+                       const core::RobotGeometry& geometry,
+                       const core::LeaseManager& leases,
+                       const core::Clock& clock) {
+  v1::RobotState out;
+  *out.mutable_time() = SteadyToTimestamp(s.time_ns, clock);
+  out.set_cycle(s.cycle);
+  out.set_controller_state(ToProto(s.state));
+  out.set_enabled(s.enabled);
+  out.set_referenced(s.referenced);
+  *out.mutable_measured_joints() = server::ToProto(s.measured);
+  out.mutable_measured_joint_velocity()->set_theta1_rad_per_s(
+      s.measured_velocity.theta1_rad_per_s);
+  out.mutable_measured_joint_velocity()->set_theta4_rad_per_s(
+      s.measured_velocity.theta4_rad_per_s);
+  *out.mutable_commanded_joints() = server::ToProto(s.commanded);
+  absl::StatusOr<core::ToolMotion> tool = core::ForwardMotion(
+      geometry, {s.measured, s.measured_velocity, {0.0, 0.0}});
+  if (tool.ok()) {
+    *out.mutable_tool() = server::ToProto(tool->position);
+    out.mutable_tool_velocity()->set_vx_mm_per_s(tool->velocity.vx_mm_per_s);
+    out.mutable_tool_velocity()->set_vy_mm_per_s(tool->velocity.vy_mm_per_s);
+  }
+  out.set_active_motion_id(s.active_motion_id);
+  out.set_last_motion_id(s.last_motion_id);
+  if (s.fault != core::ControllerFault::kNone)
+    out.set_fault(core::ToString(s.fault));
+  out.set_fault_word(s.fault_word);
+  out.set_fault_word_text(core::FaultWordToString(s.fault_word));
+  if (auto lease = leases.Current()) out.set_lease_holder(lease->holder);
+  out.set_following_error_rad(s.following_error_rad);
+  return out;
+}
+
+v1::TrajectorySample ToProto(const core::TrajectorySample& s) {
+  v1::TrajectorySample out;
+  out.set_time_s(s.t_s);
+  *out.mutable_joints() = server::ToProto(
+      core::JointMotion{s.joints, s.joint_velocity, s.joint_acceleration});
+  *out.mutable_tool() = server::ToProto(
+      core::ToolMotion{s.tool, s.tool_velocity, s.tool_acceleration});
+  return out;
+}
+
+void FillRecord(const MotionEntry& entry, double period_s,
+                const core::Clock& clock,
+                v1::GetExecutionRecordResponse* response) {
+  const core::Motion& m = *entry.motion;
+  *response->mutable_motion() = ToProto(entry, clock);
+  const double dt = period_s * m.record_every();
+  *response->mutable_sample_period() = SecondsToDuration(dt);
+  response->set_truncated(m.record_truncated());
+  const auto record = m.record();
+  const core::Trajectory& traj = m.trajectory();
+  const core::RobotGeometry& g = traj.geometry();
+  const size_t n = record.size();
+  response->mutable_samples()->Reserve(static_cast<int>(n));
+  for (size_t i = 0; i < n; ++i) {
+    const core::RecordSample& r = record[i];
+    v1::RecordSample* out = response->add_samples();
+    out->set_time_s(static_cast<double>(r.t_ns) * 1e-9);
+    out->set_braking(r.braking != 0);
+    core::TrajectorySample planned;
+    if (traj.Evaluate(r.path, true, &planned)) {
+      *out->mutable_planned_tool() = server::ToProto(core::ToolMotion{
+          planned.tool, planned.tool_velocity, planned.tool_acceleration});
+      *out->mutable_planned_joints() = server::ToProto(core::JointMotion{
+          planned.joints, planned.joint_velocity, planned.joint_acceleration});
+    }
+    *out->mutable_commanded() = server::ToProto(r.commanded);
+    // Measured joint acceleration: central difference of the measured rates
+    // over +-2 samples (one-sided at the ends).
+    const size_t lo = i >= 2 ? i - 2 : 0, hi = std::min(n - 1, i + 2);
+    core::JointAccelerations qdd;
+    if (hi > lo) {
+      const double span =
+          static_cast<double>(record[hi].t_ns - record[lo].t_ns) * 1e-9;
+      qdd = {(record[hi].measured_velocity.theta1_rad_per_s -
+              record[lo].measured_velocity.theta1_rad_per_s) /
+                 span,
+             (record[hi].measured_velocity.theta4_rad_per_s -
+              record[lo].measured_velocity.theta4_rad_per_s) /
+                 span};
+    }
+    const core::JointMotion measured{r.measured, r.measured_velocity, qdd};
+    *out->mutable_measured_joints() = server::ToProto(measured);
+    absl::StatusOr<core::ToolMotion> tool = core::ForwardMotion(g, measured);
+    if (tool.ok()) *out->mutable_measured_tool() = server::ToProto(*tool);
+  }
+}
+
+}  // namespace d2delta::server::internal

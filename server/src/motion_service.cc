@@ -1,0 +1,480 @@
+// The motion service adapter: converts messages, checks the lease and the
+// request's shape, and calls MotionRuntime; no motion logic here.
+
+#include <algorithm>
+#include <chrono>
+#include <limits>
+#include <memory>
+#include <mutex>
+
+#include "absl/strings/str_cat.h"
+#include "d2delta/server/convert.h"
+#include "d2delta/server/motion_runtime.h"
+#include "d2delta/server/services.h"
+#include "d2delta/server/status_mapping.h"
+#include "motion_config.h"
+#include "motion_convert.h"
+#include "ticker.h"
+#include "unary.h"
+
+namespace d2delta::server {
+namespace {
+
+using internal::DurationToNs;
+
+// The call's gRPC deadline on the controller's clock: a motion that cannot
+// start before it is rejected by the loop.
+int64_t StartDeadlineNs(const grpc::CallbackServerContext* ctx,
+                        const core::Clock& clock) {
+  const auto deadline = ctx->deadline();
+  if (deadline >= std::chrono::system_clock::time_point::max() -
+                      std::chrono::hours(24 * 365)) {
+    return std::numeric_limits<int64_t>::max();
+  }
+  const int64_t remaining_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(
+          deadline - std::chrono::system_clock::now())
+          .count();
+  return clock.NowNs() + remaining_ns;
+}
+
+absl::StatusOr<core::MotionLimits> Limits(const v1::MotionLimits& request,
+                                          const MotionRuntime& runtime) {
+  absl::StatusOr<core::MotionLimits> l =
+      MergeLimits(request, runtime.settings().limits);
+  if (!l.ok()) return WithFieldPrefix(l.status(), "limits");
+  return l;
+}
+
+template <typename Request, typename Response, typename ToSpec>
+grpc::ServerUnaryReactor* Move(grpc::CallbackServerContext* ctx,
+                               const ServiceContext& sc, const char* method,
+                               const Request* request, Response* response,
+                               ToSpec to_spec) {
+  return internal::Unary(ctx, sc, method, [&]() -> absl::Status {
+    MotionRuntime& rt = *sc.motion;
+    if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok()) {
+      return s;
+    }
+    if (!request->has_move()) return InvalidField("move", "move is required");
+    absl::StatusOr<MoveSpec> spec = to_spec(request->move());
+    if (!spec.ok()) return spec.status();
+    absl::StatusOr<core::MotionLimits> limits = Limits(request->limits(), rt);
+    if (!limits.ok()) return limits.status();
+    absl::StatusOr<MotionEntry> entry = rt.StartMotion(
+        *spec, *limits, sc.geometry->Get(), sc.settings->default_margins,
+        request->preempt(), StartDeadlineNs(ctx, rt.clock()));
+    if (!entry.ok()) return entry.status();
+    *response->mutable_motion() = internal::ToProto(*entry, rt.clock());
+    return absl::OkStatus();
+  });
+}
+
+absl::StatusOr<MotionEntry> FindMotion(const MotionRuntime& rt, uint64_t id) {
+  std::optional<MotionEntry> e = rt.Find(id);
+  if (!e) {
+    return absl::NotFoundError(absl::StrCat(
+        "motion_id ", id, " is not known (the server keeps the last ",
+        rt.settings().records_kept, " motions)"));
+  }
+  return *e;
+}
+
+// One StreamState call: the ticker writes a state message whenever the
+// interval has passed and no write is in flight.
+class StateStream final
+    : public grpc::ServerWriteReactor<v1::StreamStateResponse> {
+ public:
+  StateStream(const ServiceContext& sc, internal::Ticker* ticker,
+              int64_t interval_ns)
+      : sc_(sc), ticker_(ticker), interval_ns_(interval_ns) {
+    ticker_->Add(this, [this](int64_t now_ns) { return Tick(now_ns); });
+  }
+  void OnWriteDone(bool ok) override {
+    std::lock_guard<std::mutex> lock(mu_);
+    in_flight_ = false;
+    if (!ok) finishing_ = true;
+    if (finishing_ && !finished_) {
+      finished_ = true;
+      Finish(grpc::Status::OK);
+    }
+  }
+  void OnCancel() override {
+    std::lock_guard<std::mutex> lock(mu_);
+    finishing_ = true;
+    if (!in_flight_ && !finished_) {
+      finished_ = true;
+      Finish(grpc::Status::CANCELLED);
+    }
+  }
+  void OnDone() override {
+    ticker_->Remove(this);
+    delete this;
+  }
+
+ private:
+  bool Tick(int64_t now_ns) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (finishing_ || finished_) return false;
+    if (in_flight_ || now_ns < next_ns_) return true;
+    next_ns_ = std::max(next_ns_ + interval_ns_, now_ns - interval_ns_);
+    MotionRuntime& rt = *sc_.motion;
+    *message_.mutable_state() =
+        internal::ToProto(rt.controller().Snapshot(), *sc_.geometry->Get(),
+                          rt.leases(), rt.clock());
+    in_flight_ = true;
+    StartWrite(&message_);
+    return true;
+  }
+
+  const ServiceContext sc_;
+  internal::Ticker* const ticker_;
+  const int64_t interval_ns_;
+  std::mutex mu_;
+  int64_t next_ns_ = 0;
+  bool in_flight_ = false, finishing_ = false, finished_ = false;
+  v1::StreamStateResponse message_;
+};
+
+}  // namespace
+
+MotionServiceImpl::MotionServiceImpl(ServiceContext context)
+    : sc_(context), ticker_(std::make_unique<internal::Ticker>()) {}
+
+MotionServiceImpl::~MotionServiceImpl() = default;
+
+grpc::ServerUnaryReactor* MotionServiceImpl::AcquireLease(
+    grpc::CallbackServerContext* ctx, const v1::AcquireLeaseRequest* request,
+    v1::AcquireLeaseResponse* response) {
+  return internal::Unary(ctx, sc_, "AcquireLease", [&]() -> absl::Status {
+    MotionRuntime& rt = *sc_.motion;
+    const int64_t ttl = request->has_ttl() ? DurationToNs(request->ttl())
+                                           : rt.settings().lease_ttl_ns;
+    absl::StatusOr<core::LeaseInfo> lease =
+        rt.leases().Acquire(request->holder(), ttl);
+    if (!lease.ok()) return lease.status();
+    *response->mutable_lease() = internal::ToProto(*lease, rt.clock());
+    sc_.log->Info("lease", absl::StrCat("acquired holder=\"", lease->holder,
+                                        "\" peer=", ctx->peer()));
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::RenewLease(
+    grpc::CallbackServerContext* ctx, const v1::RenewLeaseRequest* request,
+    v1::RenewLeaseResponse* response) {
+  return internal::Unary(ctx, sc_, "RenewLease", [&]() -> absl::Status {
+    MotionRuntime& rt = *sc_.motion;
+    absl::StatusOr<core::LeaseInfo> lease =
+        rt.leases().Renew(request->lease_id());
+    if (!lease.ok()) return lease.status();
+    *response->mutable_lease() = internal::ToProto(*lease, rt.clock());
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::ReleaseLease(
+    grpc::CallbackServerContext* ctx, const v1::ReleaseLeaseRequest* request,
+    v1::ReleaseLeaseResponse*) {
+  return internal::Unary(ctx, sc_, "ReleaseLease", [&]() -> absl::Status {
+    return sc_.motion->leases().Release(request->lease_id());
+  });
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::Enable(
+    grpc::CallbackServerContext* ctx, const v1::EnableRequest* request,
+    v1::EnableResponse* response) {
+  return internal::Unary(ctx, sc_, "Enable", [&]() -> absl::Status {
+    MotionRuntime& rt = *sc_.motion;
+    if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
+      return s;
+    if (absl::Status s = rt.Enable(); !s.ok()) return s;
+    *response->mutable_state() =
+        internal::ToProto(rt.controller().Snapshot(), *sc_.geometry->Get(),
+                          rt.leases(), rt.clock());
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::Disable(
+    grpc::CallbackServerContext* ctx, const v1::DisableRequest*,
+    v1::DisableResponse*) {
+  return internal::Unary(ctx, sc_, "Disable", [&]() -> absl::Status {
+    sc_.motion->controller().Disable();
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::ResetFaults(
+    grpc::CallbackServerContext* ctx, const v1::ResetFaultsRequest* request,
+    v1::ResetFaultsResponse* response) {
+  return internal::Unary(ctx, sc_, "ResetFaults", [&]() -> absl::Status {
+    MotionRuntime& rt = *sc_.motion;
+    if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
+      return s;
+    if (absl::Status s = rt.ResetFaults(); !s.ok()) return s;
+    *response->mutable_state() =
+        internal::ToProto(rt.controller().Snapshot(), *sc_.geometry->Get(),
+                          rt.leases(), rt.clock());
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::MoveJoints(
+    grpc::CallbackServerContext* ctx, const v1::MoveJointsRequest* request,
+    v1::MoveJointsResponse* response) {
+  return Move(ctx, sc_, "MoveJoints", request, response,
+              [](const v1::JointMove& m) { return internal::FromProto(m); });
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::MoveLinear(
+    grpc::CallbackServerContext* ctx, const v1::MoveLinearRequest* request,
+    v1::MoveLinearResponse* response) {
+  return Move(ctx, sc_, "MoveLinear", request, response,
+              [](const v1::LinearMove& m) { return internal::FromProto(m); });
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::MoveArc(
+    grpc::CallbackServerContext* ctx, const v1::MoveArcRequest* request,
+    v1::MoveArcResponse* response) {
+  return Move(ctx, sc_, "MoveArc", request, response,
+              [](const v1::ArcMove& m) { return internal::FromProto(m); });
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::MovePath(
+    grpc::CallbackServerContext* ctx, const v1::MovePathRequest* request,
+    v1::MovePathResponse* response) {
+  const int max_points = sc_.settings->max_batch_points;
+  return Move(ctx, sc_, "MovePath", request, response,
+              [max_points](const v1::PathMove& m) {
+                return internal::FromProto(m, max_points);
+              });
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::PlanMotion(
+    grpc::CallbackServerContext* ctx, const v1::PlanMotionRequest* request,
+    v1::PlanMotionResponse* response) {
+  return internal::Unary(ctx, sc_, "PlanMotion", [&]() -> absl::Status {
+    MotionRuntime& rt = *sc_.motion;
+    absl::StatusOr<MoveSpec> spec = absl::InvalidArgumentError("");
+    switch (request->move_case()) {
+      case v1::PlanMotionRequest::kJoints:
+        spec = internal::FromProto(request->joints());
+        break;
+      case v1::PlanMotionRequest::kLinear:
+        spec = internal::FromProto(request->linear());
+        break;
+      case v1::PlanMotionRequest::kArc:
+        spec = internal::FromProto(request->arc());
+        break;
+      case v1::PlanMotionRequest::kPath:
+        spec = internal::FromProto(request->path(),
+                                   sc_.settings->max_batch_points);
+        break;
+      case v1::PlanMotionRequest::MOVE_NOT_SET:
+        return InvalidField("move",
+                            "one of joints, linear, arc, path is required");
+    }
+    if (!spec.ok()) return spec.status();
+    absl::StatusOr<core::MotionLimits> limits = Limits(request->limits(), rt);
+    if (!limits.ok()) return limits.status();
+    core::PlanOptions options;
+    options.margins = sc_.settings->default_margins;
+    options.period_s = rt.controller().period_s();
+    options.report_interval_s = 0.01;
+    if (request->has_sample_interval()) {
+      const int64_t ns = DurationToNs(request->sample_interval());
+      if (ns < 0) {
+        return InvalidField("sample_interval", "sample_interval must be >= 0");
+      }
+      options.report_interval_s = static_cast<double>(ns) * 1e-9;
+    }
+    const core::JointAngles from = request->has_start()
+                                       ? FromProto(request->start())
+                                       : rt.controller().Snapshot().commanded;
+    core::PlanReport report;
+    absl::StatusOr<std::shared_ptr<const core::Trajectory>> t =
+        rt.Plan(*spec, from, *limits, sc_.geometry->Get(), options, &report);
+    if (!t.ok()) return t.status();
+    *response->mutable_duration() =
+        internal::SecondsToDuration(report.duration_s);
+    response->set_length(report.length);
+    response->mutable_peak_joint_velocity()->set_theta1_rad_per_s(
+        report.peak_joint_velocity_rad_per_s[0]);
+    response->mutable_peak_joint_velocity()->set_theta4_rad_per_s(
+        report.peak_joint_velocity_rad_per_s[1]);
+    response->mutable_peak_joint_acceleration()->set_theta1_rad_per_s2(
+        report.peak_joint_acceleration_rad_per_s2[0]);
+    response->mutable_peak_joint_acceleration()->set_theta4_rad_per_s2(
+        report.peak_joint_acceleration_rad_per_s2[1]);
+    response->set_peak_tool_speed_mm_per_s(report.peak_tool_speed_mm_per_s);
+    response->set_peak_tool_acceleration_mm_per_s2(
+        report.peak_tool_acceleration_mm_per_s2);
+    response->set_min_type1_margin_rad(report.min_type1_margin_rad);
+    response->set_min_type2_margin_rad(report.min_type2_margin_rad);
+    for (const std::string& b : report.binding_limits)
+      response->add_binding_limits(b);
+    for (const core::TrajectorySample& s : report.samples) {
+      *response->add_samples() = internal::ToProto(s);
+    }
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::Stop(
+    grpc::CallbackServerContext* ctx, const v1::StopRequest* request,
+    v1::StopResponse* response) {
+  // Inline and lock-free: the request is an atomic the loop reads every
+  // cycle. No lease: anyone may stop the robot.
+  core::Controller& c = sc_.motion->controller();
+  const uint64_t cycle = c.Snapshot().cycle;
+  core::StopCategory category = core::StopCategory::kCategory2;
+  switch (request->category()) {
+    case v1::STOP_CATEGORY_0:
+      category = core::StopCategory::kCategory0;
+      break;
+    case v1::STOP_CATEGORY_1:
+      category = core::StopCategory::kCategory1;
+      break;
+    default:
+      break;  // unspecified, 2, and unknown values: the mildest stop
+  }
+  c.RequestStop(category);
+  response->set_request_cycle(cycle);
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  reactor->Finish(grpc::Status::OK);
+  sc_.log->Info("stop", absl::StrCat("category=", static_cast<int>(category),
+                                     " peer=", ctx->peer()));
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::WaitMotion(
+    grpc::CallbackServerContext* ctx, const v1::WaitMotionRequest* request,
+    v1::WaitMotionResponse* response) {
+  MotionRuntime& rt = *sc_.motion;
+  absl::StatusOr<MotionEntry> entry = FindMotion(rt, request->motion_id());
+  if (!entry.ok() || core::IsFinal(entry->motion->outcome())) {
+    return internal::Unary(ctx, sc_, "WaitMotion", [&]() -> absl::Status {
+      if (!entry.ok()) return entry.status();
+      *response->mutable_motion() = internal::ToProto(*entry, rt.clock());
+      return absl::OkStatus();
+    });
+  }
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  MotionEntry e = *entry;
+  ticker_->Add(reactor, [ctx, reactor, response, e, &rt](int64_t) {
+    if (core::IsFinal(e.motion->outcome())) {
+      *response->mutable_motion() = internal::ToProto(e, rt.clock());
+      reactor->Finish(grpc::Status::OK);
+      return false;
+    }
+    if (ctx->IsCancelled()) {
+      reactor->Finish(grpc::Status::CANCELLED);
+      return false;
+    }
+    if (std::chrono::system_clock::now() > ctx->deadline()) {
+      reactor->Finish(ToGrpcStatus(absl::DeadlineExceededError(absl::StrCat(
+          "motion ", e.motion->id(), " is still ",
+          core::ToString(e.motion->outcome()), " at the call's deadline"))));
+      return false;
+    }
+    return true;
+  });
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::GetMotion(
+    grpc::CallbackServerContext* ctx, const v1::GetMotionRequest* request,
+    v1::GetMotionResponse* response) {
+  return internal::Unary(ctx, sc_, "GetMotion", [&]() -> absl::Status {
+    absl::StatusOr<MotionEntry> e =
+        FindMotion(*sc_.motion, request->motion_id());
+    if (!e.ok()) return e.status();
+    *response->mutable_motion() = internal::ToProto(*e, sc_.motion->clock());
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::GetExecutionRecord(
+    grpc::CallbackServerContext* ctx,
+    const v1::GetExecutionRecordRequest* request,
+    v1::GetExecutionRecordResponse* response) {
+  return internal::Unary(ctx, sc_, "GetExecutionRecord", [&]() -> absl::Status {
+    MotionRuntime& rt = *sc_.motion;
+    absl::StatusOr<MotionEntry> e = FindMotion(rt, request->motion_id());
+    if (!e.ok()) return e.status();
+    internal::FillRecord(*e, rt.controller().period_s(), rt.clock(), response);
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerWriteReactor<v1::StreamStateResponse>*
+MotionServiceImpl::StreamState(grpc::CallbackServerContext* ctx,
+                               const v1::StreamStateRequest* request) {
+  int64_t interval_ns = 10'000'000;
+  if (request->has_interval()) interval_ns = DurationToNs(request->interval());
+  if (interval_ns < 1'000'000) {
+    class Refuse final
+        : public grpc::ServerWriteReactor<v1::StreamStateResponse> {
+     public:
+      explicit Refuse(int64_t ns) {
+        Finish(ToGrpcStatus(InvalidField(
+            "interval",
+            absl::StrCat("interval = ", static_cast<double>(ns) * 1e-9,
+                         " s is shorter than the 1 ms minimum "
+                         "(1 kHz)"))));
+      }
+      void OnDone() override { delete this; }
+    };
+    return new Refuse(interval_ns);
+  }
+  (void)ctx;
+  return new StateStream(sc_, ticker_.get(), interval_ns);
+}
+
+grpc::ServerUnaryReactor* DebugServiceImpl::InjectFault(
+    grpc::CallbackServerContext* ctx, const v1::InjectFaultRequest* request,
+    v1::InjectFaultResponse*) {
+  return internal::Unary(ctx, sc_, "InjectFault", [&]() -> absl::Status {
+    core::SimBackend* sim = sc_.motion->sim();
+    if (sim == nullptr) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("backend \"", sc_.motion->backend_name(),
+                       "\" has no fault injection (only \"sim\")"));
+    }
+    const bool clear = request->clear();
+    switch (request->fault()) {
+      case v1::SIMULATED_FAULT_DRIVE_THETA1:
+      case v1::SIMULATED_FAULT_DRIVE_THETA4:
+      case v1::SIMULATED_FAULT_ENCODER_DROPOUT:
+      case v1::SIMULATED_FAULT_COMM_TIMEOUT: {
+        const core::SimFault f =
+            request->fault() == v1::SIMULATED_FAULT_DRIVE_THETA1
+                ? core::SimFault::kDriveTheta1
+            : request->fault() == v1::SIMULATED_FAULT_DRIVE_THETA4
+                ? core::SimFault::kDriveTheta4
+            : request->fault() == v1::SIMULATED_FAULT_ENCODER_DROPOUT
+                ? core::SimFault::kEncoderDropout
+                : core::SimFault::kCommTimeout;
+        if (clear) {
+          sim->ClearFault(f);
+        } else {
+          sim->InjectFault(f);
+        }
+        break;
+      }
+      case v1::SIMULATED_FAULT_EMERGENCY_STOP:
+        sim->SetEmergencyStop(!clear);
+        break;
+      default:
+        return InvalidField("fault", absl::StrCat("fault = ", request->fault(),
+                                                  " is not a simulated fault"));
+    }
+    sc_.log->Warning("debug",
+                     absl::StrCat("fault=", request->fault(), " clear=", clear,
+                                  " peer=", ctx->peer()));
+    return absl::OkStatus();
+  });
+}
+
+}  // namespace d2delta::server
