@@ -18,6 +18,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev clang-format
   # Python client and its tests
   python3 python3-grpcio python3-protobuf python3-numpy python3-pytest python3-grpc-tools
+  python3-matplotlib
   python3-pip python3-setuptools python3-wheel python3-venv
   # Rendering the workspace SVG in tests
   librsvg2-bin

@@ -3,7 +3,7 @@
 # Units: mm, rad. Every key is optional; shown here with its default.
 
 listen_address: 127.0.0.1:50051   # host:port; port 0 picks a free port
-backend: sim                      # only "sim" so far
+backend: sim                      # hardware backend by name; only "sim" so far
 log_level: info                   # debug (one line per call), info, warning, error
 state_dir: /var/lib/d2delta       # written by the server; geometry.json there
                                   # (an applied calibration) overrides `geometry`
@@ -36,3 +36,29 @@ limits:
   max_receive_message_bytes: 8388608
   max_send_message_bytes: 33554432
   max_grid_cells: 1000000
+
+motion:                           # docs/motion.md
+  cycle_hz: 1000                  # control loop rate
+  following_error_rad: 0.02       # |measured - commanded| per joint -> FAULT
+  realtime_priority: 50           # SCHED_FIFO (needs CAP_SYS_NICE); 0: off
+  lease_ttl: 0.5s                 # lease lapses without a heartbeat
+  limits:                         # ceiling of every motion request
+    tool_speed_mm_per_s: 250
+    tool_acceleration_mm_per_s2: 2500
+    tool_jerk_mm_per_s3: 50000
+    joint_velocity_rad_per_s: 4
+    joint_acceleration_rad_per_s2: 60
+    joint_jerk_rad_per_s3: 1500
+  records_kept: 16                # execution records of the last motions
+  record_max_samples: 120000      # per record (2 min at 1 kHz)
+  # debug_service: true           # fault injection; default on with sim only
+
+sim:                              # the simulated robot (backend: sim)
+  natural_frequency_hz: 30
+  damping_ratio: 0.9
+  max_velocity_rad_per_s: 6
+  max_acceleration_rad_per_s2: 200
+  counts_per_revolution: 131072
+  position_noise_rad: 0
+  velocity_noise_rad_per_s: 0
+  latency: 0s

@@ -1,2 +1,3 @@
 d2delta_add_test(config_test config_test.cc d2delta::server)
 d2delta_add_test(server_test server_test.cc d2delta::server d2delta::client)
+d2delta_add_test(motion_service_test motion_service_test.cc d2delta::server)

@@ -100,6 +100,50 @@ TEST(ConfigTest, UnknownKeysAndBadValuesNameKeyAndReason) {
   }
 }
 
+TEST(ConfigTest, MotionAndSimKeysAreRead) {
+  const std::string yaml = R"(
+motion:
+  cycle_hz: 500
+  following_error_rad: 0.01
+  realtime_priority: 0
+  lease_ttl: 1.5s
+  limits:
+    tool_speed_mm_per_s: 120
+  records_kept: 4
+sim:
+  natural_frequency_hz: 12
+  latency: 0.002s
+)";
+  const ServerSettings s = Resolve(yaml, TempDir("d2cfg-motion")).value();
+  EXPECT_EQ(s.motion.controller.cycle_hz, 500.0);
+  EXPECT_EQ(s.motion.controller.following_error_rad, 0.01);
+  EXPECT_EQ(s.motion.controller.realtime_priority, 0);
+  EXPECT_EQ(s.motion.lease_ttl_ns, 1'500'000'000);
+  EXPECT_EQ(s.motion.limits.tool_speed_mm_per_s, 120.0);
+  // Unset limits keep the built-in defaults.
+  EXPECT_EQ(s.motion.limits.joint_velocity_rad_per_s,
+            core::MotionLimits().joint_velocity_rad_per_s);
+  EXPECT_EQ(s.motion.records_kept, 4);
+  EXPECT_EQ(s.sim.natural_frequency_hz, 12.0);
+  EXPECT_EQ(s.sim.latency_ns, 2'000'000);
+  EXPECT_TRUE(s.motion.debug_service);  // default with the sim backend
+}
+
+TEST(ConfigTest, BadMotionValuesNameTheKey) {
+  const std::string dir = TempDir("d2cfg-motion-bad");
+  for (const auto& [yaml, key] :
+       std::vector<std::pair<std::string, std::string>>{
+           {"motion:\n  cycle_hz: 5\n", "motion.cycle_hz"},
+           {"motion:\n  limits:\n    tool_speed_mm_per_s: -1\n",
+            "motion.limits.tool_speed_mm_per_s"},
+           {"motion:\n  records_kept: 0\n", "motion.records_kept"},
+           {"sim:\n  damping_ratio: -2\n", "sim.damping_ratio"}}) {
+    absl::StatusOr<ServerSettings> s = Resolve(yaml, dir);
+    ASSERT_EQ(s.status().code(), absl::StatusCode::kInvalidArgument) << yaml;
+    EXPECT_THAT(std::string(s.status().message()), HasSubstr(key)) << yaml;
+  }
+}
+
 TEST(ConfigTest, FlagsOverrideTheFile) {
   absl::StatusOr<config::v1::ServerConfig> c =
       ParseConfigYaml("listen_address: 127.0.0.1:1\nlog_level: error\n", "f");

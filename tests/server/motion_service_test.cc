@@ -1,0 +1,417 @@
+// End-to-end tests of the motion service: a real server (real-time loop on
+// the simulated robot) reached through a real channel with the generated
+// stubs. Truth: the core's FK of what was commanded, the circle's geometry,
+// the documented status codes, and the controller's cycle counter.
+
+#include <gmock/gmock.h>
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "d2delta/core/kinematics.h"
+#include "d2delta/server/server.h"
+#include "d2delta/v1/kinematics_service.grpc.pb.h"
+#include "d2delta/v1/motion_service.grpc.pb.h"
+
+namespace d2delta::server {
+namespace {
+
+using ::testing::HasSubstr;
+using v1::MotionService;
+
+class MotionServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ServerSettings settings;
+    settings.listen_address = "127.0.0.1:0";
+    settings.state_dir =
+        (std::filesystem::temp_directory_path() / "d2delta-motion-test")
+            .string();
+    settings.sim.initial_position =
+        core::InverseKinematics(settings.geometry, {0, -150}).value();
+    server_ = Server::Start(settings, &log_).value();
+    channel_ = grpc::CreateChannel(server_->address(),
+                                   grpc::InsecureChannelCredentials());
+    stub_ = MotionService::NewStub(channel_);
+    debug_ = v1::DebugService::NewStub(channel_);
+  }
+  void TearDown() override { server_.reset(); }
+
+  template <typename Req, typename Resp>
+  grpc::Status Call(grpc::Status (MotionService::Stub::*method)(
+                        grpc::ClientContext*, const Req&, Resp*),
+                    const Req& req, Resp* resp, double timeout_s = 10.0) {
+    grpc::ClientContext ctx;
+    ctx.set_deadline(
+        std::chrono::system_clock::now() +
+        std::chrono::microseconds(static_cast<int64_t>(timeout_s * 1e6)));
+    return (stub_.get()->*method)(&ctx, req, resp);
+  }
+
+  std::string Lease(const std::string& holder = "test", double ttl_s = 5.0) {
+    v1::AcquireLeaseRequest req;
+    req.set_holder(holder);
+    req.mutable_ttl()->set_nanos(
+        static_cast<int32_t>(std::fmod(ttl_s, 1.0) * 1e9));
+    req.mutable_ttl()->set_seconds(static_cast<int64_t>(ttl_s));
+    v1::AcquireLeaseResponse resp;
+    EXPECT_TRUE(Call(&MotionService::Stub::AcquireLease, req, &resp).ok());
+    return resp.lease().lease_id();
+  }
+
+  void EnableWith(const std::string& lease) {
+    v1::EnableRequest req;
+    req.set_lease_id(lease);
+    v1::EnableResponse resp;
+    const grpc::Status s = Call(&MotionService::Stub::Enable, req, &resp);
+    ASSERT_TRUE(s.ok()) << s.error_message();
+    ASSERT_EQ(resp.state().controller_state(), v1::CONTROLLER_STATE_IDLE);
+  }
+
+  grpc::Status Line(const std::string& lease, double x, double y,
+                    v1::MoveLinearResponse* resp, bool preempt = false,
+                    double speed = 0.0) {
+    v1::MoveLinearRequest req;
+    req.set_lease_id(lease);
+    req.mutable_move()->mutable_target()->set_x_mm(x);
+    req.mutable_move()->mutable_target()->set_y_mm(y);
+    req.set_preempt(preempt);
+    if (speed > 0) req.mutable_limits()->set_tool_speed_mm_per_s(speed);
+    return Call(&MotionService::Stub::MoveLinear, req, resp);
+  }
+
+  v1::MotionStatus Wait(uint64_t id) {
+    v1::WaitMotionRequest req;
+    req.set_motion_id(id);
+    v1::WaitMotionResponse resp;
+    const grpc::Status s =
+        Call(&MotionService::Stub::WaitMotion, req, &resp, 30);
+    EXPECT_TRUE(s.ok()) << s.error_message();
+    return resp.motion();
+  }
+
+  core::ControllerSnapshot Snapshot() {
+    return server_->motion().controller().Snapshot();
+  }
+
+  Logger log_{LogLevel::kWarning};
+  std::unique_ptr<Server> server_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<MotionService::Stub> stub_;
+  std::unique_ptr<v1::DebugService::Stub> debug_;
+  core::RobotGeometry geometry_ = core::RobotGeometry::Default();
+};
+
+TEST_F(MotionServiceTest, MotionChangingCallsNeedTheLeaseAndNameItsHolder) {
+  v1::EnableRequest enable;
+  v1::EnableResponse er;
+  grpc::Status s = Call(&MotionService::Stub::Enable, enable, &er);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(s.error_message(), HasSubstr("no lease is held"));
+  Lease("cell-hmi");
+  v1::MoveLinearResponse mr;
+  s = Line("forged", 10, -150, &mr);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(s.error_message(), HasSubstr("held by 'cell-hmi'"));
+  v1::AcquireLeaseRequest again;
+  again.set_holder("intruder");
+  v1::AcquireLeaseResponse ar;
+  s = Call(&MotionService::Stub::AcquireLease, again, &ar);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(s.error_message(), HasSubstr("'cell-hmi'"));
+  // Stop needs no lease.
+  v1::StopResponse stop;
+  EXPECT_TRUE(Call(&MotionService::Stub::Stop, v1::StopRequest(), &stop).ok());
+}
+
+// The paper's experiment through the server: FK of every commanded setpoint
+// lies on the planned path (1e-6 mm) and on the circle; the measured motion
+// tracks it within 0.2 mm.
+TEST_F(MotionServiceTest, PaperCircleThroughTheServerTracksThePlan) {
+  const std::string lease = Lease();
+  EnableWith(lease);
+  v1::MoveLinearResponse lr;
+  ASSERT_TRUE(Line(lease, 20, -155, &lr).ok());
+  ASSERT_EQ(Wait(lr.motion().motion_id()).outcome(),
+            v1::MOTION_OUTCOME_SUCCEEDED);
+  v1::MoveArcRequest arc;
+  arc.set_lease_id(lease);
+  arc.mutable_move()->mutable_center()->set_y_mm(-155);
+  arc.mutable_move()->set_radius_mm(20);
+  arc.mutable_move()->set_start_angle_rad(0);
+  arc.mutable_move()->set_turns(2);
+  arc.mutable_limits()->set_tool_speed_mm_per_s(100);
+  v1::MoveArcResponse ar;
+  grpc::Status s = Call(&MotionService::Stub::MoveArc, arc, &ar);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  const v1::MotionStatus done = Wait(ar.motion().motion_id());
+  ASSERT_EQ(done.outcome(), v1::MOTION_OUTCOME_SUCCEEDED) << done.end_reason();
+  v1::GetExecutionRecordRequest rr;
+  rr.set_motion_id(done.motion_id());
+  v1::GetExecutionRecordResponse rec;
+  ASSERT_TRUE(Call(&MotionService::Stub::GetExecutionRecord, rr, &rec).ok());
+  const double duration =
+      static_cast<double>(done.planned_duration().seconds()) +
+      done.planned_duration().nanos() * 1e-9;
+  ASSERT_GE(rec.samples_size(), static_cast<int>(duration * 1000) - 2);
+  double max_err = 0.0;
+  for (const v1::RecordSample& r : rec.samples()) {
+    const core::ToolPoint commanded =
+        core::ForwardKinematics(
+            geometry_, {r.commanded().theta1_rad(), r.commanded().theta4_rad()})
+            .value()
+            .tool;
+    const auto& p = r.planned_tool().position();
+    ASSERT_NEAR(
+        std::hypot(commanded.x_mm - p.x_mm(), commanded.y_mm - p.y_mm()), 0.0,
+        1e-6);
+    ASSERT_NEAR(std::hypot(p.x_mm(), p.y_mm() + 155.0), 20.0, 1e-9);
+    const auto& m = r.measured_tool().position();
+    max_err =
+        std::max(max_err, std::hypot(m.x_mm() - p.x_mm(), m.y_mm() - p.y_mm()));
+  }
+  EXPECT_LT(max_err, 0.2);
+  RecordProperty("max_tracking_error_mm", std::to_string(max_err));
+}
+
+TEST_F(MotionServiceTest, BadMovesAreRejectedAndTheRobotDoesNotMove) {
+  const std::string lease = Lease();
+  EnableWith(lease);
+  const core::JointAngles before = Snapshot().commanded;
+  v1::MoveLinearResponse r;
+  grpc::Status s = Line(lease, NAN, -150, &r);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.error_message(), HasSubstr("move.target.x_mm"));
+  s = Line(lease, 0, -260, &r);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::OUT_OF_RANGE);
+  EXPECT_THAT(s.error_message(), HasSubstr("s = "));
+  s = Line(lease, 10, -150, &r, false, 1e6);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::OUT_OF_RANGE);
+  EXPECT_THAT(s.error_message(), HasSubstr("limits.tool_speed_mm_per_s"));
+  v1::MoveJointsRequest j;
+  j.set_lease_id(lease);
+  j.mutable_move()->mutable_target()->set_theta1_rad(2.0);
+  v1::MoveJointsResponse jr;
+  s = Call(&MotionService::Stub::MoveJoints, j, &jr);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::OUT_OF_RANGE);
+  EXPECT_THAT(s.error_message(), HasSubstr("theta1_rad"));
+  const core::JointAngles after = Snapshot().commanded;
+  EXPECT_EQ(before.theta1_rad, after.theta1_rad);
+  EXPECT_EQ(before.theta4_rad, after.theta4_rad);
+  EXPECT_EQ(Snapshot().last_motion_id, 0u);
+}
+
+// A command that could start only after its deadline is rejected, never
+// queued: here a preempting move whose deadline passes while the running
+// motion is still braking (gentle limits: about 0.4 s to stop). (The loop's
+// own check at hand-over is tested in controller_test.)
+TEST_F(MotionServiceTest, ACommandThatWouldStartAfterItsDeadlineIsRejected) {
+  const std::string lease = Lease();
+  EnableWith(lease);
+  v1::MoveLinearRequest slow;
+  slow.set_lease_id(lease);
+  slow.mutable_move()->mutable_target()->set_x_mm(40);
+  slow.mutable_move()->mutable_target()->set_y_mm(-150);
+  slow.mutable_limits()->set_tool_speed_mm_per_s(20);
+  slow.mutable_limits()->set_tool_acceleration_mm_per_s2(50);
+  v1::MoveLinearResponse first;
+  ASSERT_TRUE(Call(&MotionService::Stub::MoveLinear, slow, &first).ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));  // at cruise
+  v1::MoveLinearRequest next;
+  next.set_lease_id(lease);
+  next.mutable_move()->mutable_target()->set_x_mm(-40);
+  next.mutable_move()->mutable_target()->set_y_mm(-150);
+  next.set_preempt(true);
+  v1::MoveLinearResponse resp;
+  const grpc::Status s =
+      Call(&MotionService::Stub::MoveLinear, next, &resp, 0.1);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  EXPECT_EQ(Wait(first.motion().motion_id()).outcome(),
+            v1::MOTION_OUTCOME_PREEMPTED);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  // The late command never ran: the last motion is still the first one.
+  EXPECT_EQ(Snapshot().last_motion_id, first.motion().motion_id());
+  EXPECT_EQ(Snapshot().state, core::ControllerState::kIdle);
+}
+
+TEST_F(MotionServiceTest,
+       PreemptionStopsTheRunningMotionWhichReportsPreempted) {
+  const std::string lease = Lease();
+  EnableWith(lease);
+  v1::MoveLinearResponse first, second;
+  ASSERT_TRUE(Line(lease, 40, -150, &first, false, 20).ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  grpc::Status s = Line(lease, -40, -150, &second);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(s.error_message(), HasSubstr("preempt"));
+  s = Line(lease, -40, -150, &second, true);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  EXPECT_EQ(Wait(first.motion().motion_id()).outcome(),
+            v1::MOTION_OUTCOME_PREEMPTED);
+  EXPECT_EQ(Wait(second.motion().motion_id()).outcome(),
+            v1::MOTION_OUTCOME_SUCCEEDED);
+}
+
+TEST_F(MotionServiceTest, ALapsedLeaseStopsTheMotion) {
+  const std::string lease = Lease("forgetful", 0.2);
+  EnableWith(lease);
+  v1::MoveLinearResponse r;
+  ASSERT_TRUE(Line(lease, 40, -150, &r, false, 10).ok());  // 4 s at 10 mm/s
+  const v1::MotionStatus m = Wait(r.motion().motion_id());
+  EXPECT_EQ(m.outcome(), v1::MOTION_OUTCOME_STOPPED);
+  EXPECT_EQ(m.end_reason(), "lease lapsed");
+  EXPECT_EQ(Snapshot().state, core::ControllerState::kIdle);
+}
+
+// Stop takes its own path: with 32 clients saturating the server with
+// kinematics calls, the loop starts braking within 2 cycles of the Stop
+// handler taking the request.
+TEST_F(MotionServiceTest, StopReachesTheLoopWithinTwoCyclesUnderSaturation) {
+  const std::string lease = Lease();
+  EnableWith(lease);
+  std::atomic<bool> hammer{true};
+  std::atomic<long> calls{0};
+  std::vector<std::thread> clients;
+  for (int i = 0; i < 32; ++i) {
+    clients.emplace_back([&, i] {
+      grpc::ChannelArguments args;
+      args.SetInt("d2delta.test.channel", i);  // separate connections
+      auto ch = grpc::CreateCustomChannel(
+          server_->address(), grpc::InsecureChannelCredentials(), args);
+      auto kin = v1::KinematicsService::NewStub(ch);
+      v1::InverseKinematicsRequest req;
+      req.mutable_tool()->set_y_mm(-150);
+      while (hammer.load()) {
+        grpc::ClientContext ctx;
+        v1::InverseKinematicsResponse resp;
+        if (kin->InverseKinematics(&ctx, req, &resp).ok()) calls.fetch_add(1);
+      }
+    });
+  }
+  v1::MoveLinearResponse r;
+  ASSERT_TRUE(Line(lease, 40, -150, &r, false, 20).ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const long before = calls.load();
+  v1::StopResponse stop;
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(Call(&MotionService::Stub::Stop, v1::StopRequest(), &stop).ok());
+  const double rpc_ms = std::chrono::duration<double, std::milli>(
+                            std::chrono::steady_clock::now() - t0)
+                            .count();
+  const v1::MotionStatus m = Wait(r.motion().motion_id());
+  hammer = false;
+  for (auto& t : clients) t.join();
+  EXPECT_GT(calls.load(), before);  // the server was busy meanwhile
+  EXPECT_EQ(m.outcome(), v1::MOTION_OUTCOME_STOPPED);
+  ASSERT_GT(m.stop_cycle(), 0u);
+  EXPECT_LE(m.stop_cycle() - stop.request_cycle(), 2u)
+      << "request at cycle " << stop.request_cycle() << ", braking from "
+      << m.stop_cycle();
+  RecordProperty("stop_rpc_ms", std::to_string(rpc_ms));
+  RecordProperty("kinematics_calls", std::to_string(calls.load()));
+}
+
+TEST_F(MotionServiceTest, AnInjectedFaultShowsInTheStateAndAbortsTheMotion) {
+  const std::string lease = Lease();
+  EnableWith(lease);
+  v1::MoveLinearResponse r;
+  ASSERT_TRUE(Line(lease, 40, -150, &r, false, 20).ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  v1::InjectFaultRequest f;
+  f.set_fault(v1::SIMULATED_FAULT_DRIVE_THETA4);
+  v1::InjectFaultResponse fr;
+  grpc::ClientContext ctx;
+  ASSERT_TRUE(debug_->InjectFault(&ctx, f, &fr).ok());
+  const v1::MotionStatus m = Wait(r.motion().motion_id());
+  EXPECT_EQ(m.outcome(), v1::MOTION_OUTCOME_ABORTED);
+  EXPECT_THAT(m.end_reason(), HasSubstr("drive theta4"));
+  // The stream shows FAULT; observers need no lease.
+  grpc::ClientContext sctx;
+  v1::StreamStateRequest sreq;
+  sreq.mutable_interval()->set_nanos(1'000'000);
+  auto reader = stub_->StreamState(&sctx, sreq);
+  v1::StreamStateResponse msg;
+  ASSERT_TRUE(reader->Read(&msg));
+  EXPECT_EQ(msg.state().controller_state(), v1::CONTROLLER_STATE_FAULT);
+  EXPECT_EQ(msg.state().fault(), "backend fault");
+  EXPECT_EQ(msg.state().lease_holder(), "test");
+  sctx.TryCancel();
+  v1::ResetFaultsRequest reset;
+  reset.set_lease_id(lease);
+  v1::ResetFaultsResponse rr;
+  ASSERT_TRUE(Call(&MotionService::Stub::ResetFaults, reset, &rr).ok());
+  EXPECT_EQ(rr.state().controller_state(), v1::CONTROLLER_STATE_DISABLED);
+}
+
+TEST_F(MotionServiceTest, ManyObserversStreamAtUpToOneKilohertz) {
+  std::vector<std::thread> observers;
+  std::atomic<int> ok_streams{0};
+  for (int i = 0; i < 8; ++i) {
+    observers.emplace_back([&] {
+      grpc::ClientContext ctx;
+      v1::StreamStateRequest req;
+      req.mutable_interval()->set_nanos(1'000'000);
+      auto reader = stub_->StreamState(&ctx, req);
+      v1::StreamStateResponse msg;
+      uint64_t first = 0, last = 0;
+      int n = 0;
+      const auto t0 = std::chrono::steady_clock::now();
+      while (n < 200 && reader->Read(&msg)) {
+        if (n == 0) first = msg.state().cycle();
+        last = msg.state().cycle();
+        ++n;
+      }
+      const double s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+              .count();
+      ctx.TryCancel();
+      // 200 messages at 1 kHz take about 0.2 s; the loop advanced meanwhile.
+      if (n == 200 && last > first && s < 2.0) ok_streams.fetch_add(1);
+    });
+  }
+  for (auto& t : observers) t.join();
+  EXPECT_EQ(ok_streams.load(), 8);
+  grpc::ClientContext ctx;
+  v1::StreamStateRequest fast;
+  fast.mutable_interval()->set_nanos(100'000);
+  auto reader = stub_->StreamState(&ctx, fast);
+  v1::StreamStateResponse msg;
+  EXPECT_FALSE(reader->Read(&msg));
+  const grpc::Status s = reader->Finish();
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.error_message(), HasSubstr("1 ms"));
+}
+
+TEST_F(MotionServiceTest, PlanIsADryRunWithPeaksAndSamples) {
+  v1::PlanMotionRequest req;
+  req.mutable_arc()->mutable_center()->set_y_mm(-155);
+  req.mutable_arc()->set_turns(1);
+  req.mutable_start()->CopyFrom(v1::JointAngles());
+  const core::JointAngles start =
+      core::InverseKinematics(geometry_, {20, -155}).value();
+  req.mutable_start()->set_theta1_rad(start.theta1_rad);
+  req.mutable_start()->set_theta4_rad(start.theta4_rad);
+  req.mutable_limits()->set_tool_speed_mm_per_s(100);
+  v1::PlanMotionResponse resp;
+  const grpc::Status s = Call(&MotionService::Stub::PlanMotion, req, &resp);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  EXPECT_NEAR(resp.length(), 2 * M_PI * 20, 1e-9);
+  EXPECT_NEAR(resp.peak_tool_speed_mm_per_s(), 100.0, 1e-6);
+  EXPECT_GT(resp.samples_size(), 100);
+  for (const auto& smp : resp.samples()) {
+    ASSERT_NEAR(std::hypot(smp.tool().position().x_mm(),
+                           smp.tool().position().y_mm() + 155),
+                20.0, 1e-9);
+  }
+  EXPECT_EQ(Snapshot().last_motion_id, 0u);  // nothing moved
+}
+
+}  // namespace
+}  // namespace d2delta::server
