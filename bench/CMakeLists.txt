@@ -10,3 +10,11 @@ d2delta_target_warnings(bench_rpc)
 add_executable(bench_rpc_memory rpc_memory.cc)
 target_link_libraries(bench_rpc_memory PRIVATE d2delta::client)
 d2delta_target_warnings(bench_rpc_memory)
+
+add_executable(bench_loop_timing loop_timing.cc)
+target_link_libraries(bench_loop_timing PRIVATE d2delta::server d2delta::proto)
+d2delta_target_warnings(bench_loop_timing)
+
+add_executable(bench_planning planning_bench.cc)
+target_link_libraries(bench_planning PRIVATE d2delta::core benchmark::benchmark)
+d2delta_target_warnings(bench_planning)

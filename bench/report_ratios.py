@@ -8,7 +8,8 @@ import json
 import sys
 
 # (name, numerator, denominator, target, direction): ratio = time(num) /
-# time(den); "max" means ratio <= target, "min" means ratio >= target.
+# time(den); "max" means ratio <= target, "min" means ratio >= target;
+# target None: reported without a target.
 TARGETS = [
     ("unary IK RPC / empty RPC (same server, channel)", "BM_IkRpc",
      "BM_EmptyRpc", 1.1, "max"),
@@ -23,6 +24,11 @@ TARGETS = [
      3.0, "min"),
     ("scalar IK loop / batch IK (per point)", "BM_ScalarIkLoop", "BM_BatchIk",
      1.5, "min"),
+    # Planning time in units of one checked IK call (bench_planning).
+    ("paper circle plan / checked IK call", "BM_PlanCircle", "BM_IkBaseline",
+     None, None),
+    ("1,000-waypoint plan, per waypoint / checked IK call",
+     "BM_PlanWaypoints1000", "BM_IkBaseline", None, None),
 ]
 
 
@@ -46,7 +52,7 @@ def main(argv):
         name = name.replace("/real_time", "")
         ns_per_item[name] = 1e9 / b["items_per_second"]
         counters[name] = {k: v for k, v in b.items() if k.endswith("_fraction")}
-    print("per point (median of 3):")
+    print("per item: point, call, plan or waypoint (median of 3):")
     for name, ns in ns_per_item.items():
         extra = "".join(f"  {k}={v:g}" for k, v in counters[name].items())
         rate = 1e3 / ns
@@ -57,6 +63,9 @@ def main(argv):
         if num not in ns_per_item or den not in ns_per_item:
             continue
         ratio = ns_per_item[num] / ns_per_item[den]
+        if target is None:
+            print(f"  {label:56s} {ratio:6.2f}  (no target)")
+            continue
         ok = ratio <= target if direction == "max" else ratio >= target
         rule = f"<= {target}" if direction == "max" else f">= {target}"
         print(f"  {label:56s} {ratio:6.2f}  target {rule:7s} "

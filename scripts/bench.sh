@@ -4,6 +4,8 @@
 #   ./scripts/bench.sh            full run (about a minute)
 #   ./scripts/bench.sh --short    quick smoke run (CI), ratios are noisier
 #   ./scripts/bench.sh --check    full run, exit 1 if a target is missed
+# The control-loop timing soak (about 3 minutes) is separate:
+#   build/bin/bench_loop_timing --seconds 60 --json build/loop_timing.json
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
 min_time=1.0
@@ -15,9 +17,12 @@ for arg in "$@"; do
     *) echo "unknown option $arg" >&2; exit 2 ;;
   esac
 done
-[ -x "$BUILD_DIR/bin/bench_rpc" ] || configure_and_build "$BUILD_DIR"
+benches=(bench_kinematics bench_rpc bench_planning)
+for bench in "${benches[@]}" bench_rpc_memory; do
+  [ -x "$BUILD_DIR/bin/$bench" ] || { configure_and_build "$BUILD_DIR"; break; }
+done
 outs=()
-for bench in bench_kinematics bench_rpc; do
+for bench in "${benches[@]}"; do
   out="$BUILD_DIR/$bench.json"
   "$BUILD_DIR/bin/$bench" --benchmark_min_time="$min_time" \
     --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -12,6 +13,7 @@
 #include "d2delta/core/path_check.h"
 #include "format.h"
 #include "motion_math.h"
+#include "speed_profile.h"
 
 namespace d2delta::core {
 namespace {
@@ -58,6 +60,81 @@ constexpr LimitField kLimitFields[] = {
 
 double Distance(ToolPoint a, ToolPoint b) {
   return std::hypot(a.x_mm - b.x_mm, a.y_mm - b.y_mm);
+}
+
+// The timing limits of one piece of a tool path, from q' = dq/ds and
+// q'' = d2q/ds2 on a grid: the speed cap (tool speed, joint velocity,
+// curvature, joints' centripetal acceleration) and the path acceleration
+// left at that speed (tool and joint acceleration).
+struct PieceTiming {
+  double max_speed = 0.0;
+  double max_acceleration = 0.0;
+  const char* binding = "tool speed";
+};
+
+absl::StatusOr<PieceTiming> TimePiece(const RobotGeometry& g,
+                                      const ToolPath& path, double s0,
+                                      double s1, const MotionLimits& limits) {
+  const double qd_max = limits.joint_velocity_rad_per_s;
+  const double qdd_max = limits.joint_acceleration_rad_per_s2;
+  const double a_tool = limits.tool_acceleration_mm_per_s2;
+  const double len = s1 - s0;
+  const int n =
+      std::max(2, static_cast<int>(std::ceil(len / kLimitGridStepMm)));
+  std::vector<internal::PathDerivatives> grid;
+  grid.reserve(static_cast<size_t>(n) + 1);
+  PieceTiming out;
+  double v = limits.tool_speed_mm_per_s;
+  double kappa_max = 0.0;
+  for (int k = 0; k <= n; ++k) {
+    // Stay inside the piece: its own curvature, not the neighbour's.
+    const double s = s0 + len * (1e-9 + (1.0 - 2e-9) * k / n);
+    absl::StatusOr<internal::PathDerivatives> d =
+        internal::JointPathDerivatives(g, path.At(s));
+    if (!d.ok()) return d.status();  // excluded by CheckPath's margins
+    grid.push_back(*d);
+    kappa_max = std::max(kappa_max, std::fabs(d->curvature_per_mm));
+    for (int i = 0; i < 2; ++i) {
+      const double q1 = std::fabs(d->q1[i]);
+      if (q1 * v > qd_max) {
+        v = qd_max / q1;
+        out.binding =
+            i == 0 ? "joint velocity theta1" : "joint velocity theta4";
+      }
+    }
+  }
+  if (kappa_max > 0.0 && v * v * kappa_max > kCentripetalShare * a_tool) {
+    v = std::sqrt(kCentripetalShare * a_tool / kappa_max);
+    out.binding = "curvature (tool acceleration)";
+  }
+  // The path acceleration left over by the centripetal terms; if the joints'
+  // centripetal part alone eats more than half their limit, slow down until
+  // it does not.
+  double a = 0.0;
+  for (int pass = 0; pass < kMaxTimingPasses; ++pass) {
+    a = std::sqrt(
+        std::max(0.0, a_tool * a_tool - std::pow(v * v * kappa_max, 2)));
+    bool slowed = false;
+    for (const internal::PathDerivatives& d : grid) {
+      for (int i = 0; i < 2; ++i) {
+        const double centripetal = std::fabs(d.q2[i]) * v * v;
+        if (centripetal > 0.5 * qdd_max) {
+          v *= std::sqrt(0.5 * qdd_max / centripetal) * 0.999;
+          out.binding = i == 0 ? "joint acceleration theta1"
+                               : "joint acceleration theta4";
+          slowed = true;
+          break;
+        }
+        const double q1 = std::fabs(d.q1[i]);
+        if (q1 > 0.0) a = std::min(a, (qdd_max - centripetal) / q1);
+      }
+      if (slowed) break;
+    }
+    if (!slowed) break;
+  }
+  out.max_speed = v;
+  out.max_acceleration = a;
+  return out;
 }
 
 }  // namespace
@@ -160,9 +237,11 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanJointMove(
   Section section;
   section.s_begin = 0.0;
   section.s_end = t->length_;
-  section.limits = {limits.joint_velocity_rad_per_s,
-                    limits.joint_acceleration_rad_per_s2,
-                    limits.joint_jerk_rad_per_s3};
+  if (t->length_ > 0.0) {
+    section.pieces.push_back({t->length_, limits.joint_velocity_rad_per_s});
+  }
+  section.accel = limits.joint_acceleration_rad_per_s2;
+  section.jerk = limits.joint_jerk_rad_per_s3;
   section.binding = "joint limits";
   t->sections_.push_back(section);
   if (absl::Status s = t->TimeSections(limits, options); !s.ok()) return s;
@@ -198,12 +277,14 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanToolPath(
       CheckPath(*geometry, path.AsUnitSpeedPath(), check);
   if (!checked.ok()) return checked.status();
   if (!checked->inside) {
-    return WithErrorInfo(
-        absl::OutOfRangeError(checked->message),
-        checked->violated_constraint.find("singular") != std::string::npos
-            ? kReasonSingularity
-            : kReasonBeyondReach,
-        "path");
+    const std::string& c = checked->violated_constraint;
+    const char* reason = c.find("Type-2") != std::string::npos
+                             ? kReasonSingularity
+                         : c.find("limit") != std::string::npos
+                             ? kReasonJointLimit
+                             : kReasonBeyondReach;  // reach incl. Type-1 margin
+    return WithErrorInfo(absl::OutOfRangeError(checked->message), reason,
+                         "path");
   }
   std::shared_ptr<Trajectory> t(new Trajectory());
   t->kind_ = Kind::kToolPath;
@@ -232,65 +313,30 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanToolPath(
       InverseKinematics(*t->geometry_, t->path_->At(t->length_).position);
   if (!end.ok()) return end.status();  // excluded by CheckPath
   t->end_joints_ = *end;
-  // Derive each section's limits from q' and q'' on a grid.
-  const double qd_max = limits.joint_velocity_rad_per_s;
-  const double qdd_max = limits.joint_acceleration_rad_per_s2;
-  const double a_tool = limits.tool_acceleration_mm_per_s2;
+  // Each piece (line or arc between breakpoints) gets its own speed cap;
+  // the section's acceleration is the smallest any piece allows at its cap.
+  std::vector<double> cuts_all = t->path_->Breakpoints();
   for (Section& sec : t->sections_) {
-    const double len = sec.s_end - sec.s_begin;
-    const int n =
-        std::max(2, static_cast<int>(std::ceil(len / kLimitGridStepMm)));
-    std::vector<internal::PathDerivatives> grid;
-    grid.reserve(static_cast<size_t>(n) + 1);
-    double v = limits.tool_speed_mm_per_s;
-    sec.binding = "tool speed";
-    double kappa_max = 0.0;
-    for (int k = 0; k <= n; ++k) {
-      const double s = sec.s_begin + len * k / n;
-      absl::StatusOr<internal::PathDerivatives> d =
-          internal::JointPathDerivatives(*t->geometry_, t->path_->At(s));
-      if (!d.ok()) return d.status();  // excluded by CheckPath's margins
-      grid.push_back(*d);
-      kappa_max = std::max(kappa_max, std::fabs(d->curvature_per_mm));
-      for (int i = 0; i < 2; ++i) {
-        const double q1 = std::fabs(d->q1[i]);
-        if (q1 * v > qd_max) {
-          v = qd_max / q1;
-          sec.binding =
-              i == 0 ? "joint velocity theta1" : "joint velocity theta4";
-        }
+    std::vector<double> bounds{sec.s_begin};
+    for (double b : cuts_all) {
+      if (b > sec.s_begin && b < sec.s_end) bounds.push_back(b);
+    }
+    bounds.push_back(sec.s_end);
+    sec.accel = limits.tool_acceleration_mm_per_s2;
+    sec.jerk = limits.tool_jerk_mm_per_s3;
+    double slowest = std::numeric_limits<double>::infinity();
+    for (size_t k = 0; k + 1 < bounds.size(); ++k) {
+      if (!(bounds[k + 1] > bounds[k])) continue;
+      absl::StatusOr<PieceTiming> piece =
+          TimePiece(*t->geometry_, *t->path_, bounds[k], bounds[k + 1], limits);
+      if (!piece.ok()) return piece.status();
+      sec.pieces.push_back({bounds[k + 1] - bounds[k], piece->max_speed});
+      sec.accel = std::min(sec.accel, piece->max_acceleration);
+      if (piece->max_speed < slowest) {
+        slowest = piece->max_speed;
+        sec.binding = piece->binding;
       }
     }
-    if (kappa_max > 0.0 && v * v * kappa_max > kCentripetalShare * a_tool) {
-      v = std::sqrt(kCentripetalShare * a_tool / kappa_max);
-      sec.binding = "curvature (tool acceleration)";
-    }
-    // The path acceleration left over by the centripetal terms; if the
-    // joints' centripetal part alone eats more than half their limit, slow
-    // down until it does not.
-    double a = 0.0;
-    for (int pass = 0; pass < kMaxTimingPasses; ++pass) {
-      a = std::sqrt(
-          std::max(0.0, a_tool * a_tool - std::pow(v * v * kappa_max, 2)));
-      bool slowed = false;
-      for (const internal::PathDerivatives& d : grid) {
-        for (int i = 0; i < 2; ++i) {
-          const double centripetal = std::fabs(d.q2[i]) * v * v;
-          if (centripetal > 0.5 * qdd_max) {
-            v *= std::sqrt(0.5 * qdd_max / centripetal) * 0.999;
-            sec.binding = i == 0 ? "joint acceleration theta1"
-                                 : "joint acceleration theta4";
-            slowed = true;
-            break;
-          }
-          const double q1 = std::fabs(d.q1[i]);
-          if (q1 > 0.0) a = std::min(a, (qdd_max - centripetal) / q1);
-        }
-        if (slowed) break;
-      }
-      if (!slowed) break;
-    }
-    sec.limits = {v, a, limits.tool_jerk_mm_per_s3};
   }
   if (absl::Status s = t->TimeSections(limits, options); !s.ok()) return s;
   if (report != nullptr) {
@@ -309,12 +355,14 @@ absl::Status Trajectory::TimeSections(const MotionLimits& limits,
     for (Section& sec : sections_) {
       sec.t_begin_s = t;
       sec.profile.reset();
-      if (sec.s_end > sec.s_begin) {
-        absl::StatusOr<JerkProfile> p =
-            JerkProfile::RestToRest(sec.s_begin, sec.s_end, sec.limits);
-        if (!p.ok()) return p.status();
-        sec.profile = *p;
-        t += p->duration_s();
+      double fastest = 0.0;
+      for (const auto& p : sec.pieces) fastest = std::max(fastest, p.max_speed);
+      sec.limits = {fastest > 0.0 ? fastest : 1.0, sec.accel, sec.jerk};
+      if (!sec.pieces.empty()) {
+        sec.profile = std::make_shared<const internal::SpeedProfile>(
+            internal::SpeedProfile::Plan(sec.s_begin, sec.pieces, sec.accel,
+                                         sec.jerk));
+        t += sec.profile->duration_s();
       }
     }
     duration_s_ = t;
@@ -324,9 +372,9 @@ absl::Status Trajectory::TimeSections(const MotionLimits& limits,
     }
     if (over.empty()) return absl::OkStatus();
     for (int i : over) {
-      AxisLimits& l = sections_[static_cast<size_t>(i)].limits;
-      l.max_velocity *= kSlowDown;
-      l.max_acceleration *= kSlowDown * kSlowDown;
+      Section& sec = sections_[static_cast<size_t>(i)];
+      for (auto& p : sec.pieces) p.max_speed *= kSlowDown;
+      sec.accel *= kSlowDown * kSlowDown;
     }
   }
   return absl::InternalError(
@@ -422,10 +470,10 @@ PathState Trajectory::StateAt(double t_s) const {
   size_t i = sections_.size() - 1;
   while (i > 0 && sections_[i].t_begin_s > t_s) --i;
   // Prefer the section that is running (a zero-length one never is).
-  while (i > 0 && !sections_[i].profile.has_value()) --i;
+  while (i > 0 && sections_[i].profile == nullptr) --i;
   const Section& sec = sections_[i];
   st.section = static_cast<int>(i);
-  if (!sec.profile.has_value()) {
+  if (sec.profile == nullptr) {
     st.s = sec.s_begin;
     return st;
   }

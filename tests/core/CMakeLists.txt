@@ -4,3 +4,6 @@ foreach(unit geometry kinematics differential singularity workspace
         controller_allocation)
   d2delta_add_test(${unit}_test ${unit}_test.cc d2delta::core)
 endforeach()
+# Tests of internal headers (core/src).
+d2delta_add_test(speed_profile_test speed_profile_test.cc d2delta::core)
+target_include_directories(speed_profile_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)

@@ -159,10 +159,11 @@ TEST_F(ControllerTest, AMotionThatArrivesAfterItsDeadlineNeverRuns) {
             rec_->setpoints[before - 1].position.theta1_rad);
 }
 
-// Thousands of random moves through the loop: every setpoint finite, inside
-// the joint limits, and (by finite differences at the control period)
-// within the joint velocity and acceleration limits; joint moves also within
-// the jerk limit. Truth is the limits, not the planner's own numbers.
+// Thousands of random moves through the loop, a quarter of them stopped at a
+// random time: every setpoint finite, inside the joint limits, and (by finite
+// differences at the control period) within the joint velocity and
+// acceleration limits; joint moves also within the jerk limit. Truth is the
+// limits, not the planner's own numbers.
 TEST_F(ControllerTest, RandomMovesKeepEverySetpointWithinLimits) {
   EnableNow();
   SeededRandom rng(7);
@@ -194,8 +195,20 @@ TEST_F(ControllerTest, RandomMovesKeepEverySetpointWithinLimits) {
     if (m == nullptr) continue;
     const size_t first = rec_->setpoints.size();
     ASSERT_TRUE(controller_->Submit(m).ok());
+    // Every fourth move is stopped (category 2) at a random time: the brake
+    // must keep the same limits.
+    const bool stopped = trial % 4 == 1;
+    if (stopped) {
+      const int k = static_cast<int>(
+          rng.Uniform(1.0, std::max(2.0, m->trajectory().duration_s() * 1000)));
+      Cycle(k);
+      controller_->RequestStop(StopCategory::kCategory2);
+    }
     RunToEnd(*m);
-    ASSERT_EQ(m->outcome(), MotionOutcome::kSucceeded)
+    ASSERT_EQ(m->outcome(),
+              stopped && m->end_reason() == MotionEndReason::kStopRequested
+                  ? MotionOutcome::kStopped
+                  : MotionOutcome::kSucceeded)
         << "trial " << trial << " " << ToString(m->end_reason());
     ++moves;
     const auto& sp = rec_->setpoints;

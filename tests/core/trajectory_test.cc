@@ -6,6 +6,7 @@
 #include <cmath>
 #include <memory>
 
+#include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
 #include "tests/core/test_util.h"
 
@@ -195,9 +196,8 @@ TEST(TrajectoryTest, JointMoveIsSynchronisedAndTimeOptimalForTheLongerJoint) {
   EXPECT_EQ(end.joints.theta4_rad, to.theta4_rad);
 }
 
-// Known limitation (docs/motion.md): one cruise speed per section, so a
-// tight blend slows its whole section; a blended path is therefore not
-// always faster than the sharp one, only smoother.
+// Sharp corners stop the motion; a blend keeps it moving, slowing only
+// near the blend arc, so it is also faster.
 TEST(TrajectoryTest, SharpCornersAreStoppedAtBlendedOnesAreNot) {
   const std::vector<ToolPoint> pts{{-30, -140}, {0, -170}, {30, -140}};
   auto sharp = Trajectory::PlanToolPath(Geometry(), IkOf(pts[0]),
@@ -226,6 +226,7 @@ TEST(TrajectoryTest, SharpCornersAreStoppedAtBlendedOnesAreNot) {
     ASSERT_TRUE(blended->SampleAt(ts, false, &s));
     ASSERT_GT(s.s_dot, 1.0) << ts;
   }
+  EXPECT_LT(blended->duration_s(), sharp->duration_s());
 }
 
 TEST(TrajectoryTest, PathsLeavingTheWorkspaceAreRejectedWithWhere) {
@@ -235,6 +236,36 @@ TEST(TrajectoryTest, PathsLeavingTheWorkspaceAreRejectedWithWhere) {
                                     MotionLimits(), PlanOptions());
   ASSERT_EQ(t.status().code(), absl::StatusCode::kOutOfRange);
   EXPECT_THAT(std::string(t.status().message()), HasSubstr("s = "));
+}
+
+// Point D (both arms down) is 0.1027 rad from Type 1 and 0.2054 rad from
+// Type 2 (paper-notes): with margins wider than that, a line to it is
+// rejected before any motion, with the singularity named.
+TEST(TrajectoryTest, PathsIntoASingularityMarginAreRejected) {
+  const RobotGeometry g = PaperGeometry();
+  const ToolPoint d = ForwardKinematics(g, {-M_PI / 2, M_PI / 2}).value().tool;
+  const ToolPoint a{0, -150};
+  PlanOptions type2;
+  type2.margins = {0.0, 0.3};
+  auto t = Trajectory::PlanToolPath(
+      Geometry(), IkOf(a), ToolPath::Line(a, d).value(), MotionLimits(), type2);
+  ASSERT_EQ(t.status().code(), absl::StatusCode::kOutOfRange);
+  EXPECT_EQ(ErrorReason(t.status()), kReasonSingularity);
+  EXPECT_THAT(std::string(t.status().message()), HasSubstr("Type-2"));
+  PlanOptions type1;
+  type1.margins = {0.2, 0.0};
+  t = Trajectory::PlanToolPath(
+      Geometry(), IkOf(a), ToolPath::Line(a, d).value(), MotionLimits(), type1);
+  ASSERT_EQ(t.status().code(), absl::StatusCode::kOutOfRange);
+  EXPECT_THAT(std::string(t.status().message()), HasSubstr("Type-1"));
+  // The default margins keep the neighbourhood of D usable (paper-notes; D
+  // itself lies on two joint limits at once).
+  const ToolPoint near_d{a.x_mm + 0.99 * (d.x_mm - a.x_mm),
+                         a.y_mm + 0.99 * (d.y_mm - a.y_mm)};
+  auto ok = Trajectory::PlanToolPath(Geometry(), IkOf(a),
+                                     ToolPath::Line(a, near_d).value(),
+                                     MotionLimits(), PlanOptions());
+  EXPECT_TRUE(ok.ok()) << ok.status();
 }
 
 TEST(TrajectoryTest, PathMustStartWhereTheToolIs) {

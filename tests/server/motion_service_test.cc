@@ -160,7 +160,9 @@ TEST_F(MotionServiceTest, PaperCircleThroughTheServerTracksThePlan) {
   const double duration =
       static_cast<double>(done.planned_duration().seconds()) +
       done.planned_duration().nanos() * 1e-9;
-  ASSERT_GE(rec.samples_size(), static_cast<int>(duration * 1000) - 2);
+  // One sample per cycle; a loaded VM may skip a few wake-ups.
+  ASSERT_GE(rec.samples_size(), static_cast<int>(duration * 1000 * 0.95));
+  EXPECT_NEAR(rec.samples(rec.samples_size() - 1).time_s(), duration, 0.01);
   double max_err = 0.0;
   for (const v1::RecordSample& r : rec.samples()) {
     const core::ToolPoint commanded =

@@ -41,6 +41,15 @@
 
 namespace d2delta::core {
 
+namespace internal {
+class SpeedProfile;
+/// One piece of a path section (a line or an arc): its length and speed cap.
+struct SpeedPiece {
+  double length = 0.0;
+  double max_speed = 0.0;
+};
+}  // namespace internal
+
 /// Kinematic limits of motions. Tool limits act on the path (speed,
 /// tangential-and-normal acceleration, path jerk); joint limits on each joint.
 struct MotionLimits {
@@ -165,8 +174,10 @@ class Trajectory {
   struct Section {
     double s_begin = 0.0, s_end = 0.0;
     double t_begin_s = 0.0;
-    AxisLimits limits;
-    std::optional<JerkProfile> profile;  // empty for zero length
+    std::vector<internal::SpeedPiece> pieces;  // lines/arcs between breakpoints
+    double accel = 0.0, jerk = 0.0;
+    AxisLimits limits;  // fastest cap, accel, jerk: what a stop brakes with
+    std::shared_ptr<const internal::SpeedProfile> profile;  // null: length 0
     std::string binding;
   };
   Trajectory() = default;
