@@ -12,3 +12,4 @@ endfunction()
 
 add_subdirectory(core)
 add_subdirectory(server)
+add_subdirectory(client)

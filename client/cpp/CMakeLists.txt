@@ -1,14 +1,15 @@
 # d2delta::client: typed C++ client of d2deltad, and the d2ctl CLI.
-add_library(d2delta_client src/client.cc src/workspace_svg.cc)
+add_library(d2delta_client src/client.cc src/record_csv.cc src/workspace_svg.cc)
 add_library(d2delta::client ALIAS d2delta_client)
 set_target_properties(d2delta_client PROPERTIES EXPORT_NAME client)
 target_include_directories(d2delta_client
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(d2delta_client PUBLIC d2delta::proto d2delta::core
-  gRPC::grpc++ absl::status absl::statusor absl::time absl::str_format)
+  gRPC::grpc++ absl::status absl::statusor absl::time absl::str_format
+  absl::strings)
 d2delta_target_warnings(d2delta_client)
 
-add_executable(d2ctl src/d2ctl_main.cc)
+add_executable(d2ctl src/d2ctl_main.cc src/d2ctl_common.cc src/d2ctl_motion.cc)
 target_link_libraries(d2ctl PRIVATE d2delta::client CLI11::CLI11)
 d2delta_target_warnings(d2ctl)
 install(TARGETS d2ctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -196,6 +196,12 @@ void Controller::RunCycle() {
     }
   }
   if (have_js) fault_word_ = js.fault_word;
+  if (state_ == ControllerState::kDisabled && have_js) {
+    // Disabled, the commanded position follows the measured one, so plans
+    // made before Enable start where the joints are.
+    hold_ = js.position;
+    last_setpoint_ = {hold_, {0.0, 0.0}};
+  }
 
   // 2. Requests.
   const int stop = stop_request_.exchange(-1, std::memory_order_acq_rel);

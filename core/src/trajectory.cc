@@ -410,6 +410,7 @@ absl::Status Trajectory::Verify(const MotionLimits& limits,
     const double t = std::min(k * dt, duration_s_);
     const PathState st = StateAt(t);
     TrajectorySample sample;
+    sample.t_s = t;
     if (!Evaluate(st, true, &sample)) {
       return absl::InternalError(absl::StrCat(
           "planned trajectory cannot be evaluated at t = ", Num(t), " s"));

@@ -279,7 +279,12 @@ absl::StatusOr<MotionEntry> MotionRuntime::StartMotion(
       registry_.pop_front();
     }
   }
-  if (absl::Status s = controller_->Submit(entry.motion); !s.ok()) return s;
+  if (absl::Status s = controller_->Submit(entry.motion); !s.ok()) {
+    // Never handed over: final now, so the registry can forget it.
+    entry.motion->Finish(core::MotionOutcome::kRejected,
+                         core::MotionEndReason::kNotReady, clock_.NowNs(), 0);
+    return s;
+  }
   const int64_t wait_until = clock_.NowNs() + kHandOverWaitNs;
   while (entry.motion->outcome() == core::MotionOutcome::kQueued &&
          clock_.NowNs() < wait_until) {

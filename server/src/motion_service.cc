@@ -116,8 +116,11 @@ class StateStream final
   bool Tick(int64_t now_ns) {
     std::lock_guard<std::mutex> lock(mu_);
     if (finishing_ || finished_) return false;
-    if (in_flight_ || now_ns < next_ns_) return true;
-    next_ns_ = std::max(next_ns_ + interval_ns_, now_ns - interval_ns_);
+    if (in_flight_ || (next_ns_ != 0 && now_ns < next_ns_)) return true;
+    // Keep the requested rate without drift; after a stall, resume from now
+    // rather than sending the missed messages back to back.
+    next_ns_ = (next_ns_ == 0 ? now_ns : next_ns_) + interval_ns_;
+    if (next_ns_ < now_ns) next_ns_ = now_ns + interval_ns_;
     MotionRuntime& rt = *sc_.motion;
     *message_.mutable_state() =
         internal::ToProto(rt.controller().Snapshot(), *sc_.geometry->Get(),

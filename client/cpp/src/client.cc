@@ -1,7 +1,10 @@
 #include "d2delta/client/client.h"
 
+#include <algorithm>
 #include <chrono>
 
+#include "absl/strings/str_cat.h"
+#include "absl/strings/string_view.h"
 #include "d2delta/core/error_info.h"
 #include "google/rpc/error_details.pb.h"
 #include "google/rpc/status.pb.h"
@@ -50,17 +53,19 @@ Client::Client(std::shared_ptr<grpc::Channel> channel, absl::Duration timeout)
       timeout_(timeout),
       robot_(v1::RobotService::NewStub(channel_)),
       kinematics_(v1::KinematicsService::NewStub(channel_)),
-      workspace_(v1::WorkspaceService::NewStub(channel_)) {}
+      workspace_(v1::WorkspaceService::NewStub(channel_)),
+      motion_(v1::MotionService::NewStub(channel_)),
+      debug_(v1::DebugService::NewStub(channel_)) {}
 
 template <typename Stub, typename Request, typename Response>
 absl::StatusOr<Response> Client::Call(
     Stub& stub,
     grpc::Status (Stub::*method)(grpc::ClientContext*, const Request&,
                                  Response*),
-    const Request& request) {
+    const Request& request, absl::Duration timeout) {
   grpc::ClientContext context;
   context.set_deadline(std::chrono::system_clock::now() +
-                       absl::ToChronoMilliseconds(timeout_));
+                       absl::ToChronoMilliseconds(timeout));
   Response response;
   const grpc::Status status = (stub.*method)(&context, request, &response);
   if (!status.ok()) return FromGrpcStatus(status);
@@ -101,6 +106,21 @@ D2_CLIENT_METHOD(workspace_, WorkspaceService, GetInscribedRectangle)
 D2_CLIENT_METHOD(workspace_, WorkspaceService, SampleWorkspaceGrid)
 D2_CLIENT_METHOD(workspace_, WorkspaceService, CheckSegment)
 D2_CLIENT_METHOD(workspace_, WorkspaceService, CheckArc)
+D2_CLIENT_METHOD(motion_, MotionService, AcquireLease)
+D2_CLIENT_METHOD(motion_, MotionService, RenewLease)
+D2_CLIENT_METHOD(motion_, MotionService, ReleaseLease)
+D2_CLIENT_METHOD(motion_, MotionService, Enable)
+D2_CLIENT_METHOD(motion_, MotionService, Disable)
+D2_CLIENT_METHOD(motion_, MotionService, ResetFaults)
+D2_CLIENT_METHOD(motion_, MotionService, MoveJoints)
+D2_CLIENT_METHOD(motion_, MotionService, MoveLinear)
+D2_CLIENT_METHOD(motion_, MotionService, MoveArc)
+D2_CLIENT_METHOD(motion_, MotionService, MovePath)
+D2_CLIENT_METHOD(motion_, MotionService, PlanMotion)
+D2_CLIENT_METHOD(motion_, MotionService, Stop)
+D2_CLIENT_METHOD(motion_, MotionService, GetMotion)
+D2_CLIENT_METHOD(motion_, MotionService, GetExecutionRecord)
+D2_CLIENT_METHOD(debug_, DebugService, InjectFault)
 #undef D2_CLIENT_METHOD
 
 absl::StatusOr<v1::GetWorkspaceExtremesResponse>
@@ -123,6 +143,386 @@ absl::StatusOr<v1::InverseKinematicsResponse> Client::Ik(double x_mm,
   request.mutable_tool()->set_x_mm(x_mm);
   request.mutable_tool()->set_y_mm(y_mm);
   return InverseKinematics(request);
+}
+
+// ---------------------------------------------------------------------------
+// Motion.
+
+namespace {
+
+google::protobuf::Duration ToProto(absl::Duration d) {
+  const int64_t ns = absl::ToInt64Nanoseconds(d);
+  google::protobuf::Duration out;
+  out.set_seconds(ns / 1'000'000'000);
+  out.set_nanos(static_cast<int32_t>(ns % 1'000'000'000));
+  return out;
+}
+
+absl::Duration FromProto(const google::protobuf::Duration& d) {
+  return absl::Seconds(d.seconds()) + absl::Nanoseconds(d.nanos());
+}
+
+v1::ToolPoint Point(double x_mm, double y_mm) {
+  v1::ToolPoint p;
+  p.set_x_mm(x_mm);
+  p.set_y_mm(y_mm);
+  return p;
+}
+
+std::string WithoutPrefix(const std::string& name, absl::string_view prefix) {
+  if (name.compare(0, prefix.size(), prefix.data(), prefix.size()) == 0) {
+    return name.substr(prefix.size());
+  }
+  return name;
+}
+
+template <typename Request, typename Move>
+Request MoveRequest(const std::string& lease_id, const Move& move,
+                    const MoveOptions& options) {
+  Request request;
+  request.set_lease_id(lease_id);
+  *request.mutable_move() = move;
+  *request.mutable_limits() = options.limits;
+  request.set_preempt(options.preempt);
+  return request;
+}
+
+v1::PlanMotionRequest PlanRequest(const PlanOptions& options) {
+  v1::PlanMotionRequest request;
+  *request.mutable_limits() = options.limits;
+  if (options.start) *request.mutable_start() = *options.start;
+  *request.mutable_sample_interval() = ToProto(options.sample_interval);
+  return request;
+}
+
+}  // namespace
+
+v1::JointMove JointsTo(double theta1_rad, double theta4_rad) {
+  v1::JointMove move;
+  move.mutable_target()->set_theta1_rad(theta1_rad);
+  move.mutable_target()->set_theta4_rad(theta4_rad);
+  return move;
+}
+
+v1::LinearMove LineTo(double x_mm, double y_mm) {
+  v1::LinearMove move;
+  *move.mutable_target() = Point(x_mm, y_mm);
+  return move;
+}
+
+v1::ArcMove Arc(double center_x_mm, double center_y_mm, double sweep_rad) {
+  v1::ArcMove move;
+  *move.mutable_center() = Point(center_x_mm, center_y_mm);
+  move.set_sweep_rad(sweep_rad);
+  return move;
+}
+
+v1::ArcMove Circle(double center_x_mm, double center_y_mm, double radius_mm,
+                   double start_angle_rad, double turns) {
+  v1::ArcMove move;
+  *move.mutable_center() = Point(center_x_mm, center_y_mm);
+  move.set_turns(turns);
+  move.set_radius_mm(radius_mm);
+  move.set_start_angle_rad(start_angle_rad);
+  return move;
+}
+
+v1::PathMove PathThrough(
+    const std::vector<std::pair<double, double>>& waypoints_mm,
+    double blend_mm) {
+  v1::PathMove move;
+  for (const auto& [x_mm, y_mm] : waypoints_mm) {
+    *move.add_waypoints() = Point(x_mm, y_mm);
+  }
+  move.set_blend_mm(blend_mm);
+  return move;
+}
+
+std::string ShortName(v1::MotionOutcome outcome) {
+  return WithoutPrefix(v1::MotionOutcome_Name(outcome), "MOTION_OUTCOME_");
+}
+
+std::string ShortName(v1::ControllerState state) {
+  return WithoutPrefix(v1::ControllerState_Name(state), "CONTROLLER_STATE_");
+}
+
+absl::Status OutcomeStatus(const v1::MotionStatus& motion) {
+  if (motion.outcome() == v1::MOTION_OUTCOME_SUCCEEDED) {
+    return absl::OkStatus();
+  }
+  return absl::AbortedError(absl::StrCat(
+      "motion ", motion.motion_id(), " ",
+      v1::MotionOutcome_Name(motion.outcome()), ": ", motion.end_reason()));
+}
+
+// --- Lease -------------------------------------------------------------------
+
+Lease::Lease(Client* client, v1::Lease info)
+    : client_(client), info_(std::move(info)) {
+  const absl::Duration period =
+      std::max(FromProto(info_.ttl()) / 3, absl::Milliseconds(1));
+  thread_ = std::thread([this, period] { Beat(period); });
+}
+
+Lease::~Lease() { Release(); }
+
+absl::Status Lease::heartbeat_status() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return heartbeat_status_;
+}
+
+void Lease::Beat(absl::Duration period) {
+  const absl::Duration call_timeout = std::max(period, absl::Milliseconds(50));
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!cv_.wait_for(lock, absl::ToChronoNanoseconds(period),
+                       [this] { return stopping_; })) {
+    lock.unlock();
+    absl::Status s = client_->Renew(lease_id(), call_timeout);
+    lock.lock();
+    if (!s.ok()) {  // lapsed or the server is gone: stop beating
+      heartbeat_status_ = s;
+      return;
+    }
+  }
+}
+
+void Lease::Release() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (released_) return;
+    released_ = true;
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+  client_->ForgetLease(lease_id());
+  v1::ReleaseLeaseRequest request;
+  request.set_lease_id(lease_id());
+  (void)client_->ReleaseLease(request);  // an error: it already lapsed
+}
+
+// --- StateStream -------------------------------------------------------------
+
+StateStream::StateStream(v1::MotionService::Stub& stub,
+                         const v1::StreamStateRequest& request)
+    : reader_(stub.StreamState(&context_, request)) {}
+
+StateStream::~StateStream() {
+  if (finished_) return;
+  Cancel();
+  v1::StreamStateResponse ignored;
+  while (reader_->Read(&ignored)) {
+  }
+  (void)Finish();
+}
+
+bool StateStream::Read(v1::RobotState* state) {
+  v1::StreamStateResponse message;
+  if (!reader_->Read(&message)) return false;
+  *state = std::move(*message.mutable_state());
+  return true;
+}
+
+void StateStream::Cancel() {
+  cancelled_ = true;
+  context_.TryCancel();
+}
+
+absl::Status StateStream::Finish() {
+  finished_ = true;
+  const grpc::Status status = reader_->Finish();
+  if (cancelled_ && status.error_code() == grpc::StatusCode::CANCELLED) {
+    return absl::OkStatus();
+  }
+  return FromGrpcStatus(status);
+}
+
+// --- Client: motion ----------------------------------------------------------
+
+absl::StatusOr<v1::WaitMotionResponse> Client::WaitMotion(
+    const v1::WaitMotionRequest& request, absl::Duration timeout) {
+  return Call(*motion_, &v1::MotionService::Stub::WaitMotion, request, timeout);
+}
+
+std::unique_ptr<StateStream> Client::StreamState(
+    const v1::StreamStateRequest& request) {
+  return std::unique_ptr<StateStream>(new StateStream(*motion_, request));
+}
+
+absl::Status Client::Renew(const std::string& lease_id,
+                           absl::Duration timeout) {
+  v1::RenewLeaseRequest request;
+  request.set_lease_id(lease_id);
+  return Call(*motion_, &v1::MotionService::Stub::RenewLease, request, timeout)
+      .status();
+}
+
+void Client::ForgetLease(const std::string& lease_id) {
+  std::lock_guard<std::mutex> lock(*lease_mu_);
+  if (lease_id_ == lease_id) lease_id_.clear();
+}
+
+std::string Client::lease_id() const {
+  std::lock_guard<std::mutex> lock(*lease_mu_);
+  return lease_id_;
+}
+
+absl::StatusOr<std::unique_ptr<Lease>> Client::TakeLease(
+    const std::string& holder, std::optional<absl::Duration> ttl) {
+  v1::AcquireLeaseRequest request;
+  request.set_holder(holder);
+  if (ttl) *request.mutable_ttl() = ToProto(*ttl);
+  absl::StatusOr<v1::AcquireLeaseResponse> r = AcquireLease(request);
+  if (!r.ok()) return r.status();
+  std::unique_ptr<Lease> lease(new Lease(this, r->lease()));
+  std::lock_guard<std::mutex> lock(*lease_mu_);
+  lease_id_ = lease->lease_id();
+  return lease;
+}
+
+absl::StatusOr<v1::RobotState> Client::Enable() {
+  v1::EnableRequest request;
+  request.set_lease_id(lease_id());
+  absl::StatusOr<v1::EnableResponse> r = Enable(request);
+  if (!r.ok()) return r.status();
+  return r->state();
+}
+
+absl::Status Client::Disable() {
+  return Disable(v1::DisableRequest{}).status();
+}
+
+absl::StatusOr<v1::RobotState> Client::ResetFaults() {
+  v1::ResetFaultsRequest request;
+  request.set_lease_id(lease_id());
+  absl::StatusOr<v1::ResetFaultsResponse> r = ResetFaults(request);
+  if (!r.ok()) return r.status();
+  return r->state();
+}
+
+template <typename Response>
+absl::StatusOr<v1::MotionStatus> Client::Started(
+    const absl::StatusOr<Response>& started, const MoveOptions& options) {
+  if (!started.ok()) return started.status();
+  if (!options.wait) return started->motion();
+  return Wait(started->motion().motion_id(), options.wait_timeout, true);
+}
+
+absl::StatusOr<v1::MotionStatus> Client::Move(const v1::JointMove& move,
+                                              const MoveOptions& options) {
+  return Started(
+      MoveJoints(MoveRequest<v1::MoveJointsRequest>(lease_id(), move, options)),
+      options);
+}
+
+absl::StatusOr<v1::MotionStatus> Client::Move(const v1::LinearMove& move,
+                                              const MoveOptions& options) {
+  return Started(
+      MoveLinear(MoveRequest<v1::MoveLinearRequest>(lease_id(), move, options)),
+      options);
+}
+
+absl::StatusOr<v1::MotionStatus> Client::Move(const v1::ArcMove& move,
+                                              const MoveOptions& options) {
+  return Started(
+      MoveArc(MoveRequest<v1::MoveArcRequest>(lease_id(), move, options)),
+      options);
+}
+
+absl::StatusOr<v1::MotionStatus> Client::Move(const v1::PathMove& move,
+                                              const MoveOptions& options) {
+  return Started(
+      MovePath(MoveRequest<v1::MovePathRequest>(lease_id(), move, options)),
+      options);
+}
+
+absl::StatusOr<v1::PlanMotionResponse> Client::Plan(
+    const v1::JointMove& move, const PlanOptions& options) {
+  v1::PlanMotionRequest request = PlanRequest(options);
+  *request.mutable_joints() = move;
+  return PlanMotion(request);
+}
+
+absl::StatusOr<v1::PlanMotionResponse> Client::Plan(
+    const v1::LinearMove& move, const PlanOptions& options) {
+  v1::PlanMotionRequest request = PlanRequest(options);
+  *request.mutable_linear() = move;
+  return PlanMotion(request);
+}
+
+absl::StatusOr<v1::PlanMotionResponse> Client::Plan(
+    const v1::ArcMove& move, const PlanOptions& options) {
+  v1::PlanMotionRequest request = PlanRequest(options);
+  *request.mutable_arc() = move;
+  return PlanMotion(request);
+}
+
+absl::StatusOr<v1::PlanMotionResponse> Client::Plan(
+    const v1::PathMove& move, const PlanOptions& options) {
+  v1::PlanMotionRequest request = PlanRequest(options);
+  *request.mutable_path() = move;
+  return PlanMotion(request);
+}
+
+absl::StatusOr<v1::StopResponse> Client::Stop(int category) {
+  v1::StopRequest request;
+  switch (category) {
+    case 0:
+      request.set_category(v1::STOP_CATEGORY_0);
+      break;
+    case 1:
+      request.set_category(v1::STOP_CATEGORY_1);
+      break;
+    case 2:
+      request.set_category(v1::STOP_CATEGORY_2);
+      break;
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("stop category ", category, " is not one of 0, 1, 2"));
+  }
+  return Stop(request);
+}
+
+absl::StatusOr<v1::MotionStatus> Client::Wait(uint64_t motion_id,
+                                              absl::Duration timeout,
+                                              bool check) {
+  v1::WaitMotionRequest request;
+  request.set_motion_id(motion_id);
+  absl::StatusOr<v1::WaitMotionResponse> r = WaitMotion(request, timeout);
+  if (!r.ok()) return r.status();
+  if (check) {
+    if (absl::Status s = OutcomeStatus(r->motion()); !s.ok()) return s;
+  }
+  return r->motion();
+}
+
+absl::StatusOr<v1::MotionStatus> Client::Motion(uint64_t motion_id) {
+  v1::GetMotionRequest request;
+  request.set_motion_id(motion_id);
+  absl::StatusOr<v1::GetMotionResponse> r = GetMotion(request);
+  if (!r.ok()) return r.status();
+  return r->motion();
+}
+
+absl::StatusOr<v1::RobotState> Client::State() {
+  v1::StreamStateRequest request;
+  *request.mutable_interval() = ToProto(absl::Milliseconds(1));
+  std::unique_ptr<StateStream> stream = StreamState(request);
+  v1::RobotState state, ignored;
+  const bool got = stream->Read(&state);
+  stream->Cancel();
+  while (stream->Read(&ignored)) {
+  }
+  absl::Status s = stream->Finish();
+  if (got) return state;
+  return s.ok() ? absl::UnavailableError("the state stream ended at once") : s;
+}
+
+absl::StatusOr<v1::GetExecutionRecordResponse> Client::Record(
+    uint64_t motion_id) {
+  v1::GetExecutionRecordRequest request;
+  request.set_motion_id(motion_id);
+  return GetExecutionRecord(request);
 }
 
 }  // namespace d2delta::client

@@ -10,66 +10,65 @@
 //     workspace [--svg FILE]      boundary, extremes, inscribed rectangle
 //     segment X0 Y0 X1 Y1         certified segment check
 //     arc CX CY R START SWEEP     certified arc check
+//   motion (docs/api.md, "d2ctl motion commands"):
+//     enable | disable | reset-faults   power and faults
+//     move joints T1 T4 | line X Y | circle CX CY [--radius R
+//          --start-angle A] [--turns N | --sweep RAD] | path X1 Y1 ...
+//          [--blend MM]    [--speed MM/S --joint-speed RAD/S --preempt]
+//     plan joints|line|circle|path ...  [--csv FILE --from T1 T4]
+//     stop [--category 0|1|2]           (default 2; no lease)
+//     watch [--interval-ms N] [--count N]
+//     record MOTION_ID [--csv FILE]     planned vs measured trace
+//
+// enable, reset-faults and move take the lease as --holder (default
+// d2ctl@HOSTNAME) with the server's default time to live, keep it alive
+// with a heartbeat and release it at the end. A move always waits for the
+// motion's end; Ctrl-C stops it (category 2), a second Ctrl-C exits at once
+// (the lease then lapses, which stops the robot too).
 //
 // --json prints the response message in protobuf's JSON mapping with the
 // proto field names (x_mm, ...). Exit status: 0 success; 1 a valid answer
 // that is "no" (unreachable, not inside, not serving); 2 usage error or
 // INVALID_ARGUMENT; 3 OUT_OF_RANGE / FAILED_PRECONDITION; 4 server
-// unavailable or deadline exceeded; 5 any other error.
+// unavailable or deadline exceeded; 5 any other error, and a move whose
+// motion did not succeed (ABORTED: stopped, preempted, aborted, rejected).
 
 #include <google/protobuf/util/json_util.h>
+#include <pthread.h>
+#include <unistd.h>
 
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <fstream>
+#include <functional>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <string>
+#include <thread>
+#include <utility>
+#include <vector>
 
 #include "CLI/CLI.hpp"
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/time/time.h"
+#include "d2ctl_common.h"
+#include "d2ctl_motion.h"
 #include "d2delta/client/client.h"
+#include "d2delta/client/record_csv.h"
 #include "d2delta/client/workspace_svg.h"
 
 namespace {
 
 using d2delta::client::Client;
+using namespace d2delta::client::cli;  // NOLINT: the CLI's own helpers
+namespace dc = d2delta::client;
 namespace v1 = d2delta::v1;
-
-bool g_json = false;
-
-int ExitCode(const absl::Status& s) {
-  switch (s.code()) {
-    case absl::StatusCode::kOk:
-      return 0;
-    case absl::StatusCode::kInvalidArgument:
-      return 2;
-    case absl::StatusCode::kOutOfRange:
-    case absl::StatusCode::kFailedPrecondition:
-      return 3;
-    case absl::StatusCode::kUnavailable:
-    case absl::StatusCode::kDeadlineExceeded:
-      return 4;
-    default:
-      return 5;
-  }
-}
-
-int Fail(const absl::Status& s) {
-  std::fprintf(stderr, "d2ctl: %s: %s\n",
-               absl::StatusCodeToString(s.code()).c_str(),
-               std::string(s.message()).c_str());
-  return ExitCode(s);
-}
-
-void PrintJson(const google::protobuf::Message& m) {
-  std::string out;
-  google::protobuf::util::JsonPrintOptions options;
-  options.preserve_proto_field_names = true;
-  options.add_whitespace = true;
-  options.always_print_primitive_fields = true;
-  (void)google::protobuf::util::MessageToJsonString(m, &out, options);
-  std::cout << out;
-}
 
 const char* Mode(v1::ElbowMode m) {
   return m == v1::ELBOW_MODE_OUT ? "out" : m == v1::ELBOW_MODE_IN ? "in" : "?";
@@ -84,16 +83,6 @@ v1::ElbowMode ParseElbow(const std::string& s) {
   if (s == "out") return v1::ELBOW_MODE_OUT;
   if (s == "in") return v1::ELBOW_MODE_IN;
   return v1::ELBOW_MODE_UNSPECIFIED;
-}
-
-template <typename Response, typename Printer>
-int Show(const absl::StatusOr<Response>& r, Printer&& print) {
-  if (!r.ok()) return Fail(r.status());
-  if (g_json) {
-    PrintJson(*r);
-    return 0;
-  }
-  return print(*r);
 }
 
 int Workspace(Client& client, const std::string& svg_path, double theta1,
@@ -166,6 +155,9 @@ int main(int argc, char** argv) {
       ->envname("D2DELTA_TARGET");
   app.add_option("--timeout", timeout_s, "per-call deadline in seconds");
   app.add_flag("--json", g_json, "print responses as JSON");
+  MotionArgs motion_args;
+  app.add_option("--holder", motion_args.holder,
+                 "lease holder shown to others (default d2ctl@HOSTNAME)");
 
   double a = 0, b = 0, c = 0, d = 0, e = 0;
   std::string service, left, right, svg;
@@ -206,6 +198,7 @@ int main(int argc, char** argv) {
   arc->add_option("radius", c)->required();
   arc->add_option("start", d, "start angle, rad")->required();
   arc->add_option("sweep", e, "signed sweep, rad")->required();
+  const MotionCommands motion = AddMotionCommands(app, motion_args);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& err) {
@@ -213,7 +206,12 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
   options.timeout = absl::Milliseconds(timeout_s * 1000.0);
+  motion_args.timeout = options.timeout;
+  if (motion.Interruptible()) BlockInterrupts();  // before the first thread
   Client client(options);
+  if (std::optional<int> code = RunMotionCommand(client, motion, motion_args)) {
+    return *code;
+  }
 
   if (health->parsed()) {
     absl::StatusOr<std::string> s = client.Health(service);

@@ -51,8 +51,9 @@ struct ServerSettings {
   int max_send_message_bytes = 32 << 20;
   int max_grid_cells = 1000000;
   MotionSettings motion;
-  /// The simulated robot (backend "sim"); its initial position defaults to
-  /// the joints of (0, -155).
+  /// The simulated robot (backend "sim"). ResolveSettings sets its initial
+  /// position to the joints of (0, -155) unless configured; a default-built
+  /// ServerSettings (tests) keeps SimOptions' (0, 0) rad.
   core::SimOptions sim;
 };
 

@@ -7,15 +7,39 @@
 /// absl::Status with the same code and message; the server's ErrorInfo
 /// reason and field are kept as payloads (d2delta/core/error_info.h:
 /// ErrorReason(), ErrorField()).
+///
+/// Motion conveniences mirror the Python client (d2delta/_motion.py):
+///
+///     absl::StatusOr<std::unique_ptr<Lease>> lease = c.TakeLease("me@cell3");
+///     c.Enable();
+///     c.Move(LineTo(20, -155));                 // waits until it ends
+///     MoveOptions fast;
+///     fast.limits.set_tool_speed_mm_per_s(100);
+///     absl::StatusOr<v1::MotionStatus> m =
+///         c.Move(Circle(0, -155, 20, 0, 2), fast);
+///     // record_csv.h:
+///     WriteRecordCsv(*c.Record(m->motion_id()), "circle.csv");
+///
+/// Moves wait for their end by default and fail with ABORTED (the outcome
+/// and end reason in the message) when the motion does not succeed.
 
 #include <grpcpp/grpcpp.h>
 
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
+#include <thread>
+#include <utility>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
+#include "d2delta/v1/motion_service.grpc.pb.h"
 #include "d2delta/v1/robot_service.grpc.pb.h"
 #include "d2delta/v1/workspace_service.grpc.pb.h"
 
@@ -24,13 +48,118 @@ namespace d2delta::client {
 struct ClientOptions {
   /// host:port of d2deltad.
   std::string target = "127.0.0.1:50051";
-  /// Deadline of every call.
+  /// Deadline of every call (for a move: the deadline to start).
   absl::Duration timeout = absl::Seconds(10);
 };
 
 /// grpc::Status -> absl::Status, keeping code, message and the details'
 /// ErrorInfo reason and field.
 absl::Status FromGrpcStatus(const grpc::Status& status);
+
+/// Builders of the moves (for Client::Move and Client::Plan).
+v1::JointMove JointsTo(double theta1_rad, double theta4_rad);
+v1::LinearMove LineTo(double x_mm, double y_mm);
+/// An arc about the centre from where the tool is, by a signed sweep
+/// (counter-clockwise positive).
+v1::ArcMove Arc(double center_x_mm, double center_y_mm, double sweep_rad);
+/// A circle as specified; the tool must be at its start point (within 1 um).
+/// Negative turns run clockwise.
+v1::ArcMove Circle(double center_x_mm, double center_y_mm, double radius_mm,
+                   double start_angle_rad = 0.0, double turns = 1.0);
+/// Straight lines from where the tool is through the waypoints (x_mm, y_mm),
+/// inner corners rounded by `blend_mm` (0: sharp, the motion stops there).
+v1::PathMove PathThrough(
+    const std::vector<std::pair<double, double>>& waypoints_mm,
+    double blend_mm = 0.0);
+
+/// "MOTION_OUTCOME_SUCCEEDED" -> "SUCCEEDED"; likewise for the states.
+std::string ShortName(v1::MotionOutcome outcome);
+std::string ShortName(v1::ControllerState state);
+
+/// OK when the motion succeeded, else ABORTED "motion ID OUTCOME: reason"
+/// (the Python client's error).
+absl::Status OutcomeStatus(const v1::MotionStatus& motion);
+
+struct MoveOptions {
+  /// Unset fields take the configured limits.
+  v1::MotionLimits limits;
+  /// Stop a running motion (it reports PREEMPTED) and start from there.
+  bool preempt = false;
+  /// Wait for the end, and fail (ABORTED) unless the motion succeeded;
+  /// false: return as soon as it has started.
+  bool wait = true;
+  /// Deadline of that wait.
+  absl::Duration wait_timeout = absl::Hours(1);
+};
+
+struct PlanOptions {
+  /// Unset fields take the configured limits.
+  v1::MotionLimits limits;
+  /// Plan from these joints instead of the current position.
+  std::optional<v1::JointAngles> start;
+  /// Spacing of the returned samples; zero: none.
+  absl::Duration sample_interval = absl::Milliseconds(10);
+};
+
+class Client;
+
+/// The motion lease, kept alive by a heartbeat thread (RenewLease every
+/// ttl / 3). Destroying it releases the lease, which stops a running
+/// motion. Must not outlive its Client.
+class Lease {
+ public:
+  ~Lease();
+  Lease(const Lease&) = delete;
+  Lease& operator=(const Lease&) = delete;
+
+  const v1::Lease& info() const { return info_; }
+  const std::string& lease_id() const { return info_.lease_id(); }
+  /// OK while the heartbeat runs; its error once it gave up (the lease
+  /// lapsed or the server went away).
+  absl::Status heartbeat_status() const;
+  /// Stops the heartbeat and gives the lease up (a running motion stops).
+  /// Idempotent; a lease that already lapsed is not an error.
+  void Release();
+
+ private:
+  friend class Client;
+  Lease(Client* client, v1::Lease info);
+  void Beat(absl::Duration period);
+
+  Client* const client_;
+  const v1::Lease info_;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  bool stopping_ = false;
+  bool released_ = false;
+  absl::Status heartbeat_status_;
+  std::thread thread_;
+};
+
+/// A live StreamState call. Read() blocks for the next state; Cancel() may
+/// be called from any thread (a signal watcher) and ends the stream.
+class StateStream {
+ public:
+  ~StateStream();
+  StateStream(const StateStream&) = delete;
+  StateStream& operator=(const StateStream&) = delete;
+
+  /// The next state; false once the stream has ended (then call Finish()).
+  bool Read(v1::RobotState* state);
+  void Cancel();
+  /// How the stream ended: OK when by Cancel(). Call once.
+  absl::Status Finish();
+
+ private:
+  friend class Client;
+  StateStream(v1::MotionService::Stub& stub,
+              const v1::StreamStateRequest& request);
+
+  grpc::ClientContext context_;
+  std::unique_ptr<grpc::ClientReader<v1::StreamStateResponse>> reader_;
+  std::atomic<bool> cancelled_{false};
+  bool finished_ = false;
+};
 
 class Client {
  public:
@@ -74,27 +203,132 @@ class Client {
   absl::StatusOr<v1::CheckArcResponse> CheckArc(
       const v1::CheckArcRequest& request);
 
+  /// MotionService, one method per RPC.
+  absl::StatusOr<v1::AcquireLeaseResponse> AcquireLease(
+      const v1::AcquireLeaseRequest& request);
+  absl::StatusOr<v1::RenewLeaseResponse> RenewLease(
+      const v1::RenewLeaseRequest& request);
+  absl::StatusOr<v1::ReleaseLeaseResponse> ReleaseLease(
+      const v1::ReleaseLeaseRequest& request);
+  absl::StatusOr<v1::EnableResponse> Enable(const v1::EnableRequest& request);
+  absl::StatusOr<v1::DisableResponse> Disable(
+      const v1::DisableRequest& request);
+  absl::StatusOr<v1::ResetFaultsResponse> ResetFaults(
+      const v1::ResetFaultsRequest& request);
+  absl::StatusOr<v1::MoveJointsResponse> MoveJoints(
+      const v1::MoveJointsRequest& request);
+  absl::StatusOr<v1::MoveLinearResponse> MoveLinear(
+      const v1::MoveLinearRequest& request);
+  absl::StatusOr<v1::MoveArcResponse> MoveArc(
+      const v1::MoveArcRequest& request);
+  absl::StatusOr<v1::MovePathResponse> MovePath(
+      const v1::MovePathRequest& request);
+  absl::StatusOr<v1::PlanMotionResponse> PlanMotion(
+      const v1::PlanMotionRequest& request);
+  absl::StatusOr<v1::StopResponse> Stop(const v1::StopRequest& request);
+  /// WaitMotion has its own deadline: a motion may outlast the call timeout.
+  absl::StatusOr<v1::WaitMotionResponse> WaitMotion(
+      const v1::WaitMotionRequest& request, absl::Duration timeout);
+  absl::StatusOr<v1::GetMotionResponse> GetMotion(
+      const v1::GetMotionRequest& request);
+  absl::StatusOr<v1::GetExecutionRecordResponse> GetExecutionRecord(
+      const v1::GetExecutionRecordRequest& request);
+  /// A live state stream (no deadline; Cancel() ends it).
+  std::unique_ptr<StateStream> StreamState(
+      const v1::StreamStateRequest& request);
+  /// DebugService (simulated backend only).
+  absl::StatusOr<v1::InjectFaultResponse> InjectFault(
+      const v1::InjectFaultRequest& request);
+
   /// Conveniences for the common calls.
   absl::StatusOr<v1::ForwardKinematicsResponse> Fk(double theta1_rad,
                                                    double theta4_rad);
   absl::StatusOr<v1::InverseKinematicsResponse> Ik(double x_mm, double y_mm);
 
+  /// Motion conveniences (the Python client's). Takes the lease (`ttl`
+  /// unset: the server's default, 500 ms) and starts its heartbeat; until
+  /// it is released, Enable(), ResetFaults() and Move() carry it.
+  absl::StatusOr<std::unique_ptr<Lease>> TakeLease(
+      const std::string& holder,
+      std::optional<absl::Duration> ttl = std::nullopt);
+  /// The lease id the conveniences send ("" while none is held).
+  std::string lease_id() const;
+  /// Powers the drives (bumpless); the state once IDLE.
+  absl::StatusOr<v1::RobotState> Enable();
+  /// Category 1 stop (no lease needed).
+  absl::Status Disable();
+  /// Clears latched faults; the state once DISABLED.
+  absl::StatusOr<v1::RobotState> ResetFaults();
+  /// Starts a move with the held lease; see MoveOptions::wait.
+  absl::StatusOr<v1::MotionStatus> Move(const v1::JointMove& move,
+                                        const MoveOptions& options = {});
+  absl::StatusOr<v1::MotionStatus> Move(const v1::LinearMove& move,
+                                        const MoveOptions& options = {});
+  absl::StatusOr<v1::MotionStatus> Move(const v1::ArcMove& move,
+                                        const MoveOptions& options = {});
+  absl::StatusOr<v1::MotionStatus> Move(const v1::PathMove& move,
+                                        const MoveOptions& options = {});
+  /// Dry run (no lease): duration, peaks, margins, binding limits, samples.
+  absl::StatusOr<v1::PlanMotionResponse> Plan(const v1::JointMove& move,
+                                              const PlanOptions& options = {});
+  absl::StatusOr<v1::PlanMotionResponse> Plan(const v1::LinearMove& move,
+                                              const PlanOptions& options = {});
+  absl::StatusOr<v1::PlanMotionResponse> Plan(const v1::ArcMove& move,
+                                              const PlanOptions& options = {});
+  absl::StatusOr<v1::PlanMotionResponse> Plan(const v1::PathMove& move,
+                                              const PlanOptions& options = {});
+  /// Stops now: category 0 (power off), 1 (stop, then off), 2 (stop).
+  /// @return INVALID_ARGUMENT for another category.
+  absl::StatusOr<v1::StopResponse> Stop(int category = 2);
+  /// Waits until the motion ends; with `check`, ABORTED unless it
+  /// succeeded (OutcomeStatus), else the status whatever happened.
+  absl::StatusOr<v1::MotionStatus> Wait(uint64_t motion_id,
+                                        absl::Duration timeout = absl::Hours(1),
+                                        bool check = true);
+  absl::StatusOr<v1::MotionStatus> Motion(uint64_t motion_id);
+  /// One RobotState (the first message of the state stream).
+  absl::StatusOr<v1::RobotState> State();
+  /// Planned and measured trace of a recent motion.
+  absl::StatusOr<v1::GetExecutionRecordResponse> Record(uint64_t motion_id);
+
   v1::KinematicsService::Stub& kinematics_stub() { return *kinematics_; }
   std::shared_ptr<grpc::Channel> channel() const { return channel_; }
 
  private:
+  friend class Lease;
+
   template <typename Stub, typename Request, typename Response>
   absl::StatusOr<Response> Call(
       Stub& stub,
       grpc::Status (Stub::*method)(grpc::ClientContext*, const Request&,
                                    Response*),
-      const Request& request);
+      const Request& request, absl::Duration timeout);
+  template <typename Stub, typename Request, typename Response>
+  absl::StatusOr<Response> Call(
+      Stub& stub,
+      grpc::Status (Stub::*method)(grpc::ClientContext*, const Request&,
+                                   Response*),
+      const Request& request) {
+    return Call(stub, method, request, timeout_);
+  }
+  template <typename Response>
+  absl::StatusOr<v1::MotionStatus> Started(
+      const absl::StatusOr<Response>& started, const MoveOptions& options);
+  /// The heartbeat's call, with its own short deadline.
+  absl::Status Renew(const std::string& lease_id, absl::Duration timeout);
+  /// Clears lease_id() if it is `lease_id`.
+  void ForgetLease(const std::string& lease_id);
 
   std::shared_ptr<grpc::Channel> channel_;
   absl::Duration timeout_;
   std::unique_ptr<v1::RobotService::Stub> robot_;
   std::unique_ptr<v1::KinematicsService::Stub> kinematics_;
   std::unique_ptr<v1::WorkspaceService::Stub> workspace_;
+  std::unique_ptr<v1::MotionService::Stub> motion_;
+  std::unique_ptr<v1::DebugService::Stub> debug_;
+  /// Guards lease_id_ (a pointer, so that a Client stays movable).
+  std::unique_ptr<std::mutex> lease_mu_ = std::make_unique<std::mutex>();
+  std::string lease_id_;
 };
 
 }  // namespace d2delta::client

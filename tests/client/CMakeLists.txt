@@ -1,0 +1,2 @@
+d2delta_add_test(client_motion_test client_motion_test.cc d2delta::client
+  d2delta::server)

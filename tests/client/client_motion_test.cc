@@ -1,0 +1,261 @@
+// The C++ client's motion calls against the real server (simulated backend)
+// on an ephemeral port: lease with heartbeat, enable, a line and a two-turn
+// circle, the execution record and its CSV. Results are checked against
+// independent truth: the circle's geometry, forward kinematics of the
+// measured joints (the core called directly), and the Python client's CSV
+// columns and number format written out literally.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "d2delta/client/client.h"
+#include "d2delta/client/record_csv.h"
+#include "d2delta/core/kinematics.h"
+#include "d2delta/server/server.h"
+
+namespace d2delta::client {
+namespace {
+
+using ::testing::HasSubstr;
+
+constexpr double kCenterX = 0.0, kCenterY = -155.0, kRadius = 20.0;
+
+// Python's RECORD_CSV_COLUMNS (client/python/d2delta/_motion.py).
+constexpr char kRecordHeader[] =
+    "time_s,braking,planned_x_mm,planned_y_mm,planned_vx_mm_per_s,"
+    "planned_vy_mm_per_s,planned_ax_mm_per_s2,planned_ay_mm_per_s2,"
+    "measured_x_mm,measured_y_mm,measured_vx_mm_per_s,measured_vy_mm_per_s,"
+    "measured_ax_mm_per_s2,measured_ay_mm_per_s2,commanded_theta1_rad,"
+    "commanded_theta4_rad,measured_theta1_rad,measured_theta4_rad";
+
+std::vector<std::string> Split(const std::string& text,
+                               const std::string& separator) {
+  std::vector<std::string> parts;
+  size_t begin = 0;
+  for (size_t end; (end = text.find(separator, begin)) != std::string::npos;
+       begin = end + separator.size()) {
+    parts.push_back(text.substr(begin, end - begin));
+  }
+  parts.push_back(text.substr(begin));
+  return parts;
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+class ClientMotionTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / "d2delta-client-motion";
+    std::filesystem::create_directories(dir_);
+    server::ServerSettings settings;
+    settings.listen_address = "127.0.0.1:0";
+    settings.state_dir = dir_.string();
+    // As d2deltad's configuration does: the simulated robot starts at the
+    // joints of (0, -155).
+    settings.sim.initial_position =
+        core::InverseKinematics(geometry_, {0.0, -155.0}).value();
+    server_ = server::Server::Start(settings, &log_).value();
+    ClientOptions options;
+    options.target = server_->address();
+    client_ = std::make_unique<Client>(options);
+  }
+  void TearDown() override {
+    client_.reset();
+    server_.reset();
+  }
+
+  std::filesystem::path dir_;
+  server::Logger log_{server::LogLevel::kWarning};
+  std::unique_ptr<server::Server> server_;
+  std::unique_ptr<Client> client_;
+  core::RobotGeometry geometry_ = core::RobotGeometry::Default();
+};
+
+TEST_F(ClientMotionTest, LineThenTwoTurnsOfACircleFollowTheCircle) {
+  Client& c = *client_;
+  std::unique_ptr<Lease> lease = c.TakeLease("client_motion_test").value();
+  EXPECT_EQ(c.lease_id(), lease->lease_id());
+  EXPECT_EQ(lease->info().holder(), "client_motion_test");
+  const v1::RobotState enabled = c.Enable().value();
+  EXPECT_EQ(enabled.controller_state(), v1::CONTROLLER_STATE_IDLE);
+  EXPECT_EQ(enabled.lease_holder(), "client_motion_test");
+
+  const v1::MotionStatus line = c.Move(LineTo(20, -155)).value();
+  EXPECT_EQ(line.kind(), "linear");
+  EXPECT_EQ(line.outcome(), v1::MOTION_OUTCOME_SUCCEEDED);
+
+  MoveOptions options;
+  options.limits.set_tool_speed_mm_per_s(100);
+  const v1::MotionStatus circle =
+      c.Move(Circle(kCenterX, kCenterY, kRadius, 0.0, 2.0), options).value();
+  EXPECT_EQ(circle.kind(), "arc");
+  EXPECT_EQ(circle.outcome(), v1::MOTION_OUTCOME_SUCCEEDED);
+  EXPECT_EQ(circle.end_reason(), "completed");
+  // Two turns at <= 100 mm/s take more than 4 pi 20 / 100 = 2.5 s: five
+  // times the lease's time to live, so the heartbeat kept it.
+  EXPECT_GT(static_cast<double>(circle.planned_duration().seconds()) +
+                circle.planned_duration().nanos() * 1e-9,
+            4 * M_PI * kRadius / 100.0);
+  EXPECT_TRUE(lease->heartbeat_status().ok()) << lease->heartbeat_status();
+
+  const v1::GetExecutionRecordResponse record =
+      c.Record(circle.motion_id()).value();
+  EXPECT_EQ(record.motion().motion_id(), circle.motion_id());
+  EXPECT_FALSE(record.truncated());
+  ASSERT_GT(record.samples_size(), 2000);
+  double max_off_circle_mm = 0.0;
+  for (const v1::RecordSample& s : record.samples()) {
+    const v1::ToolPoint& m = s.measured_tool().position();
+    max_off_circle_mm = std::max(
+        max_off_circle_mm,
+        std::fabs(std::hypot(m.x_mm() - kCenterX, m.y_mm() - kCenterY) -
+                  kRadius));
+    // The measured tool point is FK of the measured joints.
+    const core::Configuration fk =
+        core::ForwardKinematics(geometry_,
+                                {s.measured_joints().position().theta1_rad(),
+                                 s.measured_joints().position().theta4_rad()})
+            .value();
+    EXPECT_NEAR(m.x_mm(), fk.tool.x_mm, 1e-9);
+    EXPECT_NEAR(m.y_mm(), fk.tool.y_mm, 1e-9);
+  }
+  EXPECT_LT(max_off_circle_mm, 0.2);
+  // Lag along the path (which stays on the circle) is the larger part.
+  EXPECT_GT(MaxPositionErrorMm(record), 0.0);
+  EXPECT_LT(MaxPositionErrorMm(record), 5.0);
+
+  // The CSV: Python's header, one row per sample, numbers that read back.
+  const std::string path = (dir_ / "circle.csv").string();
+  ASSERT_TRUE(WriteRecordCsv(record, path).ok());
+  const std::vector<std::string> lines = Split(ReadFile(path), "\r\n");
+  ASSERT_EQ(lines.size(), static_cast<size_t>(record.samples_size()) + 2);
+  EXPECT_EQ(lines.front(), kRecordHeader);
+  EXPECT_EQ(lines.back(), "");  // the last row ends with "\r\n" too
+  for (int i = 0; i < record.samples_size(); ++i) {
+    const std::vector<std::string> fields =
+        Split(lines[static_cast<size_t>(i) + 1], ",");
+    ASSERT_EQ(fields.size(), 18u) << "row " << i;
+    const v1::RecordSample& s = record.samples(i);
+    EXPECT_EQ(std::strtod(fields[0].c_str(), nullptr), s.time_s());
+    EXPECT_EQ(fields[1], s.braking() ? "1" : "0");
+    EXPECT_EQ(std::strtod(fields[8].c_str(), nullptr),
+              s.measured_tool().position().x_mm());
+    EXPECT_EQ(std::strtod(fields[17].c_str(), nullptr),
+              s.measured_joints().position().theta4_rad());
+  }
+  lease->Release();
+  EXPECT_EQ(c.lease_id(), "");
+}
+
+TEST_F(ClientMotionTest, MovesNeedTheLeaseAndReleasingItStopsTheMotion) {
+  Client& c = *client_;
+  const absl::Status no_lease = c.Move(LineTo(20, -155)).status();
+  EXPECT_EQ(no_lease.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(c.Stop(3).status().code(), absl::StatusCode::kInvalidArgument);
+
+  std::unique_ptr<Lease> lease = c.TakeLease("first").value();
+  // A second holder is refused while the lease is live.
+  ClientOptions other_options;
+  other_options.target = server_->address();
+  Client other(other_options);
+  EXPECT_THAT(std::string(other.TakeLease("second").status().message()),
+              HasSubstr("first"));
+  ASSERT_TRUE(c.Enable().ok());
+  MoveOptions slow;
+  slow.limits.set_tool_speed_mm_per_s(10);
+  slow.wait = false;
+  const v1::MotionStatus started = c.Move(LineTo(20, -155), slow).value();
+  lease->Release();
+  const v1::MotionStatus ended =
+      c.Wait(started.motion_id(), absl::Seconds(10), /*check=*/false).value();
+  EXPECT_EQ(ended.outcome(), v1::MOTION_OUTCOME_STOPPED);
+  const absl::Status checked = OutcomeStatus(ended);
+  EXPECT_EQ(checked.code(), absl::StatusCode::kAborted);
+  EXPECT_THAT(std::string(checked.message()),
+              HasSubstr("MOTION_OUTCOME_STOPPED"));
+  EXPECT_EQ(c.Wait(started.motion_id()).status().code(),
+            absl::StatusCode::kAborted);
+}
+
+TEST_F(ClientMotionTest, PlanStateAndStopNeedNoLease) {
+  Client& c = *client_;
+  PlanOptions options;
+  options.limits.set_tool_speed_mm_per_s(50);
+  const core::JointAngles home =
+      core::InverseKinematics(geometry_, {0.0, -155.0}).value();
+  options.start.emplace();
+  options.start->set_theta1_rad(home.theta1_rad);
+  options.start->set_theta4_rad(home.theta4_rad);
+  const v1::PlanMotionResponse plan = c.Plan(LineTo(20, -155), options).value();
+  EXPECT_NEAR(plan.length(), 20.0, 1e-9);
+  EXPECT_LE(plan.peak_tool_speed_mm_per_s(), 50.0 * (1 + 1e-6));
+  ASSERT_GT(plan.samples_size(), 10);
+  const std::vector<std::string> lines = Split(PlanCsv(plan), "\r\n");
+  EXPECT_EQ(lines.front(),
+            "time_s,x_mm,y_mm,vx_mm_per_s,vy_mm_per_s,theta1_rad,theta4_rad");
+  EXPECT_EQ(lines.size(), static_cast<size_t>(plan.samples_size()) + 2);
+  EXPECT_TRUE(c.Plan(JointsTo(0.1, -0.1)).ok());
+  EXPECT_EQ(c.Plan(LineTo(0, -300)).status().code(),
+            absl::StatusCode::kOutOfRange);
+
+  const v1::RobotState state = c.State().value();
+  EXPECT_EQ(state.controller_state(), v1::CONTROLLER_STATE_DISABLED);
+  EXPECT_NEAR(state.tool().y_mm(), -155.0, 0.01);
+  EXPECT_TRUE(c.Stop().ok());
+  EXPECT_TRUE(c.Disable().ok());
+
+  v1::StreamStateRequest request;
+  request.mutable_interval()->set_nanos(2'000'000);
+  std::unique_ptr<StateStream> stream = c.StreamState(request);
+  v1::RobotState s;
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(stream->Read(&s));
+  stream->Cancel();
+  while (stream->Read(&s)) {
+  }
+  EXPECT_TRUE(stream->Finish().ok());
+}
+
+TEST(RecordCsvTest, NumbersAreWrittenAsPythonsRepr) {
+  // Expected strings from Python 3's repr().
+  const struct {
+    double value;
+    const char* text;
+  } cases[] = {
+      {0.0, "0.0"},
+      {-0.0, "-0.0"},
+      {1e-05, "1e-05"},
+      {0.0001, "0.0001"},
+      {1e16, "1e+16"},
+      {1e15, "1000000000000000.0"},
+      {123456789012345680.0, "1.2345678901234568e+17"},
+      {5e-324, "5e-324"},
+      {-155.0, "-155.0"},
+      {0.1, "0.1"},
+      {1.0 / 3.0, "0.3333333333333333"},
+      {2.5e-7, "2.5e-07"},
+      {1.7976931348623157e308, "1.7976931348623157e+308"},
+      {12345.678, "12345.678"},
+      {std::nan(""), "nan"},
+      {-INFINITY, "-inf"},
+  };
+  for (const auto& c : cases) {
+    EXPECT_EQ(FormatCsvNumber(c.value), c.text);
+  }
+}
+
+}  // namespace
+}  // namespace d2delta::client
