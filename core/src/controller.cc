@@ -23,6 +23,8 @@ using internal::Num;
 // the published commanded position, so they agree exactly unless a motion
 // ran in between).
 constexpr double kStartMatchRad = 1e-9;
+// How long an Enable may take until the drives report enabled.
+constexpr int64_t kEnableTimeoutNs = 500'000'000;
 
 int64_t SteadyNowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -122,7 +124,8 @@ absl::Status Controller::Enable() {
   }
   if (state != ControllerState::kDisabled) return absl::OkStatus();
   if (absl::Status s = backend_->Enable(); !s.ok()) return s;
-  enable_request_.store(true, std::memory_order_release);
+  enable_request_ns_.store(std::max<int64_t>(1, clock_->NowNs()),
+                           std::memory_order_release);
   return absl::OkStatus();
 }
 
@@ -138,16 +141,20 @@ absl::Status Controller::ResetFaults() {
   return absl::OkStatus();
 }
 
-void Controller::RequestStop(StopCategory category, MotionEndReason reason) {
+uint64_t Controller::RequestStop(StopCategory category,
+                                 MotionEndReason reason) {
+  const uint64_t epoch =
+      stop_epoch_.fetch_add(1, std::memory_order_acq_rel) + 1;
   const int code = static_cast<int>(category) | static_cast<int>(reason) << 8;
   // A stronger (lower-numbered) stop is never overwritten by a weaker one.
   int current = stop_request_.load(std::memory_order_acquire);
   while (current < 0 || (code & 0xff) < (current & 0xff)) {
     if (stop_request_.compare_exchange_weak(current, code,
                                             std::memory_order_acq_rel)) {
-      return;
+      break;
     }
   }
+  return epoch;
 }
 
 absl::Status Controller::Submit(std::shared_ptr<Motion> motion) {
@@ -176,7 +183,12 @@ void Controller::RunCycle() {
   ++cycle_;
   JointState js;
   const absl::StatusCode read = backend_->ReadState(&js);
-  const bool have_js = read == absl::StatusCode::kOk;
+  // Non-finite feedback is no feedback.
+  const bool have_js = read == absl::StatusCode::kOk &&
+                       std::isfinite(js.position.theta1_rad) &&
+                       std::isfinite(js.position.theta4_rad) &&
+                       std::isfinite(js.velocity.theta1_rad_per_s) &&
+                       std::isfinite(js.velocity.theta4_rad_per_s);
 
   // 1. Faults reported by the backend reach FAULT in this cycle.
   if (state_ != ControllerState::kFault) {
@@ -186,8 +198,9 @@ void Controller::RunCycle() {
       backend_->Disable();  // category 0
       enabled_ = false;
       EnterFault(ControllerFault::kEmergencyStop, js, have_js, now);
-    } else if (!have_js && !(state_ == ControllerState::kDisabled &&
-                             read == absl::StatusCode::kFailedPrecondition)) {
+    } else if (!have_js &&
+               !(state_ == ControllerState::kDisabled &&
+                 read == absl::StatusCode::kFailedPrecondition && !enabled_)) {
       EnterFault(ControllerFault::kFeedbackLost, js, have_js, now);
     } else if (have_js && js.fault_word != 0) {
       EnterFault(ControllerFault::kBackendFault, js, have_js, now);
@@ -208,50 +221,62 @@ void Controller::RunCycle() {
   if (reset_request_.exchange(false, std::memory_order_acq_rel) &&
       state_ == ControllerState::kFault && have_js && js.fault_word == 0 &&
       !backend_->emergency_stop_active()) {
+    // FAULT -> DISABLED means the drives are off.
+    backend_->Disable();
     state_ = ControllerState::kDisabled;
     fault_ = ControllerFault::kNone;
     enabled_ = false;
   }
-  if (stop >= 0 && state_ != ControllerState::kFault) {
+  if (stop >= 0) {
     const auto category = static_cast<StopCategory>(stop & 0xff);
     const auto reason = static_cast<MotionEndReason>(stop >> 8);
-    if (category == StopCategory::kCategory0) {
+    const bool power_off = category != StopCategory::kCategory2;
+    if (category == StopCategory::kCategory0 ||
+        (power_off && state_ != ControllerState::kMoving &&
+         state_ != ControllerState::kStopping)) {
+      // Power off now: category 0 always; category 1 with nothing to brake
+      // (also in DISABLED, where a pending Enable may have powered the
+      // drives, and in FAULT, which stays FAULT).
       backend_->Disable();
       enabled_ = false;
+      enable_request_ns_.store(0, std::memory_order_release);
       if (active_ != nullptr) active_->MarkStopping(cycle_);
       FinishActive(reason == MotionEndReason::kPreempted
                        ? MotionOutcome::kPreempted
                        : MotionOutcome::kStopped,
                    reason, now);
-      state_ = ControllerState::kDisabled;
+      if (state_ != ControllerState::kFault)
+        state_ = ControllerState::kDisabled;
     } else if (state_ == ControllerState::kMoving) {
       BeginBrake(category, reason, now);
     } else if (state_ == ControllerState::kStopping) {
-      brake_.disable_after |= category == StopCategory::kCategory1;
-    } else if (state_ == ControllerState::kIdle &&
-               category == StopCategory::kCategory1) {
-      backend_->Disable();
-      enabled_ = false;
-      state_ = ControllerState::kDisabled;
+      brake_.disable_after |= power_off;
+      // A real stop overrides a preemption: the motion reports STOPPED.
+      if (reason != MotionEndReason::kPreempted) brake_.reason = reason;
     }
   }
-  if (enable_request_.exchange(false, std::memory_order_acq_rel) &&
-      state_ == ControllerState::kDisabled && have_js && js.enabled) {
-    hold_ = js.position;  // bumpless: start from where the joints are
-    last_setpoint_ = {hold_, {0.0, 0.0}};
-    enabled_ = true;
-    state_ = ControllerState::kIdle;
+  const int64_t enable_ns = enable_request_ns_.load(std::memory_order_acquire);
+  if (enable_ns != 0 && state_ == ControllerState::kDisabled && have_js) {
+    if (js.enabled) {
+      hold_ = js.position;  // bumpless: start from where the joints are
+      last_setpoint_ = {hold_, {0.0, 0.0}};
+      enabled_ = true;
+      state_ = ControllerState::kIdle;
+      enable_request_ns_.store(0, std::memory_order_release);
+    } else if (now - enable_ns > kEnableTimeoutNs) {
+      backend_->Disable();  // never half-enabled behind a DISABLED state
+      enable_request_ns_.store(0, std::memory_order_release);
+    }
+  } else if (enable_ns != 0 && state_ != ControllerState::kDisabled) {
+    enable_request_ns_.store(0, std::memory_order_release);
   }
   const int64_t lease = lease_deadline_ns_.load(std::memory_order_acquire);
-  if (state_ == ControllerState::kMoving && lease != 0 && now > lease) {
+  const uint64_t lease_generation =
+      lease_generation_.load(std::memory_order_acquire);
+  if (state_ == ControllerState::kMoving &&
+      ((lease != 0 && now > lease) ||
+       active_->lease_generation() != lease_generation)) {
     BeginBrake(StopCategory::kCategory2, MotionEndReason::kLeaseLapsed, now);
-  }
-  if (stop >= 0) {
-    // A stop also cancels a motion that waits to start.
-    if (Motion* m = mailbox_.exchange(nullptr, std::memory_order_acq_rel)) {
-      m->Finish(MotionOutcome::kRejected, MotionEndReason::kStopRequested, now,
-                0);
-    }
   }
   TakeNewMotion(now);
 
@@ -264,7 +289,7 @@ void Controller::RunCycle() {
       following_error_rad_ =
           have_js ? MaxAbsDiff(js.position, last_setpoint_.position) : 0.0;
       if (active_ != nullptr) active_->NoteFollowingError(following_error_rad_);
-      if (following_error_rad_ > options_.following_error_rad) {
+      if (!(following_error_rad_ <= options_.following_error_rad)) {
         EnterFault(ControllerFault::kFollowingError, js, have_js, now);
       } else if (backend_->WriteSetpoint(sp) != absl::StatusCode::kOk) {
         EnterFault(ControllerFault::kWriteFailed, js, have_js, now);
@@ -369,8 +394,13 @@ void Controller::TakeNewMotion(int64_t now_ns) {
     reject = MotionEndReason::kNotReady;
   } else if (now_ns > m->start_deadline_ns()) {
     reject = MotionEndReason::kDeadlineExceeded;
-  } else if (lease != 0 && now_ns > lease) {
+  } else if ((lease != 0 && now_ns > lease) ||
+             m->lease_generation() !=
+                 lease_generation_.load(std::memory_order_acquire)) {
     reject = MotionEndReason::kLeaseLapsed;
+  } else if (m->stop_epoch() != stop_epoch_.load(std::memory_order_acquire)) {
+    // A stop arrived after the motion was planned: it cancels it.
+    reject = MotionEndReason::kStopRequested;
   } else if (MaxAbsDiff(m->trajectory().start_joints(), hold_) >
              kStartMatchRad) {
     reject = MotionEndReason::kNotReady;
@@ -404,6 +434,10 @@ void Controller::EnterFault(ControllerFault fault, const JointState& js,
   hold_ = have_js ? js.position : last_setpoint_.position;
   fault_ = fault;
   state_ = ControllerState::kFault;
+  // Hold: stop feeding the motion forward even if feedback is gone (the
+  // drives keep the last setpoint they got). Ignored if they refuse.
+  (void)backend_->WriteSetpoint({hold_, {0.0, 0.0}});
+  last_setpoint_ = {hold_, {0.0, 0.0}};
 }
 
 void Controller::Publish(int64_t now_ns, const JointState& js, bool have_js) {
@@ -467,6 +501,12 @@ void Controller::Shutdown() {
   }
   running_.store(false);
   if (thread_.joinable()) thread_.join();
+  // The loop is gone: whatever happened (a brake that did not finish in
+  // time, a FAULT), the drives are switched off and no motion stays open.
+  backend_->Disable();
+  enabled_ = false;
+  FinishActive(MotionOutcome::kStopped, MotionEndReason::kStopRequested,
+               clock_->NowNs());
 }
 
 std::string Controller::realtime_report() const { return realtime_report_; }

@@ -10,8 +10,8 @@
 namespace d2delta::core {
 
 LeaseManager::LeaseManager(const Clock* clock,
-                           std::function<void(int64_t)> on_deadline)
-    : clock_(clock), on_deadline_(std::move(on_deadline)) {}
+                           std::function<void(int64_t, uint64_t)> on_change)
+    : clock_(clock), on_change_(std::move(on_change)) {}
 
 bool LeaseManager::LiveLocked() const {
   return lease_.has_value() && clock_->NowNs() <= lease_->expires_ns;
@@ -39,10 +39,11 @@ absl::StatusOr<LeaseInfo> LeaseManager::Acquire(const std::string& holder,
     return WithErrorInfo(absl::InvalidArgumentError("holder must not be empty"),
                          kReasonInvalidValue, "holder");
   }
-  if (ttl_ns <= 0) {
+  if (ttl_ns <= 0 || ttl_ns > kMaxTtlNs) {
     return WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(
-            "ttl = ", static_cast<double>(ttl_ns) * 1e-9, " s must be > 0")),
+            "ttl = ", static_cast<double>(ttl_ns) * 1e-9, " s must be in (0, ",
+            static_cast<double>(kMaxTtlNs) * 1e-9, "] s")),
         kReasonInvalidValue, "ttl");
   }
   std::lock_guard<std::mutex> lock(mu_);
@@ -60,8 +61,9 @@ absl::StatusOr<LeaseInfo> LeaseManager::Acquire(const std::string& holder,
   info.holder = holder;
   info.ttl_ns = ttl_ns;
   info.expires_ns = clock_->NowNs() + ttl_ns;
+  info.generation = ++generation_;
   lease_ = info;
-  on_deadline_(info.expires_ns);
+  on_change_(info.expires_ns, info.generation);
   return info;
 }
 
@@ -71,7 +73,7 @@ absl::StatusOr<LeaseInfo> LeaseManager::Renew(const std::string& lease_id) {
     return NotHeldLocked(lease_id);
   }
   lease_->expires_ns = clock_->NowNs() + lease_->ttl_ns;
-  on_deadline_(lease_->expires_ns);
+  on_change_(lease_->expires_ns, lease_->generation);
   return *lease_;
 }
 
@@ -83,7 +85,7 @@ absl::Status LeaseManager::Release(const std::string& lease_id) {
   lease_.reset();
   // "Now" as the deadline: a running motion stops, a waiting one is
   // rejected; the next Acquire sets a fresh deadline.
-  on_deadline_(clock_->NowNs());
+  on_change_(clock_->NowNs(), ++generation_);
   return absl::OkStatus();
 }
 

@@ -49,10 +49,12 @@ const char* ToString(MotionEndReason r) {
 
 Motion::Motion(uint64_t id, std::shared_ptr<const Trajectory> trajectory,
                int64_t start_deadline_ns, size_t record_capacity,
-               int record_every)
+               int record_every, uint64_t stop_epoch, uint64_t lease_generation)
     : id_(id),
       trajectory_(std::move(trajectory)),
       start_deadline_ns_(start_deadline_ns),
+      stop_epoch_(stop_epoch),
+      lease_generation_(lease_generation),
       record_every_(record_every < 1 ? 1 : record_every),
       record_(record_capacity) {}
 

@@ -33,6 +33,10 @@ const double kCentripetalShare = std::sqrt(3.0) / 2.0;
 // Each failed verification slows the offending section by this factor.
 constexpr double kSlowDown = 0.9;
 constexpr int kMaxTimingPasses = 30;
+// Largest difference between the joints a tool path starts from and IK of
+// its start (rad): far above the 1 um start tolerance (~1e-5 rad), far
+// below a mode change (radians).
+constexpr double kStartJumpRad = 1e-3;
 
 absl::Status PositiveFinite(const char* field, double value) {
   if (!std::isfinite(value) || !(value > 0.0)) {
@@ -313,6 +317,24 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanToolPath(
       InverseKinematics(*t->geometry_, t->path_->At(t->length_).position);
   if (!end.ok()) return end.status();  // excluded by CheckPath
   t->end_joints_ = *end;
+  // The first setpoint is IK of the path's start in the configured modes: it
+  // must be where the joints are, or the robot would jump (e.g. an arm in
+  // the other elbow mode than configured).
+  absl::StatusOr<JointAngles> first =
+      InverseKinematics(*t->geometry_, t->path_->At(0.0).position);
+  if (!first.ok()) return first.status();
+  const double jump = std::max(std::fabs(first->theta1_rad - from.theta1_rad),
+                               std::fabs(first->theta4_rad - from.theta4_rad));
+  if (jump > kStartJumpRad) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "the joints (", Num(from.theta1_rad), ", ", Num(from.theta4_rad),
+        ") rad are not the configured working mode's solution for the path's "
+        "start (",
+        Num(first->theta1_rad), ", ", Num(first->theta4_rad), "): a ",
+        Num(jump),
+        " rad jump; move the arm into the configured mode "
+        "with a joint move first"));
+  }
   // Each piece (line or arc between breakpoints) gets its own speed cap;
   // the section's acceleration is the smallest any piece allows at its cap.
   std::vector<double> cuts_all = t->path_->Breakpoints();

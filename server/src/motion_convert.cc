@@ -1,5 +1,6 @@
 #include "motion_convert.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <string>
@@ -50,7 +51,11 @@ google::protobuf::Duration SecondsToDuration(double seconds) {
 }
 
 int64_t DurationToNs(const google::protobuf::Duration& d) {
-  return d.seconds() * 1'000'000'000 + d.nanos();
+  // Clamped to +-100 years: no overflow for any value a client can send.
+  constexpr int64_t kMaxSeconds = 100LL * 365 * 24 * 3600;
+  const int64_t seconds =
+      std::clamp<int64_t>(d.seconds(), -kMaxSeconds, kMaxSeconds);
+  return seconds * 1'000'000'000 + d.nanos();
 }
 
 absl::StatusOr<MoveSpec> FromProto(const v1::JointMove& m) {

@@ -63,8 +63,11 @@ const char* ToString(MoveSpec::Kind kind) {
 MotionRuntime::MotionRuntime(const ServerSettings& settings, const Logger* log)
     : settings_(settings.motion),
       log_(log),
-      leases_(&clock_, [this](int64_t deadline_ns) {
-        if (controller_ != nullptr) controller_->SetLeaseDeadline(deadline_ns);
+      leases_(&clock_, [this](int64_t deadline_ns, uint64_t generation) {
+        if (controller_ != nullptr) {
+          controller_->SetLeaseGeneration(generation);
+          controller_->SetLeaseDeadline(deadline_ns);
+        }
       }) {}
 
 absl::StatusOr<std::unique_ptr<MotionRuntime>> MotionRuntime::Create(
@@ -94,9 +97,17 @@ absl::StatusOr<std::unique_ptr<MotionRuntime>> MotionRuntime::Create(
 
 MotionRuntime::~MotionRuntime() { Shutdown(); }
 
+void MotionRuntime::BeginShutdown() {
+  shutting_down_.store(true);
+  if (controller_ != nullptr) {
+    controller_->RequestStop(core::StopCategory::kCategory1);
+  }
+}
+
 void MotionRuntime::Shutdown() {
   if (shut_down_) return;
   shut_down_ = true;
+  shutting_down_.store(true);
   if (controller_ != nullptr) controller_->Shutdown();
   if (backend_ != nullptr) backend_->Close();
 }
@@ -113,6 +124,9 @@ bool MotionRuntime::WaitForState(
 }
 
 absl::Status MotionRuntime::Enable() {
+  if (shutting_down_.load()) {
+    return absl::UnavailableError("the server is shutting down");
+  }
   if (absl::Status s = controller_->Enable(); !s.ok()) return s;
   if (!WaitForState({ControllerState::kIdle, ControllerState::kMoving},
                     clock_.NowNs() + kHandOverWaitNs)) {
@@ -214,8 +228,23 @@ absl::StatusOr<MotionEntry> MotionRuntime::StartMotion(
     const MoveSpec& spec, const core::MotionLimits& limits,
     std::shared_ptr<const core::RobotGeometry> geometry,
     const core::SingularityMargins& margins, bool preempt,
-    int64_t start_deadline_ns) {
+    int64_t start_deadline_ns, const std::string& lease_id) {
   std::lock_guard<std::mutex> lock(start_mu_);
+  if (shutting_down_.load()) {
+    return absl::UnavailableError("the server is shutting down");
+  }
+  // Checked again here (the caller checked before waiting for start_mu_):
+  // the motion runs under this lease generation and no other.
+  if (absl::Status s = leases_.Check(lease_id); !s.ok()) return s;
+  const std::optional<core::LeaseInfo> lease = leases_.Current();
+  if (!lease || lease->lease_id != lease_id) {
+    return absl::FailedPreconditionError("the lease lapsed");
+  }
+  // A stop after this point cancels the motion (the loop compares epochs).
+  uint64_t stop_epoch = controller_->stop_epoch();
+  core::PlanOptions options;
+  options.margins = margins;
+  options.period_s = controller_->period_s();
   core::ControllerSnapshot snap = controller_->Snapshot();
   switch (snap.state) {
     case ControllerState::kFault:
@@ -231,8 +260,20 @@ absl::StatusOr<MotionEntry> MotionRuntime::StartMotion(
             absl::StrCat("motion ", snap.active_motion_id,
                          " is running: wait for it, stop it, or set preempt"));
       }
-      controller_->RequestStop(core::StopCategory::kCategory2,
-                               core::MotionEndReason::kPreempted);
+      if (clock_.NowNs() > start_deadline_ns) {
+        return absl::DeadlineExceededError("the call's deadline passed");
+      }
+      // A request that cannot be planned must not stop the running motion:
+      // plan it from here first (the real plan starts where the robot stops).
+      if (absl::StatusOr<std::shared_ptr<const core::Trajectory>> trial =
+              Plan(spec, snap.commanded, limits, geometry, options, nullptr);
+          !trial.ok() &&
+          (trial.status().code() == absl::StatusCode::kInvalidArgument ||
+           trial.status().code() == absl::StatusCode::kOutOfRange)) {
+        return trial.status();
+      }
+      stop_epoch = controller_->RequestStop(core::StopCategory::kCategory2,
+                                            core::MotionEndReason::kPreempted);
       if (!WaitForState(
               {ControllerState::kIdle, ControllerState::kDisabled,
                ControllerState::kFault},
@@ -254,9 +295,6 @@ absl::StatusOr<MotionEntry> MotionRuntime::StartMotion(
     return absl::FailedPreconditionError(
         "the joints are not referenced (homed): motion is refused");
   }
-  core::PlanOptions options;
-  options.margins = margins;
-  options.period_s = controller_->period_s();
   absl::StatusOr<std::shared_ptr<const core::Trajectory>> t =
       Plan(spec, snap.commanded, limits, std::move(geometry), options, nullptr);
   if (!t.ok()) return t.status();
@@ -271,7 +309,8 @@ absl::StatusOr<MotionEntry> MotionRuntime::StartMotion(
   {
     std::lock_guard<std::mutex> rl(registry_mu_);
     entry.motion = std::make_shared<core::Motion>(
-        ++next_id_, *t, start_deadline_ns, capacity, every);
+        ++next_id_, *t, start_deadline_ns, capacity, every, stop_epoch,
+        lease->generation);
     registry_.push_back(entry);
     // Forget the oldest finished motions beyond records_kept.
     while (static_cast<int>(registry_.size()) > settings_.records_kept &&

@@ -61,9 +61,10 @@ grpc::ServerUnaryReactor* Move(grpc::CallbackServerContext* ctx,
     if (!spec.ok()) return spec.status();
     absl::StatusOr<core::MotionLimits> limits = Limits(request->limits(), rt);
     if (!limits.ok()) return limits.status();
-    absl::StatusOr<MotionEntry> entry = rt.StartMotion(
-        *spec, *limits, sc.geometry->Get(), sc.settings->default_margins,
-        request->preempt(), StartDeadlineNs(ctx, rt.clock()));
+    absl::StatusOr<MotionEntry> entry =
+        rt.StartMotion(*spec, *limits, sc.geometry->Get(),
+                       sc.settings->default_margins, request->preempt(),
+                       StartDeadlineNs(ctx, rt.clock()), request->lease_id());
     if (!entry.ok()) return entry.status();
     *response->mutable_motion() = internal::ToProto(*entry, rt.clock());
     return absl::OkStatus();
@@ -416,7 +417,7 @@ MotionServiceImpl::StreamState(grpc::CallbackServerContext* ctx,
                                const v1::StreamStateRequest* request) {
   int64_t interval_ns = 10'000'000;
   if (request->has_interval()) interval_ns = DurationToNs(request->interval());
-  if (interval_ns < 1'000'000) {
+  if (interval_ns < 1'000'000 || interval_ns > 60'000'000'000) {
     class Refuse final
         : public grpc::ServerWriteReactor<v1::StreamStateResponse> {
      public:
@@ -424,8 +425,7 @@ MotionServiceImpl::StreamState(grpc::CallbackServerContext* ctx,
         Finish(ToGrpcStatus(InvalidField(
             "interval",
             absl::StrCat("interval = ", static_cast<double>(ns) * 1e-9,
-                         " s is shorter than the 1 ms minimum "
-                         "(1 kHz)"))));
+                         " s is outside [1 ms (1 kHz), 60 s]"))));
       }
       void OnDone() override { delete this; }
     };

@@ -102,6 +102,9 @@ void Server::Shutdown(absl::Duration grace) {
   if (auto* health = server_->GetHealthCheckService()) {
     health->SetServingStatus(false);
   }
+  // First the robot: no new motions, a category 1 stop that the loop runs
+  // to the end while gRPC drains its calls (Stop still works meanwhile).
+  if (runtime_ != nullptr) runtime_->BeginShutdown();
   server_->Shutdown(std::chrono::system_clock::now() +
                     absl::ToChronoMilliseconds(grace));
   // After the calls: a controlled stop (category 1) of anything still

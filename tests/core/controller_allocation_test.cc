@@ -72,14 +72,14 @@ TEST(ControllerAllocationTest, TheLoopNeverAllocatesAfterStart) {
                  MotionLimits(), PlanOptions())
                  .value();
     return std::make_shared<Motion>(1, t, clock.NowNs() + 1'000'000'000, 5000,
-                                    1);
+                                    1, c.stop_epoch());
   };
   auto joint_move = [&](JointAngles to) {
     auto t = Trajectory::PlanJointMove(geometry, c.Snapshot().commanded, to,
                                        MotionLimits(), PlanOptions())
                  .value();
     return std::make_shared<Motion>(2, t, clock.NowNs() + 1'000'000'000, 5000,
-                                    1);
+                                    1, c.stop_epoch());
   };
   ASSERT_TRUE(c.Enable().ok());
   ASSERT_TRUE(

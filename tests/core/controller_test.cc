@@ -94,7 +94,7 @@ class ControllerTest : public ::testing::Test {
         geometry_, from, ToolPath::Line(start, to).value(), l, PlanOptions());
     EXPECT_TRUE(t.ok()) << t.status();
     return std::make_shared<Motion>(++id_, *t, clock_.NowNs() + 1'000'000'000,
-                                    100000, 1);
+                                    100000, 1, controller_->stop_epoch());
   }
 
   std::shared_ptr<Motion> Joints(JointAngles to,
@@ -103,7 +103,7 @@ class ControllerTest : public ::testing::Test {
         geometry_, controller_->Snapshot().commanded, to, l, PlanOptions());
     EXPECT_TRUE(t.ok()) << t.status();
     return std::make_shared<Motion>(++id_, *t, clock_.NowNs() + 1'000'000'000,
-                                    100000, 1);
+                                    100000, 1, controller_->stop_epoch());
   }
 
   // Runs until the motion is final (bounded).
@@ -148,7 +148,8 @@ TEST_F(ControllerTest, AMotionThatArrivesAfterItsDeadlineNeverRuns) {
       Trajectory::PlanJointMove(geometry_, controller_->Snapshot().commanded,
                                 {0.1, 0.1}, MotionLimits(), PlanOptions())
           .value();
-  auto m = std::make_shared<Motion>(1, t, clock_.NowNs() + 500'000, 10, 1);
+  auto m = std::make_shared<Motion>(1, t, clock_.NowNs() + 500'000, 10, 1,
+                                    controller_->stop_epoch());
   ASSERT_TRUE(controller_->Submit(m).ok());
   const size_t before = rec_->setpoints.size();
   Cycle();  // 1 ms later: past the 0.5 ms deadline
@@ -190,7 +191,7 @@ TEST_F(ControllerTest, RandomMovesKeepEverySetpointWithinLimits) {
           Trajectory::PlanToolPath(geometry_, from, *seg, req, PlanOptions());
       if (!t.ok()) continue;  // outside: rejections are tested elsewhere
       m = std::make_shared<Motion>(++id_, *t, clock_.NowNs() + 1'000'000'000,
-                                   10, 1);
+                                   10, 1, controller_->stop_epoch());
     }
     if (m == nullptr) continue;
     const size_t first = rec_->setpoints.size();
@@ -394,7 +395,7 @@ TEST_F(ControllerTest, EachFaultReachesFaultWithinOneCycleAndHolds) {
                                        MotionLimits(), PlanOptions());
     if (t.ok()) {
       auto m2 = std::make_shared<Motion>(99, *t, clock_.NowNs() + 1'000'000'000,
-                                         10, 1);
+                                         10, 1, controller_->stop_epoch());
       ASSERT_TRUE(controller_->Submit(m2).ok());
       Cycle();
       EXPECT_EQ(m2->outcome(), MotionOutcome::kRejected);
@@ -428,6 +429,90 @@ TEST_F(ControllerTest, FollowingErrorBeyondToleranceFaults) {
   EXPECT_EQ(m->outcome(), MotionOutcome::kAborted);
   EXPECT_EQ(controller_->Snapshot().fault, ControllerFault::kFollowingError);
   EXPECT_GT(m->max_following_error_rad(), 0.005);
+}
+
+// A stop cancels a motion planned before it, even one handed over later
+// (the stop epoch), so a Stop pressed while a move is being planned wins.
+TEST_F(ControllerTest, AStopCancelsAMotionPlannedBeforeIt) {
+  EnableNow();
+  auto m = Line({10, -150});  // planned with the current epoch
+  controller_->RequestStop(StopCategory::kCategory2);
+  Cycle();
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle();
+  EXPECT_EQ(m->outcome(), MotionOutcome::kRejected);
+  EXPECT_EQ(m->end_reason(), MotionEndReason::kStopRequested);
+  EXPECT_EQ(State(), ControllerState::kIdle);
+}
+
+// A stop during a preemption's brake turns it into a stop: the motion
+// reports STOPPED, and a motion planned for the preemption is cancelled.
+TEST_F(ControllerTest, AStopDuringAPreemptionWins) {
+  EnableNow();
+  auto m = Line({40, -150});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(60);
+  const uint64_t epoch = controller_->RequestStop(StopCategory::kCategory2,
+                                                  MotionEndReason::kPreempted);
+  Cycle();
+  controller_->RequestStop(StopCategory::kCategory2);  // the operator
+  RunToEnd(*m);
+  EXPECT_EQ(m->outcome(), MotionOutcome::kStopped);
+  auto t =
+      Trajectory::PlanJointMove(geometry_, controller_->Snapshot().commanded,
+                                {0.0, 0.0}, MotionLimits(), PlanOptions())
+          .value();
+  auto next = std::make_shared<Motion>(9, t, clock_.NowNs() + 1'000'000'000, 10,
+                                       1, epoch);
+  ASSERT_TRUE(controller_->Submit(next).ok());
+  Cycle();
+  EXPECT_EQ(next->outcome(), MotionOutcome::kRejected);
+}
+
+// In FAULT, category 0 and 1 still switch the drives off; a reset leaves
+// them off; an Enable followed at once by a Disable ends DISABLED.
+TEST_F(ControllerTest, PowerOffWorksInFaultAndRightAfterEnable) {
+  EnableNow();
+  sim_->InjectFault(SimFault::kEncoderDropout);  // drives stay powered
+  Cycle();
+  ASSERT_EQ(State(), ControllerState::kFault);
+  const int before = rec_->disables;
+  controller_->RequestStop(StopCategory::kCategory1);
+  Cycle();
+  EXPECT_EQ(rec_->disables, before + 1);
+  EXPECT_EQ(State(), ControllerState::kFault);
+  sim_->ClearFault(SimFault::kEncoderDropout);
+  ASSERT_TRUE(controller_->ResetFaults().ok());
+  Cycle();
+  ASSERT_EQ(State(), ControllerState::kDisabled);
+  EXPECT_FALSE(controller_->Snapshot().enabled);
+  ASSERT_TRUE(controller_->Enable().ok());
+  controller_->Disable();  // before the loop adopted the Enable
+  Cycle(3);
+  EXPECT_EQ(State(), ControllerState::kDisabled);
+  EXPECT_FALSE(controller_->Snapshot().enabled);
+}
+
+// A new lease (release, then someone else acquires) stops a motion started
+// under the old one even though the deadline is in the future.
+TEST_F(ControllerTest, AMotionDoesNotRunOnUnderAnotherLease) {
+  controller_->SetLeaseGeneration(1);
+  EnableNow();
+  auto t =
+      Trajectory::PlanJointMove(geometry_, controller_->Snapshot().commanded,
+                                {0.3, 0.3}, MotionLimits(), PlanOptions())
+          .value();
+  auto m = std::make_shared<Motion>(1, t, clock_.NowNs() + 1'000'000'000, 10000,
+                                    1, controller_->stop_epoch(), 1);
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(20);
+  ASSERT_EQ(State(), ControllerState::kMoving);
+  controller_->SetLeaseGeneration(3);
+  controller_->SetLeaseDeadline(clock_.NowNs() + 1'000'000'000);
+  Cycle();
+  EXPECT_EQ(State(), ControllerState::kStopping);
+  RunToEnd(*m);
+  EXPECT_EQ(m->end_reason(), MotionEndReason::kLeaseLapsed);
 }
 
 }  // namespace

@@ -14,7 +14,11 @@ class LeaseTest : public ::testing::Test {
  protected:
   SteppedClock clock_{1000};
   std::vector<int64_t> deadlines_;
-  LeaseManager leases_{&clock_, [this](int64_t d) { deadlines_.push_back(d); }};
+  std::vector<uint64_t> generations_;
+  LeaseManager leases_{&clock_, [this](int64_t d, uint64_t g) {
+                         deadlines_.push_back(d);
+                         generations_.push_back(g);
+                       }};
 };
 
 TEST_F(LeaseTest, OneHolderAtATimeAndOthersAreToldWho) {
@@ -55,6 +59,12 @@ TEST_F(LeaseTest, ReleaseStopsMotionAndFreesTheLease) {
             absl::StatusCode::kFailedPrecondition);
   auto b = leases_.Acquire("op2", 10).value();
   EXPECT_NE(a.lease_id, b.lease_id);
+  // Acquire, release and acquire again: three different generations, so a
+  // motion of the first lease cannot run on under the second.
+  ASSERT_EQ(generations_.size(), 3u);
+  EXPECT_LT(generations_[0], generations_[1]);
+  EXPECT_LT(generations_[1], generations_[2]);
+  EXPECT_EQ(b.generation, generations_[2]);
 }
 
 TEST_F(LeaseTest, BadRequestsNameTheField) {
@@ -63,6 +73,9 @@ TEST_F(LeaseTest, BadRequestsNameTheField) {
   const auto z = leases_.Acquire("op", 0);
   EXPECT_EQ(z.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(std::string(z.status().message()), HasSubstr("ttl"));
+  // A dead client must lapse: no lease for centuries.
+  EXPECT_EQ(leases_.Acquire("op", LeaseManager::kMaxTtlNs + 1).status().code(),
+            absl::StatusCode::kInvalidArgument);
 }
 
 }  // namespace

@@ -277,6 +277,20 @@ TEST(TrajectoryTest, PathMustStartWhereTheToolIs) {
   EXPECT_THAT(std::string(t.status().message()), HasSubstr("1 mm from"));
 }
 
+// Joints in another working mode than configured: IK of the path's start
+// would jump; the plan is refused instead.
+TEST(TrajectoryTest, AToolPathFromAnotherWorkingModeIsRefused) {
+  const RobotGeometry g = PaperGeometry();
+  const ToolPoint a{0, -150};
+  const JointAngles other =
+      InverseKinematics(g, a, {ElbowMode::kIn, ElbowMode::kOut}).value();
+  auto t = Trajectory::PlanToolPath(Geometry(), other,
+                                    ToolPath::Line(a, {10, -150}).value(),
+                                    MotionLimits(), PlanOptions());
+  ASSERT_EQ(t.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(t.status().message()), HasSubstr("working mode"));
+}
+
 TEST(TrajectoryTest, JointTargetBeyondALimitIsOutOfRange) {
   auto t = Trajectory::PlanJointMove(Geometry(), {0, 0}, {1.0, 0},
                                      MotionLimits(), PlanOptions());

@@ -144,9 +144,16 @@ class Controller {
   /// DISABLED. @return FAILED_PRECONDITION if not in FAULT or a fault
   ///   persists.
   absl::Status ResetFaults();
-  /// Lock-free; read by the loop on its next cycle.
-  void RequestStop(StopCategory category,
-                   MotionEndReason reason = MotionEndReason::kStopRequested);
+  /// Lock-free; read by the loop on its next cycle. Every request also
+  /// advances the stop epoch, which cancels any motion planned before it
+  /// (Motion::stop_epoch). @return the epoch after this request.
+  uint64_t RequestStop(
+      StopCategory category,
+      MotionEndReason reason = MotionEndReason::kStopRequested);
+  /// The current stop epoch: give it to a Motion planned now.
+  uint64_t stop_epoch() const {
+    return stop_epoch_.load(std::memory_order_acquire);
+  }
   /// Hands over a motion; the loop starts it on its next cycle if it is
   /// IDLE at the trajectory's start, referenced, and before the start
   /// deadline, else marks it kRejected. The controller keeps it alive.
@@ -156,6 +163,11 @@ class Controller {
   /// kLeaseLapsed), and a waiting one is rejected; 0 = no deadline.
   void SetLeaseDeadline(int64_t deadline_ns) {
     lease_deadline_ns_.store(deadline_ns, std::memory_order_release);
+  }
+  /// Which lease is live (changes on every acquire and release): a motion
+  /// started under another generation is stopped or rejected.
+  void SetLeaseGeneration(uint64_t generation) {
+    lease_generation_.store(generation, std::memory_order_release);
   }
   ControllerSnapshot Snapshot() const;
   double period_s() const { return 1.0 / options_.cycle_hz; }
@@ -205,7 +217,9 @@ class Controller {
 
   // Requests from service threads.
   std::atomic<int> stop_request_{-1};  // category | reason << 8, -1 none
-  std::atomic<bool> enable_request_{false};
+  std::atomic<int64_t> enable_request_ns_{0};  // when Enable powered them
+  std::atomic<uint64_t> stop_epoch_{0};
+  std::atomic<uint64_t> lease_generation_{0};
   std::atomic<bool> reset_request_{false};
   std::atomic<Motion*> mailbox_{nullptr};
   std::atomic<int64_t> lease_deadline_ns_{0};

@@ -90,20 +90,6 @@ class JerkProfile {
 struct SynchronisedMove {
   JerkProfile theta1;
   JerkProfile theta4;
-  /// The time-optimal jerk-limited stop from (position, velocity,
-  /// acceleration) to rest: jerk -max_jerk down to a peak deceleration (at
-  /// most max_acceleration), a plateau if needed, +max_jerk back to zero
-  /// acceleration exactly when the velocity reaches zero. The acceleration is
-  /// clamped to the limit first. If the state already decelerates harder
-  /// than a monotone stop allows (a0^2 / 2j > v0), the deceleration is
-  /// released at once and the end velocity undershoots zero by at most
-  /// a0^2 / 2j - v0 (on the profiles of this class only by rounding: their
-  /// decelerating phases keep a^2 / 2j <= v). Closed form, no allocation,
-  /// usable on the control loop.
-  /// @pre limits.Validate().ok() and all inputs finite.
-  static JerkProfile Brake(double position, double velocity,
-                           double acceleration, const AxisLimits& limits);
-
   double duration_s() const { return theta1.duration_s(); }
 };
 absl::StatusOr<SynchronisedMove> SynchroniseRestToRest(

@@ -24,15 +24,24 @@ struct LeaseInfo {
   std::string holder;    ///< Who holds it (free text, for humans).
   int64_t expires_ns = 0;
   int64_t ttl_ns = 0;
+  /// Changes on every acquire and release (never reused): a motion started
+  /// under one generation must not continue under another.
+  uint64_t generation = 0;
 };
 
 class LeaseManager {
  public:
-  /// @param on_deadline receives the expiry time after every change (0 when
-  ///   nobody holds the lease). @pre clock outlives this.
-  LeaseManager(const Clock* clock, std::function<void(int64_t)> on_deadline);
+  /// @param on_change receives the expiry time and the generation after
+  ///   every change (after a release: the release time, i.e. "stop now",
+  ///   and a fresh generation). @pre clock outlives this.
+  LeaseManager(
+      const Clock* clock,
+      std::function<void(int64_t deadline_ns, uint64_t generation)> on_change);
+  /// Longest time to live a lease may ask for (a dead client must lapse).
+  static constexpr int64_t kMaxTtlNs = 60'000'000'000;
 
-  /// @return INVALID_ARGUMENT for an empty holder or ttl_ns <= 0;
+  /// @return INVALID_ARGUMENT for an empty holder or a ttl outside
+  ///   (0, kMaxTtlNs];
   ///   FAILED_PRECONDITION naming the current holder while a live lease
   ///   exists (also for the same holder name: holding is proven by the id,
   ///   so a client renews with its id rather than acquiring again).
@@ -55,10 +64,11 @@ class LeaseManager {
   absl::Status NotHeldLocked(const std::string& lease_id) const;
 
   const Clock* clock_;
-  std::function<void(int64_t)> on_deadline_;
+  std::function<void(int64_t, uint64_t)> on_change_;
   mutable std::mutex mu_;
   std::optional<LeaseInfo> lease_;
   uint64_t counter_ = 0;
+  uint64_t generation_ = 0;
 };
 
 }  // namespace d2delta::core

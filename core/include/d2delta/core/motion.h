@@ -65,8 +65,11 @@ class Motion {
   /// @param record_capacity samples preallocated for the execution record;
   ///   the loop records every `record_every`-th cycle until it is full.
   /// @pre trajectory != nullptr; record_every >= 1.
+  /// @param stop_epoch Controller::stop_epoch() when it was planned: a stop
+  ///   after that cancels it. @param lease_generation the lease it runs under.
   Motion(uint64_t id, std::shared_ptr<const Trajectory> trajectory,
-         int64_t start_deadline_ns, size_t record_capacity, int record_every);
+         int64_t start_deadline_ns, size_t record_capacity, int record_every,
+         uint64_t stop_epoch = 0, uint64_t lease_generation = 0);
 
   uint64_t id() const { return id_; }
   const Trajectory& trajectory() const { return *trajectory_; }
@@ -74,6 +77,8 @@ class Motion {
     return trajectory_;
   }
   int64_t start_deadline_ns() const { return start_deadline_ns_; }
+  uint64_t stop_epoch() const { return stop_epoch_; }
+  uint64_t lease_generation() const { return lease_generation_; }
 
   MotionOutcome outcome() const {
     return outcome_.load(std::memory_order_acquire);
@@ -121,6 +126,8 @@ class Motion {
   const uint64_t id_;
   const std::shared_ptr<const Trajectory> trajectory_;
   const int64_t start_deadline_ns_;
+  const uint64_t stop_epoch_;
+  const uint64_t lease_generation_;
   const int record_every_;
   std::vector<RecordSample> record_;  // sized once, never resized
   std::atomic<size_t> record_size_{0};

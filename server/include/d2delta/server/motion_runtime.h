@@ -7,6 +7,7 @@
 /// lease, and the registry of recent motions with their records. The gRPC
 /// adapter (motion_service.cc) converts messages and calls this.
 
+#include <atomic>
 #include <cstdint>
 #include <deque>
 #include <memory>
@@ -74,16 +75,19 @@ class MotionRuntime {
       std::shared_ptr<const core::RobotGeometry> geometry,
       const core::PlanOptions& options, core::PlanReport* report) const;
 
-  /// Plans from where the controller holds and starts it. With `preempt`, a
-  /// running motion is first stopped on its path (PREEMPTED). Returns once
-  /// the loop has taken it. @return FAILED_PRECONDITION (state, not
-  ///   referenced, running without preempt), the planner's errors, or
-  ///   DEADLINE_EXCEEDED when it could not start before start_deadline_ns.
+  /// Plans from where the controller holds and starts it, under lease
+  /// `lease_id` (checked again here). With `preempt`, a running motion is
+  /// first stopped on its path (PREEMPTED) unless the request cannot be
+  /// planned at all. A stop requested meanwhile cancels it. Returns once
+  /// the loop has taken it. @return FAILED_PRECONDITION (lease, state, not
+  ///   referenced, running without preempt), the planner's errors,
+  ///   DEADLINE_EXCEEDED when it could not start before start_deadline_ns,
+  ///   UNAVAILABLE while the server shuts down.
   absl::StatusOr<MotionEntry> StartMotion(
       const MoveSpec& spec, const core::MotionLimits& limits,
       std::shared_ptr<const core::RobotGeometry> geometry,
       const core::SingularityMargins& margins, bool preempt,
-      int64_t start_deadline_ns);
+      int64_t start_deadline_ns, const std::string& lease_id);
 
   /// Enables and waits (<= 0.5 s) until IDLE.
   absl::Status Enable();
@@ -92,6 +96,9 @@ class MotionRuntime {
 
   std::optional<MotionEntry> Find(uint64_t motion_id) const;
 
+  /// Refuses new motions and requests a category 1 stop; the loop keeps
+  /// running so the stop completes while gRPC drains its calls.
+  void BeginShutdown();
   /// Stops the loop (category 1 stop first) and closes the backend.
   void Shutdown();
 
@@ -112,6 +119,7 @@ class MotionRuntime {
   std::deque<MotionEntry> registry_;
   uint64_t next_id_ = 0;
   bool shut_down_ = false;
+  std::atomic<bool> shutting_down_{false};
 };
 
 }  // namespace d2delta::server
