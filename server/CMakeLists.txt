@@ -22,6 +22,8 @@ add_library(d2delta_server
   src/motion_runtime.cc
   src/motion_convert.cc
   src/motion_service.cc
+  src/geometry_versions.cc
+  src/calibration_service.cc
   src/server.cc)
 add_library(d2delta::server ALIAS d2delta_server)
 set_target_properties(d2delta_server PROPERTIES EXPORT_NAME server)

@@ -54,6 +54,11 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   if (s->settings_.motion.debug_service) {
     s->debug_service_ = std::make_unique<DebugServiceImpl>(s->context_);
   }
+  s->versions_ = std::make_unique<GeometryVersions>(
+      s->settings_.state_dir, s->settings_.nominal_geometry.spec(),
+      &s->geometry_);
+  s->calibration_service_ =
+      std::make_unique<CalibrationServiceImpl>(s->context_, s->versions_.get());
   grpc::EnableDefaultHealthCheckService(hooks.default_health_service);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
@@ -73,6 +78,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   builder.RegisterService(&s->kinematics_service_);
   builder.RegisterService(&s->workspace_service_);
   builder.RegisterService(s->motion_service_.get());
+  builder.RegisterService(s->calibration_service_.get());
   if (s->debug_service_ != nullptr) {
     builder.RegisterService(s->debug_service_.get());
   }

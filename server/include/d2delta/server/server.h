@@ -14,6 +14,7 @@
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 #include "d2delta/server/config.h"
+#include "d2delta/server/geometry_versions.h"
 #include "d2delta/server/log.h"
 #include "d2delta/server/motion_runtime.h"
 #include "d2delta/server/service_context.h"
@@ -66,6 +67,8 @@ class Server {
   std::unique_ptr<MotionRuntime> runtime_;
   std::unique_ptr<MotionServiceImpl> motion_service_;
   std::unique_ptr<DebugServiceImpl> debug_service_;
+  std::unique_ptr<GeometryVersions> versions_;
+  std::unique_ptr<CalibrationServiceImpl> calibration_service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
   std::string address_;

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "d2delta/server/service_context.h"
+#include "d2delta/v1/calibration_service.grpc.pb.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
 #include "d2delta/v1/motion_service.grpc.pb.h"
 #include "d2delta/v1/robot_service.grpc.pb.h"
@@ -148,6 +149,33 @@ class DebugServiceImpl final : public v1::DebugService::CallbackService {
 
  private:
   ServiceContext sc_;
+};
+
+class GeometryVersions;
+
+/// Applying and rolling back calibrated geometries (calibration_service.proto).
+class CalibrationServiceImpl final
+    : public v1::CalibrationService::CallbackService {
+ public:
+  /// @pre versions and context.motion outlive this.
+  CalibrationServiceImpl(ServiceContext context, GeometryVersions* versions)
+      : sc_(context), versions_(versions) {}
+  grpc::ServerUnaryReactor* ApplyCalibration(
+      grpc::CallbackServerContext* ctx,
+      const v1::ApplyCalibrationRequest* request,
+      v1::ApplyCalibrationResponse* response) override;
+  grpc::ServerUnaryReactor* RollbackCalibration(
+      grpc::CallbackServerContext* ctx,
+      const v1::RollbackCalibrationRequest* request,
+      v1::RollbackCalibrationResponse* response) override;
+  grpc::ServerUnaryReactor* ListCalibrations(
+      grpc::CallbackServerContext* ctx,
+      const v1::ListCalibrationsRequest* request,
+      v1::ListCalibrationsResponse* response) override;
+
+ private:
+  ServiceContext sc_;
+  GeometryVersions* versions_;
 };
 
 }  // namespace d2delta::server

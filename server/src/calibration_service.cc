@@ -1,0 +1,98 @@
+// The calibration service adapter: lease and motion checks, conversion, and
+// GeometryVersions (versioned, atomic, self-tested apply and rollback).
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/time.h"
+#include "d2delta/server/convert.h"
+#include "d2delta/server/geometry_versions.h"
+#include "d2delta/server/motion_runtime.h"
+#include "d2delta/server/services.h"
+#include "d2delta/server/status_mapping.h"
+#include "unary.h"
+
+namespace d2delta::server {
+namespace {
+
+v1::CalibrationVersion ToProto(const GeometryVersion& v, int current) {
+  v1::CalibrationVersion out;
+  out.set_version(v.version);
+  out.set_source(v.source);
+  out.mutable_apply_time()->set_seconds(v.applied_unix_s);
+  *out.mutable_geometry() = server::ToProto(v.spec);
+  out.set_current(v.version == current);
+  return out;
+}
+
+// A new geometry may go live only while no motion runs (a running motion
+// keeps the geometry it was planned with, but the next one must not start
+// from a pose measured with the old one mid-way).
+absl::Status CheckNotMoving(MotionRuntime& rt) {
+  const core::ControllerState s = rt.controller().Snapshot().state;
+  if (s == core::ControllerState::kMoving ||
+      s == core::ControllerState::kStopping) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "the robot is ", core::ToString(s),
+        ": a calibration takes effect only while it is not moving"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+grpc::ServerUnaryReactor* CalibrationServiceImpl::ApplyCalibration(
+    grpc::CallbackServerContext* ctx,
+    const v1::ApplyCalibrationRequest* request,
+    v1::ApplyCalibrationResponse* response) {
+  return internal::Unary(ctx, sc_, "ApplyCalibration", [&]() -> absl::Status {
+    MotionRuntime& rt = *sc_.motion;
+    if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
+      return s;
+    if (absl::Status s = CheckNotMoving(rt); !s.ok()) return s;
+    absl::StatusOr<core::GeometrySpec> spec = MergeGeometry(
+        request->geometry(), sc_.settings->nominal_geometry.spec(), "geometry");
+    if (!spec.ok()) return spec.status();
+    absl::StatusOr<GeometryVersion> v =
+        versions_->Apply(*spec, request->source().empty() ? "ApplyCalibration"
+                                                          : request->source());
+    if (!v.ok()) return WithFieldPrefix(v.status(), "geometry");
+    *response->mutable_applied() = ToProto(*v, versions_->current());
+    sc_.log->Info("calibration", absl::StrCat("applied version=", v->version,
+                                              " source=\"", v->source, "\""));
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CalibrationServiceImpl::RollbackCalibration(
+    grpc::CallbackServerContext* ctx,
+    const v1::RollbackCalibrationRequest* request,
+    v1::RollbackCalibrationResponse* response) {
+  return internal::Unary(
+      ctx, sc_, "RollbackCalibration", [&]() -> absl::Status {
+        MotionRuntime& rt = *sc_.motion;
+        if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
+          return s;
+        if (absl::Status s = CheckNotMoving(rt); !s.ok()) return s;
+        absl::StatusOr<GeometryVersion> v =
+            versions_->Rollback(request->version());
+        if (!v.ok()) return v.status();
+        *response->mutable_applied() = ToProto(*v, versions_->current());
+        sc_.log->Info("calibration", absl::StrCat("rolled back to version=",
+                                                  request->version(),
+                                                  " as version=", v->version));
+        return absl::OkStatus();
+      });
+}
+
+grpc::ServerUnaryReactor* CalibrationServiceImpl::ListCalibrations(
+    grpc::CallbackServerContext* ctx, const v1::ListCalibrationsRequest*,
+    v1::ListCalibrationsResponse* response) {
+  return internal::Unary(ctx, sc_, "ListCalibrations", [&]() -> absl::Status {
+    const int current = versions_->current();
+    for (const GeometryVersion& v : versions_->List()) {
+      *response->add_versions() = ToProto(v, current);
+    }
+    return absl::OkStatus();
+  });
+}
+
+}  // namespace d2delta::server
