@@ -12,6 +12,7 @@ from d2delta.v1 import types_pb2 as types
 from d2delta.v1 import workspace_service_pb2 as _w
 from d2delta.v1 import workspace_service_pb2_grpc as _wg
 
+from ._calibration import CalibrationMixin, calibration_stub
 from ._motion import MotionMixin, motion_stubs
 
 try:  # the rich error details; optional so a bare install still works
@@ -53,7 +54,7 @@ def _elbow(mode):
     return {"out": types.ELBOW_MODE_OUT, "in": types.ELBOW_MODE_IN}[mode]
 
 
-class Robot(MotionMixin):
+class Robot(MotionMixin, CalibrationMixin):
     """A connection to d2deltad. Use connect(); close() or use `with`.
     Motion methods (lease, enable, move_*, plan, stop, watch, record) come
     from MotionMixin (_motion.py)."""
@@ -65,6 +66,7 @@ class Robot(MotionMixin):
         self._kin = _kg.KinematicsServiceStub(channel)
         self._ws = _wg.WorkspaceServiceStub(channel)
         self._motion, self._debug = motion_stubs(channel)
+        self._calibration = calibration_stub(channel)
         self._lease_id = ""
 
     def __enter__(self):
