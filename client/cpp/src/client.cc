@@ -55,7 +55,8 @@ Client::Client(std::shared_ptr<grpc::Channel> channel, absl::Duration timeout)
       kinematics_(v1::KinematicsService::NewStub(channel_)),
       workspace_(v1::WorkspaceService::NewStub(channel_)),
       motion_(v1::MotionService::NewStub(channel_)),
-      debug_(v1::DebugService::NewStub(channel_)) {}
+      debug_(v1::DebugService::NewStub(channel_)),
+      calibration_(v1::CalibrationService::NewStub(channel_)) {}
 
 template <typename Stub, typename Request, typename Response>
 absl::StatusOr<Response> Client::Call(
@@ -121,6 +122,9 @@ D2_CLIENT_METHOD(motion_, MotionService, Stop)
 D2_CLIENT_METHOD(motion_, MotionService, GetMotion)
 D2_CLIENT_METHOD(motion_, MotionService, GetExecutionRecord)
 D2_CLIENT_METHOD(debug_, DebugService, InjectFault)
+D2_CLIENT_METHOD(calibration_, CalibrationService, ApplyCalibration)
+D2_CLIENT_METHOD(calibration_, CalibrationService, RollbackCalibration)
+D2_CLIENT_METHOD(calibration_, CalibrationService, ListCalibrations)
 #undef D2_CLIENT_METHOD
 
 absl::StatusOr<v1::GetWorkspaceExtremesResponse>

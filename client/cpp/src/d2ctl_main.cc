@@ -19,6 +19,8 @@
 //     stop [--category 0|1|2]           (default 2; no lease)
 //     watch [--interval-ms N] [--count N]
 //     record MOTION_ID [--csv FILE]     planned vs measured trace
+//   calibration (docs/calibration.md):
+//     calibrate list | apply FILE [--source TEXT] | rollback VERSION
 //
 // enable, reset-faults and move take the lease as --holder (default
 // d2ctl@HOSTNAME) with the server's default time to live, keep it alive
@@ -57,6 +59,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/time.h"
+#include "d2ctl_calibration.h"
 #include "d2ctl_common.h"
 #include "d2ctl_motion.h"
 #include "d2delta/client/client.h"
@@ -199,6 +202,9 @@ int main(int argc, char** argv) {
   arc->add_option("start", d, "start angle, rad")->required();
   arc->add_option("sweep", e, "signed sweep, rad")->required();
   const MotionCommands motion = AddMotionCommands(app, motion_args);
+  CalibrationArgs calibration_args;
+  const CalibrationCommands calibration =
+      AddCalibrationCommands(app, calibration_args);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& err) {
@@ -210,6 +216,10 @@ int main(int argc, char** argv) {
   if (motion.Interruptible()) BlockInterrupts();  // before the first thread
   Client client(options);
   if (std::optional<int> code = RunMotionCommand(client, motion, motion_args)) {
+    return *code;
+  }
+  if (std::optional<int> code = RunCalibrationCommand(
+          client, calibration, calibration_args, motion_args.holder)) {
     return *code;
   }
 

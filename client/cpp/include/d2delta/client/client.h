@@ -38,6 +38,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
+#include "d2delta/v1/calibration_service.grpc.pb.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
 #include "d2delta/v1/motion_service.grpc.pb.h"
 #include "d2delta/v1/robot_service.grpc.pb.h"
@@ -240,6 +241,14 @@ class Client {
   absl::StatusOr<v1::InjectFaultResponse> InjectFault(
       const v1::InjectFaultRequest& request);
 
+  // Calibration (calibration_service.proto).
+  absl::StatusOr<v1::ApplyCalibrationResponse> ApplyCalibration(
+      const v1::ApplyCalibrationRequest& request);
+  absl::StatusOr<v1::RollbackCalibrationResponse> RollbackCalibration(
+      const v1::RollbackCalibrationRequest& request);
+  absl::StatusOr<v1::ListCalibrationsResponse> ListCalibrations(
+      const v1::ListCalibrationsRequest& request = {});
+
   /// Conveniences for the common calls.
   absl::StatusOr<v1::ForwardKinematicsResponse> Fk(double theta1_rad,
                                                    double theta4_rad);
@@ -326,6 +335,7 @@ class Client {
   std::unique_ptr<v1::WorkspaceService::Stub> workspace_;
   std::unique_ptr<v1::MotionService::Stub> motion_;
   std::unique_ptr<v1::DebugService::Stub> debug_;
+  std::unique_ptr<v1::CalibrationService::Stub> calibration_;
   /// Guards lease_id_ (a pointer, so that a Client stays movable).
   std::unique_ptr<std::mutex> lease_mu_ = std::make_unique<std::mutex>();
   std::string lease_id_;

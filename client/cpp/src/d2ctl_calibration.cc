@@ -1,0 +1,127 @@
+#include "d2ctl_calibration.h"
+
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/json_util.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "absl/strings/str_cat.h"
+#include "d2ctl_common.h"
+
+namespace d2delta::client::cli {
+namespace {
+
+namespace v1 = d2delta::v1;
+namespace pb = google::protobuf;
+
+// The geometry to apply: a file holding a d2delta.v1.Geometry in JSON, or
+// any JSON object with such a geometry under the key "geometry" (d2calib's
+// result).
+absl::StatusOr<v1::Geometry> ReadGeometry(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return absl::NotFoundError(absl::StrCat("cannot read ", path));
+  std::stringstream text;
+  text << in.rdbuf();
+  pb::util::JsonParseOptions strict;
+  v1::Geometry g;
+  if (pb::util::JsonStringToMessage(text.str(), &g, strict).ok()) return g;
+  pb::Struct root;
+  if (!pb::util::JsonStringToMessage(text.str(), &root).ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(path, " is not JSON"));
+  }
+  auto it = root.fields().find("geometry");
+  if (it == root.fields().end()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path,
+        ": neither a d2delta.v1.Geometry nor an object with \"geometry\""));
+  }
+  std::string inner;
+  (void)pb::util::MessageToJsonString(it->second, &inner);
+  pb::util::JsonParseOptions lenient;
+  lenient.ignore_unknown_fields = true;  // result files may carry more
+  if (const auto s = pb::util::JsonStringToMessage(inner, &g, lenient);
+      !s.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, ": \"geometry\": ", std::string(s.message())));
+  }
+  return g;
+}
+
+void PrintVersion(const v1::CalibrationVersion& v) {
+  const v1::Geometry& g = v.geometry();
+  std::printf(
+      "%s v%d  %s\n    L1 %.6f  L2 %.6f  L3 %.6f  L4 %.6f  L5 %.6f  L6 %.6f mm"
+      "  offsets (%.6g, %.6g) rad\n",
+      v.current() ? "*" : " ", v.version(), v.source().c_str(), g.l1_mm(),
+      g.l2_mm(), g.l3_mm(), g.l4_mm(), g.l5_mm(), g.l6_mm(),
+      g.theta1_offset_rad(), g.theta4_offset_rad());
+}
+
+}  // namespace
+
+CalibrationCommands AddCalibrationCommands(CLI::App& app, CalibrationArgs& a) {
+  CLI::App* cal = app.add_subcommand(
+      "calibrate", "applied calibrations: list, apply, rollback");
+  cal->require_subcommand(1);
+  CalibrationCommands c;
+  c.list = cal->add_subcommand("list", "every version, * = in use");
+  c.apply = cal->add_subcommand("apply", "apply a geometry (needs the lease)");
+  c.apply
+      ->add_option("file", a.file,
+                   "d2delta.v1.Geometry JSON, or a d2calib result")
+      ->required();
+  c.apply->add_option("--source", a.source, "note kept with the version");
+  c.rollback = cal->add_subcommand("rollback", "re-apply an earlier version");
+  c.rollback->add_option("version", a.version, "0: the nominal geometry")
+      ->required();
+  return c;
+}
+
+std::optional<int> RunCalibrationCommand(Client& client,
+                                         const CalibrationCommands& c,
+                                         const CalibrationArgs& a,
+                                         const std::string& holder) {
+  if (c.list->parsed()) {
+    return Show(client.ListCalibrations(),
+                [](const v1::ListCalibrationsResponse& r) {
+                  for (const auto& v : r.versions()) PrintVersion(v);
+                  return 0;
+                });
+  }
+  if (!c.apply->parsed() && !c.rollback->parsed()) return std::nullopt;
+  absl::StatusOr<std::unique_ptr<Lease>> lease = client.TakeLease(holder);
+  if (!lease.ok()) return Fail(lease.status());
+  int code;
+  if (c.apply->parsed()) {
+    absl::StatusOr<v1::Geometry> g = ReadGeometry(a.file);
+    if (!g.ok()) {
+      (*lease)->Release();
+      return Fail(g.status());
+    }
+    v1::ApplyCalibrationRequest req;
+    req.set_lease_id(client.lease_id());
+    *req.mutable_geometry() = *g;
+    req.set_source(a.source.empty() ? absl::StrCat("d2ctl apply ", a.file)
+                                    : a.source);
+    code = Show(client.ApplyCalibration(req),
+                [](const v1::ApplyCalibrationResponse& r) {
+                  PrintVersion(r.applied());
+                  return 0;
+                });
+  } else {
+    v1::RollbackCalibrationRequest req;
+    req.set_lease_id(client.lease_id());
+    req.set_version(a.version);
+    code = Show(client.RollbackCalibration(req),
+                [](const v1::RollbackCalibrationResponse& r) {
+                  PrintVersion(r.applied());
+                  return 0;
+                });
+  }
+  (*lease)->Release();
+  return code;
+}
+
+}  // namespace d2delta::client::cli
