@@ -29,6 +29,7 @@ find_package(gRPC CONFIG REQUIRED)
 add_subdirectory(core)
 add_subdirectory(proto)
 add_subdirectory(server)
+add_subdirectory(calibration)
 add_subdirectory(client)
 
 if(D2DELTA_BUILD_TESTS)

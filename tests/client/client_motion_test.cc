@@ -7,6 +7,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -59,7 +60,8 @@ std::string ReadFile(const std::string& path) {
 class ClientMotionTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() / "d2delta-client-motion";
+    dir_ = std::filesystem::temp_directory_path() /
+           ("d2delta-client-motion-" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
     server::ServerSettings settings;
     settings.listen_address = "127.0.0.1:0";

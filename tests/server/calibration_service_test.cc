@@ -6,11 +6,13 @@
 #include <gmock/gmock.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <string>
 #include <thread>
 
 #include "d2delta/core/kinematics.h"
@@ -29,11 +31,21 @@ namespace fs = std::filesystem;
 class CalibrationServiceTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = (fs::temp_directory_path() / "d2delta-calibration-test").string();
+    // One directory per test and process: ctest runs tests in parallel.
+    dir_ =
+        (fs::temp_directory_path() /
+         ("d2delta-calibration-" +
+          std::string(
+              ::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+          "-" + std::to_string(::getpid())))
+            .string();
     fs::remove_all(dir_);
     Start();
   }
-  void TearDown() override { server_.reset(); }
+  void TearDown() override {
+    server_.reset();
+    fs::remove_all(dir_);
+  }
 
   void Start() {
     server_.reset();

@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -31,9 +32,9 @@ class MotionServiceTest : public ::testing::Test {
   void SetUp() override {
     ServerSettings settings;
     settings.listen_address = "127.0.0.1:0";
-    settings.state_dir =
-        (std::filesystem::temp_directory_path() / "d2delta-motion-test")
-            .string();
+    settings.state_dir = (std::filesystem::temp_directory_path() /
+                          ("d2delta-motion-test-" + std::to_string(::getpid())))
+                             .string();
     settings.sim.initial_position =
         core::InverseKinematics(settings.geometry, {0, -150}).value();
     server_ = Server::Start(settings, &log_).value();

@@ -17,8 +17,9 @@ namespace v1 = d2delta::v1;
 namespace pb = google::protobuf;
 
 // The geometry to apply: a file holding a d2delta.v1.Geometry in JSON, or
-// any JSON object with such a geometry under the key "geometry" (d2calib's
-// result).
+// a JSON object with one under "calibrated_geometry" (d2calib's result) or
+// "geometry". Only lengths and offsets are taken from a result: limits and
+// modes stay the configuration's.
 absl::StatusOr<v1::Geometry> ReadGeometry(const std::string& path) {
   std::ifstream in(path);
   if (!in) return absl::NotFoundError(absl::StrCat("cannot read ", path));
@@ -31,21 +32,27 @@ absl::StatusOr<v1::Geometry> ReadGeometry(const std::string& path) {
   if (!pb::util::JsonStringToMessage(text.str(), &root).ok()) {
     return absl::InvalidArgumentError(absl::StrCat(path, " is not JSON"));
   }
-  auto it = root.fields().find("geometry");
-  if (it == root.fields().end()) {
+  auto it = root.fields().find("calibrated_geometry");
+  if (it == root.fields().end()) it = root.fields().find("geometry");
+  if (it == root.fields().end() || !it->second.has_struct_value()) {
     return absl::InvalidArgumentError(absl::StrCat(
-        path,
-        ": neither a d2delta.v1.Geometry nor an object with \"geometry\""));
+        path, ": neither a d2delta.v1.Geometry nor a d2calib result"));
   }
-  std::string inner;
-  (void)pb::util::MessageToJsonString(it->second, &inner);
-  pb::util::JsonParseOptions lenient;
-  lenient.ignore_unknown_fields = true;  // result files may carry more
-  if (const auto s = pb::util::JsonStringToMessage(inner, &g, lenient);
-      !s.ok()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(path, ": \"geometry\": ", std::string(s.message())));
-  }
+  const auto& f = it->second.struct_value().fields();
+  auto number = [&](const char* key, void (v1::Geometry::*set)(double)) {
+    auto v = f.find(key);
+    if (v != f.end() && v->second.has_number_value()) {
+      (g.*set)(v->second.number_value());
+    }
+  };
+  number("l1_mm", &v1::Geometry::set_l1_mm);
+  number("l2_mm", &v1::Geometry::set_l2_mm);
+  number("l3_mm", &v1::Geometry::set_l3_mm);
+  number("l4_mm", &v1::Geometry::set_l4_mm);
+  number("l5_mm", &v1::Geometry::set_l5_mm);
+  number("l6_mm", &v1::Geometry::set_l6_mm);
+  number("theta1_offset_rad", &v1::Geometry::set_theta1_offset_rad);
+  number("theta4_offset_rad", &v1::Geometry::set_theta4_offset_rad);
   return g;
 }
 

@@ -1,0 +1,343 @@
+#include "d2delta/calibration/samples.h"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "d2delta/core/error_info.h"
+#include "yaml_util.h"
+
+namespace d2delta::calibration {
+namespace {
+
+constexpr char kExpectedHeader[] = "theta1_rad,theta4_rad,x_mm,y_mm[,sigma_mm]";
+
+enum Column { kTheta1 = 0, kTheta4, kX, kY, kSigma, kColumnCount };
+constexpr const char* kColumnNames[kColumnCount] = {"theta1_rad", "theta4_rad",
+                                                    "x_mm", "y_mm", "sigma_mm"};
+
+// Collects bad lines and builds the one error that lists them.
+class ErrorList {
+ public:
+  ErrorList(absl::string_view source, int max_listed)
+      : source_(source), max_listed_(max_listed) {}
+  // Problems of one line are added together (lines come in order); the
+  // count is of bad lines.
+  void Add(int line, const std::string& message) {
+    if (count_ == 0 || line != last_line_ || line <= 0) ++count_;
+    last_line_ = line;
+    if (count_ <= max_listed_) {
+      lines_.push_back(line > 0 ? absl::StrCat("line ", line, ": ", message)
+                                : message);
+    }
+  }
+  bool empty() const { return count_ == 0; }
+  absl::Status ToStatus() const {
+    std::string text =
+        absl::StrCat(source_, ": ", count_, " bad ",
+                     count_ == 1 ? "line" : "lines", ", nothing read:");
+    for (const std::string& l : lines_) absl::StrAppend(&text, "\n  ", l);
+    if (count_ > max_listed_) {
+      absl::StrAppend(&text, "\n  ... and ", count_ - max_listed_,
+                      " more bad lines");
+    }
+    return core::WithErrorInfo(absl::InvalidArgumentError(text),
+                               core::kReasonInvalidValue, "samples");
+  }
+
+ private:
+  std::string source_;
+  int max_listed_;
+  int count_ = 0;
+  int last_line_ = 0;
+  std::vector<std::string> lines_;
+};
+
+// Checks one parsed sample's values; appends each problem to `errors`.
+// @return true when there was none.
+bool CheckSample(const Sample& s, bool sigma_present, int line,
+                 absl::string_view label, ErrorList* errors) {
+  bool ok = true;
+  const struct {
+    const char* name;
+    double value;
+    bool check;
+  } values[] = {{"theta1_rad", s.joints.theta1_rad, true},
+                {"theta4_rad", s.joints.theta4_rad, true},
+                {"x_mm", s.measured.x_mm, s.measured_valid},
+                {"y_mm", s.measured.y_mm, s.measured_valid}};
+  for (const auto& v : values) {
+    if (v.check && !std::isfinite(v.value)) {
+      errors->Add(
+          line, absl::StrCat(label, v.name, " = ", v.value, " is not finite"));
+      ok = false;
+    }
+  }
+  if (sigma_present && !(std::isfinite(s.sigma_mm) && s.sigma_mm > 0.0)) {
+    errors->Add(line, absl::StrCat(label, "sigma_mm = ", s.sigma_mm,
+                                   " must be finite and > 0 (or left out for "
+                                   "the default)"));
+    ok = false;
+  }
+  return ok;
+}
+
+std::string FormatNumber(double v) { return absl::StrFormat("%.17g", v); }
+
+}  // namespace
+
+absl::StatusOr<std::vector<Sample>> ParseSamplesCsv(
+    absl::string_view text, absl::string_view source,
+    const SampleReadOptions& options) {
+  ErrorList errors(source, options.max_listed_errors);
+  if (absl::StartsWith(text, "\xEF\xBB\xBF")) text.remove_prefix(3);  // BOM
+  const std::vector<absl::string_view> lines = absl::StrSplit(text, '\n');
+  int column_of[kColumnCount] = {-1, -1, -1, -1, -1};
+  int field_count = 0;
+  bool have_header = false;
+  std::vector<Sample> samples;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    const int line = static_cast<int>(i) + 1;
+    absl::string_view raw = lines[i];
+    if (absl::EndsWith(raw, "\r")) raw.remove_suffix(1);
+    const absl::string_view stripped = absl::StripAsciiWhitespace(raw);
+    if (stripped.empty() || stripped[0] == '#') continue;
+    std::vector<absl::string_view> fields = absl::StrSplit(raw, ',');
+    for (absl::string_view& f : fields) f = absl::StripAsciiWhitespace(f);
+    if (!have_header) {
+      have_header = true;
+      field_count = static_cast<int>(fields.size());
+      bool header_ok = true;
+      for (int c = 0; c < field_count; ++c) {
+        int which = -1;
+        for (int k = 0; k < kColumnCount; ++k) {
+          if (fields[c] == kColumnNames[k]) which = k;
+        }
+        if (which < 0) {
+          errors.Add(line, absl::StrCat("unknown column '", fields[c],
+                                        "' in the header (expected ",
+                                        kExpectedHeader, ")"));
+          header_ok = false;
+        } else if (column_of[which] >= 0) {
+          errors.Add(line, absl::StrCat("column '", fields[c],
+                                        "' appears twice in the header"));
+          header_ok = false;
+        } else {
+          column_of[which] = c;
+        }
+      }
+      for (int k = 0; k < kSigma; ++k) {
+        if (column_of[k] < 0 && header_ok) {
+          errors.Add(line,
+                     absl::StrCat("the header lacks column '", kColumnNames[k],
+                                  "' (expected ", kExpectedHeader, ")"));
+          header_ok = false;
+        }
+      }
+      if (!header_ok) return errors.ToStatus();
+      continue;
+    }
+    if (static_cast<int>(fields.size()) != field_count) {
+      errors.Add(line, absl::StrCat("expected ", field_count, " fields, found ",
+                                    fields.size()));
+      continue;
+    }
+    Sample s;
+    s.line = line;
+    double value[kColumnCount] = {0.0, 0.0, 0.0, 0.0, 0.0};
+    bool empty[kColumnCount] = {false, false, false, false, true};
+    bool row_ok = true;
+    for (int k = 0; k < kColumnCount; ++k) {
+      if (column_of[k] < 0) continue;
+      const absl::string_view f = fields[column_of[k]];
+      empty[k] = f.empty();
+      if (f.empty()) continue;
+      if (!absl::SimpleAtod(f, &value[k])) {
+        errors.Add(line, absl::StrCat(kColumnNames[k], " = '", f,
+                                      "' is not a number"));
+        row_ok = false;
+      }
+    }
+    for (const int k : {kTheta1, kTheta4}) {
+      if (empty[k]) {
+        errors.Add(line, absl::StrCat(kColumnNames[k], " is empty"));
+        row_ok = false;
+      }
+    }
+    if (empty[kX] && empty[kY]) {
+      if (!options.allow_unmeasured) {
+        errors.Add(line, "x_mm and y_mm are empty (pose not measured yet?)");
+        row_ok = false;
+      }
+    } else {
+      for (const int k : {kX, kY}) {
+        if (empty[k]) {
+          errors.Add(line, absl::StrCat(kColumnNames[k], " is empty"));
+          row_ok = false;
+        }
+      }
+    }
+    if (!row_ok) continue;
+    s.joints = {value[kTheta1], value[kTheta4]};
+    s.measured = {value[kX], value[kY]};
+    s.measured_valid = !(empty[kX] && empty[kY]);
+    s.sigma_mm = empty[kSigma] ? 0.0 : value[kSigma];
+    if (CheckSample(s, !empty[kSigma], line, "", &errors)) {
+      samples.push_back(s);
+    }
+  }
+  if (!have_header) {
+    return core::WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat(
+            source, ": no header row (expected ", kExpectedHeader, ")")),
+        core::kReasonInvalidValue, "samples");
+  }
+  if (!errors.empty()) return errors.ToStatus();
+  if (samples.empty()) {
+    return core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+                                   source, ": no samples after the header")),
+                               core::kReasonInvalidValue, "samples");
+  }
+  return samples;
+}
+
+absl::StatusOr<std::vector<Sample>> ParseSamplesJson(
+    absl::string_view text, absl::string_view source,
+    const SampleReadOptions& options) {
+  absl::StatusOr<YAML::Node> root = internal::ParseYamlText(text, source);
+  if (!root.ok()) return root.status();
+  YAML::Node list = *root;
+  if (root->IsMap()) {
+    static const char* const kTop[] = {"samples", nullptr};
+    if (absl::Status s = internal::CheckKeys(*root, kTop, source, "the file");
+        !s.ok()) {
+      return s;
+    }
+    list = (*root)["samples"];
+  }
+  if (!list.IsSequence()) {
+    return core::WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat(
+            internal::Where(source, list),
+            ": expected an array of samples or {\"samples\": [...]}")),
+        core::kReasonInvalidValue, "samples");
+  }
+  ErrorList errors(source, options.max_listed_errors);
+  std::vector<Sample> samples;
+  static const char* const kKeys[] = {"theta1_rad", "theta4_rad", "x_mm",
+                                      "y_mm",       "sigma_mm",   nullptr};
+  for (size_t i = 0; i < list.size(); ++i) {
+    const YAML::Node item = list[i];
+    const int line = internal::LineOf(item);
+    const std::string label =
+        absl::StrCat("sample ", i, line > 0 ? "" : " (line unknown)");
+    if (!item.IsMap()) {
+      errors.Add(line, absl::StrCat(label, ": not an object"));
+      continue;
+    }
+    bool ok = true;
+    for (const auto& kv : item) {
+      bool known = false;
+      for (const char* const* k = kKeys; *k != nullptr; ++k) {
+        known = known || kv.first.Scalar() == *k;
+      }
+      if (!known) {
+        errors.Add(line, absl::StrCat(label, ": unknown key '",
+                                      kv.first.Scalar(), "'"));
+        ok = false;
+      }
+    }
+    double value[kColumnCount] = {0.0, 0.0, 0.0, 0.0, 0.0};
+    bool present[kColumnCount] = {false, false, false, false, false};
+    for (int k = 0; k < kColumnCount; ++k) {
+      const YAML::Node n = item[kColumnNames[k]];
+      if (!n.IsDefined() || n.IsNull()) continue;
+      present[k] = true;
+      if (!internal::ScalarToDouble(n, &value[k])) {
+        errors.Add(line,
+                   absl::StrCat(label, ": ", kColumnNames[k], " = '",
+                                n.IsScalar() ? n.Scalar() : "(not a number)",
+                                "' is not a number"));
+        ok = false;
+      }
+    }
+    const bool unmeasured = !present[kX] && !present[kY];
+    for (int k = 0; k < kSigma; ++k) {
+      if (present[k]) continue;
+      if (options.allow_unmeasured && unmeasured && (k == kX || k == kY))
+        continue;
+      errors.Add(line,
+                 absl::StrCat(label, ": ", kColumnNames[k], " is missing"));
+      ok = false;
+    }
+    if (!ok) continue;
+    Sample s;
+    s.line = line;
+    s.joints = {value[kTheta1], value[kTheta4]};
+    s.measured = {value[kX], value[kY]};
+    s.measured_valid = !unmeasured;
+    s.sigma_mm = present[kSigma] ? value[kSigma] : 0.0;
+    if (CheckSample(s, present[kSigma], line, absl::StrCat(label, ": "),
+                    &errors)) {
+      samples.push_back(s);
+    }
+  }
+  if (!errors.empty()) return errors.ToStatus();
+  if (samples.empty()) {
+    return core::WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat(source, ": no samples")),
+        core::kReasonInvalidValue, "samples");
+  }
+  return samples;
+}
+
+absl::Status ReadTextFile(const std::string& path, std::string* text) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    return core::WithErrorInfo(
+        absl::NotFoundError(absl::StrCat("cannot open '", path, "'")),
+        core::kReasonInvalidValue, "path");
+  }
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  *text = buffer.str();
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::vector<Sample>> ReadSamplesFile(
+    const std::string& path, const SampleReadOptions& options) {
+  std::string text;
+  if (absl::Status s = ReadTextFile(path, &text); !s.ok()) return s;
+  if (absl::EndsWithIgnoreCase(path, ".json")) {
+    return ParseSamplesJson(text, path, options);
+  }
+  return ParseSamplesCsv(text, path, options);
+}
+
+std::string SamplesToCsv(const std::vector<Sample>& samples) {
+  std::string out = "theta1_rad,theta4_rad,x_mm,y_mm,sigma_mm\n";
+  for (const Sample& s : samples) {
+    absl::StrAppend(&out, FormatNumber(s.joints.theta1_rad), ",",
+                    FormatNumber(s.joints.theta4_rad), ",");
+    if (s.measured_valid) {
+      absl::StrAppend(&out, FormatNumber(s.measured.x_mm), ",",
+                      FormatNumber(s.measured.y_mm), ",");
+    } else {
+      absl::StrAppend(&out, ",,");
+    }
+    if (s.sigma_mm > 0.0) absl::StrAppend(&out, FormatNumber(s.sigma_mm));
+    absl::StrAppend(&out, "\n");
+  }
+  return out;
+}
+
+}  // namespace d2delta::calibration
