@@ -26,6 +26,16 @@
 namespace d2delta::client {
 namespace {
 
+// The measured tool tracks the plan within 0.2 mm with the default simulator
+// (docs/motion.md). Under AddressSanitizer everything runs several times
+// slower and the real-time loop wakes late, which shows up as tracking error;
+// there the bound only guards against gross errors.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr double kTrackingToleranceMm = 1.0;
+#else
+constexpr double kTrackingToleranceMm = 0.2;
+#endif
+
 using ::testing::HasSubstr;
 
 constexpr double kCenterX = 0.0, kCenterY = -155.0, kRadius = 20.0;
@@ -135,7 +145,7 @@ TEST_F(ClientMotionTest, LineThenTwoTurnsOfACircleFollowTheCircle) {
     EXPECT_NEAR(m.x_mm(), fk.tool.x_mm, 1e-9);
     EXPECT_NEAR(m.y_mm(), fk.tool.y_mm, 1e-9);
   }
-  EXPECT_LT(max_off_circle_mm, 0.2);
+  EXPECT_LT(max_off_circle_mm, kTrackingToleranceMm);
   // Lag along the path (which stays on the circle) is the larger part.
   EXPECT_GT(MaxPositionErrorMm(record), 0.0);
   EXPECT_LT(MaxPositionErrorMm(record), 5.0);

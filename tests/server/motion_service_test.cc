@@ -24,6 +24,16 @@
 namespace d2delta::server {
 namespace {
 
+// The measured tool tracks the plan within 0.2 mm with the default simulator
+// (docs/motion.md). Under AddressSanitizer everything runs several times
+// slower and the real-time loop wakes late, which shows up as tracking error;
+// there the bound only guards against gross errors.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr double kTrackingToleranceMm = 1.0;
+#else
+constexpr double kTrackingToleranceMm = 0.2;
+#endif
+
 using ::testing::HasSubstr;
 using v1::MotionService;
 
@@ -180,7 +190,7 @@ TEST_F(MotionServiceTest, PaperCircleThroughTheServerTracksThePlan) {
     max_err =
         std::max(max_err, std::hypot(m.x_mm() - p.x_mm(), m.y_mm() - p.y_mm()));
   }
-  EXPECT_LT(max_err, 0.2);
+  EXPECT_LT(max_err, kTrackingToleranceMm);
   RecordProperty("max_tracking_error_mm", std::to_string(max_err));
 }
 
