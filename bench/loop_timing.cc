@@ -20,6 +20,8 @@
 //
 // Usage: bench_loop_timing [--seconds N] [--json FILE]
 
+#include "d2delta/core/loop_timing.h"
+
 #include <grpcpp/grpcpp.h>
 #include <pthread.h>
 #include <sched.h>
@@ -70,51 +72,6 @@ void SleepSeconds(double seconds) {
   std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
 }
 
-// The controller's lateness bookkeeping (core/src/controller.cc), copied:
-// 1 us bins up to 10 ms, late = more than one period.
-class LatenessHistogram {
- public:
-  void Add(int64_t late_ns, int64_t period_ns) {
-    const size_t bin =
-        static_cast<size_t>(std::min<int64_t>(late_ns / 1000, kBins));
-    bins_[bin].fetch_add(1, std::memory_order_relaxed);
-    cycles_.fetch_add(1, std::memory_order_relaxed);
-    if (late_ns > period_ns) late_.fetch_add(1, std::memory_order_relaxed);
-    if (late_ns > max_ns_.load(std::memory_order_relaxed)) {
-      max_ns_.store(late_ns, std::memory_order_relaxed);
-    }
-  }
-  core::LoopTiming Timing() const {
-    core::LoopTiming t;
-    t.cycles = cycles_.load();
-    t.late_cycles = late_.load();
-    t.max_lateness_us = static_cast<double>(max_ns_.load()) * 1e-3;
-    uint64_t total = 0;
-    for (const auto& b : bins_) total += b.load();
-    uint64_t seen = 0;
-    bool have50 = false;
-    for (size_t i = 0; i < bins_.size(); ++i) {
-      seen += bins_[i].load();
-      if (!have50 && seen * 2 >= total && total > 0) {
-        t.p50_lateness_us = static_cast<double>(i);
-        have50 = true;
-      }
-      if (seen * 100 >= total * 99 && total > 0) {
-        t.p99_lateness_us = static_cast<double>(i);
-        break;
-      }
-    }
-    return t;
-  }
-
- private:
-  static constexpr int kBins = 10000;
-  std::array<std::atomic<uint32_t>, kBins + 1> bins_{};
-  std::atomic<uint64_t> cycles_{0};
-  std::atomic<uint64_t> late_{0};
-  std::atomic<int64_t> max_ns_{0};
-};
-
 struct PhaseResult {
   std::string name;
   core::LoopTiming timing;  // cycles, late_cycles over the window
@@ -133,7 +90,7 @@ struct PhaseResult {
 PhaseResult RunBareLoop(double seconds) {
   PhaseResult r;
   r.name = "bare SCHED_FIFO loop";
-  auto histogram = std::make_unique<LatenessHistogram>();
+  auto histogram = std::make_unique<core::LatenessHistogram>();
   std::atomic<bool> running{true};
   std::atomic<bool> measuring{false};
   const int64_t period_ns = static_cast<int64_t>(std::llround(1e9 / kCycleHz));
@@ -148,7 +105,7 @@ PhaseResult RunBareLoop(double seconds) {
       }
       const int64_t late = std::max<int64_t>(0, SteadyNowNs() - next);
       if (measuring.load(std::memory_order_relaxed)) {
-        histogram->Add(late, period_ns);
+        histogram->Record(late, period_ns);
       }
       next += period_ns;
       const int64_t now = SteadyNowNs();
@@ -174,7 +131,7 @@ PhaseResult RunBareLoop(double seconds) {
   r.seconds = static_cast<double>(SteadyNowNs() - t0) * 1e-9;
   running.store(false);
   thread.join();
-  r.timing = histogram->Timing();
+  r.timing = histogram->Summary();
   r.note = "1 s warm-up excluded";
   return r;
 }

@@ -22,6 +22,7 @@ add_library(d2delta_core
   src/trajectory.cc
   src/motion.cc
   src/controller.cc
+  src/loop_timing.cc
   src/lease.cc
 )
 add_library(d2delta::core ALIAS d2delta_core)

@@ -522,15 +522,7 @@ void Controller::ThreadMain() {
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) ==
            EINTR) {
     }
-    const int64_t late = std::max<int64_t>(0, SteadyNowNs() - next);
-    const size_t bin =
-        static_cast<size_t>(std::min<int64_t>(late / 1000, kLatenessBins));
-    lateness_histogram_[bin].fetch_add(1, std::memory_order_relaxed);
-    timed_cycles_.fetch_add(1, std::memory_order_relaxed);
-    if (late > period_ns) late_cycles_.fetch_add(1, std::memory_order_relaxed);
-    if (late > max_lateness_ns_.load(std::memory_order_relaxed)) {
-      max_lateness_ns_.store(late, std::memory_order_relaxed);
-    }
+    lateness_.Record(SteadyNowNs() - next, period_ns);
     RunCycle();
     next += period_ns;
     const int64_t now = SteadyNowNs();
@@ -542,27 +534,6 @@ void Controller::ThreadMain() {
   }
 }
 
-LoopTiming Controller::loop_timing() const {
-  LoopTiming t;
-  t.cycles = timed_cycles_.load();
-  t.late_cycles = late_cycles_.load();
-  t.max_lateness_us = static_cast<double>(max_lateness_ns_.load()) * 1e-3;
-  uint64_t total = 0;
-  for (const auto& b : lateness_histogram_) total += b.load();
-  uint64_t seen = 0;
-  bool have50 = false;
-  for (size_t i = 0; i < lateness_histogram_.size(); ++i) {
-    seen += lateness_histogram_[i].load();
-    if (!have50 && seen * 2 >= total && total > 0) {
-      t.p50_lateness_us = static_cast<double>(i);
-      have50 = true;
-    }
-    if (seen * 100 >= total * 99 && total > 0) {
-      t.p99_lateness_us = static_cast<double>(i);
-      break;
-    }
-  }
-  return t;
-}
+LoopTiming Controller::loop_timing() const { return lateness_.Summary(); }
 
 }  // namespace d2delta::core

@@ -1,2 +1,2 @@
-d2delta_add_test(client_motion_test client_motion_test.cc d2delta::client
+d2delta_add_realtime_test(client_motion_test client_motion_test.cc d2delta::client
   d2delta::server)

@@ -35,6 +35,7 @@
 #include "d2delta/core/backend.h"
 #include "d2delta/core/clock.h"
 #include "d2delta/core/jerk_profile.h"
+#include "d2delta/core/loop_timing.h"
 #include "d2delta/core/motion.h"
 
 namespace d2delta::core {
@@ -99,15 +100,6 @@ struct ControllerSnapshot {
   double following_error_rad = 0.0;
   uint64_t active_motion_id = 0;
   uint64_t last_motion_id = 0;
-};
-
-/// Lateness of the loop thread's wake-ups (real-time loop only).
-struct LoopTiming {
-  uint64_t cycles = 0;
-  uint64_t late_cycles = 0;  ///< Woke more than one period late.
-  double p50_lateness_us = 0.0;
-  double p99_lateness_us = 0.0;
-  double max_lateness_us = 0.0;
 };
 
 class Controller {
@@ -236,11 +228,7 @@ class Controller {
   std::thread thread_;
   std::atomic<bool> running_{false};
   std::string realtime_report_ = "not started";
-  static constexpr int kLatenessBins = 10000;  // 1 us bins up to 10 ms
-  std::array<std::atomic<uint32_t>, kLatenessBins + 1> lateness_histogram_{};
-  std::atomic<uint64_t> timed_cycles_{0};
-  std::atomic<uint64_t> late_cycles_{0};
-  std::atomic<int64_t> max_lateness_ns_{0};
+  LatenessHistogram lateness_;
 };
 
 }  // namespace d2delta::core
