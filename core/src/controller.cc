@@ -25,6 +25,8 @@ using internal::Num;
 constexpr double kStartMatchRad = 1e-9;
 // How long an Enable may take until the drives report enabled.
 constexpr int64_t kEnableTimeoutNs = 500'000'000;
+// How far (in control periods) one late cycle may advance a trajectory.
+constexpr int64_t kMaxTrajectoryStepPeriods = 2;
 
 int64_t SteadyNowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -101,7 +103,10 @@ absl::Status ControllerOptions::Validate() const {
 
 Controller::Controller(const ControllerOptions& options, Backend* backend,
                        const Clock* clock)
-    : options_(options), backend_(backend), clock_(clock) {
+    : options_(options),
+      backend_(backend),
+      clock_(clock),
+      period_ns_(std::llround(1e9 / options.cycle_hz)) {
   snapshot_.referenced = backend_->referenced();
 }
 
@@ -181,6 +186,17 @@ ControllerSnapshot Controller::Snapshot() const {
 void Controller::RunCycle() {
   const int64_t now = clock_->NowNs();
   ++cycle_;
+  // Trajectory time follows the wall clock, but a late cycle advances it by
+  // at most kMaxTrajectoryStepPeriods: a stalled loop slows the motion
+  // instead of jumping the setpoint (which would trip the following error
+  // or jerk the drives).
+  const int64_t max_step_ns = kMaxTrajectoryStepPeriods * period_ns_;
+  const int64_t step_ns =
+      last_cycle_ns_ == 0
+          ? period_ns_
+          : std::clamp<int64_t>(now - last_cycle_ns_, 0, max_step_ns);
+  last_cycle_ns_ = now;
+  if (active_ != nullptr) trajectory_time_ns_ += step_ns;
   JointState js;
   const absl::StatusCode read = backend_->ReadState(&js);
   // Non-finite feedback is no feedback.
@@ -248,7 +264,7 @@ void Controller::RunCycle() {
       if (state_ != ControllerState::kFault)
         state_ = ControllerState::kDisabled;
     } else if (state_ == ControllerState::kMoving) {
-      BeginBrake(category, reason, now);
+      BeginBrake(category, reason);
     } else if (state_ == ControllerState::kStopping) {
       brake_.disable_after |= power_off;
       // A real stop overrides a preemption: the motion reports STOPPED.
@@ -276,7 +292,7 @@ void Controller::RunCycle() {
   if (state_ == ControllerState::kMoving &&
       ((lease != 0 && now > lease) ||
        active_->lease_generation() != lease_generation)) {
-    BeginBrake(StopCategory::kCategory2, MotionEndReason::kLeaseLapsed, now);
+    BeginBrake(StopCategory::kCategory2, MotionEndReason::kLeaseLapsed);
   }
   TakeNewMotion(now);
 
@@ -345,11 +361,12 @@ bool Controller::ComputeSetpoint(int64_t now_ns, JointSetpoint* sp) {
   const Trajectory& traj = active_->trajectory();
   bool done;
   if (!braking_) {
-    const double t = static_cast<double>(now_ns - motion_t0_ns_) * 1e-9;
+    const double t = static_cast<double>(trajectory_time_ns_) * 1e-9;
     path_state_ = traj.StateAt(t);
     done = t >= traj.duration_s();
   } else {
-    const double tb = static_cast<double>(now_ns - brake_.t0_ns) * 1e-9;
+    const double tb =
+        static_cast<double>(trajectory_time_ns_ - brake_.t0_ns) * 1e-9;
     const AxisSample a = brake_.profile.At(tb);
     path_state_ = {brake_.section,
                    std::min(a.position, traj.section_end(brake_.section)),
@@ -368,16 +385,15 @@ bool Controller::ComputeSetpoint(int64_t now_ns, JointSetpoint* sp) {
   return done;
 }
 
-void Controller::BeginBrake(StopCategory category, MotionEndReason reason,
-                            int64_t now_ns) {
+void Controller::BeginBrake(StopCategory category, MotionEndReason reason) {
   if (active_ == nullptr) return;
   const Trajectory& traj = active_->trajectory();
   const PathState st =
-      traj.StateAt(static_cast<double>(now_ns - motion_t0_ns_) * 1e-9);
+      traj.StateAt(static_cast<double>(trajectory_time_ns_) * 1e-9);
   brake_.profile = JerkProfile::Brake(st.s, st.s_dot, st.s_ddot,
                                       traj.section_limits(st.section));
   brake_.section = st.section;
-  brake_.t0_ns = now_ns;
+  brake_.t0_ns = trajectory_time_ns_;
   brake_.disable_after = category == StopCategory::kCategory1;
   brake_.reason = reason;
   braking_ = true;
@@ -411,6 +427,7 @@ void Controller::TakeNewMotion(int64_t now_ns) {
   }
   active_ = m;
   motion_t0_ns_ = now_ns;
+  trajectory_time_ns_ = 0;
   motion_cycle_ = 0;
   braking_ = false;
   last_motion_id_ = m->id();
@@ -513,8 +530,7 @@ std::string Controller::realtime_report() const { return realtime_report_; }
 
 void Controller::ThreadMain() {
   if (options_.on_loop_thread_start) options_.on_loop_thread_start();
-  const int64_t period_ns =
-      static_cast<int64_t>(std::llround(1e9 / options_.cycle_hz));
+  const int64_t period_ns = period_ns_;
   int64_t next = SteadyNowNs() + period_ns;
   while (running_.load(std::memory_order_acquire)) {
     timespec ts{static_cast<time_t>(next / 1'000'000'000),

@@ -88,13 +88,15 @@ TEST(ControllerAllocationTest, TheLoopNeverAllocatesAfterStart) {
   auto m1 = motion(1.0);
   ASSERT_TRUE(c.Submit(m1).ok());
   ASSERT_TRUE(WaitFor([&] { return IsFinal(m1->outcome()); }));
-  EXPECT_EQ(m1->outcome(), MotionOutcome::kSucceeded);
+  EXPECT_EQ(m1->outcome(), MotionOutcome::kSucceeded)
+      << ToString(c.Snapshot().fault);
   auto m2 = motion(1.0);
   ASSERT_TRUE(c.Submit(m2).ok());
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   c.RequestStop(StopCategory::kCategory2);
   ASSERT_TRUE(WaitFor([&] { return IsFinal(m2->outcome()); }));
-  EXPECT_EQ(m2->outcome(), MotionOutcome::kStopped);
+  EXPECT_EQ(m2->outcome(), MotionOutcome::kStopped)
+      << ToString(c.Snapshot().fault);
   // Faults: drive fault, reset, e-stop.
   auto m3 = joint_move(so.initial_position);
   ASSERT_TRUE(c.Submit(m3).ok());

@@ -283,6 +283,37 @@ TEST_F(ControllerTest, Category2StopBrakesOnThePathAndStaysEnabled) {
   EXPECT_LT(end.x_mm, b.x_mm - 1.0);
 }
 
+// A loop that stalls for 50 ms mid-motion must not jump the setpoint by
+// 50 ms of travel: one late cycle advances the trajectory by at most two
+// periods, so the step stays within two periods at the joint speed limit.
+TEST_F(ControllerTest, ALateCycleSlowsTheMotionInsteadOfJumpingTheSetpoint) {
+  EnableNow();
+  const ToolPoint b{40, -150};
+  auto m = Line(b);
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(80);  // at cruise
+  ASSERT_EQ(State(), ControllerState::kMoving);
+  const JointSetpoint before = rec_->setpoints.back();
+  clock_.AdvanceNs(50 * kPeriodNs);  // the loop wakes 50 ms late
+  Cycle();
+  const JointSetpoint after = rec_->setpoints.back();
+  const double limit =
+      2.0 * kPeriodNs * 1e-9 * MotionLimits().joint_velocity_rad_per_s;
+  const double step = std::max(
+      std::abs(after.position.theta1_rad - before.position.theta1_rad),
+      std::abs(after.position.theta4_rad - before.position.theta4_rad));
+  EXPECT_GT(step, 0.0);  // it still moves on
+  EXPECT_LE(step, limit);
+  RunToEnd(*m);
+  EXPECT_EQ(m->outcome(), MotionOutcome::kSucceeded);
+  const ToolPoint end =
+      ForwardKinematics(PaperGeometry(), controller_->Snapshot().commanded)
+          .value()
+          .tool;
+  EXPECT_NEAR(end.x_mm, b.x_mm, 1e-9);
+  EXPECT_NEAR(end.y_mm, b.y_mm, 1e-9);
+}
+
 TEST_F(ControllerTest, Category1StopsThenDisablesCategory0DisablesAtOnce) {
   EnableNow();
   auto m = Line({40, -150});

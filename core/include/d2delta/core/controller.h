@@ -169,7 +169,7 @@ class Controller {
   struct Brake {
     JerkProfile profile;
     int section = 0;
-    int64_t t0_ns = 0;
+    int64_t t0_ns = 0;  // trajectory time the brake began
     bool disable_after = false;
     MotionEndReason reason = MotionEndReason::kStopRequested;
   };
@@ -177,8 +177,7 @@ class Controller {
                   int64_t now_ns);
   void FinishActive(MotionOutcome outcome, MotionEndReason reason,
                     int64_t now_ns);
-  void BeginBrake(StopCategory category, MotionEndReason reason,
-                  int64_t now_ns);
+  void BeginBrake(StopCategory category, MotionEndReason reason);
   void TakeNewMotion(int64_t now_ns);
   bool ComputeSetpoint(int64_t now_ns, JointSetpoint* sp);
   void Publish(int64_t now_ns, const JointState& js, bool have_js);
@@ -187,6 +186,7 @@ class Controller {
   const ControllerOptions options_;
   Backend* const backend_;
   const Clock* const clock_;
+  const int64_t period_ns_;
 
   // Loop-owned state.
   ControllerState state_ = ControllerState::kDisabled;
@@ -197,7 +197,9 @@ class Controller {
   TrajectorySample sample_;
   bool has_sample_ = false;
   Motion* active_ = nullptr;
-  int64_t motion_t0_ns_ = 0;
+  int64_t motion_t0_ns_ = 0;        // wall time the motion started
+  int64_t trajectory_time_ns_ = 0;  // time along its trajectory
+  int64_t last_cycle_ns_ = 0;       // wall time of the previous cycle
   PathState path_state_;
   Brake brake_{JerkProfile::Brake(0.0, 0.0, 0.0, {1.0, 1.0, 1.0})};
   bool braking_ = false;
