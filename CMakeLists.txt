@@ -43,7 +43,9 @@ if(D2DELTA_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
 
-# Exported package: find_package(d2delta) gives d2delta::core and friends.
+# Exported package: find_package(d2delta) gives d2delta::core,
+# d2delta::calibration and friends (cmake/d2deltaConfig.cmake.in finds their
+# dependencies).
 include(CMakePackageConfigHelpers)
 
 install(EXPORT d2deltaTargets NAMESPACE d2delta::

@@ -8,15 +8,19 @@ add_library(d2delta_calibration
   src/parameters.cc
   src/options.cc
   src/yaml_util.cc
+  src/csv_table.cc
   src/samples.cc
   src/geometry_io.cc
   src/json_writer.cc
   src/identifiability.cc
+  src/progress.cc
   src/calibrate.cc
   src/report_json.cc
   src/report_text.cc
   src/suggest.cc
   src/config.cc
+  src/merge_csv.cc
+  src/merge.cc
 )
 add_library(d2delta::calibration ALIAS d2delta_calibration)
 set_target_properties(d2delta_calibration PROPERTIES
@@ -36,6 +40,12 @@ add_executable(d2calib tools/d2calib_main.cc)
 target_link_libraries(d2calib PRIVATE d2delta::calibration CLI11::CLI11)
 d2delta_target_warnings(d2calib)
 
-# Only the tool is installed: the library is not exported yet (its private
-# Ceres and yaml-cpp dependencies are not in d2deltaConfig.cmake).
-install(TARGETS d2calib RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# Exported as d2delta::calibration (find_package(d2delta)). The library is
+# static, so its private Ceres and yaml-cpp stay link dependencies of its
+# users: d2deltaConfig.cmake finds them. Only the public headers
+# (include/d2delta/calibration) are installed, not src/.
+install(TARGETS d2delta_calibration d2calib EXPORT d2deltaTargets
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -19,6 +19,8 @@ packages=(
   # Python client and its tests
   python3 python3-grpcio python3-protobuf python3-numpy python3-pytest python3-grpc-tools
   python3-matplotlib
+  # Baseline of the calibration benchmark (bench/scipy_calibration.py)
+  python3-scipy
   python3-pip python3-setuptools python3-wheel python3-venv
   # Rendering the workspace SVG in tests
   librsvg2-bin

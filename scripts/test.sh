@@ -26,7 +26,7 @@ step "format (clang-format, Google style)"
 "$ROOT/scripts/check-format.sh"
 
 step "proto lint (buf, STANDARD rules)"
-(cd "$ROOT/proto" && npx --no-install buf lint)
+"$ROOT/scripts/lint-proto.sh"
 echo "buf lint: clean"
 
 step "build ($BUILD_DIR)"

@@ -24,6 +24,9 @@ add_library(d2delta_server
   src/motion_service.cc
   src/geometry_versions.cc
   src/calibration_service.cc
+  src/calibration_jobs.cc
+  src/calibration_convert.cc
+  src/calibration_job_service.cc
   src/server.cc)
 add_library(d2delta::server ALIAS d2delta_server)
 set_target_properties(d2delta_server PROPERTIES EXPORT_NAME server)
@@ -31,7 +34,8 @@ target_include_directories(d2delta_server
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(d2delta_server
-  PUBLIC d2delta::core d2delta::proto gRPC::grpc++ absl::time
+  PUBLIC d2delta::core d2delta::calibration d2delta::proto gRPC::grpc++
+         absl::time
   PRIVATE gRPC::grpc++_reflection yaml-cpp)
 d2delta_target_warnings(d2delta_server)
 

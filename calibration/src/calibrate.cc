@@ -94,6 +94,57 @@ class SummaryBuilder {
   double sum_norm2_ = 0.0;
 };
 
+// Forwards solver iterations and stage changes to the caller's callback and
+// remembers a cancellation.
+class ProgressTracker final : public ceres::IterationCallback {
+ public:
+  explicit ProgressTracker(const ProgressCallback& callback)
+      : callback_(callback) {}
+
+  // Starts a stage; `solves_done` of the planned solves are finished.
+  bool Enter(CalibrationStage stage, int fold, int solves_done) {
+    p_.stage = stage;
+    p_.fold = fold;
+    p_.iteration = 0;
+    p_.cost = 0.0;
+    p_.fraction_done = solves_planned_ > 0
+                           ? static_cast<double>(solves_done) / solves_planned_
+                           : 0.0;
+    // A solve reports its start itself (the solver's iteration 0).
+    return stage == CalibrationStage::kUncertainty ? Report() : !cancelled_;
+  }
+  void set_folds(int folds) {
+    p_.folds = folds;
+    solves_planned_ = 1 + folds;
+  }
+  bool Finish() {
+    p_.fraction_done = 1.0;
+    p_.iteration = 0;
+    p_.cost = 0.0;
+    return Report();
+  }
+  bool cancelled() const { return cancelled_; }
+  const CalibrationProgress& last() const { return p_; }
+
+  ceres::CallbackReturnType operator()(
+      const ceres::IterationSummary& summary) override {
+    p_.iteration = summary.iteration;
+    p_.cost = summary.cost;
+    return Report() ? ceres::SOLVER_CONTINUE : ceres::SOLVER_ABORT;
+  }
+
+ private:
+  bool Report() {
+    if (!cancelled_ && callback_ && !callback_(p_)) cancelled_ = true;
+    return !cancelled_;
+  }
+
+  const ProgressCallback& callback_;
+  CalibrationProgress p_;
+  int solves_planned_ = 1;
+  bool cancelled_ = false;
+};
+
 // One least-squares problem over a subset of the samples.
 class FitProblem {
  public:
@@ -136,8 +187,9 @@ class FitProblem {
 
   // Solves, with a first stage at a wider scale for a robust loss whose
   // configured scale is far below the start residuals.
-  void Solve(SolverReport* report) {
+  void Solve(SolverReport* report, ProgressTracker* tracker) {
     ceres::Solver::Options so;
+    so.callbacks.push_back(tracker);
     so.linear_solver_type = ceres::DENSE_QR;
     so.max_num_iterations = options_.max_iterations;
     so.function_tolerance = kSolverTolerance;
@@ -162,6 +214,7 @@ class FitProblem {
         ceres::Solver::Summary first;
         ceres::Solve(so, problem_.get(), &first);
         Accumulate(first, report);
+        if (tracker->cancelled()) return;
         loss_->Reset(NewLoss(options_.loss, options_.loss_scale),
                      ceres::TAKE_OWNERSHIP);
         report->stages = 2;
@@ -392,6 +445,29 @@ absl::Status SampleError(const Sample& s, size_t i, absl::string_view what) {
       core::kReasonInvalidValue, "samples");
 }
 
+// Why the k-fold holdout cannot run on `n` samples; empty when it runs.
+std::string HoldoutSkipReason(const CalibrationOptions& options, int n) {
+  const int folds = options.holdout_folds;
+  if (folds == 0) return "not requested (holdout_folds = 0)";
+  if (n < folds) {
+    return absl::StrCat("skipped: fewer samples (", n, ") than folds (", folds,
+                        ")");
+  }
+  int priors = 0;
+  for (const Parameter p : kAllParameters) {
+    const ParameterSetting& s = options.parameters[p];
+    if (s.free && s.has_prior) ++priors;
+  }
+  const int largest_fold = (n + folds - 1) / folds;
+  const int train_residuals = 2 * (n - largest_fold) + priors;
+  const int unknowns = options.parameters.FreeCount();
+  if (train_residuals <= unknowns) {
+    return absl::StrCat("skipped: a training set has only ", train_residuals,
+                        " residuals for ", unknowns, " unknowns");
+  }
+  return "";
+}
+
 }  // namespace
 
 absl::StatusOr<core::Point2Mm> PredictMeasurement(
@@ -411,6 +487,22 @@ absl::StatusOr<core::Point2Mm> PredictMeasurement(
 
 absl::StatusOr<CalibrationReport> Calibrate(const std::vector<Sample>& samples,
                                             const CalibrationOptions& options) {
+  return Calibrate(samples, options, ProgressCallback());
+}
+
+absl::StatusOr<CalibrationReport> Calibrate(const std::vector<Sample>& samples,
+                                            const CalibrationOptions& options,
+                                            const ProgressCallback& progress) {
+  ProgressTracker tracker(progress);
+  const auto cancelled = [&tracker] {
+    const CalibrationProgress& p = tracker.last();
+    std::string where = ToString(p.stage);
+    if (p.stage == CalibrationStage::kHoldout) {
+      absl::StrAppend(&where, " fold ", p.fold, " of ", p.folds);
+    }
+    return absl::CancelledError(
+        absl::StrCat("calibration cancelled during the ", where));
+  };
   if (absl::Status s = options.Validate(); !s.ok()) return s;
   if (samples.empty()) {
     return core::WithErrorInfo(absl::InvalidArgumentError("no samples"),
@@ -467,8 +559,12 @@ absl::StatusOr<CalibrationReport> Calibrate(const std::vector<Sample>& samples,
 
   std::vector<int> all(static_cast<size_t>(n));
   std::iota(all.begin(), all.end(), 0);
+  tracker.set_folds(
+      HoldoutSkipReason(options, n).empty() ? options.holdout_folds : 0);
+  if (!tracker.Enter(CalibrationStage::kFit, 0, 0)) return cancelled();
   FitProblem fit(prepared, all, options, sign);
-  fit.Solve(&r.solver);
+  fit.Solve(&r.solver, &tracker);
+  if (tracker.cancelled()) return cancelled();
   const ParameterVector& x = fit.x();
 
   // Parameters and the calibrated geometry.
@@ -545,6 +641,7 @@ absl::StatusOr<CalibrationReport> Calibrate(const std::vector<Sample>& samples,
   }
 
   // Identifiability, then the covariance where it is defined.
+  if (!tracker.Enter(CalibrationStage::kUncertainty, 0, 1)) return cancelled();
   std::vector<bool> is_prior_row;
   std::vector<Parameter> columns;
   const Eigen::MatrixXd jacobian =
@@ -575,56 +672,47 @@ absl::StatusOr<CalibrationReport> Calibrate(const std::vector<Sample>& samples,
   // Holdout validation.
   HoldoutReport& h = r.holdout;
   h.folds = options.holdout_folds;
-  if (options.holdout_folds == 0) {
-    h.note = "not requested (holdout_folds = 0)";
-  } else if (n < options.holdout_folds) {
-    h.note = absl::StrCat("skipped: fewer samples (", n, ") than folds (",
-                          options.holdout_folds, ")");
-  } else {
-    const int largest_fold =
-        (n + options.holdout_folds - 1) / options.holdout_folds;
-    const int train_residuals = 2 * (n - largest_fold) + r.prior_count;
-    if (train_residuals <= r.free_count) {
-      h.note =
-          absl::StrCat("skipped: a training set has only ", train_residuals,
-                       " residuals for ", r.free_count, " unknowns");
-    } else {
-      std::vector<int> order = all;
-      std::mt19937_64 rng(options.holdout_seed);
-      std::shuffle(order.begin(), order.end(), rng);
-      SummaryBuilder held;
-      int failed_predictions = 0;
-      for (int f = 0; f < options.holdout_folds; ++f) {
-        std::vector<int> train, test;
-        for (int i = 0; i < n; ++i) {
-          (i % options.holdout_folds == f ? test : train)
-              .push_back(order[static_cast<size_t>(i)]);
-        }
-        FitProblem fold(prepared, train, options, sign);
-        SolverReport fold_report;
-        fold.Solve(&fold_report);
-        if (!fold_report.converged) ++h.failed_folds;
-        for (const int i : test) {
-          const PreparedSample& p = prepared[static_cast<size_t>(i)];
-          double dx = 0.0, dy = 0.0;
-          if (ResidualMm(fold.x(), p, sign, &dx, &dy)) {
-            held.Add(p.index, dx, dy, p.sigma_mm);
-          } else {
-            ++failed_predictions;
-          }
+  h.note = HoldoutSkipReason(options, n);
+  if (h.note.empty()) {
+    std::vector<int> order = all;
+    std::mt19937_64 rng(options.holdout_seed);
+    std::shuffle(order.begin(), order.end(), rng);
+    SummaryBuilder held;
+    int failed_predictions = 0;
+    for (int f = 0; f < options.holdout_folds; ++f) {
+      std::vector<int> train, test;
+      for (int i = 0; i < n; ++i) {
+        (i % options.holdout_folds == f ? test : train)
+            .push_back(order[static_cast<size_t>(i)]);
+      }
+      if (!tracker.Enter(CalibrationStage::kHoldout, f + 1, 1 + f)) {
+        return cancelled();
+      }
+      FitProblem fold(prepared, train, options, sign);
+      SolverReport fold_report;
+      fold.Solve(&fold_report, &tracker);
+      if (tracker.cancelled()) return cancelled();
+      if (!fold_report.converged) ++h.failed_folds;
+      for (const int i : test) {
+        const PreparedSample& p = prepared[static_cast<size_t>(i)];
+        double dx = 0.0, dy = 0.0;
+        if (ResidualMm(fold.x(), p, sign, &dx, &dy)) {
+          held.Add(p.index, dx, dy, p.sigma_mm);
+        } else {
+          ++failed_predictions;
         }
       }
-      h.performed = true;
-      h.summary = held.Build();
-      if (failed_predictions > 0) {
-        h.note = absl::StrCat(failed_predictions,
-                              " held-out sample(s) do not assemble with "
-                              "their fold's fit and are left out");
-      }
-      if (h.failed_folds > 0) {
-        absl::StrAppend(&h.note, h.note.empty() ? "" : "; ", h.failed_folds,
-                        " fold fit(s) did not converge");
-      }
+    }
+    h.performed = true;
+    h.summary = held.Build();
+    if (failed_predictions > 0) {
+      h.note = absl::StrCat(failed_predictions,
+                            " held-out sample(s) do not assemble with "
+                            "their fold's fit and are left out");
+    }
+    if (h.failed_folds > 0) {
+      absl::StrAppend(&h.note, h.note.empty() ? "" : "; ", h.failed_folds,
+                      " fold fit(s) did not converge");
     }
   }
 
@@ -638,6 +726,7 @@ absl::StatusOr<CalibrationReport> Calibrate(const std::vector<Sample>& samples,
   } else {
     r.verdict = Verdict::kOk;
   }
+  if (!tracker.Finish()) return cancelled();
   return r;
 }
 

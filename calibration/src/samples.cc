@@ -6,13 +6,11 @@
 #include <string>
 #include <vector>
 
-#include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "absl/strings/str_join.h"
-#include "absl/strings/str_split.h"
+#include "d2delta/calibration/csv_table.h"
 #include "d2delta/core/error_info.h"
 #include "yaml_util.h"
 
@@ -25,47 +23,19 @@ enum Column { kTheta1 = 0, kTheta4, kX, kY, kSigma, kColumnCount };
 constexpr const char* kColumnNames[kColumnCount] = {"theta1_rad", "theta4_rad",
                                                     "x_mm", "y_mm", "sigma_mm"};
 
-// Collects bad lines and builds the one error that lists them.
-class ErrorList {
- public:
-  ErrorList(absl::string_view source, int max_listed)
-      : source_(source), max_listed_(max_listed) {}
-  // Problems of one line are added together (lines come in order); the
-  // count is of bad lines.
-  void Add(int line, const std::string& message) {
-    if (count_ == 0 || line != last_line_ || line <= 0) ++count_;
-    last_line_ = line;
-    if (count_ <= max_listed_) {
-      lines_.push_back(line > 0 ? absl::StrCat("line ", line, ": ", message)
-                                : message);
-    }
-  }
-  bool empty() const { return count_ == 0; }
-  absl::Status ToStatus() const {
-    std::string text =
-        absl::StrCat(source_, ": ", count_, " bad ",
-                     count_ == 1 ? "line" : "lines", ", nothing read:");
-    for (const std::string& l : lines_) absl::StrAppend(&text, "\n  ", l);
-    if (count_ > max_listed_) {
-      absl::StrAppend(&text, "\n  ... and ", count_ - max_listed_,
-                      " more bad lines");
-    }
-    return core::WithErrorInfo(absl::InvalidArgumentError(text),
-                               core::kReasonInvalidValue, "samples");
-  }
-
- private:
-  std::string source_;
-  int max_listed_;
-  int count_ = 0;
-  int last_line_ = 0;
-  std::vector<std::string> lines_;
-};
+// The error listing every bad line of a samples file.
+LineErrors SampleErrors(absl::string_view source,
+                        const SampleReadOptions& options) {
+  LineErrorsOptions o;
+  o.max_listed = options.max_listed_errors;
+  o.error_field = "samples";
+  return LineErrors(source, o);
+}
 
 // Checks one parsed sample's values; appends each problem to `errors`.
 // @return true when there was none.
 bool CheckSample(const Sample& s, bool sigma_present, int line,
-                 absl::string_view label, ErrorList* errors) {
+                 absl::string_view label, LineErrors* errors) {
   bool ok = true;
   const struct {
     const char* name;
@@ -98,57 +68,53 @@ std::string FormatNumber(double v) { return absl::StrFormat("%.17g", v); }
 absl::StatusOr<std::vector<Sample>> ParseSamplesCsv(
     absl::string_view text, absl::string_view source,
     const SampleReadOptions& options) {
-  ErrorList errors(source, options.max_listed_errors);
-  if (absl::StartsWith(text, "\xEF\xBB\xBF")) text.remove_prefix(3);  // BOM
-  const std::vector<absl::string_view> lines = absl::StrSplit(text, '\n');
+  const CsvTable table = SplitCsv(text);
+  if (table.header_line == 0) {
+    return core::WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat(
+            source, ": no header row (expected ", kExpectedHeader, ")")),
+        core::kReasonInvalidValue, "samples");
+  }
+  LineErrors errors = SampleErrors(source, options);
   int column_of[kColumnCount] = {-1, -1, -1, -1, -1};
-  int field_count = 0;
-  bool have_header = false;
-  std::vector<Sample> samples;
-  for (size_t i = 0; i < lines.size(); ++i) {
-    const int line = static_cast<int>(i) + 1;
-    absl::string_view raw = lines[i];
-    if (absl::EndsWith(raw, "\r")) raw.remove_suffix(1);
-    const absl::string_view stripped = absl::StripAsciiWhitespace(raw);
-    if (stripped.empty() || stripped[0] == '#') continue;
-    std::vector<absl::string_view> fields = absl::StrSplit(raw, ',');
-    for (absl::string_view& f : fields) f = absl::StripAsciiWhitespace(f);
-    if (!have_header) {
-      have_header = true;
-      field_count = static_cast<int>(fields.size());
-      bool header_ok = true;
-      for (int c = 0; c < field_count; ++c) {
-        int which = -1;
-        for (int k = 0; k < kColumnCount; ++k) {
-          if (fields[c] == kColumnNames[k]) which = k;
-        }
-        if (which < 0) {
-          errors.Add(line, absl::StrCat("unknown column '", fields[c],
-                                        "' in the header (expected ",
-                                        kExpectedHeader, ")"));
-          header_ok = false;
-        } else if (column_of[which] >= 0) {
-          errors.Add(line, absl::StrCat("column '", fields[c],
-                                        "' appears twice in the header"));
-          header_ok = false;
-        } else {
-          column_of[which] = c;
-        }
-      }
-      for (int k = 0; k < kSigma; ++k) {
-        if (column_of[k] < 0 && header_ok) {
-          errors.Add(line,
-                     absl::StrCat("the header lacks column '", kColumnNames[k],
-                                  "' (expected ", kExpectedHeader, ")"));
-          header_ok = false;
-        }
-      }
-      if (!header_ok) return errors.ToStatus();
-      continue;
+  const int field_count = static_cast<int>(table.header.size());
+  bool header_ok = true;
+  for (int c = 0; c < field_count; ++c) {
+    const std::string& name = table.header[c];
+    int which = -1;
+    for (int k = 0; k < kColumnCount; ++k) {
+      if (name == kColumnNames[k]) which = k;
     }
-    if (static_cast<int>(fields.size()) != field_count) {
+    if (which < 0) {
+      errors.Add(table.header_line, absl::StrCat("unknown column '", name,
+                                                 "' in the header (expected ",
+                                                 kExpectedHeader, ")"));
+      header_ok = false;
+    } else if (column_of[which] >= 0) {
+      errors.Add(
+          table.header_line,
+          absl::StrCat("column '", name, "' appears twice in the header"));
+      header_ok = false;
+    } else {
+      column_of[which] = c;
+    }
+  }
+  for (int k = 0; k < kSigma; ++k) {
+    if (column_of[k] < 0 && header_ok) {
+      errors.Add(table.header_line,
+                 absl::StrCat("the header lacks column '", kColumnNames[k],
+                              "' (expected ", kExpectedHeader, ")"));
+      header_ok = false;
+    }
+  }
+  if (!header_ok) return errors.ToStatus();
+
+  std::vector<Sample> samples;
+  for (const CsvRow& row : table.rows) {
+    const int line = row.line;
+    if (static_cast<int>(row.fields.size()) != field_count) {
       errors.Add(line, absl::StrCat("expected ", field_count, " fields, found ",
-                                    fields.size()));
+                                    row.fields.size()));
       continue;
     }
     Sample s;
@@ -158,7 +124,7 @@ absl::StatusOr<std::vector<Sample>> ParseSamplesCsv(
     bool row_ok = true;
     for (int k = 0; k < kColumnCount; ++k) {
       if (column_of[k] < 0) continue;
-      const absl::string_view f = fields[column_of[k]];
+      const absl::string_view f = row.fields[column_of[k]];
       empty[k] = f.empty();
       if (f.empty()) continue;
       if (!absl::SimpleAtod(f, &value[k])) {
@@ -195,12 +161,6 @@ absl::StatusOr<std::vector<Sample>> ParseSamplesCsv(
       samples.push_back(s);
     }
   }
-  if (!have_header) {
-    return core::WithErrorInfo(
-        absl::InvalidArgumentError(absl::StrCat(
-            source, ": no header row (expected ", kExpectedHeader, ")")),
-        core::kReasonInvalidValue, "samples");
-  }
   if (!errors.empty()) return errors.ToStatus();
   if (samples.empty()) {
     return core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
@@ -231,7 +191,7 @@ absl::StatusOr<std::vector<Sample>> ParseSamplesJson(
             ": expected an array of samples or {\"samples\": [...]}")),
         core::kReasonInvalidValue, "samples");
   }
-  ErrorList errors(source, options.max_listed_errors);
+  LineErrors errors = SampleErrors(source, options);
   std::vector<Sample> samples;
   static const char* const kKeys[] = {"theta1_rad", "theta4_rad", "x_mm",
                                       "y_mm",       "sigma_mm",   nullptr};

@@ -5,12 +5,19 @@
 //   d2calib report RESULT.json
 //   d2calib simulate (POSES.csv | --random N) [--truth FILE] [--sigma MM]
 //                    [--seed S] [--out FILE]
+//   d2calib merge CAPTURE.csv DEVICE.csv [--by index|time]
+//                 [--time-tolerance-ms MS] [--device-columns KEY=NAME,...]
+//                 [--index-column C --time-column C --x-column C
+//                  --y-column C --sigma-column C] [--allow-extra-device-rows]
+//                 --out SAMPLES.csv
 //
 // fit prints the report and writes it as JSON; suggest proposes N poses to
 // measure (CSV with empty x_mm, y_mm); report prints a result file again;
 // simulate fills poses with synthetic measurements of a "true" robot (for
 // trying the tool; the truth file is a config whose nominal/frame is the
-// truth). Units: mm and rad. docs/calibration.md.
+// truth); merge joins a capture (d2ctl calibrate capture) with the
+// measuring device's export into samples for fit, after checking both for
+// gaps. Units: mm and rad. docs/calibration.md.
 //
 // Exit status: 0 ok; 1 the fit did not converge, is not identifiable or
 // gives an invalid geometry (the report says which); 2 usage or input error.
@@ -20,11 +27,13 @@
 #include <iostream>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "CLI/CLI.hpp"
 #include "d2delta/calibration/calibrate.h"
 #include "d2delta/calibration/config.h"
+#include "d2delta/calibration/merge.h"
 #include "d2delta/calibration/report.h"
 #include "d2delta/calibration/samples.h"
 #include "d2delta/calibration/suggest.h"
@@ -201,6 +210,44 @@ int Simulate(const std::string& poses_path, int random_count,
   return WriteFile(out_path, csv) ? kExitOk : kExitUsage;
 }
 
+// Column flags (empty: not given) override --device-columns, which
+// overrides the defaults.
+struct MergeArgs {
+  std::string capture_path, device_path, by = "index", device_columns;
+  double time_tolerance_ms = 50.0;
+  DeviceColumns columns_flags{"", "", "", "", ""};
+  bool allow_extra_device_rows = false;
+};
+
+int Merge(const MergeArgs& a, const std::string& out_path) {
+  MergeOptions options;
+  options.key = a.by == "time" ? MergeKey::kTime : MergeKey::kIndex;
+  options.time_tolerance = absl::Milliseconds(a.time_tolerance_ms);
+  options.allow_extra_device_rows = a.allow_extra_device_rows;
+  if (absl::Status s = ParseDeviceColumns(a.device_columns, &options.device);
+      !s.ok()) {
+    return InputError(s);
+  }
+  const DeviceColumns& f = a.columns_flags;
+  DeviceColumns& c = options.device;
+  const std::pair<const std::string*, std::string*> overrides[] = {
+      {&f.index, &c.index},
+      {&f.time, &c.time},
+      {&f.x, &c.x},
+      {&f.y, &c.y},
+      {&f.sigma, &c.sigma}};
+  for (const auto& [flag, name] : overrides) {
+    if (!flag->empty()) *name = *flag;
+  }
+  absl::StatusOr<std::vector<Sample>> samples =
+      MergeCaptureFiles(a.capture_path, a.device_path, options);
+  if (!samples.ok()) return InputError(samples.status());
+  if (!WriteFile(out_path, SamplesToCsv(*samples))) return kExitUsage;
+  std::fprintf(stderr, "wrote %s: %zu samples (joined by %s)\n",
+               out_path.c_str(), samples->size(), a.by.c_str());
+  return kExitOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -248,6 +295,36 @@ int main(int argc, char** argv) {
   simulate->add_option("--seed", seed, "random seed");
   simulate->add_option("--out", out_path, "CSV to write (default: stdout)");
 
+  MergeArgs merge_args;
+  CLI::App* merge = app.add_subcommand(
+      "merge", "join a capture with the device's export into samples");
+  merge
+      ->add_option("capture", merge_args.capture_path,
+                   "capture CSV (d2ctl calibrate capture)")
+      ->required();
+  merge
+      ->add_option("device", merge_args.device_path,
+                   "the measuring device's export (CSV)")
+      ->required();
+  merge->add_option("--by", merge_args.by, "join on index (default) or time")
+      ->check(CLI::IsMember({"index", "time"}));
+  merge
+      ->add_option("--time-tolerance-ms", merge_args.time_tolerance_ms,
+                   "joining by time: largest time difference (default 50)")
+      ->check(CLI::NonNegativeNumber);
+  merge->add_option("--device-columns", merge_args.device_columns,
+                    "device column names: index=..,time=..,x=..,y=..,sigma=..");
+  DeviceColumns& flags = merge_args.columns_flags;
+  merge->add_option("--index-column", flags.index, "default index");
+  merge->add_option("--time-column", flags.time, "default time");
+  merge->add_option("--x-column", flags.x, "default x_mm");
+  merge->add_option("--y-column", flags.y, "default y_mm");
+  merge->add_option("--sigma-column", flags.sigma, "default sigma_mm");
+  merge->add_flag("--allow-extra-device-rows",
+                  merge_args.allow_extra_device_rows,
+                  "device rows no capture row claims are no error");
+  merge->add_option("--out", out_path, "samples CSV to write")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -260,6 +337,7 @@ int main(int argc, char** argv) {
     return Suggest(count, config_path, result_path, out_path);
   }
   if (report->parsed()) return Report(result_path);
+  if (merge->parsed()) return Merge(merge_args, out_path);
   if (poses_path.empty() == (count == 0)) {
     std::fprintf(stderr, "error: simulate needs either POSES or --random N\n");
     return kExitUsage;

@@ -3,6 +3,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/time.h"
+#include "calibration_convert.h"
+#include "d2delta/server/calibration_jobs.h"
 #include "d2delta/server/convert.h"
 #include "d2delta/server/geometry_versions.h"
 #include "d2delta/server/motion_runtime.h"
@@ -37,6 +39,31 @@ absl::Status CheckNotMoving(MotionRuntime& rt) {
   return absl::OkStatus();
 }
 
+// The calibrated geometry of a succeeded job whose verdict is OK, and the
+// source text of the version it becomes.
+absl::StatusOr<std::pair<core::GeometrySpec, std::string>> FittedGeometry(
+    const CalibrationJobs& jobs, const std::string& name) {
+  absl::StatusOr<int64_t> id = internal::ParseJobName(name, "job");
+  if (!id.ok()) return id.status();
+  absl::StatusOr<CalibrationJobInfo> job = jobs.Get(*id);
+  if (!job.ok()) return job.status();
+  if (job->state != CalibrationJobState::kSucceeded) {
+    return absl::FailedPreconditionError(
+        absl::StrCat(name, " is ", ToString(job->state),
+                     ": only a succeeded job's result can be applied"));
+  }
+  const calibration::CalibrationReport& r = job->result->report;
+  if (r.verdict != calibration::Verdict::kOk) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        name, " has the verdict ", calibration::ToString(r.verdict),
+        ": only a result with the verdict ok can be applied"));
+  }
+  std::string source = absl::StrCat(name, ": ", r.sample_count,
+                                    " samples, rms ", r.after.rms_mm, " mm");
+  if (!job->label.empty()) absl::StrAppend(&source, " (", job->label, ")");
+  return std::make_pair(r.calibrated, source);
+}
+
 }  // namespace
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::ApplyCalibration(
@@ -48,12 +75,25 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::ApplyCalibration(
     if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
       return s;
     if (absl::Status s = CheckNotMoving(rt); !s.ok()) return s;
-    absl::StatusOr<core::GeometrySpec> spec = MergeGeometry(
-        request->geometry(), sc_.settings->nominal_geometry.spec(), "geometry");
+    absl::StatusOr<core::GeometrySpec> spec;
+    std::string source = request->source();
+    if (!request->job().empty()) {
+      if (request->has_geometry()) {
+        return InvalidField("geometry",
+                            "give either geometry or job, not both");
+      }
+      absl::StatusOr<std::pair<core::GeometrySpec, std::string>> fitted =
+          FittedGeometry(*jobs_, request->job());
+      if (!fitted.ok()) return fitted.status();
+      spec = fitted->first;
+      if (source.empty()) source = fitted->second;
+    } else {
+      spec = MergeGeometry(request->geometry(),
+                           sc_.settings->nominal_geometry.spec(), "geometry");
+    }
     if (!spec.ok()) return spec.status();
     absl::StatusOr<GeometryVersion> v =
-        versions_->Apply(*spec, request->source().empty() ? "ApplyCalibration"
-                                                          : request->source());
+        versions_->Apply(*spec, source.empty() ? "ApplyCalibration" : source);
     if (!v.ok()) return WithFieldPrefix(v.status(), "geometry");
     *response->mutable_applied() = ToProto(*v, versions_->current());
     sc_.log->Info("calibration", absl::StrCat("applied version=", v->version,

@@ -142,11 +142,6 @@ class StateStream final
 
 }  // namespace
 
-MotionServiceImpl::MotionServiceImpl(ServiceContext context)
-    : sc_(context), ticker_(std::make_unique<internal::Ticker>()) {}
-
-MotionServiceImpl::~MotionServiceImpl() = default;
-
 grpc::ServerUnaryReactor* MotionServiceImpl::AcquireLease(
     grpc::CallbackServerContext* ctx, const v1::AcquireLeaseRequest* request,
     v1::AcquireLeaseResponse* response) {
@@ -432,7 +427,7 @@ MotionServiceImpl::StreamState(grpc::CallbackServerContext* ctx,
     return new Refuse(interval_ns);
   }
   (void)ctx;
-  return new StateStream(sc_, ticker_.get(), interval_ns);
+  return new StateStream(sc_, ticker_, interval_ns);
 }
 
 grpc::ServerUnaryReactor* DebugServiceImpl::InjectFault(

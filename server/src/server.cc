@@ -7,6 +7,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
+#include "d2delta/server/calibration_jobs.h"
+#include "ticker.h"
 
 namespace d2delta::server {
 namespace {
@@ -23,7 +25,8 @@ ServiceContext MakeContext(const ServerSettings* settings, GeometryStore* g,
 
 constexpr const char* kServiceNames[] = {
     "d2delta.v1.RobotService", "d2delta.v1.KinematicsService",
-    "d2delta.v1.WorkspaceService", "d2delta.v1.MotionService"};
+    "d2delta.v1.WorkspaceService", "d2delta.v1.MotionService",
+    "d2delta.v1.CalibrationService"};
 
 }  // namespace
 
@@ -50,15 +53,18 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   if (!runtime.ok()) return runtime.status();
   s->runtime_ = std::move(*runtime);
   s->context_.motion = s->runtime_.get();
-  s->motion_service_ = std::make_unique<MotionServiceImpl>(s->context_);
+  s->ticker_ = std::make_unique<internal::Ticker>();
+  s->motion_service_ =
+      std::make_unique<MotionServiceImpl>(s->context_, s->ticker_.get());
   if (s->settings_.motion.debug_service) {
     s->debug_service_ = std::make_unique<DebugServiceImpl>(s->context_);
   }
   s->versions_ = std::make_unique<GeometryVersions>(
       s->settings_.state_dir, s->settings_.nominal_geometry.spec(),
       &s->geometry_);
-  s->calibration_service_ =
-      std::make_unique<CalibrationServiceImpl>(s->context_, s->versions_.get());
+  s->jobs_ = std::make_unique<CalibrationJobs>();
+  s->calibration_service_ = std::make_unique<CalibrationServiceImpl>(
+      s->context_, s->versions_.get(), s->jobs_.get(), s->ticker_.get());
   grpc::EnableDefaultHealthCheckService(hooks.default_health_service);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
@@ -111,6 +117,8 @@ void Server::Shutdown(absl::Duration grace) {
   // First the robot: no new motions, a category 1 stop that the loop runs
   // to the end while gRPC drains its calls (Stop still works meanwhile).
   if (runtime_ != nullptr) runtime_->BeginShutdown();
+  // Running fits end (cancelled) so their watchers see a final state.
+  if (jobs_ != nullptr) jobs_->Shutdown();
   server_->Shutdown(std::chrono::system_clock::now() +
                     absl::ToChronoMilliseconds(grace));
   // After the calls: a controlled stop (category 1) of anything still

@@ -53,16 +53,14 @@ absl::Status WithFieldPrefix(absl::Status status, absl::string_view prefix) {
   return core::WithErrorInfo(out, core::ErrorReason(status), path);
 }
 
-grpc::Status ToGrpcStatus(const absl::Status& status) {
-  if (status.ok()) return grpc::Status::OK;
-  const auto code = static_cast<grpc::StatusCode>(status.code());
+google::rpc::Status ToRpcStatus(const absl::Status& status) {
+  google::rpc::Status details;
+  if (status.ok()) return details;
   const std::string message(status.message());
   const std::string field = core::ErrorField(status);
   std::string reason = core::ErrorReason(status);
   if (reason.empty()) reason = DefaultReason(status.code());
-
-  google::rpc::Status details;
-  details.set_code(static_cast<int>(code));
+  details.set_code(static_cast<int>(status.code()));
   details.set_message(message);
   google::rpc::ErrorInfo info;
   info.set_reason(reason);
@@ -76,7 +74,14 @@ grpc::Status ToGrpcStatus(const absl::Status& status) {
     violation->set_description(message);
     details.add_details()->PackFrom(bad);
   }
-  return grpc::Status(code, message, details.SerializeAsString());
+  return details;
+}
+
+grpc::Status ToGrpcStatus(const absl::Status& status) {
+  if (status.ok()) return grpc::Status::OK;
+  return grpc::Status(static_cast<grpc::StatusCode>(status.code()),
+                      std::string(status.message()),
+                      ToRpcStatus(status).SerializeAsString());
 }
 
 }  // namespace d2delta::server

@@ -1,7 +1,10 @@
-// Applying calibrations through the server: versioned files in the state
+// Calibration through the server. Applying: versioned files in the state
 // directory, every later call uses the new geometry (FK compared with the
 // core on that geometry), refused while moving or without the lease,
 // invalid geometries named, rollback, and a restart keeps the applied one.
+// Jobs: samples of a known robot (core FK) uploaded as CSV or messages, the
+// progress stream, the result near the truth, apply from the job, errors
+// naming the field, cancellation.
 
 #include <gmock/gmock.h>
 #include <grpcpp/grpcpp.h>
@@ -15,12 +18,14 @@
 #include <string>
 #include <thread>
 
+#include "d2delta/calibration/samples.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/server/config.h"
 #include "d2delta/server/server.h"
 #include "d2delta/v1/calibration_service.grpc.pb.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
 #include "d2delta/v1/motion_service.grpc.pb.h"
+#include "tests/calibration/calib_test_util.h"
 
 namespace d2delta::server {
 namespace {
@@ -79,6 +84,42 @@ class CalibrationServiceTest : public ::testing::Test {
     req.set_lease_id(lease);
     req.mutable_geometry()->set_l2_mm(l2_mm);
     req.set_source("test fit");
+    return cal_->ApplyCalibration(&ctx, req, resp);
+  }
+
+  grpc::Status CreateJob(const v1::CreateCalibrationJobRequest& req,
+                         v1::CalibrationJob* job) {
+    grpc::ClientContext ctx;
+    v1::CreateCalibrationJobResponse resp;
+    const grpc::Status s = cal_->CreateCalibrationJob(&ctx, req, &resp);
+    *job = resp.job();
+    return s;
+  }
+
+  // Every message of a watch, to the end of the call.
+  std::vector<v1::CalibrationJob> Watch(const std::string& name,
+                                        grpc::Status* status) {
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() +
+                     std::chrono::seconds(60));
+    v1::WatchCalibrationJobRequest req;
+    req.set_name(name);
+    req.mutable_min_interval()->set_nanos(1'000'000);
+    req.set_view(v1::CALIBRATION_JOB_VIEW_FULL);
+    auto reader = cal_->WatchCalibrationJob(&ctx, req);
+    std::vector<v1::CalibrationJob> out;
+    v1::WatchCalibrationJobResponse m;
+    while (reader->Read(&m)) out.push_back(m.job());
+    *status = reader->Finish();
+    return out;
+  }
+
+  grpc::Status ApplyJob(const std::string& lease, const std::string& job,
+                        v1::ApplyCalibrationResponse* resp) {
+    grpc::ClientContext ctx;
+    v1::ApplyCalibrationRequest req;
+    req.set_lease_id(lease);
+    req.set_job(job);
     return cal_->ApplyCalibration(&ctx, req, resp);
   }
 
@@ -190,6 +231,234 @@ TEST_F(CalibrationServiceTest, RefusedWithoutLeaseWhileMovingOrWhenInvalid) {
   std::this_thread::sleep_for(std::chrono::milliseconds(10));
   const grpc::Status unknown = cal_->RollbackCalibration(&ctx, rb, &rr);
   EXPECT_NE(unknown.error_code(), grpc::StatusCode::OK);
+}
+
+TEST_F(CalibrationServiceTest, AJobFromCsvStreamsProgressAndItsResultGoesLive) {
+  calibration::testing::Random rng(11);
+  const core::GeometrySpec truth = calibration::testing::PerturbedRobot(&rng);
+  const std::vector<calibration::Sample> samples =
+      calibration::testing::SyntheticSamples(truth, calibration::DeviceFrame(),
+                                             40, 0.05, &rng);
+  v1::CreateCalibrationJobRequest req;
+  req.set_samples_csv(calibration::SamplesToCsv(samples));
+  req.set_label("tracker 2026-12-13");
+  v1::CalibrationJob job;
+  ASSERT_TRUE(CreateJob(req, &job).ok());
+  EXPECT_EQ(job.name(), "calibrationJobs/1");
+  EXPECT_EQ(job.sample_count(), 40);
+  EXPECT_EQ(job.start_geometry_version(), 0);
+
+  grpc::Status status;
+  const std::vector<v1::CalibrationJob> seen = Watch(job.name(), &status);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_GE(seen.size(), 2u);
+  for (size_t i = 0; i + 1 < seen.size(); ++i) {
+    EXPECT_NE(seen[i].state(), v1::CalibrationJob::STATE_SUCCEEDED);
+    EXPECT_TRUE(seen[i].result().report_text().empty());  // BASIC
+    if (i > 0) {
+      EXPECT_GE(seen[i].progress().fraction_done(),
+                seen[i - 1].progress().fraction_done());
+    }
+  }
+  const v1::CalibrationJob& done = seen.back();
+  ASSERT_EQ(done.state(), v1::CalibrationJob::STATE_SUCCEEDED);
+  EXPECT_EQ(done.progress().fraction_done(), 1.0);
+  const v1::CalibrationResult& r = done.result();
+  ASSERT_EQ(r.verdict(), v1::CalibrationResult::VERDICT_OK);
+  EXPECT_THAT(r.report_text(), HasSubstr("Verdict: OK"));
+  EXPECT_THAT(r.report_json(), HasSubstr("\"verdict\""));
+  EXPECT_EQ(r.after().count(), 40);
+  EXPECT_LT(r.after().rms_mm(), 0.2);
+  EXPECT_GT(r.before().rms_mm(), r.after().rms_mm());
+  // Each free parameter within 5 of its standard deviations of the truth.
+  const calibration::ParameterVector t =
+      calibration::ToVector(truth, calibration::DeviceFrame());
+  int free = 0;
+  for (const v1::CalibrationParameter& p : r.parameters()) {
+    calibration::Parameter id;
+    ASSERT_TRUE(calibration::ParameterFromName(p.name(), &id)) << p.name();
+    if (!p.free()) continue;
+    ++free;
+    ASSERT_TRUE(p.has_std_dev()) << p.name();
+    EXPECT_NEAR(p.value(), t[calibration::Index(id)], 5.0 * p.std_dev())
+        << p.name();
+  }
+  EXPECT_EQ(free, 7);
+  EXPECT_EQ(r.correlation_size(), 49);
+
+  // Apply from the job: FK is the core's on the fitted geometry, and within
+  // a tenth of a millimetre of the true robot's.
+  const std::string lease = Lease();
+  v1::ApplyCalibrationResponse applied;
+  ASSERT_TRUE(ApplyJob(lease, job.name(), &applied).ok());
+  EXPECT_EQ(applied.applied().version(), 1);
+  EXPECT_THAT(applied.applied().source(), HasSubstr("calibrationJobs/1"));
+  EXPECT_THAT(applied.applied().source(), HasSubstr("tracker 2026-12-13"));
+  core::GeometrySpec fitted;
+  fitted.l1_mm = r.calibrated_geometry().l1_mm();
+  fitted.l2_mm = r.calibrated_geometry().l2_mm();
+  fitted.l3_mm = r.calibrated_geometry().l3_mm();
+  fitted.l4_mm = r.calibrated_geometry().l4_mm();
+  fitted.l5_mm = r.calibrated_geometry().l5_mm();
+  fitted.l6_mm = r.calibrated_geometry().l6_mm();
+  fitted.theta1_offset_rad = r.calibrated_geometry().theta1_offset_rad();
+  fitted.theta4_offset_rad = r.calibrated_geometry().theta4_offset_rad();
+  const core::ToolPoint server = ServerFk(0.3, -0.2);
+  const core::ToolPoint expected =
+      core::ForwardKinematics(core::RobotGeometry::Create(fitted).value(),
+                              {0.3, -0.2})
+          .value()
+          .tool;
+  const core::ToolPoint real =
+      core::ForwardKinematics(core::RobotGeometry::Create(truth).value(),
+                              {0.3, -0.2})
+          .value()
+          .tool;
+  EXPECT_NEAR(server.x_mm, expected.x_mm, 1e-9);
+  EXPECT_NEAR(server.y_mm, expected.y_mm, 1e-9);
+  EXPECT_LT(std::hypot(server.x_mm - real.x_mm, server.y_mm - real.y_mm), 0.1);
+
+  // A second job starts from the applied version.
+  req.Clear();
+  for (const calibration::Sample& s : samples) {
+    v1::CalibrationSample* m = req.add_samples();
+    m->set_theta1_rad(s.joints.theta1_rad);
+    m->set_theta4_rad(s.joints.theta4_rad);
+    m->set_x_mm(s.measured.x_mm);
+    m->set_y_mm(s.measured.y_mm);
+  }
+  ASSERT_TRUE(CreateJob(req, &job).ok());
+  EXPECT_EQ(job.start_geometry_version(), 1);
+  Watch(job.name(), &status);
+
+  // Rollback restores the nominal geometry.
+  grpc::ClientContext ctx;
+  v1::RollbackCalibrationRequest rb;
+  rb.set_lease_id(lease);
+  rb.set_version(0);
+  v1::RollbackCalibrationResponse rr;
+  ASSERT_TRUE(cal_->RollbackCalibration(&ctx, rb, &rr).ok());
+  const core::ToolPoint nominal = CoreFk(core::GeometrySpec().l2_mm, 0.3, -0.2);
+  const core::ToolPoint back = ServerFk(0.3, -0.2);
+  EXPECT_NEAR(back.x_mm, nominal.x_mm, 1e-9);
+  EXPECT_NEAR(back.y_mm, nominal.y_mm, 1e-9);
+}
+
+TEST_F(CalibrationServiceTest,
+       JobErrorsNameTheFieldAndBadResultsAreNotApplied) {
+  calibration::testing::Random rng(5);
+  const core::GeometrySpec truth = calibration::testing::PerturbedRobot(&rng);
+  const std::string csv =
+      calibration::SamplesToCsv(calibration::testing::SyntheticSamples(
+          truth, calibration::DeviceFrame(), 20, 0.05, &rng));
+  v1::CalibrationJob job;
+  v1::CreateCalibrationJobRequest req;
+  req.set_samples_csv(csv);
+  req.mutable_options()->add_free_parameters("l1_mm");
+  req.mutable_options()->add_free_parameters("l7_mm");
+  grpc::Status s = CreateJob(req, &job);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.error_message(), HasSubstr("options.free_parameters[1]"));
+  EXPECT_THAT(s.error_message(), HasSubstr("l7_mm"));
+
+  req.mutable_options()->Clear();
+  req.mutable_options()->set_default_sigma_mm(-1.0);
+  s = CreateJob(req, &job);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.error_message(), HasSubstr("default_sigma_mm"));
+
+  req.mutable_options()->Clear();
+  req.add_samples()->set_x_mm(1.0);  // and samples_csv
+  s = CreateJob(req, &job);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.error_message(), HasSubstr("exactly one"));
+
+  req.clear_samples();
+  req.set_samples_csv(
+      "theta1_rad,theta4_rad,x_mm,y_mm\n0.1,0.2,3,4\n0.1,x,3,4\n");
+  s = CreateJob(req, &job);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.error_message(), HasSubstr("line 3"));
+
+  {
+    grpc::ClientContext ctx;
+    v1::GetCalibrationJobRequest get;
+    get.set_name("jobs/1");
+    v1::GetCalibrationJobResponse resp;
+    s = cal_->GetCalibrationJob(&ctx, get, &resp);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_THAT(s.error_message(), HasSubstr("calibrationJobs/<id>"));
+  }
+  {
+    grpc::ClientContext ctx;
+    v1::GetCalibrationJobRequest get;
+    get.set_name("calibrationJobs/42");
+    v1::GetCalibrationJobResponse resp;
+    EXPECT_EQ(cal_->GetCalibrationJob(&ctx, get, &resp).error_code(),
+              grpc::StatusCode::NOT_FOUND);
+  }
+  grpc::Status watch;
+  EXPECT_TRUE(Watch("calibrationJobs/42", &watch).empty());
+  EXPECT_EQ(watch.error_code(), grpc::StatusCode::NOT_FOUND);
+
+  // L5 and L6 both free: the job succeeds with a verdict that is not OK,
+  // which cannot be applied.
+  req.set_samples_csv(csv);
+  req.mutable_options()->add_free_parameters("l5_mm");
+  req.mutable_options()->add_free_parameters("l6_mm");
+  ASSERT_TRUE(CreateJob(req, &job).ok());
+  const std::vector<v1::CalibrationJob> seen = Watch(job.name(), &watch);
+  ASSERT_FALSE(seen.empty());
+  ASSERT_EQ(seen.back().state(), v1::CalibrationJob::STATE_SUCCEEDED);
+  EXPECT_EQ(seen.back().result().verdict(),
+            v1::CalibrationResult::VERDICT_NOT_IDENTIFIABLE);
+  ASSERT_FALSE(seen.back().result().not_identifiable().empty());
+  EXPECT_THAT(seen.back().result().not_identifiable(0), HasSubstr("l5_mm"));
+  EXPECT_THAT(seen.back().result().not_identifiable(0), HasSubstr("l6_mm"));
+  v1::ApplyCalibrationResponse applied;
+  s = ApplyJob("", job.name(), &applied);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);  // lease
+  const std::string lease = Lease();
+  s = ApplyJob(lease, job.name(), &applied);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(s.error_message(), HasSubstr("not_identifiable"));
+  EXPECT_FALSE(fs::exists(dir_ + "/calibrations/v0001.json"));
+  s = ApplyJob(lease, "calibrationJobs/x", &applied);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+}
+
+TEST_F(CalibrationServiceTest, ACancelledJobEndsCancelledAndIsNotApplied) {
+  calibration::testing::Random rng(9);
+  const core::GeometrySpec truth = calibration::testing::PerturbedRobot(&rng);
+  v1::CreateCalibrationJobRequest req;
+  req.set_samples_csv(
+      calibration::SamplesToCsv(calibration::testing::SyntheticSamples(
+          truth, calibration::DeviceFrame(), 10000, 0.05, &rng)));
+  req.mutable_options()->set_holdout_folds(10);
+  v1::CalibrationJob job;
+  ASSERT_TRUE(CreateJob(req, &job).ok());
+  grpc::ClientContext ctx;
+  v1::CancelCalibrationJobRequest cancel;
+  cancel.set_name(job.name());
+  v1::CancelCalibrationJobResponse resp;
+  ASSERT_TRUE(cal_->CancelCalibrationJob(&ctx, cancel, &resp).ok());
+  grpc::Status status;
+  const std::vector<v1::CalibrationJob> seen = Watch(job.name(), &status);
+  ASSERT_FALSE(seen.empty());
+  EXPECT_EQ(seen.back().state(), v1::CalibrationJob::STATE_CANCELLED);
+  EXPECT_EQ(seen.back().error().code(), grpc::StatusCode::CANCELLED);
+  EXPECT_FALSE(seen.back().has_result());
+  v1::ApplyCalibrationResponse applied;
+  const grpc::Status s = ApplyJob(Lease(), job.name(), &applied);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(s.error_message(), HasSubstr("cancelled"));
+  grpc::ClientContext lctx;
+  v1::ListCalibrationJobsResponse list;
+  ASSERT_TRUE(
+      cal_->ListCalibrationJobs(&lctx, v1::ListCalibrationJobsRequest(), &list)
+          .ok());
+  ASSERT_EQ(list.jobs_size(), 1);
+  EXPECT_EQ(list.jobs(0).name(), job.name());
 }
 
 TEST(KinematicsSelfTest, PassesOnValidGeometries) {

@@ -125,6 +125,10 @@ D2_CLIENT_METHOD(debug_, DebugService, InjectFault)
 D2_CLIENT_METHOD(calibration_, CalibrationService, ApplyCalibration)
 D2_CLIENT_METHOD(calibration_, CalibrationService, RollbackCalibration)
 D2_CLIENT_METHOD(calibration_, CalibrationService, ListCalibrations)
+D2_CLIENT_METHOD(calibration_, CalibrationService, CreateCalibrationJob)
+D2_CLIENT_METHOD(calibration_, CalibrationService, GetCalibrationJob)
+D2_CLIENT_METHOD(calibration_, CalibrationService, ListCalibrationJobs)
+D2_CLIENT_METHOD(calibration_, CalibrationService, CancelCalibrationJob)
 #undef D2_CLIENT_METHOD
 
 absl::StatusOr<v1::GetWorkspaceExtremesResponse>
@@ -339,6 +343,36 @@ absl::Status StateStream::Finish() {
     return absl::OkStatus();
   }
   return FromGrpcStatus(status);
+}
+
+// --- Client: calibration jobs ------------------------------------------------
+
+absl::StatusOr<v1::CalibrationJob> Client::WatchCalibrationJob(
+    const std::string& name,
+    const std::function<void(const v1::CalibrationJob&)>& on_update,
+    absl::Duration timeout) {
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() +
+                       absl::ToChronoMilliseconds(timeout));
+  v1::WatchCalibrationJobRequest request;
+  request.set_name(name);
+  request.set_view(v1::CALIBRATION_JOB_VIEW_FULL);
+  auto reader = calibration_->WatchCalibrationJob(&context, request);
+  v1::WatchCalibrationJobResponse message;
+  v1::CalibrationJob last;
+  bool any = false;
+  while (reader->Read(&message)) {
+    last = std::move(*message.mutable_job());
+    any = true;
+    if (on_update) on_update(last);
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return FromGrpcStatus(status);
+  if (!any) {
+    return absl::InternalError(
+        absl::StrCat("the watch of ", name, " ended without a message"));
+  }
+  return last;
 }
 
 // --- Client: motion ----------------------------------------------------------

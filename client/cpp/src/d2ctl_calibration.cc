@@ -8,6 +8,8 @@
 #include <sstream>
 
 #include "absl/strings/str_cat.h"
+#include "d2ctl_calibration_job.h"
+#include "d2ctl_capture.h"
 #include "d2ctl_common.h"
 
 namespace d2delta::client::cli {
@@ -70,19 +72,29 @@ void PrintVersion(const v1::CalibrationVersion& v) {
 
 CalibrationCommands AddCalibrationCommands(CLI::App& app, CalibrationArgs& a) {
   CLI::App* cal = app.add_subcommand(
-      "calibrate", "applied calibrations: list, apply, rollback");
+      "calibrate",
+      "calibration: capture, fit jobs, and applied versions (list, apply, "
+      "rollback)");
   cal->require_subcommand(1);
   CalibrationCommands c;
   c.list = cal->add_subcommand("list", "every version, * = in use");
   c.apply = cal->add_subcommand("apply", "apply a geometry (needs the lease)");
-  c.apply
-      ->add_option("file", a.file,
-                   "d2delta.v1.Geometry JSON, or a d2calib result")
-      ->required();
+  CLI::Option* file = c.apply->add_option(
+      "file", a.file, "d2delta.v1.Geometry JSON, or a d2calib result");
+  CLI::Option* job = c.apply->add_option(
+      "--job", a.job, "instead of a file: a server job (calibrationJobs/N)");
+  file->excludes(job);
+  c.apply->callback([file, job] {
+    if (file->count() == 0 && job->count() == 0) {
+      throw CLI::ValidationError("apply", "give a FILE or --job NAME");
+    }
+  });
   c.apply->add_option("--source", a.source, "note kept with the version");
   c.rollback = cal->add_subcommand("rollback", "re-apply an earlier version");
   c.rollback->add_option("version", a.version, "0: the nominal geometry")
       ->required();
+  AddCaptureCommand(*cal);
+  AddCalibrationJobCommands(*cal);
   return c;
 }
 
@@ -90,6 +102,10 @@ std::optional<int> RunCalibrationCommand(Client& client,
                                          const CalibrationCommands& c,
                                          const CalibrationArgs& a,
                                          const std::string& holder) {
+  if (std::optional<int> code = RunCaptureCommand(client, holder)) return code;
+  if (std::optional<int> code = RunCalibrationJobCommand(client, holder)) {
+    return code;
+  }
   if (c.list->parsed()) {
     return Show(client.ListCalibrations(),
                 [](const v1::ListCalibrationsResponse& r) {
@@ -101,7 +117,9 @@ std::optional<int> RunCalibrationCommand(Client& client,
   absl::StatusOr<std::unique_ptr<Lease>> lease = client.TakeLease(holder);
   if (!lease.ok()) return Fail(lease.status());
   int code;
-  if (c.apply->parsed()) {
+  if (c.apply->parsed() && !a.job.empty()) {
+    code = ApplyJobResult(client, a.job);
+  } else if (c.apply->parsed()) {
     absl::StatusOr<v1::Geometry> g = ReadGeometry(a.file);
     if (!g.ok()) {
       (*lease)->Release();

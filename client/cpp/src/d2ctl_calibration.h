@@ -1,7 +1,8 @@
 #ifndef D2DELTA_CLIENT_CPP_SRC_D2CTL_CALIBRATION_H_
 #define D2DELTA_CLIENT_CPP_SRC_D2CTL_CALIBRATION_H_
 
-// Internal to d2ctl: `calibrate list | apply FILE | rollback VERSION`.
+// Internal to d2ctl: `calibrate list | apply FILE|--job NAME | rollback
+// VERSION`, and the capture and job subcommands (their own files).
 
 #include <optional>
 #include <string>
@@ -14,6 +15,7 @@ namespace d2delta::client::cli {
 struct CalibrationArgs {
   std::string file;  ///< apply: geometry JSON or a d2calib result
   std::string source;
+  std::string job;  ///< apply --job: a server job's result
   int version = 0;
 };
 

@@ -20,7 +20,11 @@
 //     watch [--interval-ms N] [--count N]
 //     record MOTION_ID [--csv FILE]     planned vs measured trace
 //   calibration (docs/calibration.md):
-//     calibrate list | apply FILE [--source TEXT] | rollback VERSION
+//     calibrate capture POSES.csv --out CAPTURE.csv [--settle-ms N ...]
+//     calibrate fit SAMPLES.csv [--free A,B --loss L --prior N=S ...]
+//               [--out RESULT.json] [--apply]     a job in the server
+//     calibrate jobs | job NAME [--out FILE] | cancel NAME
+//     calibrate list | apply FILE|--job NAME [--source TEXT] | rollback V
 //
 // enable, reset-faults and move take the lease as --holder (default
 // d2ctl@HOSTNAME) with the server's default time to live, keep it alive

@@ -12,6 +12,7 @@
 #include "absl/status/statusor.h"
 #include "d2delta/calibration/options.h"
 #include "d2delta/calibration/parameters.h"
+#include "d2delta/calibration/progress.h"
 #include "d2delta/calibration/report.h"
 #include "d2delta/calibration/samples.h"
 #include "d2delta/core/geometry.h"
@@ -28,6 +29,13 @@ namespace d2delta::calibration {
 ///   its index and line).
 absl::StatusOr<CalibrationReport> Calibrate(const std::vector<Sample>& samples,
                                             const CalibrationOptions& options);
+
+/// As above, reporting progress to `progress` (may be empty) from the
+/// calling thread. @return CANCELLED, saying at which stage, when
+///   `progress` returned false; else as above.
+absl::StatusOr<CalibrationReport> Calibrate(const std::vector<Sample>& samples,
+                                            const CalibrationOptions& options,
+                                            const ProgressCallback& progress);
 
 /// What the device would measure for joint angles `joints` if the robot
 /// were `geometry` (in its assembly mode) and the device frame `frame`:

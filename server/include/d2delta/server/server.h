@@ -65,9 +65,13 @@ class Server {
   KinematicsServiceImpl kinematics_service_;
   WorkspaceServiceImpl workspace_service_;
   std::unique_ptr<MotionRuntime> runtime_;
+  // Drives the streams and waiters of the services below (declared first:
+  // it outlives them).
+  std::unique_ptr<internal::Ticker> ticker_;
   std::unique_ptr<MotionServiceImpl> motion_service_;
   std::unique_ptr<DebugServiceImpl> debug_service_;
   std::unique_ptr<GeometryVersions> versions_;
+  std::unique_ptr<CalibrationJobs> jobs_;
   std::unique_ptr<CalibrationServiceImpl> calibration_service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;

@@ -107,8 +107,9 @@ class Ticker;
 /// Motion execution (motion_service.proto). Needs sc.motion.
 class MotionServiceImpl final : public v1::MotionService::CallbackService {
  public:
-  explicit MotionServiceImpl(ServiceContext context);
-  ~MotionServiceImpl() override;
+  /// @pre ticker outlives this and every call it serves.
+  MotionServiceImpl(ServiceContext context, internal::Ticker* ticker)
+      : sc_(context), ticker_(ticker) {}
 
 #define D2DELTA_UNARY(Method)                                          \
   grpc::ServerUnaryReactor* Method(grpc::CallbackServerContext* ctx,   \
@@ -136,7 +137,7 @@ class MotionServiceImpl final : public v1::MotionService::CallbackService {
 
  private:
   ServiceContext sc_;
-  std::unique_ptr<internal::Ticker> ticker_;
+  internal::Ticker* ticker_;
 };
 
 /// Fault injection into the simulated backend (served only when enabled).
@@ -152,14 +153,36 @@ class DebugServiceImpl final : public v1::DebugService::CallbackService {
 };
 
 class GeometryVersions;
+class CalibrationJobs;
 
-/// Applying and rolling back calibrated geometries (calibration_service.proto).
+/// Calibration jobs, and applying and rolling back calibrated geometries
+/// (calibration_service.proto).
 class CalibrationServiceImpl final
     : public v1::CalibrationService::CallbackService {
  public:
-  /// @pre versions and context.motion outlive this.
-  CalibrationServiceImpl(ServiceContext context, GeometryVersions* versions)
-      : sc_(context), versions_(versions) {}
+  /// @pre versions, jobs, ticker and context.motion outlive this.
+  CalibrationServiceImpl(ServiceContext context, GeometryVersions* versions,
+                         CalibrationJobs* jobs, internal::Ticker* ticker)
+      : sc_(context), versions_(versions), jobs_(jobs), ticker_(ticker) {}
+  grpc::ServerUnaryReactor* CreateCalibrationJob(
+      grpc::CallbackServerContext* ctx,
+      const v1::CreateCalibrationJobRequest* request,
+      v1::CreateCalibrationJobResponse* response) override;
+  grpc::ServerUnaryReactor* GetCalibrationJob(
+      grpc::CallbackServerContext* ctx,
+      const v1::GetCalibrationJobRequest* request,
+      v1::GetCalibrationJobResponse* response) override;
+  grpc::ServerUnaryReactor* ListCalibrationJobs(
+      grpc::CallbackServerContext* ctx,
+      const v1::ListCalibrationJobsRequest* request,
+      v1::ListCalibrationJobsResponse* response) override;
+  grpc::ServerUnaryReactor* CancelCalibrationJob(
+      grpc::CallbackServerContext* ctx,
+      const v1::CancelCalibrationJobRequest* request,
+      v1::CancelCalibrationJobResponse* response) override;
+  grpc::ServerWriteReactor<v1::WatchCalibrationJobResponse>*
+  WatchCalibrationJob(grpc::CallbackServerContext* ctx,
+                      const v1::WatchCalibrationJobRequest* request) override;
   grpc::ServerUnaryReactor* ApplyCalibration(
       grpc::CallbackServerContext* ctx,
       const v1::ApplyCalibrationRequest* request,
@@ -176,6 +199,8 @@ class CalibrationServiceImpl final
  private:
   ServiceContext sc_;
   GeometryVersions* versions_;
+  CalibrationJobs* jobs_;
+  internal::Ticker* ticker_;
 };
 
 }  // namespace d2delta::server

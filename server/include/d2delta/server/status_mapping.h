@@ -15,6 +15,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
+#include "google/rpc/status.pb.h"
 
 namespace d2delta::server {
 
@@ -31,6 +32,10 @@ absl::Status WithFieldPrefix(absl::Status status, absl::string_view prefix);
 
 /// absl::Status -> grpc::Status with rich details.
 grpc::Status ToGrpcStatus(const absl::Status& status);
+
+/// The google.rpc.Status that ToGrpcStatus puts in the details, for error
+/// fields inside messages (a calibration job's error). OK gives code 0.
+google::rpc::Status ToRpcStatus(const absl::Status& status);
 
 }  // namespace d2delta::server
 

@@ -28,6 +28,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -248,6 +249,22 @@ class Client {
       const v1::RollbackCalibrationRequest& request);
   absl::StatusOr<v1::ListCalibrationsResponse> ListCalibrations(
       const v1::ListCalibrationsRequest& request = {});
+  absl::StatusOr<v1::CreateCalibrationJobResponse> CreateCalibrationJob(
+      const v1::CreateCalibrationJobRequest& request);
+  absl::StatusOr<v1::GetCalibrationJobResponse> GetCalibrationJob(
+      const v1::GetCalibrationJobRequest& request);
+  absl::StatusOr<v1::ListCalibrationJobsResponse> ListCalibrationJobs(
+      const v1::ListCalibrationJobsRequest& request = {});
+  absl::StatusOr<v1::CancelCalibrationJobResponse> CancelCalibrationJob(
+      const v1::CancelCalibrationJobRequest& request);
+  /// Follows job `name` to its end (WatchCalibrationJob), calling
+  /// `on_update` (may be empty) with every message, the last included.
+  /// @return the final job with the full report (view FULL), or the call's
+  ///   error (DEADLINE_EXCEEDED after `timeout`; the job keeps running).
+  absl::StatusOr<v1::CalibrationJob> WatchCalibrationJob(
+      const std::string& name,
+      const std::function<void(const v1::CalibrationJob&)>& on_update = {},
+      absl::Duration timeout = absl::Hours(1));
 
   /// Conveniences for the common calls.
   absl::StatusOr<v1::ForwardKinematicsResponse> Fk(double theta1_rad,
