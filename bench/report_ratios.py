@@ -3,6 +3,12 @@
 
 Reads Google Benchmark JSON (with repetitions, median aggregates) and checks
 the targets of docs/performance.md. With --check, exits 1 if one is missed.
+
+The calibration fit (docs/performance.md, "Calibration fit"): its times and
+ratios come from bench_calibration's JSON like the others (the scipy
+baseline runs inside that benchmark); the solution check needs
+--calibration-fit=FILE (bench_calibration --fit_out: every fit's parameters
+and the differences of their predictions).
 """
 import json
 import sys
@@ -31,6 +37,43 @@ TARGETS = [
      "BM_PlanWaypoints1000", "BM_IkBaseline", None, None),
 ]
 
+# Calibration fit (bench_calibration, scipy baseline inside it). Ceres as
+# users call it: the solve of Calibrate() (tolerance 1e-12, fixed in the
+# library); for reference the same problem at the issue's 1e-14 and the
+# whole Calibrate() call. Ratio = scipy time / Ceres time. The gated
+# baseline is least_squares with its defaults (method 'trf', jac '2-point')
+# on the residual vectorised with numpy, as the issue states it; the others
+# (lm, the analytic Jacobian) are reported beside it.
+CERES_SOLVE = "BM_CalibrationSolve"
+CERES_TOL_1E14 = "BM_CeresSolveTol1e14"
+CERES_CALL = "BM_CalibrateCall"
+GATED_SCIPY_FIT = "trf/2-point"
+SCIPY_FITS = ["trf/2-point", "lm/2-point", "trf/analytic", "lm/analytic"]
+CALIBRATION_TARGETS = [
+    (f"scipy {GATED_SCIPY_FIT} / Calibrate() solve",
+     f"BM_Scipy/{GATED_SCIPY_FIT}", CERES_SOLVE, 3.0, "min"),
+] + [
+    (f"scipy {f} / Calibrate() solve", f"BM_Scipy/{f}", CERES_SOLVE, None,
+     None) for f in SCIPY_FITS if f != GATED_SCIPY_FIT
+] + [
+    (f"scipy {f} / Ceres at tol 1e-14", f"BM_Scipy/{f}", CERES_TOL_1E14, None,
+     None) for f in SCIPY_FITS
+] + [
+    ("whole Calibrate() call / its solve", CERES_CALL, CERES_SOLVE, None,
+     None),
+]
+TARGETS += CALIBRATION_TARGETS
+CALIBRATION_BENCHMARKS = {CERES_SOLVE, CERES_TOL_1E14, CERES_CALL} | {
+    f"BM_Scipy/{f}" for f in SCIPY_FITS}
+SOLUTION_TARGET_MM = 1e-6  # fitted lengths and predictions, at most
+LENGTHS = ["l1_mm", "l2_mm", "l3_mm", "l4_mm", "l5_mm", "l6_mm",
+           "frame_x_mm", "frame_y_mm"]
+OFFSETS = ["theta1_offset_rad", "theta4_offset_rad"]
+# Lever arms that turn an angle difference into mm: an offset moves the
+# active arm's tip (nominal L1 = L4) by offset * L; the device rotation moves
+# the farthest measured point by rotation * its distance.
+ARM_MM = 57.927
+
 
 def load(paths):
     benchmarks = []
@@ -48,19 +91,36 @@ def main(argv):
     for b in load(paths):
         if b.get("aggregate_name", "median") != "median":
             continue
+        if b.get("error_occurred"):
+            continue
         name = b["run_name"] if "run_name" in b else b["name"]
-        name = name.replace("/real_time", "")
+        name = name.replace("/real_time", "").replace("/manual_time", "")
         ns_per_item[name] = 1e9 / b["items_per_second"]
         counters[name] = {k: v for k, v in b.items() if k.endswith("_fraction")}
-    print("per item: point, call, plan or waypoint (median of 3):")
+    if any(name not in CALIBRATION_BENCHMARKS for name in ns_per_item):
+        print("per item: point, call, plan or waypoint (median of 3):")
     for name, ns in ns_per_item.items():
+        if name in CALIBRATION_BENCHMARKS:
+            continue
         extra = "".join(f"  {k}={v:g}" for k, v in counters[name].items())
         rate = 1e3 / ns
         print(f"  {name:32s} {ns:10.1f} ns  ({rate:8.3f} M/s){extra}")
+    calibration = [name for name in ns_per_item
+                   if name in CALIBRATION_BENCHMARKS]
+    if calibration:
+        print("calibration fit, per fit (median of the repetitions):")
+        for name in calibration:
+            print(f"  {name:32s} {ns_per_item[name] * 1e-6:10.3f} ms")
     print("ratios (same run):")
     missed = 0
     for label, num, den, target, direction in TARGETS:
         if num not in ns_per_item or den not in ns_per_item:
+            # A gated calibration ratio with one side missing: its benchmark
+            # failed (e.g. the scipy baseline could not run).
+            if (target is not None and num in CALIBRATION_BENCHMARKS
+                    and (num in ns_per_item) != (den in ns_per_item)):
+                print(f"  {label:56s}  a side failed  MISSED")
+                missed += 1
             continue
         ratio = ns_per_item[num] / ns_per_item[den]
         if target is None:
@@ -71,9 +131,62 @@ def main(argv):
         print(f"  {label:56s} {ratio:6.2f}  target {rule:7s} "
               f"{'met' if ok else 'MISSED'}")
         missed += not ok
+    calibration_fit = option(argv, "--calibration-fit")
+    if calibration_fit:
+        missed += report_solution(calibration_fit)
     if check and missed:
         return 1
     return 0
+
+
+def option(argv, name):
+    for a in argv[1:]:
+        if a.startswith(name + "="):
+            return a[len(name) + 1:]
+    return None
+
+
+def max_diff(a, b, names):
+    """(largest |a - b| over names, the name where it is)."""
+    return max((abs(a[n] - b[n]), n) for n in names)
+
+
+def report_solution(fit_path):
+    """Prints how far the Ceres and scipy fits are apart; returns the number
+    of missed targets (the gated pair: Calibrate() and GATED_SCIPY_FIT)."""
+    with open(fit_path) as f:
+        fit = json.load(f)
+    scipy = {e["name"]: e for e in fit["scipy"]}
+    print(f"calibration solution ({fit['samples']} samples, "
+          f"{len(fit['free'])} free parameters), max |Ceres - scipy|: "
+          f"lengths (with the frame's x, y); angles, also in mm at their "
+          f"lever arm; predictions (model minus measured) over the samples:")
+    if GATED_SCIPY_FIT not in scipy:
+        print(f"  no scipy {GATED_SCIPY_FIT} fit in {fit_path}: MISSED")
+        return 1
+    radius = fit["max_measured_radius_mm"]
+    missed = 0
+    for c in fit["ceres"]:
+        a = c["params"]
+        for name, e in scipy.items():
+            b = e["params"]
+            dl, nl = max_diff(a, b, LENGTHS)
+            do, _ = max_diff(a, b, OFFSETS)
+            dr = abs(a["frame_rotation_rad"] - b["frame_rotation_rad"])
+            dp = e["max_prediction_diff_mm"][c["name"]]
+            label = f"  {c['name']} vs {name}:"
+            line = (f"{label:34s} lengths {dl:.1e} mm ({nl}), offsets "
+                    f"{do:.1e} rad ({do * ARM_MM:.1e} mm), rotation "
+                    f"{dr:.1e} rad ({dr * radius:.1e} mm), predictions "
+                    f"{dp:.1e} mm")
+            if c["name"] == "calibrate" and name == GATED_SCIPY_FIT:
+                ok = dl <= SOLUTION_TARGET_MM and dp <= SOLUTION_TARGET_MM
+                missed += not ok
+                line += (f"  target lengths, predictions <= "
+                         f"{SOLUTION_TARGET_MM:g} mm "
+                         f"{'met' if ok else 'MISSED'}")
+            print(line)
+    return missed
 
 
 if __name__ == "__main__":
