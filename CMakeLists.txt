@@ -27,6 +27,7 @@ find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 
 add_subdirectory(core)
+add_subdirectory(core/backends/modbus)
 add_subdirectory(proto)
 add_subdirectory(server)
 add_subdirectory(calibration)

@@ -19,14 +19,12 @@ add_executable(bench_planning planning_bench.cc)
 target_link_libraries(bench_planning PRIVATE d2delta::core benchmark::benchmark)
 d2delta_target_warnings(bench_planning)
 
-# Calibration fit against scipy (bench/scipy_calibration.py). The variant at
-# the issue's tolerance is built from the library's internal cost functions
-# (calibration/src), as tests/calibration's model test uses them; imported
-# targets are per directory, so Ceres is found here too.
-find_package(Ceres REQUIRED)
+# Calibration fit against scipy (bench/scipy_calibration.py). The fits'
+# predictions are compared with the library's internal model FK
+# (calibration/src/model_fk.h, header only).
 add_executable(bench_calibration calibration_bench.cc)
 target_include_directories(bench_calibration PRIVATE
   ${PROJECT_SOURCE_DIR}/calibration/src)
 target_link_libraries(bench_calibration PRIVATE d2delta::calibration
-                      Ceres::ceres benchmark::benchmark)
+                      benchmark::benchmark)
 d2delta_target_warnings(bench_calibration)

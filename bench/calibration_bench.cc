@@ -10,22 +10,22 @@
 // Gaussian noise of 0.05 mm per coordinate; fixed seed. Every identifiable
 // parameter is free: L1..L5 (L6 fixed: only L5 - L6 is observable), both
 // joint offsets and the device frame (10 unknowns). No robust loss, no
-// holdout, nominal geometry and identity frame as start values.
+// holdout, nominal geometry and identity frame as start values, solver
+// tolerance 1e-14 like scipy's.
 //
 // The samples are written to the CSV that `d2calib fit` and
 // bench/scipy_calibration.py read (--samples_out), and the fit is made on
 // the samples read back from that text, so both sides fit identical data.
 //
-//  - BM_CalibrationSolve: Calibrate() as users call it; the time is the
-//    Ceres solve only (manual time = the report's solver.time_s, Ceres'
-//    total_time_in_seconds: preprocessing, every residual and Jacobian
-//    evaluation, the linear solves), which is the work least_squares() does;
-//  - BM_CeresSolveTol1e14: the same problem at the issue's tolerances,
-//    1e-14 instead of the library's fixed 1e-12 (kSolverTolerance in
-//    calibrate.cc; CalibrationOptions has no option for it): built here from
-//    the library's own cost functions (calibration/src/residuals.h) exactly
-//    as calibrate.cc's FitProblem builds it (one block per sample, L6 held
-//    by a SubsetManifold, DENSE_QR, one thread), Ceres' total time;
+//  - BM_CalibrationSolve: Calibrate() as users call it, with the issue's
+//    tolerance (CalibrationOptions::solver_tolerance = 1e-14, the value of
+//    scipy's xtol = ftol = gtol; the library's default is 1e-12); the time
+//    is the Ceres solve only (manual time = the report's solver.time_s,
+//    Ceres' total_time_in_seconds: preprocessing, every residual and
+//    Jacobian evaluation, the linear solves), which is the work
+//    least_squares() does;
+//  - BM_CalibrationSolveDefaultTol: the same at the library's default
+//    tolerance (1e-12), for reference;
 //  - BM_CalibrateCall: the whole Calibrate() call (validation, problem
 //    set-up, the solve, residual statistics, identifiability SVD,
 //    covariance), wall time, for reference;
@@ -37,14 +37,12 @@
 //    sides go through the same benchmark loop, repetitions and (with
 //    --benchmark_enable_random_interleaving) interleaving, so a change of
 //    the machine's load hits both.
-// One item = one fit. --fit_out writes every fit's parameters (17 digits),
-// the solvers' outcome and the largest difference of the fits' predicted
-// positions (model minus measured, the library's model) as JSON.
+// One item = one fit. --fit_out writes every fit's parameters (17 digits;
+// Calibrate() at both tolerances, each scipy fit), the solvers' outcome and the
+// largest difference of the fits' predicted positions (model minus measured,
+// the library's model) as JSON.
 
 #include <benchmark/benchmark.h>
-#include <ceres/manifold.h>
-#include <ceres/problem.h>
-#include <ceres/solver.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -69,7 +67,6 @@
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/singularity.h"
 #include "model_fk.h"
-#include "residuals.h"
 
 namespace d2delta::calibration {
 namespace {
@@ -77,6 +74,9 @@ namespace {
 constexpr int kSamples = 1000;
 constexpr double kSigmaMm = 0.05;
 constexpr uint64_t kSeed = 20261213;
+// The issue's tolerance, on both sides: Calibrate()'s solver_tolerance and
+// scipy's xtol = ftol = gtol (bench/scipy_calibration.py's TOL).
+constexpr double kTolerance = 1e-14;
 
 // The true robot: the nominal one off by a few mm and mrad.
 core::GeometrySpec Truth() {
@@ -99,6 +99,7 @@ CalibrationOptions Options() {
   o.default_sigma_mm = kSigmaMm;
   o.loss = LossKind::kNone;
   o.holdout_folds = 0;
+  o.solver_tolerance = kTolerance;
   return o;
 }
 
@@ -156,9 +157,9 @@ void SetCounters(const CalibrationReport& r, benchmark::State& state) {
   state.counters["rms_mm"] = r.after.rms_mm;
 }
 
-void BM_CalibrationSolve(benchmark::State& state) {
+void SolveBenchmark(benchmark::State& state,
+                    const CalibrationOptions& options) {
   const std::vector<Sample>& samples = TheSamples();
-  const CalibrationOptions options = Options();
   absl::StatusOr<CalibrationReport> r;
   for (auto _ : state) {
     r = Calibrate(samples, options);
@@ -167,67 +168,20 @@ void BM_CalibrationSolve(benchmark::State& state) {
   }
   SetCounters(*r, state);
 }
+
+void BM_CalibrationSolve(benchmark::State& state) {
+  SolveBenchmark(state, Options());
+}
 BENCHMARK(BM_CalibrationSolve)->UseManualTime()->Unit(benchmark::kMillisecond);
 
-// The fit of Calibrate() at tolerance `tol` (see the file comment).
-struct CeresFit {
-  ParameterVector x;
-  ceres::Solver::Summary summary;
-};
-
-CeresFit SolveWithTolerance(const std::vector<Sample>& samples,
-                            const CalibrationOptions& options, double tol) {
-  CeresFit fit;
-  fit.x = ToVector(options.nominal, options.nominal_frame);
-  ceres::Problem problem;
-  const int sign = core::Sign(options.nominal.assembly_mode);
-  for (const Sample& s : samples) {
-    internal::PreparedSample p;
-    p.theta1_joint_rad = s.joints.theta1_rad;
-    p.theta4_joint_rad = s.joints.theta4_rad;
-    p.measured_x_mm = s.measured.x_mm;
-    p.measured_y_mm = s.measured.y_mm;
-    p.sigma_mm = s.sigma_mm > 0.0 ? s.sigma_mm : options.default_sigma_mm;
-    problem.AddResidualBlock(internal::NewSampleCost(p, sign), nullptr,
-                             fit.x.data());
-  }
-  std::vector<int> constant;
-  for (const Parameter p : kAllParameters) {
-    if (!options.parameters[p].free) constant.push_back(Index(p));
-  }
-  problem.SetManifold(fit.x.data(),
-                      new ceres::SubsetManifold(kParameterCount, constant));
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = options.max_iterations;
-  so.function_tolerance = tol;
-  so.gradient_tolerance = tol;
-  so.parameter_tolerance = tol;
-  so.logging_type = ceres::SILENT;
-  so.num_threads = 1;
-  ceres::Solve(so, &problem, &fit.summary);
-  return fit;
+void BM_CalibrationSolveDefaultTol(benchmark::State& state) {
+  CalibrationOptions options = Options();
+  options.solver_tolerance = CalibrationOptions().solver_tolerance;
+  SolveBenchmark(state, options);
 }
-
-constexpr double kIssueTolerance = 1e-14;
-
-void BM_CeresSolveTol1e14(benchmark::State& state) {
-  const std::vector<Sample>& samples = TheSamples();
-  const CalibrationOptions options = Options();
-  CeresFit fit;
-  for (auto _ : state) {
-    fit = SolveWithTolerance(samples, options, kIssueTolerance);
-    if (fit.summary.termination_type != ceres::CONVERGENCE) {
-      state.SkipWithError(fit.summary.message.c_str());
-      return;
-    }
-    state.SetIterationTime(fit.summary.total_time_in_seconds);
-  }
-  state.SetItemsProcessed(state.iterations());
-  state.counters["iterations"] =
-      fit.summary.num_successful_steps + fit.summary.num_unsuccessful_steps;
-}
-BENCHMARK(BM_CeresSolveTol1e14)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CalibrationSolveDefaultTol)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
 
 // The scipy fits of the baseline (METHOD/JAC of bench/scipy_calibration.py):
 // least_squares' defaults (trf, 2-point differences; the gated baseline),
@@ -444,12 +398,19 @@ double MaxPredictionDifferenceMm(const ParameterVector& a,
 std::string FitJson(bool* ok) {
   *ok = true;
   const CalibrationOptions options = Options();
-  const CalibrationReport r = Calibrate(TheSamples(), options).value();
-  const CeresFit tight =
-      SolveWithTolerance(TheSamples(), options, kIssueTolerance);
-  std::vector<std::pair<std::string, ParameterVector>> ceres = {
-      {"calibrate", ToVector(r.calibrated, r.frame)},
-      {"ceres_tol_1e-14", tight.x}};
+  CalibrationOptions default_tol = options;
+  default_tol.solver_tolerance = CalibrationOptions().solver_tolerance;
+  // The gated fit (the issue's tolerance) and the one at the default.
+  const CalibrationReport reports[] = {
+      Calibrate(TheSamples(), options).value(),
+      Calibrate(TheSamples(), default_tol).value()};
+  const CalibrationReport& r = reports[0];
+  const char* const names[] = {"calibrate", "calibrate_default_tol"};
+  std::vector<std::pair<std::string, ParameterVector>> ceres;
+  for (int k = 0; k < 2; ++k) {
+    ceres.emplace_back(names[k],
+                       ToVector(reports[k].calibrated, reports[k].frame));
+  }
   std::vector<ScipyFit> scipy;
   if (g_scipy != nullptr) {
     for (const char* name : kScipyFits) {
@@ -481,24 +442,20 @@ std::string FitJson(bool* ok) {
       "],\n  \"truth\": " + ParamsJson(ToVector(Truth(), TruthFrame()), "  ");
   out += ",\n  \"calibrate_verdict\": " + Quoted(ToString(r.verdict));
   out += ",\n  \"ceres\": [\n";
-  out += FitEntry(
-      "calibrate",
-      CeresFields(1e-12, r.solver.converged, r.solver.message,
-                  r.solver.iterations, r.solver.time_s, r.solver.final_cost),
-      ceres[0].second);
-  const ceres::Solver::Summary& t = tight.summary;
-  out +=
-      ",\n" +
-      FitEntry("ceres_tol_1e-14",
-               CeresFields(kIssueTolerance,
-                           t.termination_type == ceres::CONVERGENCE, t.message,
-                           t.num_successful_steps + t.num_unsuccessful_steps,
-                           t.total_time_in_seconds, t.final_cost),
-               ceres[1].second);
+  for (int k = 0; k < 2; ++k) {
+    const SolverReport& sr = reports[k].solver;
+    out += std::string(k == 0 ? "" : ",\n") +
+           FitEntry(names[k],
+                    CeresFields(k == 0 ? options.solver_tolerance
+                                       : default_tol.solver_tolerance,
+                                sr.converged, sr.message, sr.iterations,
+                                sr.time_s, sr.final_cost),
+                    ceres[static_cast<size_t>(k)].second);
+  }
   out += "\n  ],\n  \"scipy\": [";
   for (size_t i = 0; i < scipy.size(); ++i) {
     const ScipyFit& f = scipy[i];
-    std::string fields = Field("tolerance", Number(kIssueTolerance)) +
+    std::string fields = Field("tolerance", Number(kTolerance)) +
                          Field("status", std::to_string(f.status)) +
                          Field("message", Quoted(f.message)) +
                          Field("nfev", std::to_string(f.nfev)) +

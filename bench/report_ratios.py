@@ -38,14 +38,15 @@ TARGETS = [
 ]
 
 # Calibration fit (bench_calibration, scipy baseline inside it). Ceres as
-# users call it: the solve of Calibrate() (tolerance 1e-12, fixed in the
-# library); for reference the same problem at the issue's 1e-14 and the
-# whole Calibrate() call. Ratio = scipy time / Ceres time. The gated
+# users call it: the solve of Calibrate() at the issue's tolerance 1e-14
+# (CalibrationOptions::solver_tolerance, scipy's xtol = ftol = gtol); for
+# reference the same at the library's default 1e-12 and the whole
+# Calibrate() call. Ratio = scipy time / Ceres time. The gated
 # baseline is least_squares with its defaults (method 'trf', jac '2-point')
 # on the residual vectorised with numpy, as the issue states it; the others
 # (lm, the analytic Jacobian) are reported beside it.
 CERES_SOLVE = "BM_CalibrationSolve"
-CERES_TOL_1E14 = "BM_CeresSolveTol1e14"
+CERES_DEFAULT_TOL = "BM_CalibrationSolveDefaultTol"
 CERES_CALL = "BM_CalibrateCall"
 GATED_SCIPY_FIT = "trf/2-point"
 SCIPY_FITS = ["trf/2-point", "lm/2-point", "trf/analytic", "lm/analytic"]
@@ -56,14 +57,14 @@ CALIBRATION_TARGETS = [
     (f"scipy {f} / Calibrate() solve", f"BM_Scipy/{f}", CERES_SOLVE, None,
      None) for f in SCIPY_FITS if f != GATED_SCIPY_FIT
 ] + [
-    (f"scipy {f} / Ceres at tol 1e-14", f"BM_Scipy/{f}", CERES_TOL_1E14, None,
-     None) for f in SCIPY_FITS
+    (f"scipy {f} / Calibrate() solve at tol 1e-12", f"BM_Scipy/{f}",
+     CERES_DEFAULT_TOL, None, None) for f in SCIPY_FITS
 ] + [
     ("whole Calibrate() call / its solve", CERES_CALL, CERES_SOLVE, None,
      None),
 ]
 TARGETS += CALIBRATION_TARGETS
-CALIBRATION_BENCHMARKS = {CERES_SOLVE, CERES_TOL_1E14, CERES_CALL} | {
+CALIBRATION_BENCHMARKS = {CERES_SOLVE, CERES_DEFAULT_TOL, CERES_CALL} | {
     f"BM_Scipy/{f}" for f in SCIPY_FITS}
 SOLUTION_TARGET_MM = 1e-6  # fitted lengths and predictions, at most
 LENGTHS = ["l1_mm", "l2_mm", "l3_mm", "l4_mm", "l5_mm", "l6_mm",

@@ -19,7 +19,8 @@ default geometry and the identity frame; no robust loss; xtol = ftol = gtol =
   - "analytic": vectorised numpy too. The tool point o satisfies
     |o - F'| = L2 and |o - C'| = L3, so [u; v] do = [u . dF' + L2 dL2;
     v . dC' + L3 dL3] with u = o - F', v = o - C' (implicit differentiation:
-    exact, like Ceres' automatic derivatives).
+    exact; the library's sample cost, calibration/src/residuals.cc, uses
+    the same).
 
 Timed: the least_squares() call only (its set-up, every residual and Jacobian
 evaluation, the solver's linear algebra), the same work as Ceres' Solve that

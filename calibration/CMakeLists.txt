@@ -14,6 +14,7 @@ add_library(d2delta_calibration
   src/json_writer.cc
   src/identifiability.cc
   src/progress.cc
+  src/residuals.cc
   src/calibrate.cc
   src/report_json.cc
   src/report_text.cc

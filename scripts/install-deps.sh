@@ -11,6 +11,8 @@ packages=(
   libabsl-dev libeigen3-dev libceres-dev
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc grpc-proto
   libyaml-cpp-dev libcli11-dev
+  # Modbus backend (TCP/RTU) and its RTU tests over a pty pair
+  libmodbus-dev socat
   # google/rpc/{status,error_details}.proto (plain proto3 copies; Debian ships
   # no other package with them)
   golang-github-gogo-googleapis-dev

@@ -16,6 +16,7 @@ add_library(d2delta_server
   src/convert.cc
   src/config.cc
   src/motion_config.cc
+  src/modbus_config.cc
   src/robot_service.cc
   src/kinematics_service.cc
   src/workspace_service.cc
@@ -34,7 +35,8 @@ target_include_directories(d2delta_server
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(d2delta_server
-  PUBLIC d2delta::core d2delta::calibration d2delta::proto gRPC::grpc++
+  PUBLIC d2delta::core d2delta::calibration d2delta::modbus d2delta::proto
+         gRPC::grpc++
          absl::time
   PRIVATE gRPC::grpc++_reflection yaml-cpp)
 d2delta_target_warnings(d2delta_server)

@@ -31,9 +31,6 @@ using internal::PreparedSample;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Relative tolerances of the solver: far below the parameters' standard
-// deviations (about 1e-4 relative), so the solution is the minimum.
-constexpr double kSolverTolerance = 1e-12;
 // A robust fit starts with a wider scale when the start residuals are far
 // beyond the configured scale (a few mm of nominal error versus 0.05 mm of
 // noise): first this many times the median start residual, then the
@@ -190,11 +187,17 @@ class FitProblem {
   void Solve(SolverReport* report, ProgressTracker* tracker) {
     ceres::Solver::Options so;
     so.callbacks.push_back(tracker);
-    so.linear_solver_type = ceres::DENSE_QR;
+    // At most 11 columns: the normal equations (Ceres scales the columns and
+    // damps them) are accurate enough and faster than DENSE_QR of the
+    // 2n x 11 Jacobian; identifiability and covariance use their own SVD.
+    so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
     so.max_num_iterations = options_.max_iterations;
-    so.function_tolerance = kSolverTolerance;
-    so.gradient_tolerance = kSolverTolerance;
-    so.parameter_tolerance = kSolverTolerance;
+    // CalibrationOptions::solver_tolerance (default 1e-12: far below the
+    // parameters' standard deviations, about 1e-4 relative, so the solution
+    // is the minimum).
+    so.function_tolerance = options_.solver_tolerance;
+    so.gradient_tolerance = options_.solver_tolerance;
+    so.parameter_tolerance = options_.solver_tolerance;
     so.logging_type = ceres::SILENT;
     so.num_threads = 1;
 

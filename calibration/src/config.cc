@@ -106,6 +106,7 @@ absl::StatusOr<CalibrationConfig> ParseConfig(absl::string_view text,
                                       "holdout_folds",
                                       "holdout_seed",
                                       "max_iterations",
+                                      "solver_tolerance",
                                       "rank_tolerance",
                                       "weak_condition_number",
                                       "suggest",
@@ -140,6 +141,7 @@ absl::StatusOr<CalibrationConfig> ParseConfig(absl::string_view text,
   for (const auto& d :
        {std::make_pair("sigma_mm", &o.default_sigma_mm),
         std::make_pair("outlier_threshold", &o.outlier_threshold),
+        std::make_pair("solver_tolerance", &o.solver_tolerance),
         std::make_pair("rank_tolerance", &o.rank_tolerance),
         std::make_pair("weak_condition_number", &o.weak_condition_number)}) {
     if (absl::Status s = ReadDouble(root, d.first, source, d.second); !s.ok()) {

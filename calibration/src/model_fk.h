@@ -3,7 +3,8 @@
 
 // Internal: the forward kinematics of the calibration model, templated on the
 // scalar so that Ceres can differentiate it automatically (T = double or
-// ceres::Jet). It is core's ForwardKinematics written out with the same
+// ceres::Jet: the reference the fit's analytic Jacobian, residuals.cc, is
+// tested against). It is core's ForwardKinematics written out with the same
 // operations in the same order (core/src/arm_math.h, circle_math.h), so the
 // two agree to rounding (tests/calibration/model_fk_test.cc: 1e-9 mm).
 

@@ -81,6 +81,10 @@ absl::Status CalibrationOptions::Validate() const {
   if (max_iterations < 1) {
     return Invalid("max_iterations", max_iterations, "must be >= 1");
   }
+  if (!(solver_tolerance > 0.0 && solver_tolerance < 1e-3)) {
+    return Invalid("solver_tolerance", solver_tolerance,
+                   "must be in (0, 1e-3)");
+  }
   if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0)) {
     return Invalid("rank_tolerance", rank_tolerance, "must be in (0, 1)");
   }

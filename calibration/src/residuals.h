@@ -5,9 +5,16 @@
 // 2-vector (FK(theta_joint + offsets) - (R m + t)) / sigma; each prior the
 // scalar (p_k - prior_value) / prior_sigma. One parameter block holds the
 // whole ParameterVector; fixed parameters are held by a SubsetManifold.
+//
+// The fit uses SampleCost, whose Jacobian is written out (implicit
+// differentiation of the two distal-link constraints, residuals.cc);
+// SampleResidualFunctor is the same residual for automatic differentiation,
+// kept as the reference the analytic Jacobian is tested against
+// (tests/calibration/residuals_test.cc).
 
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/cost_function.h>
+#include <ceres/sized_cost_function.h>
 
 #include "d2delta/calibration/parameters.h"
 #include "model_fk.h"
@@ -25,7 +32,8 @@ struct PreparedSample {
   int line = 0;
 };
 
-/// Model minus measured, normalised by sigma.
+/// Model minus measured, normalised by sigma (templated: the autodiff
+/// reference of SampleCost).
 struct SampleResidualFunctor {
   PreparedSample sample;
   int assembly_sign = -1;
@@ -46,6 +54,26 @@ struct SampleResidualFunctor {
   }
 };
 
+/// The residual of SampleResidualFunctor (the same operations, so the same
+/// values as the functor in doubles) with its Jacobian with respect to all 11
+/// parameters written out. The tool point o satisfies |o - F'| = L2 and
+/// |o - C'| = L3; with u = o - F', v = o - C' their differentials give
+/// [u^T; v^T] do = [u . dF' + L2 dL2; v . dC' + L3 dL3], whose determinant
+/// u x v = assembly_sign * h * |C' - F'| vanishes only at tangency, where
+/// the FK already refuses. The frame enters linearly (and through R).
+class SampleCost final : public ceres::SizedCostFunction<2, kParameterCount> {
+ public:
+  SampleCost(const PreparedSample& sample, int assembly_sign)
+      : sample_(sample), assembly_sign_(assembly_sign) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  PreparedSample sample_;
+  int assembly_sign_;
+};
+
 /// (p[index] - value) / sigma.
 struct PriorResidualFunctor {
   int index = 0;
@@ -59,8 +87,15 @@ struct PriorResidualFunctor {
   }
 };
 
+/// The sample cost of the fit (analytic Jacobian).
 inline ceres::CostFunction* NewSampleCost(const PreparedSample& s,
                                           int assembly_sign) {
+  return new SampleCost(s, assembly_sign);
+}
+
+/// The same residual with automatic derivatives (the tests' reference).
+inline ceres::CostFunction* NewAutoDiffSampleCost(const PreparedSample& s,
+                                                  int assembly_sign) {
   return new ceres::AutoDiffCostFunction<SampleResidualFunctor, 2,
                                          kParameterCount>(
       new SampleResidualFunctor{s, assembly_sign});

@@ -14,6 +14,7 @@
 #include "absl/strings/str_cat.h"
 #include "d2delta/core/error_info.h"
 #include "d2delta/server/convert.h"
+#include "modbus_config.h"
 #include "motion_config.h"
 
 namespace d2delta::server {
@@ -189,10 +190,11 @@ absl::StatusOr<ServerSettings> ResolveSettings(
 
   if (!config.backend().empty()) s.backend = config.backend();
   if (overrides.backend) s.backend = *overrides.backend;
-  if (s.backend != "sim") {
-    return ConfigError(source, "backend",
-                       absl::StrCat("\"", s.backend,
-                                    "\" is not a known backend (known: sim)"));
+  if (s.backend != "sim" && s.backend != "modbus") {
+    return ConfigError(
+        source, "backend",
+        absl::StrCat("\"", s.backend,
+                     "\" is not a known backend (known: sim, modbus)"));
   }
 
   std::string level = config.log_level().empty() ? "info" : config.log_level();
@@ -276,6 +278,9 @@ absl::StatusOr<ServerSettings> ResolveSettings(
     s.geometry_source = state_geometry;
   }
   if (absl::Status st = ResolveMotionSettings(config, source, &s); !st.ok()) {
+    return st;
+  }
+  if (absl::Status st = ResolveModbusSettings(config, source, &s); !st.ok()) {
     return st;
   }
   return s;

@@ -7,7 +7,6 @@
 #include "d2delta/core/kinematics.h"
 
 namespace d2delta::server {
-namespace {
 
 absl::Status KeyError(absl::string_view source, absl::string_view section,
                       const absl::Status& status) {
@@ -22,8 +21,6 @@ absl::Status KeyError(absl::string_view source, absl::string_view section,
 int64_t DurationNs(const google::protobuf::Duration& d) {
   return d.seconds() * 1'000'000'000 + d.nanos();
 }
-
-}  // namespace
 
 absl::StatusOr<core::MotionLimits> MergeLimits(
     const v1::MotionLimits& r, const core::MotionLimits& ceiling) {

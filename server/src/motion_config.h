@@ -1,7 +1,8 @@
 #ifndef D2DELTA_SERVER_SRC_MOTION_CONFIG_H_
 #define D2DELTA_SERVER_SRC_MOTION_CONFIG_H_
 
-// Internal: the `motion` and `sim` sections of the configuration.
+// Internal: the `motion` and `sim` sections of the configuration, and the
+// helpers every section uses.
 
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
@@ -9,6 +10,12 @@
 #include "d2delta/server/config.h"
 
 namespace d2delta::server {
+
+/// INVALID_ARGUMENT "source: section.field: message" with the key as the
+/// error's field, from a core status naming `field`.
+absl::Status KeyError(absl::string_view source, absl::string_view section,
+                      const absl::Status& status);
+int64_t DurationNs(const google::protobuf::Duration& d);
 
 /// Fills settings->motion and settings->sim from the config (defaults for
 /// unset keys; settings->geometry must be resolved already). @return

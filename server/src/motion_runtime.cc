@@ -13,6 +13,7 @@
 #include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/tool_path.h"
+#include "d2delta/modbus/modbus_backend.h"
 
 namespace d2delta::server {
 namespace {
@@ -75,6 +76,16 @@ absl::StatusOr<std::unique_ptr<MotionRuntime>> MotionRuntime::Create(
   std::unique_ptr<MotionRuntime> r(new MotionRuntime(settings, log));
   core::BackendRegistry registry;
   core::RegisterBuiltinBackends(&registry);
+  // The real drives live outside the core (d2delta::modbus): registered
+  // here, with their options from the server's configuration.
+  const modbus::ModbusBackendOptions modbus_options = settings.modbus;
+  (void)registry.Register(
+      "modbus",
+      [modbus_options](const core::BackendConfig& c)
+          -> absl::StatusOr<std::unique_ptr<core::Backend>> {
+        if (absl::Status s = modbus_options.Validate(); !s.ok()) return s;
+        return modbus::NewModbusBackend(modbus_options, c.clock);
+      });
   core::BackendConfig config;
   config.name = settings.backend;
   config.clock = &r->clock_;

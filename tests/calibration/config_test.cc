@@ -39,6 +39,7 @@ outlier_threshold: 4
 holdout_folds: 10
 holdout_seed: 99
 max_iterations: 50
+solver_tolerance: 1e-14
 rank_tolerance: 1e-7
 weak_condition_number: 300
 suggest: {grid_steps: 21, limit_margin_rad: 0.05, min_spacing_rad: 0.2, type1_margin_rad: 0.06, type2_margin_rad: 0.12}
@@ -66,6 +67,7 @@ suggest: {grid_steps: 21, limit_margin_rad: 0.05, min_spacing_rad: 0.2, type1_ma
   EXPECT_EQ(o.holdout_folds, 10);
   EXPECT_EQ(o.holdout_seed, 99u);
   EXPECT_EQ(o.max_iterations, 50);
+  EXPECT_EQ(o.solver_tolerance, 1e-14);
   EXPECT_EQ(o.rank_tolerance, 1e-7);
   EXPECT_EQ(o.weak_condition_number, 300.0);
   EXPECT_EQ(parsed->suggest.grid_steps, 21);
@@ -101,6 +103,8 @@ TEST(ConfigTest, ErrorsNameTheLine) {
        "c.yaml:1: loss.type must be none, huber or cauchy"},
       {"sigma_mm: abc\n", "c.yaml:1: sigma_mm = 'abc' is not a number"},
       {"holdout_folds: 1\n", "holdout_folds = 1 must be 0"},
+      {"solver_tolerance: 0.01\n",
+       "c.yaml: solver_tolerance = 0.01 must be in (0, 1e-3)"},
       {"nominal: {l2_mm: -1}\n", "nominal geometry"},
       {"nominal: {assembly_mode: sideways}\n",
        "assembly_mode = 'sideways' must be 'down' or 'up'"},

@@ -96,6 +96,12 @@ TEST(OptionsTest, EachRuleNamesItsField) {
       {[](CalibrationOptions* o) { o->holdout_folds = 1; }, "holdout_folds"},
       {[](CalibrationOptions* o) { o->holdout_folds = -2; }, "holdout_folds"},
       {[](CalibrationOptions* o) { o->max_iterations = 0; }, "max_iterations"},
+      {[](CalibrationOptions* o) { o->solver_tolerance = 0.0; },
+       "solver_tolerance"},
+      {[](CalibrationOptions* o) { o->solver_tolerance = 1e-3; },
+       "solver_tolerance"},
+      {[](CalibrationOptions* o) { o->solver_tolerance = NAN; },
+       "solver_tolerance"},
       {[](CalibrationOptions* o) { o->rank_tolerance = 1.0; },
        "rank_tolerance"},
       {[](CalibrationOptions* o) { o->weak_condition_number = 0.5; },
@@ -111,6 +117,18 @@ TEST(OptionsTest, EachRuleNamesItsField) {
     EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << c.field;
     EXPECT_EQ(core::ErrorField(s), c.field) << s;
   }
+}
+
+TEST(OptionsTest, SolverToleranceRule) {
+  CalibrationOptions o;
+  EXPECT_EQ(o.solver_tolerance, 1e-12);
+  o.solver_tolerance = 1e-14;
+  EXPECT_TRUE(o.Validate().ok());
+  o.solver_tolerance = 9e-4;
+  EXPECT_TRUE(o.Validate().ok());
+  o.solver_tolerance = -1e-12;
+  const absl::Status s = o.Validate();
+  EXPECT_EQ(s.message(), "solver_tolerance = -1e-12 must be in (0, 1e-3)");
 }
 
 TEST(OptionsTest, LossNames) {

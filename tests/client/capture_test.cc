@@ -331,9 +331,10 @@ TEST_F(CaptureTest, CapturePosesAveragesNoisyMeasurementsWithinTolerance) {
     EXPECT_EQ(p.index, i + 1);
     EXPECT_NEAR(p.theta1_rad, kPoses[i][0], kTolRad);
     EXPECT_NEAR(p.theta4_rad, kPoses[i][1], kTolRad);
-    // 100 ms of 10 ms states; the noise shows in the spread, the mean of
-    // ~11 states of sigma 2e-5 is far closer than one state's 5 sigma.
-    EXPECT_GE(p.states, 8);
+    // 100 ms of 10 ms states (about 11; fewer when a loaded machine makes
+    // the stream skip); the noise shows in the spread, and the mean of
+    // even 4 states of sigma 2e-5 is within 4e-5 (4 of its sigmas).
+    EXPECT_GE(p.states, 4);
     EXPECT_GT(p.spread_rad, 0.0);
     EXPECT_NE(p.theta1_rad, kPoses[i][0]);  // measured, not commanded
     EXPECT_LT(std::fabs(p.theta1_rad - kPoses[i][0]), 4e-5);

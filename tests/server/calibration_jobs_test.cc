@@ -88,7 +88,7 @@ TEST(CalibrationJobsTest, JobsRunInOrderAndTheQueueIsBounded) {
   CalibrationJobsOptions o;
   o.max_queued = 2;
   CalibrationJobs jobs(o);
-  const Data big = Synthetic(3000);
+  const Data big = Synthetic(10000);
   calibration::CalibrationOptions slow;
   slow.holdout_folds = 10;
   // The first one starts running, two wait, the fourth is refused.

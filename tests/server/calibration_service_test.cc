@@ -239,12 +239,20 @@ TEST_F(CalibrationServiceTest, AJobFromCsvStreamsProgressAndItsResultGoesLive) {
   const std::vector<calibration::Sample> samples =
       calibration::testing::SyntheticSamples(truth, calibration::DeviceFrame(),
                                              40, 0.05, &rng);
+  // A long job first, so that ours is seen queued, then running, then done
+  // (a fit of 40 samples alone may end before the watch starts).
+  v1::CreateCalibrationJobRequest blocker;
+  blocker.set_samples_csv(
+      calibration::SamplesToCsv(calibration::testing::SyntheticSamples(
+          truth, calibration::DeviceFrame(), 10000, 0.05, &rng)));
+  blocker.mutable_options()->set_holdout_folds(10);
+  v1::CalibrationJob job;
+  ASSERT_TRUE(CreateJob(blocker, &job).ok());
   v1::CreateCalibrationJobRequest req;
   req.set_samples_csv(calibration::SamplesToCsv(samples));
   req.set_label("tracker 2026-12-13");
-  v1::CalibrationJob job;
   ASSERT_TRUE(CreateJob(req, &job).ok());
-  EXPECT_EQ(job.name(), "calibrationJobs/1");
+  EXPECT_EQ(job.name(), "calibrationJobs/2");
   EXPECT_EQ(job.sample_count(), 40);
   EXPECT_EQ(job.start_geometry_version(), 0);
 
@@ -252,6 +260,7 @@ TEST_F(CalibrationServiceTest, AJobFromCsvStreamsProgressAndItsResultGoesLive) {
   const std::vector<v1::CalibrationJob> seen = Watch(job.name(), &status);
   ASSERT_TRUE(status.ok()) << status.error_message();
   ASSERT_GE(seen.size(), 2u);
+  EXPECT_EQ(seen.front().state(), v1::CalibrationJob::STATE_QUEUED);
   for (size_t i = 0; i + 1 < seen.size(); ++i) {
     EXPECT_NE(seen[i].state(), v1::CalibrationJob::STATE_SUCCEEDED);
     EXPECT_TRUE(seen[i].result().report_text().empty());  // BASIC
@@ -292,7 +301,7 @@ TEST_F(CalibrationServiceTest, AJobFromCsvStreamsProgressAndItsResultGoesLive) {
   v1::ApplyCalibrationResponse applied;
   ASSERT_TRUE(ApplyJob(lease, job.name(), &applied).ok());
   EXPECT_EQ(applied.applied().version(), 1);
-  EXPECT_THAT(applied.applied().source(), HasSubstr("calibrationJobs/1"));
+  EXPECT_THAT(applied.applied().source(), HasSubstr("calibrationJobs/2"));
   EXPECT_THAT(applied.applied().source(), HasSubstr("tracker 2026-12-13"));
   core::GeometrySpec fitted;
   fitted.l1_mm = r.calibrated_geometry().l1_mm();

@@ -15,7 +15,7 @@
 ///              the three frame parameters
 ///   priors:    {name: {sigma: s, value: v}}   value defaults to nominal
 ///   sigma_mm, outlier_threshold, holdout_folds, holdout_seed,
-///   max_iterations, rank_tolerance, weak_condition_number
+///   max_iterations, solver_tolerance, rank_tolerance, weak_condition_number
 ///   loss:      {type: none|huber|cauchy, scale: s}
 ///   suggest:   {grid_steps, limit_margin_rad, min_spacing_rad,
 ///               type1_margin_rad, type2_margin_rad}

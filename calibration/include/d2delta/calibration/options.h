@@ -58,6 +58,16 @@ struct CalibrationOptions {
 
   /// Solver limit. >= 1.
   int max_iterations = 100;
+  /// The solver's stopping tolerance, used for Ceres' function, gradient
+  /// and parameter tolerance alike: the fit stops when an iteration changes
+  /// the cost by less than this fraction of it, or the step is below this
+  /// fraction of the parameters' norm, or the largest component of the
+  /// (projected) gradient of the cost is below it. The default 1e-12 lies far
+  /// below the parameters' standard deviations (about 1e-4 relative), so the
+  /// fit ends at the minimum to well within its uncertainty (in the
+  /// benchmark, 1e-6 mm or less from it); 1e-14 reaches it to about 1e-12 mm
+  /// at a couple more iterations. 0 < solver_tolerance < 1e-3.
+  double solver_tolerance = 1e-12;
 
   /// Identifiability (singular values of the weighted Jacobian, columns
   /// scaled to unit norm). A direction whose singular value relative to the

@@ -19,6 +19,7 @@
 #include "d2delta/core/sim_backend.h"
 #include "d2delta/core/singularity.h"
 #include "d2delta/core/trajectory.h"
+#include "d2delta/modbus/modbus_backend.h"
 #include "d2delta/server/log.h"
 
 namespace d2delta::server {
@@ -55,6 +56,8 @@ struct ServerSettings {
   /// position to the joints of (0, -155) unless configured; a default-built
   /// ServerSettings (tests) keeps SimOptions' (0, 0) rad.
   core::SimOptions sim;
+  /// The servo drives (backend "modbus"); docs/backends.md.
+  modbus::ModbusBackendOptions modbus;
 };
 
 /// Command-line values that override the file.

@@ -1,0 +1,740 @@
+// The Modbus backend against two fake drives on loopback TCP (and once on
+// an RTU line through a socat pty pair): the CiA 402 enable sequence,
+// scaling, 32-bit wrap, injected bus and drive faults, fault reset and
+// reconnect, the drives' watchdog, and homing. Every wait is bounded.
+
+#include "d2delta/modbus/modbus_backend.h"
+
+#include <arpa/inet.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "d2delta/core/error_info.h"
+#include "d2delta/core/sim_backend.h"
+#include "d2delta/modbus/cia402.h"
+#include "d2delta/modbus/fake_drive.h"
+#include "tests/modbus/pty_pair.h"
+
+namespace d2delta::modbus {
+namespace {
+
+using cia402::State;
+using core::JointSetpoint;
+using core::JointState;
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::MatchesRegex;
+
+constexpr double kTwoPi = 6.283185307179586476925286766559;
+
+// Polls `done` every 2 ms for up to `timeout_ms`.
+bool WaitFor(const std::function<bool()>& done, int timeout_ms) {
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return done();
+}
+
+void SleepMs(int ms) {
+  std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+}
+
+// The scaling formula of register_map.h, spelled out independently:
+// counts = zero + direction * rad * cpr * gear / (2 pi), rounded.
+int64_t ExpectedCounts(const AxisScaling& s, double rad) {
+  return s.zero_offset_counts +
+         std::llround(s.direction * rad *
+                      static_cast<double>(s.counts_per_revolution) *
+                      s.gear_ratio / kTwoPi);
+}
+double ExpectedRad(const AxisScaling& s, int64_t counts) {
+  return s.direction * static_cast<double>(counts - s.zero_offset_counts) *
+         kTwoPi / (static_cast<double>(s.counts_per_revolution) * s.gear_ratio);
+}
+
+State StateOf(const FakeDrive& f) { return cia402::Decode(f.statusword()); }
+
+FakeDriveOptions FakeOptions(int unit_id, int64_t initial_counts) {
+  FakeDriveOptions o;
+  o.unit_id = unit_id;
+  o.initial_position_counts = initial_counts;
+  return o;
+}
+
+// A port nobody listens on (bound, then closed again).
+int FreePort() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = 0;
+  bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
+  socklen_t len = sizeof(a);
+  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  close(fd);
+  return ntohs(a.sin_port);
+}
+
+// ---------------------------------------------------------------------------
+// Options.
+
+ModbusBackendOptions ValidOptions() {
+  ModbusBackendOptions o;
+  o.theta1.unit_id = 1;
+  o.theta4.unit_id = 2;
+  return o;
+}
+
+TEST(ModbusOptionsTest, DefaultsWithDistinctUnitsAreValid) {
+  EXPECT_TRUE(ValidOptions().Validate().ok()) << ValidOptions().Validate();
+}
+
+TEST(ModbusOptionsTest, MessagesNameTheField) {
+  struct Case {
+    std::function<void(ModbusBackendOptions*)> change;
+    std::string message;
+    std::string field;
+  };
+  const std::vector<Case> cases = {
+      {[](ModbusBackendOptions* o) { o->theta4.unit_id = 0; },
+       "theta4.unit_id = 0 must be in [1, 247]", "theta4.unit_id"},
+      {[](ModbusBackendOptions* o) { o->theta1.unit_id = 248; },
+       "theta1.unit_id = 248 must be in [1, 247]", "theta1.unit_id"},
+      {[](ModbusBackendOptions* o) { o->theta1.port = 0; },
+       "theta1.port = 0 must be in [1, 65535]", "theta1.port"},
+      {[](ModbusBackendOptions* o) { o->bus_cycle_hz = 0.0; },
+       "bus_cycle_hz = 0 must be in (0, 1000]", "bus_cycle_hz"},
+      {[](ModbusBackendOptions* o) { o->bus_cycle_hz = 2000.0; },
+       "bus_cycle_hz = 2000 must be in (0, 1000]", "bus_cycle_hz"},
+      {[](ModbusBackendOptions* o) { o->response_timeout_ns = 0; },
+       "response_timeout_ns = 0 must be > 0", "response_timeout_ns"},
+      {[](ModbusBackendOptions* o) { o->stale_feedback_ns = -1; },
+       "stale_feedback_ns = -1 must be > 0", "stale_feedback_ns"},
+      {[](ModbusBackendOptions* o) { o->enable_timeout_ns = 0; },
+       "enable_timeout_ns = 0 must be > 0", "enable_timeout_ns"},
+      {[](ModbusBackendOptions* o) { o->homing_timeout_ns = 0; },
+       "homing_timeout_ns = 0 must be > 0", "homing_timeout_ns"},
+      {[](ModbusBackendOptions* o) {
+         o->transport = Transport::kRtu;
+         o->parity = 'X';
+       },
+       "parity = 'X' must be 'N', 'E' or 'O'", "parity"},
+      {[](ModbusBackendOptions* o) {
+         o->transport = Transport::kRtu;
+         o->theta4.unit_id = 1;
+       },
+       "theta4.unit_id = 1 must differ from theta1.unit_id on one RTU line",
+       "theta4.unit_id"},
+      {[](ModbusBackendOptions* o) { o->theta1.scaling.gear_ratio = 0.0; },
+       "theta1.scaling.gear_ratio = 0 must be finite and > 0", ""},
+      {[](ModbusBackendOptions* o) { o->theta4.scaling.direction = 0; },
+       "theta4.scaling.direction = 0 must be +1 or -1", ""},
+      {[](ModbusBackendOptions* o) { o->registers.statusword = 0x6064; },
+       "register_map: position_actual (0x6064..0x6065) overlaps statusword "
+       "(0x6064)",
+       ""},
+      {[](ModbusBackendOptions* o) { o->stale_feedback_ns = 5'000'000; },
+       "stale_feedback_ns = 5000000 must be at least two bus cycles (10 ms at "
+       "bus_cycle_hz = 200)",
+       "stale_feedback_ns"},
+      {[](ModbusBackendOptions* o) { o->watchdog_ms = 5; },
+       "watchdog_ms = 5 must be 0 (off) or at least two bus cycles (10 ms at "
+       "bus_cycle_hz = 200)",
+       "watchdog_ms"},
+      {[](ModbusBackendOptions* o) { o->watchdog_ms = -1; },
+       "watchdog_ms = -1 must be in [0, 65535]", "watchdog_ms"},
+  };
+  for (const Case& c : cases) {
+    ModbusBackendOptions o = ValidOptions();
+    c.change(&o);
+    const absl::Status s = o.Validate();
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << c.message;
+    EXPECT_EQ(s.message(), c.message);
+    if (!c.field.empty()) {
+      EXPECT_EQ(core::ErrorField(s), c.field) << s;
+    }
+  }
+}
+
+TEST(ModbusOptionsTest, RtuLineSettingsAreCheckedOnlyForRtu) {
+  ModbusBackendOptions o = ValidOptions();
+  o.parity = 'X';
+  o.theta4.unit_id = 1;
+  o.theta4.port = 503;  // another drive, same unit id: fine on TCP
+  EXPECT_TRUE(o.Validate().ok()) << o.Validate();
+}
+
+TEST(ModbusOptionsTest, GetBusDiagnosticsIsFalseForOtherBackends) {
+  core::SteppedClock clock;
+  core::SimBackend sim(core::SimOptions{}, &clock);
+  BusDiagnostics d;
+  EXPECT_FALSE(GetBusDiagnostics(sim, &d));
+}
+
+// ---------------------------------------------------------------------------
+// Against two fake drives on loopback TCP.
+
+class ModbusBackendTest : public ::testing::Test {
+ protected:
+  void StartFakes(int64_t counts1 = 0, int64_t counts4 = 0) {
+    auto f1 = FakeDrive::Start(FakeOptions(1, counts1));
+    ASSERT_TRUE(f1.ok()) << f1.status();
+    auto f4 = FakeDrive::Start(FakeOptions(2, counts4));
+    ASSERT_TRUE(f4.ok()) << f4.status();
+    fake1_ = *std::move(f1);
+    fake4_ = *std::move(f4);
+    options_.theta1.port = fake1_->port();
+    options_.theta1.unit_id = 1;
+    options_.theta4.port = fake4_->port();
+    options_.theta4.unit_id = 2;
+    // Generous for a loaded 2-core machine: a 20 ms response timeout would
+    // see scheduling stalls as bus timeouts.
+    options_.bus_cycle_hz = 100.0;
+    options_.response_timeout_ns = 100'000'000;
+    options_.stale_feedback_ns = 300'000'000;
+    options_.watchdog_ms = 500;
+  }
+  void Open() {
+    ASSERT_TRUE(options_.Validate().ok()) << options_.Validate();
+    backend_ = NewModbusBackend(options_, &clock_);
+    const absl::Status s = backend_->Open();
+    ASSERT_TRUE(s.ok()) << s;
+  }
+  void OpenAndEnable() {
+    ASSERT_NO_FATAL_FAILURE(Open());
+    const absl::Status s = backend_->Enable();
+    ASSERT_TRUE(s.ok()) << s;
+  }
+  absl::StatusOr<JointState> Read() {
+    JointState s;
+    const absl::StatusCode c = backend_->ReadState(&s);
+    if (c != absl::StatusCode::kOk) return absl::Status(c, "read failed");
+    return s;
+  }
+  // The fault word even while ReadState reports UNAVAILABLE.
+  uint32_t FaultWord() {
+    JointState s;
+    backend_->ReadState(&s);
+    return s.fault_word;
+  }
+  BusDiagnostics Diag() {
+    BusDiagnostics d;
+    EXPECT_TRUE(GetBusDiagnostics(*backend_, &d));
+    return d;
+  }
+  absl::StatusCode Write(double t1, double t4) {
+    return backend_->WriteSetpoint(JointSetpoint{{t1, t4}, {0.0, 0.0}});
+  }
+
+  core::SteadyClock clock_;
+  std::unique_ptr<FakeDrive> fake1_, fake4_;
+  ModbusBackendOptions options_;
+  std::unique_ptr<core::Backend> backend_;  // destroyed before the fakes
+};
+
+TEST_F(ModbusBackendTest, OpenFailsUnavailableNamingDriveAndAddress) {
+  StartFakes();
+  const int port = FreePort();
+  options_.theta4.port = port;
+  backend_ = NewModbusBackend(options_, &clock_);
+  const absl::Status s = backend_->Open();
+  EXPECT_EQ(s.code(), absl::StatusCode::kUnavailable) << s;
+  EXPECT_THAT(
+      std::string(s.message()),
+      AllOf(HasSubstr("theta4"), HasSubstr("127.0.0.1:" + std::to_string(port)),
+            HasSubstr("Connection refused")));
+  JointState js;
+  EXPECT_EQ(backend_->ReadState(&js), absl::StatusCode::kFailedPrecondition);
+}
+
+TEST_F(ModbusBackendTest, OpenConfiguresWatchdogAndCspAndIsIdempotent) {
+  StartFakes();
+  options_.watchdog_ms = 250;
+  ASSERT_NO_FATAL_FAILURE(Open());
+  EXPECT_EQ(fake1_->watchdog_ms(), 250);
+  EXPECT_EQ(fake4_->watchdog_ms(), 250);
+  EXPECT_EQ(fake1_->mode_of_operation(),
+            cia402::kModeCyclicSynchronousPosition);
+  EXPECT_EQ(fake4_->mode_of_operation(),
+            cia402::kModeCyclicSynchronousPosition);
+  EXPECT_TRUE(backend_->Open().ok());
+  EXPECT_EQ(backend_->name(), "modbus");
+  const core::BackendCapabilities caps = backend_->capabilities();
+  EXPECT_EQ(caps.max_cycle_hz, options_.bus_cycle_hz);
+  EXPECT_EQ(caps.digital_outputs, 0);
+  EXPECT_EQ(backend_->SetDigitalOutput(0, true).code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(backend_->SetDigitalOutput(-1, true).code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_FALSE(backend_->emergency_stop_active());
+  // Absolute encoders: referenced after the first good reading.
+  EXPECT_TRUE(backend_->referenced());
+  // Disabled: feedback, not enabled, setpoints refused.
+  auto s = Read();
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_FALSE(s->enabled);
+  EXPECT_EQ(s->fault_word, 0u);
+  EXPECT_EQ(Write(0.0, 0.0), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(Write(NAN, 0.0), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(StateOf(*fake1_), State::kSwitchOnDisabled);
+}
+
+TEST_F(ModbusBackendTest, EnableStepsTheStateMachineBumplessly) {
+  StartFakes(5000, -7000);
+  ASSERT_NO_FATAL_FAILURE(Open());
+  EXPECT_EQ(StateOf(*fake1_), State::kSwitchOnDisabled);
+  const absl::Status s = backend_->Enable();
+  ASSERT_TRUE(s.ok()) << s;
+  EXPECT_EQ(StateOf(*fake1_), State::kOperationEnabled);
+  EXPECT_EQ(StateOf(*fake4_), State::kOperationEnabled);
+  // The first CSP target is where the drive stood.
+  EXPECT_EQ(fake1_->target_counts(), 5000);
+  EXPECT_EQ(fake4_->target_counts(), -7000);
+  auto js = Read();
+  ASSERT_TRUE(js.ok()) << js.status();
+  EXPECT_TRUE(js->enabled);
+  EXPECT_EQ(js->fault_word, 0u);
+  SleepMs(200);
+  EXPECT_LE(std::abs(fake1_->position_counts() - (5000)), 1);
+  EXPECT_LE(std::abs(fake4_->position_counts() - (-7000)), 1);
+  js = Read();
+  ASSERT_TRUE(js.ok());
+  EXPECT_NEAR(js->position.theta1_rad,
+              ExpectedRad(options_.theta1.scaling, 5000), 1e-9);
+  EXPECT_NEAR(js->position.theta4_rad,
+              ExpectedRad(options_.theta4.scaling, -7000), 1e-9);
+  EXPECT_TRUE(backend_->Enable().ok());  // idempotent
+  // Disable: power off.
+  backend_->Disable();
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        return StateOf(*fake1_) == State::kSwitchOnDisabled &&
+               StateOf(*fake4_) == State::kSwitchOnDisabled;
+      },
+      500));
+  EXPECT_EQ(Write(0.0, 0.0), absl::StatusCode::kFailedPrecondition);
+}
+
+TEST_F(ModbusBackendTest, EnableTimesOutNamingTheDriveState) {
+  StartFakes();
+  options_.enable_timeout_ns = 1'000'000;  // far less than three bus cycles
+  ASSERT_NO_FATAL_FAILURE(Open());
+  const absl::Status s = backend_->Enable();
+  EXPECT_EQ(s.code(), absl::StatusCode::kDeadlineExceeded) << s;
+  EXPECT_THAT(std::string(s.message()),
+              MatchesRegex("theta[14] did not reach operation "
+                           "enabled within 1 ms \\(state .+\\)"));
+  // Never left half-enabled.
+  SleepMs(100);
+  EXPECT_NE(StateOf(*fake1_), State::kOperationEnabled);
+  EXPECT_NE(StateOf(*fake4_), State::kOperationEnabled);
+}
+
+TEST_F(ModbusBackendTest, SetpointsReachTheDrivesScaled) {
+  StartFakes(1000, -2000);
+  options_.theta1.scaling = {131072, 3.5, -1, 1000};
+  options_.theta4.scaling = {10000, 1.0, 1, -2000};
+  ASSERT_NO_FATAL_FAILURE(OpenAndEnable());
+  auto js = Read();
+  ASSERT_TRUE(js.ok());
+  EXPECT_NEAR(js->position.theta1_rad, 0.0, 1e-9);
+  EXPECT_NEAR(js->position.theta4_rad, 0.0, 1e-9);
+  // Latest wins: only the last of these reaches the drives.
+  ASSERT_EQ(Write(0.9, 0.9), absl::StatusCode::kOk);
+  ASSERT_EQ(Write(-0.5, 0.5), absl::StatusCode::kOk);
+  ASSERT_EQ(Write(0.3, -0.2), absl::StatusCode::kOk);
+  const int64_t c1 = ExpectedCounts(options_.theta1.scaling, 0.3);
+  const int64_t c4 = ExpectedCounts(options_.theta4.scaling, -0.2);
+  EXPECT_EQ(c1, 1000 - 21904);  // -0.3 * 131072 * 3.5 / 2pi = -21903.8
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        return fake1_->target_counts() == c1 && fake4_->target_counts() == c4;
+      },
+      500))
+      << fake1_->target_counts() << " " << fake4_->target_counts();
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        return std::abs(fake1_->position_counts() - c1) <= 2 &&
+               std::abs(fake4_->position_counts() - c4) <= 2;
+      },
+      2000))
+      << fake1_->position_counts() << " " << fake4_->position_counts();
+  SleepMs(50);  // a bus cycle or two for the feedback
+  js = Read();
+  ASSERT_TRUE(js.ok());
+  EXPECT_NEAR(js->position.theta1_rad,
+              ExpectedRad(options_.theta1.scaling, fake1_->position_counts()),
+              2 * kTwoPi / (131072 * 3.5));
+  EXPECT_NEAR(js->position.theta4_rad,
+              ExpectedRad(options_.theta4.scaling, fake4_->position_counts()),
+              2 * kTwoPi / 10000);
+  EXPECT_NEAR(js->position.theta1_rad, 0.3, 1e-3);
+  EXPECT_NEAR(js->position.theta4_rad, -0.2, 2e-3);
+  EXPECT_GT(js->timestamp_ns, 0);
+  const BusDiagnostics d = Diag();
+  EXPECT_GT(d.cycles, 10u);
+  EXPECT_GT(d.cycle_time_mean_s, 0.0);
+  EXPECT_GE(d.cycle_time_max_s, d.cycle_time_mean_s);
+  EXPECT_EQ(d.timeouts + d.exceptions + d.crc_errors + d.other_errors, 0u)
+      << d.last_error;
+}
+
+TEST_F(ModbusBackendTest, PositionUnwrapsAcrossThe32BitBoundary) {
+  const int64_t start = (int64_t{1} << 31) - 3000;
+  StartFakes(start, 0);
+  options_.theta1.scaling = {131072, 1.0, 1, start};
+  ASSERT_NO_FATAL_FAILURE(OpenAndEnable());
+  auto js = Read();
+  ASSERT_TRUE(js.ok());
+  EXPECT_NEAR(js->position.theta1_rad, 0.0, 1e-9);
+  const double goal = 6000 * kTwoPi / 131072;  // 3000 counts past 2^31
+  ASSERT_EQ(Write(goal, 0.0), absl::StatusCode::kOk);
+  const int64_t expected = ExpectedCounts(options_.theta1.scaling, goal);
+  EXPECT_EQ(expected, (int64_t{1} << 31) + 3000);
+  double last = 0.0, largest_step = 0.0;
+  const bool arrived = WaitFor(
+      [&] {
+        auto s = Read();
+        if (!s.ok()) return false;
+        largest_step =
+            std::max(largest_step, std::fabs(s->position.theta1_rad - last));
+        last = s->position.theta1_rad;
+        return std::abs(fake1_->position_counts() - expected) <= 2 &&
+               std::fabs(last - goal) < 3 * kTwoPi / 131072;
+      },
+      2000);
+  EXPECT_TRUE(arrived) << fake1_->position_counts() << " rad " << last;
+  EXPECT_EQ(fake1_->target_counts(), expected);
+  EXPECT_LT(largest_step, 0.5) << "a wrap would jump by 2^32 counts";
+}
+
+TEST_F(ModbusBackendTest, ExceptionResponsesAreCountedAndFault) {
+  StartFakes();
+  ASSERT_NO_FATAL_FAILURE(OpenAndEnable());
+  fake4_->InjectFault(FakeFault::kExceptionResponses);
+  EXPECT_TRUE(WaitFor(
+      [&] { return (FaultWord() & core::kFaultCommTimeout) != 0; }, 2000));
+  EXPECT_TRUE(WaitFor([&] { return !Read().ok(); }, 2000));
+  const BusDiagnostics d = Diag();
+  EXPECT_GT(d.exceptions, 0u);
+  EXPECT_EQ(d.last_error,
+            "theta4 read statusword (0x6041): Slave device or server failure");
+  EXPECT_EQ(Write(0.0, 0.0), absl::StatusCode::kUnavailable);
+  EXPECT_EQ(backend_->Enable().code(), absl::StatusCode::kFailedPrecondition);
+  // The other drive stops.
+  EXPECT_TRUE(WaitFor(
+      [&] { return StateOf(*fake1_) != State::kOperationEnabled; }, 1000));
+}
+
+TEST_F(ModbusBackendTest, NoResponseTimesOutAndFeedbackGoesStale) {
+  StartFakes();
+  ASSERT_NO_FATAL_FAILURE(OpenAndEnable());
+  fake1_->InjectFault(FakeFault::kNoResponse);
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_TRUE(WaitFor([&] { return !Read().ok(); }, 2000));
+  const auto waited = std::chrono::steady_clock::now() - t0;
+  // Stale after stale_feedback_ns (300 ms), not much later: ReadState
+  // judges by the clock, not by the I/O thread stuck in a timeout.
+  EXPECT_GE(waited, std::chrono::milliseconds(300 - 100));
+  EXPECT_LT(waited, std::chrono::milliseconds(300 + 300));
+  JointState js;
+  EXPECT_EQ(backend_->ReadState(&js), absl::StatusCode::kUnavailable);
+  EXPECT_NE(js.fault_word & core::kFaultCommTimeout, 0u);
+  EXPECT_FALSE(js.enabled);
+  const BusDiagnostics d = Diag();
+  EXPECT_GT(d.timeouts, 0u);
+  EXPECT_EQ(d.last_error,
+            "theta1 read statusword (0x6041): Connection timed out");
+  // While the drive stays silent, the fault persists and says who.
+  const absl::Status r = backend_->ResetFaults();
+  EXPECT_EQ(r.code(), absl::StatusCode::kFailedPrecondition) << r;
+  EXPECT_THAT(std::string(r.message()),
+              AllOf(HasSubstr("theta1"), HasSubstr("communication timeout")));
+  // Answering again: fresh feedback, the latched bit until ResetFaults.
+  fake1_->ClearFault();
+  EXPECT_TRUE(WaitFor([&] { return Read().ok(); }, 1000));
+  EXPECT_NE(FaultWord() & core::kFaultCommTimeout, 0u);
+  const absl::Status r2 = backend_->ResetFaults();
+  EXPECT_TRUE(r2.ok()) << r2;
+  EXPECT_EQ(FaultWord(), 0u);
+  EXPECT_TRUE(backend_->Enable().ok());
+}
+
+TEST_F(ModbusBackendTest, DroppedConnectionReconnectsOnlyAfterResetFaults) {
+  StartFakes();
+  ASSERT_NO_FATAL_FAILURE(OpenAndEnable());
+  fake4_->InjectFault(FakeFault::kDropConnection);
+  EXPECT_TRUE(WaitFor(
+      [&] { return (FaultWord() & core::kFaultCommTimeout) != 0; }, 1000));
+  {
+    JointState js;
+    backend_->ReadState(&js);
+    EXPECT_FALSE(js.enabled);
+  }
+  BusDiagnostics d = Diag();
+  EXPECT_GT(d.other_errors, 0u);
+  EXPECT_THAT(d.last_error,
+              MatchesRegex("theta4 (read|write) [a-z_]+ \\(0x[0-9A-F]{4}\\): "
+                           ".+"));
+  // No reconnect by itself, however long it waits.
+  SleepMs(400);
+  EXPECT_FALSE(Read().ok());
+  EXPECT_EQ(Diag().reconnects, 0u);
+  EXPECT_EQ(backend_->Enable().code(), absl::StatusCode::kFailedPrecondition);
+  // The drive lost its client while enabled: its watchdog faulted it.
+  EXPECT_TRUE(WaitFor([&] { return StateOf(*fake4_) == State::kFault; }, 1000));
+  const absl::Status r = backend_->ResetFaults();
+  ASSERT_TRUE(r.ok()) << r;
+  EXPECT_EQ(Diag().reconnects, 1u);
+  auto js = Read();
+  ASSERT_TRUE(js.ok()) << js.status();
+  EXPECT_EQ(js->fault_word, 0u);
+  EXPECT_FALSE(js->enabled);  // re-enable is explicit
+  EXPECT_EQ(StateOf(*fake4_), State::kSwitchOnDisabled);
+  const absl::Status e = backend_->Enable();
+  EXPECT_TRUE(e.ok()) << e;
+  EXPECT_EQ(StateOf(*fake4_), State::kOperationEnabled);
+}
+
+TEST_F(ModbusBackendTest, DriveFaultIsReportedAndReset) {
+  StartFakes(300, 400);
+  ASSERT_NO_FATAL_FAILURE(OpenAndEnable());
+  fake4_->InjectFault(FakeFault::kDriveFault, 0x5530);
+  EXPECT_TRUE(WaitFor(
+      [&] { return (FaultWord() & core::kFaultDriveTheta4) != 0; }, 500));
+  EXPECT_EQ(FaultWord() & core::kFaultDriveTheta1, 0u);
+  auto js = Read();
+  ASSERT_TRUE(js.ok());  // the feedback itself is fine
+  EXPECT_FALSE(js->enabled);
+  EXPECT_TRUE(
+      WaitFor([&] { return Diag().drive_error_code[1] == 0x5530; }, 500));
+  EXPECT_EQ(Write(0.0, 0.0), absl::StatusCode::kFailedPrecondition);
+  const absl::Status e = backend_->Enable();
+  EXPECT_EQ(e.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(e.message()),
+              AllOf(HasSubstr("drive theta4"), HasSubstr("theta4: fault"),
+                    HasSubstr("0x5530")));
+  // The healthy drive brakes and powers off.
+  EXPECT_TRUE(
+      WaitFor([&] { return !cia402::PowerOn(StateOf(*fake1_)); }, 1500));
+  EXPECT_TRUE(WaitFor([&] { return StateOf(*fake4_) == State::kFault; }, 500));
+  const absl::Status r = backend_->ResetFaults();
+  ASSERT_TRUE(r.ok()) << r;
+  EXPECT_EQ(FaultWord(), 0u);
+  EXPECT_EQ(StateOf(*fake4_), State::kSwitchOnDisabled);
+  const absl::Status e2 = backend_->Enable();
+  EXPECT_TRUE(e2.ok()) << e2;
+}
+
+TEST_F(ModbusBackendTest, FaultedDriveRefusesEnable) {
+  StartFakes();
+  fake1_->InjectFault(FakeFault::kDriveFault, 0x2310);
+  ASSERT_NO_FATAL_FAILURE(Open());
+  EXPECT_NE(FaultWord() & core::kFaultDriveTheta1, 0u);
+  const absl::Status e = backend_->Enable();
+  EXPECT_EQ(e.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(e.message()),
+              HasSubstr("theta1: fault (error code 0x2310)"));
+  EXPECT_EQ(Diag().drive_error_code[0], 0x2310);
+  EXPECT_TRUE(backend_->ResetFaults().ok());
+  EXPECT_TRUE(backend_->Enable().ok());
+}
+
+TEST_F(ModbusBackendTest, OrderlyCloseDisablesTheDrives) {
+  StartFakes();
+  options_.watchdog_ms = 200;
+  ASSERT_NO_FATAL_FAILURE(OpenAndEnable());
+  backend_.reset();
+  EXPECT_EQ(StateOf(*fake1_), State::kSwitchOnDisabled);
+  EXPECT_EQ(StateOf(*fake4_), State::kSwitchOnDisabled);
+  SleepMs(400);  // past the watchdog: nothing to trip it when disabled
+  EXPECT_EQ(StateOf(*fake1_), State::kSwitchOnDisabled);
+}
+
+// A backend in a process that dies while the drives are enabled (the
+// server crashed): the drives' watchdog, configured at Open, stops them.
+TEST_F(ModbusBackendTest, DeadServerTripsTheDrivesWatchdog) {
+  StartFakes();
+  options_.watchdog_ms = 200;
+  ASSERT_TRUE(options_.Validate().ok());
+  int ready[2];
+  ASSERT_EQ(pipe(ready), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    close(ready[0]);
+    core::SteadyClock clock;
+    std::unique_ptr<core::Backend> b = NewModbusBackend(options_, &clock);
+    if (!b->Open().ok()) _exit(2);
+    if (!b->Enable().ok()) _exit(3);
+    const char c = 'e';
+    if (write(ready[1], &c, 1) != 1) _exit(4);
+    while (true) pause();
+  }
+  close(ready[1]);
+  pollfd p{ready[0], POLLIN, 0};
+  char c = 0;
+  const bool enabled = poll(&p, 1, 5000) == 1 && read(ready[0], &c, 1) == 1;
+  close(ready[0]);
+  EXPECT_TRUE(enabled) << "the child did not enable the drives";
+  EXPECT_EQ(StateOf(*fake1_), State::kOperationEnabled);
+  EXPECT_EQ(fake1_->watchdog_ms(), 200);
+  kill(child, SIGKILL);
+  int status = 0;
+  waitpid(child, &status, 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        return StateOf(*fake1_) == State::kFault &&
+               StateOf(*fake4_) == State::kFault;
+      },
+      1000));
+  const auto took = std::chrono::duration_cast<std::chrono::milliseconds>(
+      std::chrono::steady_clock::now() - t0);
+  // watchdog_ms, the fault reaction's braking (the drive was at rest) and
+  // the fake's dynamics step.
+  EXPECT_LT(took.count(), 200 + 250);
+  EXPECT_EQ(fake1_->error_code(), 0x8130);
+  EXPECT_EQ(fake4_->error_code(), 0x8130);
+}
+
+TEST_F(ModbusBackendTest, HomingReferencesTheDrive) {
+  StartFakes(12345, 777);
+  options_.theta1.referencing = Referencing::kHoming;
+  options_.theta1.homing_method = 35;  // the current position is home
+  ASSERT_NO_FATAL_FAILURE(Open());
+  EXPECT_FALSE(backend_->referenced());
+  const absl::Status s = backend_->Enable();
+  ASSERT_TRUE(s.ok()) << s;
+  EXPECT_TRUE(backend_->referenced());
+  EXPECT_EQ(fake1_->mode_of_operation(),
+            cia402::kModeCyclicSynchronousPosition);
+  EXPECT_EQ(StateOf(*fake1_), State::kOperationEnabled);
+  // Homed where it stood: counter re-zeroed, held there (no jump back).
+  EXPECT_EQ(fake1_->target_counts(), 0);
+  SleepMs(100);
+  EXPECT_LE(std::abs(fake1_->position_counts() - (0)), 1);
+  EXPECT_LE(std::abs(fake4_->position_counts() - (777)), 1);
+  auto js = Read();
+  ASSERT_TRUE(js.ok());
+  EXPECT_NEAR(js->position.theta1_rad, 0.0, 1e-4);
+  // Motion in the homed frame.
+  ASSERT_EQ(Write(0.1, js->position.theta4_rad), absl::StatusCode::kOk);
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        return fake1_->target_counts() ==
+               ExpectedCounts(options_.theta1.scaling, 0.1);
+      },
+      500));
+  // Homed once: a second Enable does not home again.
+  backend_->Disable();
+  EXPECT_TRUE(backend_->Enable().ok());
+  EXPECT_TRUE(backend_->referenced());
+}
+
+TEST_F(ModbusBackendTest, FailedHomingFailsEnable) {
+  StartFakes(12345, 0);
+  options_.theta1.referencing = Referencing::kHoming;
+  options_.theta1.homing_method = 1;  // the fake knows only 35 and 37
+  ASSERT_NO_FATAL_FAILURE(Open());
+  const absl::Status s = backend_->Enable();
+  EXPECT_EQ(s.code(), absl::StatusCode::kFailedPrecondition) << s;
+  EXPECT_THAT(std::string(s.message()),
+              HasSubstr("theta1 homing failed (method 1"));
+  EXPECT_FALSE(backend_->referenced());
+  EXPECT_TRUE(WaitFor(
+      [&] { return StateOf(*fake1_) != State::kOperationEnabled; }, 500));
+}
+
+// ---------------------------------------------------------------------------
+// Both drives on one RTU line: a socat pty pair, the backend at one end,
+// the two fakes (one multi-drop line) at the other.
+
+TEST(ModbusBackendRtuTest, BothDrivesOnOneLine) {
+  std::string why;
+  std::unique_ptr<test_util::PtyPair> pty = test_util::PtyPair::Start(&why);
+  if (pty == nullptr) GTEST_SKIP() << why;
+  FakeDriveOptions f1 = FakeOptions(1, 100), f4 = FakeOptions(7, -100);
+  f1.serial_device = f4.serial_device = pty->second();
+  auto fakes = FakeDrive::StartRtuLine({f1, f4});
+  ASSERT_TRUE(fakes.ok()) << fakes.status();
+  FakeDrive& fake1 = *(*fakes)[0];
+  FakeDrive& fake4 = *(*fakes)[1];
+
+  ModbusBackendOptions o;
+  o.transport = Transport::kRtu;
+  o.serial_device = pty->first();
+  o.theta1.unit_id = 1;
+  o.theta4.unit_id = 7;
+  o.bus_cycle_hz = 50.0;
+  o.response_timeout_ns = 100'000'000;
+  o.stale_feedback_ns = 400'000'000;
+  o.watchdog_ms = 500;
+  ASSERT_TRUE(o.Validate().ok()) << o.Validate();
+  core::SteadyClock clock;
+  std::unique_ptr<core::Backend> b = NewModbusBackend(o, &clock);
+  const absl::Status open = b->Open();
+  ASSERT_TRUE(open.ok()) << open;
+  EXPECT_EQ(fake1.watchdog_ms(), 500);
+  EXPECT_EQ(fake4.watchdog_ms(), 500);
+  const absl::Status enable = b->Enable();
+  ASSERT_TRUE(enable.ok()) << enable;
+  EXPECT_EQ(cia402::Decode(fake1.statusword()), State::kOperationEnabled);
+  EXPECT_EQ(cia402::Decode(fake4.statusword()), State::kOperationEnabled);
+  EXPECT_EQ(fake1.target_counts(), 100);
+  EXPECT_EQ(fake4.target_counts(), -100);
+  ASSERT_EQ(b->WriteSetpoint(JointSetpoint{{0.05, -0.05}, {0.0, 0.0}}),
+            absl::StatusCode::kOk);
+  const int64_t c1 = ExpectedCounts(o.theta1.scaling, 0.05);
+  const int64_t c4 = ExpectedCounts(o.theta4.scaling, -0.05);
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        return fake1.target_counts() == c1 && fake4.target_counts() == c4;
+      },
+      1000));
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        JointState js;
+        return b->ReadState(&js) == absl::StatusCode::kOk &&
+               std::fabs(js.position.theta1_rad - 0.05) < 1e-3 &&
+               std::fabs(js.position.theta4_rad + 0.05) < 1e-3;
+      },
+      2000));
+  BusDiagnostics d;
+  ASSERT_TRUE(GetBusDiagnostics(*b, &d));
+  EXPECT_GT(d.cycles, 5u);
+  EXPECT_EQ(d.timeouts + d.exceptions + d.crc_errors + d.other_errors, 0u)
+      << d.last_error;
+  // A silent unit on the line: timeouts, named.
+  fake4.InjectFault(FakeFault::kNoResponse);
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        JointState js;
+        return b->ReadState(&js) == absl::StatusCode::kUnavailable;
+      },
+      2000));
+  ASSERT_TRUE(GetBusDiagnostics(*b, &d));
+  EXPECT_GT(d.timeouts, 0u);
+  EXPECT_EQ(d.last_error,
+            "theta4 read statusword (0x6041): Connection timed out");
+  b.reset();
+}
+
+}  // namespace
+}  // namespace d2delta::modbus
