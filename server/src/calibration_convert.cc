@@ -221,6 +221,7 @@ absl::StatusOr<calibration::CalibrationOptions> FromProto(
   if (o.has_holdout_folds()) out.holdout_folds = o.holdout_folds();
   if (o.has_holdout_seed()) out.holdout_seed = o.holdout_seed();
   if (o.has_max_iterations()) out.max_iterations = o.max_iterations();
+  if (o.has_solver_tolerance()) out.solver_tolerance = o.solver_tolerance();
   if (absl::Status s = out.Validate(); !s.ok()) {
     return WithFieldPrefix(s, "options");
   }

@@ -10,6 +10,7 @@
 #include "d2delta/core/backend.h"
 #include "d2delta/core/differential.h"
 #include "d2delta/core/kinematics.h"
+#include "d2delta/modbus/modbus_backend.h"
 #include "d2delta/server/convert.h"
 #include "d2delta/server/status_mapping.h"
 
@@ -254,6 +255,23 @@ v1::RobotState ToProto(const core::ControllerSnapshot& s,
   if (auto lease = leases.Current()) out.set_lease_holder(lease->holder);
   out.set_following_error_rad(s.following_error_rad);
   return out;
+}
+
+void FillBusDiagnostics(const core::Backend& backend, v1::RobotState* state) {
+  modbus::BusDiagnostics d;
+  if (!modbus::GetBusDiagnostics(backend, &d)) return;
+  v1::BusDiagnostics* out = state->mutable_bus();
+  out->set_cycles(d.cycles);
+  out->set_timeouts(d.timeouts);
+  out->set_exceptions(d.exceptions);
+  out->set_crc_errors(d.crc_errors);
+  out->set_other_errors(d.other_errors);
+  out->set_reconnects(d.reconnects);
+  *out->mutable_cycle_time_mean() = SecondsToDuration(d.cycle_time_mean_s);
+  *out->mutable_cycle_time_max() = SecondsToDuration(d.cycle_time_max_s);
+  out->set_last_error(d.last_error);
+  for (const uint16_t code : d.drive_error_code)
+    out->add_drive_error_codes(code);
 }
 
 v1::TrajectorySample ToProto(const core::TrajectorySample& s) {

@@ -37,6 +37,8 @@ v1::RobotState ToProto(const core::ControllerSnapshot& s,
                        const core::RobotGeometry& geometry,
                        const core::LeaseManager& leases,
                        const core::Clock& clock);
+/// The bus counters of a backend that has them (modbus); nothing otherwise.
+void FillBusDiagnostics(const core::Backend& backend, v1::RobotState* state);
 v1::TrajectorySample ToProto(const core::TrajectorySample& s);
 /// The whole record of a motion: planned (recomputed from the recorded path
 /// states), commanded and measured with the derived tool motion.

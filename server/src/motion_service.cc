@@ -81,6 +81,16 @@ absl::StatusOr<MotionEntry> FindMotion(const MotionRuntime& rt, uint64_t id) {
   return *e;
 }
 
+// The robot state now: the controller's snapshot, the tool by FK, the lease
+// and the backend's bus counters.
+v1::RobotState StateNow(const ServiceContext& sc) {
+  MotionRuntime& rt = *sc.motion;
+  v1::RobotState state = internal::ToProto(
+      rt.controller().Snapshot(), *sc.geometry->Get(), rt.leases(), rt.clock());
+  internal::FillBusDiagnostics(rt.backend(), &state);
+  return state;
+}
+
 // One StreamState call: the ticker writes a state message whenever the
 // interval has passed and no write is in flight.
 class StateStream final
@@ -122,10 +132,7 @@ class StateStream final
     // rather than sending the missed messages back to back.
     next_ns_ = (next_ns_ == 0 ? now_ns : next_ns_) + interval_ns_;
     if (next_ns_ < now_ns) next_ns_ = now_ns + interval_ns_;
-    MotionRuntime& rt = *sc_.motion;
-    *message_.mutable_state() =
-        internal::ToProto(rt.controller().Snapshot(), *sc_.geometry->Get(),
-                          rt.leases(), rt.clock());
+    *message_.mutable_state() = StateNow(sc_);
     in_flight_ = true;
     StartWrite(&message_);
     return true;
@@ -188,9 +195,7 @@ grpc::ServerUnaryReactor* MotionServiceImpl::Enable(
     if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
       return s;
     if (absl::Status s = rt.Enable(); !s.ok()) return s;
-    *response->mutable_state() =
-        internal::ToProto(rt.controller().Snapshot(), *sc_.geometry->Get(),
-                          rt.leases(), rt.clock());
+    *response->mutable_state() = StateNow(sc_);
     return absl::OkStatus();
   });
 }
@@ -212,9 +217,7 @@ grpc::ServerUnaryReactor* MotionServiceImpl::ResetFaults(
     if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
       return s;
     if (absl::Status s = rt.ResetFaults(); !s.ok()) return s;
-    *response->mutable_state() =
-        internal::ToProto(rt.controller().Snapshot(), *sc_.geometry->Get(),
-                          rt.leases(), rt.clock());
+    *response->mutable_state() = StateNow(sc_);
     return absl::OkStatus();
   });
 }

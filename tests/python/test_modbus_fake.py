@@ -82,6 +82,8 @@ def test_the_circle_on_fake_drives_follows_the_plan(rig):
         assert robot.info().backend == "modbus"
         with robot.lease("pytest-modbus"):
             robot.enable()
+            bus = robot.state().bus
+            assert bus.cycles > 0 and len(bus.drive_error_codes) == 2
             robot.move_line(20.0, -155.0, tool_speed_mm_per_s=50.0)
             status = robot.move_circle((0.0, -155.0), 20.0, turns=1.0,
                                        tool_speed_mm_per_s=60.0)
@@ -120,7 +122,10 @@ def test_a_dead_drive_is_a_fault_and_a_dead_server_trips_the_watchdog(rig):
             assert _wait_for(
                 lambda: robot.state().controller_state ==
                 motion_pb2.CONTROLLER_STATE_FAULT)
-            assert "drive" in robot.state().fault_word_text
+            state = robot.state()
+            assert "drive" in state.fault_word_text
+            # The drives' watchdog fault (CiA 402 error code 0x8130).
+            assert list(state.bus.drive_error_codes) == [0x8130, 0x8130]
             # A dead drive process: stale feedback is a fault, never old
             # data presented as new.
             drives.kill()

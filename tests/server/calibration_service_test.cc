@@ -377,6 +377,12 @@ TEST_F(CalibrationServiceTest,
   EXPECT_THAT(s.error_message(), HasSubstr("default_sigma_mm"));
 
   req.mutable_options()->Clear();
+  req.mutable_options()->set_solver_tolerance(0.0);
+  s = CreateJob(req, &job);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.error_message(), HasSubstr("solver_tolerance"));
+
+  req.mutable_options()->Clear();
   req.add_samples()->set_x_mm(1.0);  // and samples_csv
   s = CreateJob(req, &job);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);

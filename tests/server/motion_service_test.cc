@@ -173,7 +173,10 @@ TEST_F(MotionServiceTest, PaperCircleThroughTheServerTracksThePlan) {
       done.planned_duration().nanos() * 1e-9;
   // One sample per cycle; a loaded VM may skip a few wake-ups.
   ASSERT_GE(rec.samples_size(), static_cast<int>(duration * 1000 * 0.95));
-  EXPECT_NEAR(rec.samples(rec.samples_size() - 1).time_s(), duration, 0.01);
+  // As planned, or a little longer when the loop stalled (a late cycle
+  // advances the trajectory by at most two periods: docs/motion.md).
+  EXPECT_GE(rec.samples(rec.samples_size() - 1).time_s(), duration - 0.002);
+  EXPECT_LE(rec.samples(rec.samples_size() - 1).time_s(), duration + 0.1);
   double max_err = 0.0;
   for (const v1::RecordSample& r : rec.samples()) {
     const core::ToolPoint commanded =

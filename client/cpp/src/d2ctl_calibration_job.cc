@@ -20,7 +20,8 @@ struct JobArgs {
   std::string samples;
   std::vector<std::string> free;
   std::string loss = "none";
-  std::optional<double> loss_scale, sigma_mm, outlier_threshold;
+  std::optional<double> loss_scale, sigma_mm, outlier_threshold,
+      solver_tolerance;
   std::optional<int> holdout_folds;
   std::vector<std::string> priors;  // name=sigma[@value]
   std::string label;
@@ -195,6 +196,7 @@ absl::StatusOr<v1::CreateCalibrationJobRequest> BuildRequest(const JobArgs& a) {
   if (a.sigma_mm) o->set_default_sigma_mm(*a.sigma_mm);
   if (a.outlier_threshold) o->set_outlier_threshold(*a.outlier_threshold);
   if (a.holdout_folds) o->set_holdout_folds(*a.holdout_folds);
+  if (a.solver_tolerance) o->set_solver_tolerance(*a.solver_tolerance);
   return req;
 }
 
@@ -277,6 +279,8 @@ void AddCalibrationJobCommands(CLI::App& calibrate) {
   c.fit->add_option("--holdout-folds", a.holdout_folds,
                     "k-fold holdout (0: off)");
   c.fit->add_option("--prior", a.priors, "NAME=SIGMA[@VALUE], repeatable");
+  c.fit->add_option("--solver-tolerance", a.solver_tolerance,
+                    "relative tolerance of the solver (default 1e-12)");
   c.fit->add_option("--label", a.label, "kept with the job and the version");
   c.fit->add_option("--out", a.out, "write the report JSON here");
   c.fit->add_flag("--apply", a.apply,

@@ -212,6 +212,10 @@ void PrintMotion(const v1::MotionStatus& s) {
   if (s.fault_word() != 0) absl::PrintF("fault word 0x%x\n", s.fault_word());
 }
 
+double Ms(const google::protobuf::Duration& d) {
+  return static_cast<double>(d.seconds()) * 1e3 + d.nanos() * 1e-6;
+}
+
 void PrintState(const v1::RobotState& s) {
   const absl::Time time = absl::FromUnixSeconds(s.time().seconds()) +
                           absl::Nanoseconds(s.time().nanos());
@@ -231,6 +235,20 @@ void PrintState(const v1::RobotState& s) {
       fault.empty() ? "-" : absl::StrCat("\"", fault, "\""),
       s.lease_holder().empty() ? "-"
                                : absl::StrCat("\"", s.lease_holder(), "\""));
+  if (s.has_bus()) {
+    // The field bus (modbus backend): errors, cycle time, drive codes.
+    const v1::BusDiagnostics& b = s.bus();
+    absl::PrintF(
+        "  bus: %d cycles, %d timeouts, %d exceptions, %d crc, %d other, %d "
+        "reconnects; cycle %.2f ms mean, %.2f ms max; drive errors "
+        "0x%04x 0x%04x%s\n",
+        b.cycles(), b.timeouts(), b.exceptions(), b.crc_errors(),
+        b.other_errors(), b.reconnects(), Ms(b.cycle_time_mean()),
+        Ms(b.cycle_time_max()),
+        b.drive_error_codes_size() > 0 ? b.drive_error_codes(0) : 0u,
+        b.drive_error_codes_size() > 1 ? b.drive_error_codes(1) : 0u,
+        b.last_error().empty() ? "" : absl::StrCat("; last: ", b.last_error()));
+  }
   std::fflush(stdout);
 }
 

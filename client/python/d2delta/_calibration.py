@@ -67,7 +67,8 @@ class CalibrationMixin:
         priors: {name: sigma} or {name: (sigma, value)}.
         loss: None, "none", "huber" or "cauchy".
         options: default_sigma_mm, loss_scale, outlier_threshold,
-          holdout_folds, holdout_seed, max_iterations (CalibrationOptions).
+          holdout_folds, holdout_seed, max_iterations, solver_tolerance
+          (CalibrationOptions).
         """
         request = _c.CreateCalibrationJobRequest(label=label)
         if isinstance(samples, os.PathLike) or (
@@ -156,7 +157,8 @@ _LOSSES = {"none": _c.CALIBRATION_LOSS_NONE,
            "huber": _c.CALIBRATION_LOSS_HUBER,
            "cauchy": _c.CALIBRATION_LOSS_CAUCHY}
 _OPTION_FIELDS = ("default_sigma_mm", "loss_scale", "outlier_threshold",
-                  "holdout_folds", "holdout_seed", "max_iterations")
+                  "holdout_folds", "holdout_seed", "max_iterations",
+                  "solver_tolerance")
 _GRPC_CODES = {code.value[0]: code for code in grpc.StatusCode}
 
 

@@ -65,6 +65,7 @@ class MotionRuntime {
   core::SimBackend* sim() { return sim_; }
   const MotionSettings& settings() const { return settings_; }
   std::string backend_name() const { return backend_->name(); }
+  const core::Backend& backend() const { return *backend_; }
 
   /// Plans `spec` from `from` without moving.
   /// @return INVALID_ARGUMENT (malformed), OUT_OF_RANGE (outside, beyond a
