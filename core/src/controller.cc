@@ -25,8 +25,11 @@ using internal::Num;
 constexpr double kStartMatchRad = 1e-9;
 // How long an Enable may take until the drives report enabled.
 constexpr int64_t kEnableTimeoutNs = 500'000'000;
-// How far (in control periods) one late cycle may advance a trajectory.
-constexpr int64_t kMaxTrajectoryStepPeriods = 2;
+// How far (in control periods) one late cycle may advance a trajectory:
+// stalls up to 4 ms follow the wall clock exactly (the servo, which kept
+// moving with the last velocity feed-forward, is where the plan is), longer
+// ones slow the motion rather than jump the setpoint.
+constexpr int64_t kMaxTrajectoryStepPeriods = 5;
 
 int64_t SteadyNowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -187,7 +190,7 @@ void Controller::RunCycle() {
   const int64_t now = clock_->NowNs();
   ++cycle_;
   // Trajectory time follows the wall clock, but a late cycle advances it by
-  // at most kMaxTrajectoryStepPeriods: a stalled loop slows the motion
+  // at most kMaxTrajectoryStepPeriods: a long-stalled loop slows the motion
   // instead of jumping the setpoint (which would trip the following error
   // or jerk the drives).
   const int64_t max_step_ns = kMaxTrajectoryStepPeriods * period_ns_;

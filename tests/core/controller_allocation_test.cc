@@ -56,6 +56,11 @@ TEST(ControllerAllocationTest, TheLoopNeverAllocatesAfterStart) {
   ASSERT_TRUE(sim.Open().ok());
   ControllerOptions co;
   co.realtime_priority = 0;
+  // Without SCHED_FIFO on a loaded machine the loop can stall for tens of
+  // ms, and the simulated servo keeps moving on its velocity feed-forward
+  // meanwhile: a following-error fault would end the test early. This test
+  // is about allocations (faults are injected on purpose below).
+  co.following_error_rad = 0.5;
   std::atomic<bool> marked{false};
   co.on_loop_thread_start = [&] {
     g_on_loop = true;

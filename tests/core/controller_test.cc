@@ -284,8 +284,8 @@ TEST_F(ControllerTest, Category2StopBrakesOnThePathAndStaysEnabled) {
 }
 
 // A loop that stalls for 50 ms mid-motion must not jump the setpoint by
-// 50 ms of travel: one late cycle advances the trajectory by at most two
-// periods, so the step stays within two periods at the joint speed limit.
+// 50 ms of travel: one late cycle advances the trajectory by at most five
+// periods, so the step stays within five periods at the joint speed limit.
 TEST_F(ControllerTest, ALateCycleSlowsTheMotionInsteadOfJumpingTheSetpoint) {
   EnableNow();
   const ToolPoint b{40, -150};
@@ -298,7 +298,7 @@ TEST_F(ControllerTest, ALateCycleSlowsTheMotionInsteadOfJumpingTheSetpoint) {
   Cycle();
   const JointSetpoint after = rec_->setpoints.back();
   const double limit =
-      2.0 * kPeriodNs * 1e-9 * MotionLimits().joint_velocity_rad_per_s;
+      5.0 * kPeriodNs * 1e-9 * MotionLimits().joint_velocity_rad_per_s;
   const double step = std::max(
       std::abs(after.position.theta1_rad - before.position.theta1_rad),
       std::abs(after.position.theta4_rad - before.position.theta4_rad));
