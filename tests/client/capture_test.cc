@@ -172,6 +172,10 @@ class CaptureTest : public ::testing::Test {
     settings.sim.initial_position =
         core::InverseKinematics(geometry_, {0.0, -155.0}).value();
     settings.sim.position_noise_rad = position_noise_rad;
+    // The noisy test averages the noise: no encoder quantisation (2^17
+    // counts/rev is 4.8e-5 rad, coarser than its 2e-5 rad noise, and would
+    // round most readings back to the commanded value).
+    if (position_noise_rad > 0.0) settings.sim.counts_per_revolution = 0;
     server_ = server::Server::Start(settings, &log_).value();
     ClientOptions options;
     options.target = server_->address();
