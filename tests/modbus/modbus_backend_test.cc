@@ -570,6 +570,12 @@ TEST_F(ModbusBackendTest, OrderlyCloseDisablesTheDrives) {
 // A backend in a process that dies while the drives are enabled (the
 // server crashed): the drives' watchdog, configured at Open, stops them.
 TEST_F(ModbusBackendTest, DeadServerTripsTheDrivesWatchdog) {
+#if defined(__SANITIZE_ADDRESS__)
+  // The forked child (a copy of a multi-threaded sanitized process) does
+  // not enable in time under ASan; the normal build and
+  // tests/python/test_modbus_fake.py (SIGKILL of d2deltad) cover this.
+  GTEST_SKIP() << "fork of a sanitized multi-threaded process";
+#endif
   StartFakes();
   options_.watchdog_ms = 200;
   ASSERT_TRUE(options_.Validate().ok());
