@@ -28,3 +28,17 @@ target_include_directories(bench_calibration PRIVATE
 target_link_libraries(bench_calibration PRIVATE d2delta::calibration
                       benchmark::benchmark)
 d2delta_target_warnings(bench_calibration)
+
+# Modbus bus cycle on loopback TCP with two in-process fake drives, against a
+# raw libmodbus round trip. --wrap timestamps every libmodbus request of the
+# executable (the backend's static library included) without changing the
+# library: bench/modbus_bus_bench.cc.
+add_executable(bench_modbus_bus modbus_bus_bench.cc)
+target_link_libraries(bench_modbus_bus PRIVATE d2delta::modbus
+                      d2delta::modbus_fake PkgConfig::LIBMODBUS
+                      benchmark::benchmark)
+target_link_options(bench_modbus_bus PRIVATE
+  LINKER:--wrap=modbus_read_registers
+  LINKER:--wrap=modbus_write_register
+  LINKER:--wrap=modbus_write_registers)
+d2delta_target_warnings(bench_modbus_bus)

@@ -35,7 +35,21 @@ TARGETS = [
      None, None),
     ("1,000-waypoint plan, per waypoint / checked IK call",
      "BM_PlanWaypoints1000", "BM_IkBaseline", None, None),
+    # Modbus bus cycle, both drives (bench_modbus_bus): the I/O of one cycle
+    # in raw Modbus TCP round trips on the same loopback. A steady-state
+    # cycle makes 10.3 requests (per drive 3 reads and 2 writes, plus the
+    # controlword every 10th and the error code every 20th cycle); the
+    # target allows twice that (a noisy 2-core VM).
+    ("Modbus cycle at 1000 Hz (max) / raw Modbus round trip",
+     "BM_ModbusBusCycle/hz:1000", "BM_ModbusRoundTrip", 20.0, "max"),
+    ("Modbus cycle at 250 Hz / raw Modbus round trip",
+     "BM_ModbusBusCycle/hz:250", "BM_ModbusRoundTrip", None, None),
+    ("Modbus cycle at 200 Hz / raw Modbus round trip",
+     "BM_ModbusBusCycle/hz:200", "BM_ModbusRoundTrip", None, None),
 ]
+# Counters printed beside the time per item (besides every *_fraction).
+SHOWN_COUNTERS = ["period_mean_ms", "period_sd_us", "jitter_p99_us",
+                  "period_max_ms", "tx_per_cycle"]
 
 # Calibration fit (bench_calibration, scipy baseline inside it). Ceres as
 # users call it: the solve of Calibrate() at the tolerance 1e-14
@@ -97,9 +111,11 @@ def main(argv):
         name = b["run_name"] if "run_name" in b else b["name"]
         name = name.replace("/real_time", "").replace("/manual_time", "")
         ns_per_item[name] = 1e9 / b["items_per_second"]
-        counters[name] = {k: v for k, v in b.items() if k.endswith("_fraction")}
+        counters[name] = {k: v for k, v in b.items()
+                          if k.endswith("_fraction") or k in SHOWN_COUNTERS}
     if any(name not in CALIBRATION_BENCHMARKS for name in ns_per_item):
-        print("per item: point, call, plan or waypoint (median of 3):")
+        print("per item: point, call, plan, waypoint, Modbus request or bus "
+              "cycle (median of 3):")
     for name, ns in ns_per_item.items():
         if name in CALIBRATION_BENCHMARKS:
             continue
@@ -116,9 +132,12 @@ def main(argv):
     missed = 0
     for label, num, den, target, direction in TARGETS:
         if num not in ns_per_item or den not in ns_per_item:
-            # A gated calibration ratio with one side missing: its benchmark
-            # failed (e.g. the scipy baseline could not run).
-            if (target is not None and num in CALIBRATION_BENCHMARKS
+            # A gated calibration or Modbus ratio with one side missing: its
+            # benchmark failed (e.g. the scipy baseline could not run, the
+            # backend faulted on the fake drives).
+            if (target is not None
+                    and (num in CALIBRATION_BENCHMARKS
+                         or num.startswith("BM_ModbusBusCycle/"))
                     and (num in ns_per_item) != (den in ns_per_item)):
                 print(f"  {label:56s}  a side failed  MISSED")
                 missed += 1

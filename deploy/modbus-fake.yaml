@@ -28,3 +28,15 @@ modbus:
   response_timeout: 0.02s
   stale_feedback: 0.05s
   watchdog: 0.1s
+  # An emergency-stop button on theta1's digital inputs (0x60FD bit 16,
+  # active low; the fake starts with it released): pressed, both drives
+  # quick-stop and Enable is refused until it is released and reset.
+  emergency_stop_input:
+    drive: theta1
+    bit: 16
+    active_low: true
+
+motion:
+  # Feedback over a 250 Hz bus is one to two cycles old: allow for it
+  # (docs/backends.md, "Following error and the bus rate").
+  following_error_rad: 0.05

@@ -7,22 +7,27 @@
 #   ./scripts/bench.sh --check    full run, exit 1 if a target is missed
 # The calibration fit (bench_calibration) runs scipy's least_squares on the
 # same samples as its baseline (bench/scipy_calibration.py, a child process),
-# with more, interleaved repetitions. The control-loop timing soak (about 3
-# minutes) is separate:
+# with more, interleaved repetitions. The Modbus bus cycle (bench_modbus_bus,
+# two fake drives on loopback TCP) runs in real time, a bus cycle per
+# iteration: its shorter min time keeps it to 20-25 s (--short: 5-8 s); its
+# repetitions are interleaved with the baseline's too. The control-loop
+# timing soak (about 3 minutes) is separate:
 #   build/bin/bench_loop_timing --seconds 60 --json build/loop_timing.json
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
 min_time=1.0
 calib_min_time=0.3
+bus_min_time=0.25
 check=""
 for arg in "$@"; do
   case "$arg" in
-    --short) min_time=0.05; calib_min_time=0.05 ;;
+    --short) min_time=0.05; calib_min_time=0.05; bus_min_time=0.05 ;;
     --check) check="--check" ;;
     *) echo "unknown option $arg" >&2; exit 2 ;;
   esac
 done
-benches=(bench_kinematics bench_rpc bench_planning bench_calibration)
+benches=(bench_kinematics bench_rpc bench_planning bench_calibration
+         bench_modbus_bus)
 calib_fit="$BUILD_DIR/calibration_fit.json"
 for bench in "${benches[@]}" bench_rpc_memory; do
   [ -x "$BUILD_DIR/bin/$bench" ] || { configure_and_build "$BUILD_DIR"; break; }
@@ -36,6 +41,9 @@ for bench in "${benches[@]}"; do
           --fit_out="$calib_fit" --python="$PYTHON"
           --scipy_script="$ROOT/bench/scipy_calibration.py"
           --benchmark_min_time="$calib_min_time" --benchmark_repetitions=9
+          --benchmark_enable_random_interleaving=true)
+  elif [ "$bench" = bench_modbus_bus ]; then
+    args=(--benchmark_min_time="$bus_min_time" --benchmark_repetitions=3
           --benchmark_enable_random_interleaving=true)
   fi
   "$BUILD_DIR/bin/$bench" "${args[@]}" --benchmark_report_aggregates_only=true \

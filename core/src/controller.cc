@@ -208,13 +208,17 @@ void Controller::RunCycle() {
                        std::isfinite(js.position.theta4_rad) &&
                        std::isfinite(js.velocity.theta1_rad_per_s) &&
                        std::isfinite(js.velocity.theta4_rad_per_s);
+  // Without feedback the fault word still says why (backend.h).
+  if (read == absl::StatusCode::kUnavailable) fault_word_ = js.fault_word;
 
   // 1. Faults reported by the backend reach FAULT in this cycle.
   if (state_ != ControllerState::kFault) {
     const bool estop = backend_->emergency_stop_active() ||
                        (have_js && (js.fault_word & kFaultEmergencyStop) != 0);
     if (estop) {
-      backend_->Disable();  // category 0
+      // Stop category 1 by the drives: a coasting arm would run on for
+      // longer than the drives' quick-stop ramp takes to brake it.
+      backend_->QuickStop();
       enabled_ = false;
       EnterFault(ControllerFault::kEmergencyStop, js, have_js, now);
     } else if (!have_js &&
@@ -253,10 +257,15 @@ void Controller::RunCycle() {
     if (category == StopCategory::kCategory0 ||
         (power_off && state_ != ControllerState::kMoving &&
          state_ != ControllerState::kStopping)) {
-      // Power off now: category 0 always; category 1 with nothing to brake
-      // (also in DISABLED, where a pending Enable may have powered the
-      // drives, and in FAULT, which stays FAULT).
-      backend_->Disable();
+      // Power off now: category 0 always (the joints coast); category 1
+      // with no path to brake on, through the drives' quick stop (also in
+      // DISABLED, where a pending Enable may have powered the drives, and
+      // in FAULT, which stays FAULT, where they may still be moving).
+      if (category == StopCategory::kCategory0) {
+        backend_->Disable();
+      } else {
+        backend_->QuickStop();
+      }
       enabled_ = false;
       enable_request_ns_.store(0, std::memory_order_release);
       if (active_ != nullptr) active_->MarkStopping(cycle_);
@@ -472,7 +481,9 @@ void Controller::Publish(int64_t now_ns, const JointState& js, bool have_js) {
   s.fault_word = fault_word_;
   s.enabled = have_js ? js.enabled : false;
   s.referenced = backend_->referenced();
+  s.feedback_valid = have_js;
   if (have_js) {
+    s.measured_time_ns = now_ns;
     s.measured = js.position;
     s.measured_velocity = js.velocity;
   }

@@ -53,6 +53,8 @@ absl::Status SimOptions::Validate() const {
         {"damping_ratio", damping_ratio},
         {"max_velocity_rad_per_s", max_velocity_rad_per_s},
         {"max_acceleration_rad_per_s2", max_acceleration_rad_per_s2},
+        {"quick_stop_deceleration_rad_per_s2",
+         quick_stop_deceleration_rad_per_s2},
         {"coast_time_constant_s", coast_time_constant_s}}) {
     if (absl::Status s = Positive(field, value); !s.ok()) return s;
   }
@@ -117,6 +119,7 @@ absl::Status SimBackend::Open() {
 void SimBackend::Close() {
   std::lock_guard<std::mutex> lock(mu_);
   enabled_ = false;
+  quick_stopping_ = false;
   open_ = false;
 }
 
@@ -134,8 +137,9 @@ absl::Status SimBackend::Enable() {
     return absl::FailedPreconditionError(
         absl::StrCat("cannot enable the drives: fault ", FaultWordToString(f)));
   }
-  if (!enabled_) {
-    // Bumpless: hold where the joints are.
+  if (!enabled_ || quick_stopping_) {
+    // Bumpless: hold where the joints are (a quick stop ends here, like a
+    // drive's "enable operation" in quick stop active).
     for (Joint& j : joints_) {
       j.target = j.x;
       j.ff = 0.0;
@@ -143,6 +147,7 @@ absl::Status SimBackend::Enable() {
     pending_size_ = 0;
   }
   enabled_ = true;
+  quick_stopping_ = false;
   return absl::OkStatus();
 }
 
@@ -150,6 +155,23 @@ void SimBackend::Disable() {
   std::lock_guard<std::mutex> lock(mu_);
   AdvanceTo(clock_->NowNs());
   enabled_ = false;
+  quick_stopping_ = false;
+}
+
+void SimBackend::QuickStop() {
+  std::lock_guard<std::mutex> lock(mu_);
+  AdvanceTo(clock_->NowNs());
+  BeginQuickStop();
+}
+
+void SimBackend::BeginQuickStop() {
+  if (!enabled_) return;  // unpowered joints cannot brake: they coast
+  quick_stopping_ = true;
+  pending_size_ = 0;  // setpoints not yet applied are dropped
+  if (joints_[0].v == 0.0 && joints_[1].v == 0.0) {
+    quick_stopping_ = false;
+    enabled_ = false;
+  }
 }
 
 double SimBackend::Accel(const Joint& j, double x, double v) const {
@@ -165,7 +187,34 @@ double SimBackend::Accel(const Joint& j, double x, double v) const {
   return a;
 }
 
+void SimBackend::StepQuickStop(double dt) {
+  // Constant deceleration to rest, each joint on its own (the drives do not
+  // know the path), then power off.
+  const double decel = options_.quick_stop_deceleration_rad_per_s2;
+  bool at_rest = true;
+  for (Joint& j : joints_) {
+    const double speed = std::fabs(j.v);
+    const double sign = j.v > 0.0 ? 1.0 : -1.0;
+    if (speed <= decel * dt) {
+      j.x += 0.5 * j.v * (speed / decel);
+      j.v = 0.0;
+    } else {
+      j.x += j.v * dt - 0.5 * sign * decel * dt * dt;
+      j.v -= sign * decel * dt;
+      at_rest = false;
+    }
+  }
+  if (at_rest) {
+    quick_stopping_ = false;
+    enabled_ = false;
+  }
+}
+
 void SimBackend::Step(double dt) {
+  if (quick_stopping_ && enabled_) {  // (a drive fault cut the power)
+    StepQuickStop(dt);
+    return;
+  }
   for (Joint& j : joints_) {
     // RK4 on (x, v).
     const double x0 = j.x, v0 = j.v;
@@ -189,7 +238,7 @@ void SimBackend::AdvanceTo(int64_t t_ns) {
     while (pending_size_ > 0 &&
            pending_[pending_head_].apply_ns <= sim_time_ns_) {
       const JointSetpoint& sp = pending_[pending_head_].setpoint;
-      if (enabled_) {
+      if (enabled_ && !quick_stopping_) {
         joints_[0].target = sp.position.theta1_rad;
         joints_[0].ff = sp.velocity_feedforward.theta1_rad_per_s;
         joints_[1].target = sp.position.theta4_rad;
@@ -221,6 +270,7 @@ absl::StatusCode SimBackend::ReadState(JointState* out) {
   AdvanceTo(clock_->NowNs());
   if (!open_) return absl::StatusCode::kFailedPrecondition;
   if (comm_timeout_active_ || dropout_active_) {
+    out->fault_word = FaultWord();
     return absl::StatusCode::kUnavailable;
   }
   JointState& s = *out;
@@ -233,7 +283,7 @@ absl::StatusCode SimBackend::ReadState(JointState* out) {
   s.velocity = {w1, w4};
   s.timestamp_ns = sim_time_ns_;
   s.fault_word = FaultWord();
-  s.enabled = enabled_;
+  s.enabled = enabled_ && !quick_stopping_;
   return absl::StatusCode::kOk;
 }
 
@@ -247,7 +297,9 @@ absl::StatusCode SimBackend::WriteSetpoint(const JointSetpoint& sp) {
   std::lock_guard<std::mutex> lock(mu_);
   AdvanceTo(clock_->NowNs());
   if (comm_timeout_active_) return absl::StatusCode::kUnavailable;
-  if (!enabled_) return absl::StatusCode::kFailedPrecondition;
+  if (!enabled_ || quick_stopping_) {
+    return absl::StatusCode::kFailedPrecondition;
+  }
   if (pending_size_ == pending_.size()) {  // drop the oldest: latest wins
     pending_head_ = (pending_head_ + 1) % pending_.size();
     --pending_size_;
@@ -334,7 +386,7 @@ void SimBackend::SetEmergencyStop(bool active) {
   AdvanceTo(clock_->NowNs());
   estop_ = active;
   if (active) {
-    enabled_ = false;  // category 0: power off at once
+    BeginQuickStop();  // safe stop 1: brake on the ramp, then power off
     latched_ |= kFaultEmergencyStop;
   }
 }

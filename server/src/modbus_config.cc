@@ -52,6 +52,23 @@ void ResolveRegisters(const config::v1::ModbusRegisters& c,
   if (c.has_error_code()) r->error_code = c.error_code();
   if (c.has_homing_method()) r->homing_method = c.homing_method();
   if (c.has_watchdog_ms()) r->watchdog_ms = c.watchdog_ms();
+  if (c.has_digital_inputs()) r->digital_inputs = c.digital_inputs();
+}
+
+absl::Status ResolveEmergencyStop(const config::v1::ModbusEmergencyStopInput& c,
+                                  modbus::EmergencyStopInput* e) {
+  if (c.drive() == "theta4") {
+    e->drive = 1;
+  } else if (c.drive().empty() || c.drive() == "theta1") {
+    e->drive = 0;
+  } else {
+    return BadValue(
+        "emergency_stop_input.drive",
+        absl::StrCat("'", c.drive(), "' is not \"theta1\" or \"theta4\""));
+  }
+  if (c.has_bit()) e->bit = c.bit();
+  if (c.has_active_low()) e->active_low = c.active_low();
+  return absl::OkStatus();
 }
 
 }  // namespace
@@ -114,6 +131,14 @@ absl::Status ResolveModbusSettings(const config::v1::ServerConfig& config,
     o.max_velocity_rad_per_s = c.max_velocity_rad_per_s();
   if (c.has_max_acceleration_rad_per_s2())
     o.max_acceleration_rad_per_s2 = c.max_acceleration_rad_per_s2();
+  if (c.has_emergency_stop_input()) {
+    o.emergency_stop_input.emplace();
+    if (absl::Status s = ResolveEmergencyStop(c.emergency_stop_input(),
+                                              &*o.emergency_stop_input);
+        !s.ok()) {
+      return KeyError(source, "modbus", s);
+    }
+  }
   if (settings->backend == "modbus" || config.has_modbus()) {
     if (absl::Status s = o.Validate(); !s.ok()) {
       return KeyError(source, "modbus", s);

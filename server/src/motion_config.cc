@@ -122,6 +122,10 @@ absl::Status ResolveMotionSettings(const config::v1::ServerConfig& config,
   if (sc.has_velocity_noise_rad_per_s())
     sim.velocity_noise_rad_per_s = sc.velocity_noise_rad_per_s();
   if (sc.has_latency()) sim.latency_ns = DurationNs(sc.latency());
+  if (sc.has_quick_stop_deceleration_rad_per_s2()) {
+    sim.quick_stop_deceleration_rad_per_s2 =
+        sc.quick_stop_deceleration_rad_per_s2();
+  }
   if (sc.has_initial_position()) {
     sim.initial_position = {sc.initial_position().theta1_rad(),
                             sc.initial_position().theta4_rad()};

@@ -233,6 +233,10 @@ v1::RobotState ToProto(const core::ControllerSnapshot& s,
   out.set_controller_state(ToProto(s.state));
   out.set_enabled(s.enabled);
   out.set_referenced(s.referenced);
+  out.set_feedback_valid(s.feedback_valid);
+  if (s.measured_time_ns != 0) {
+    *out.mutable_measured_time() = SteadyToTimestamp(s.measured_time_ns, clock);
+  }
   *out.mutable_measured_joints() = server::ToProto(s.measured);
   out.mutable_measured_joint_velocity()->set_theta1_rad_per_s(
       s.measured_velocity.theta1_rad_per_s);

@@ -36,6 +36,10 @@ class ControllerTest : public ::testing::Test {
       ++disables;
       sim->Disable();
     }
+    void QuickStop() override {
+      ++quick_stops;
+      sim->QuickStop();
+    }
     absl::StatusCode ReadState(JointState* s) override {
       return sim->ReadState(s);
     }
@@ -45,8 +49,10 @@ class ControllerTest : public ::testing::Test {
     }
     absl::Status ResetFaults() override { return sim->ResetFaults(); }
     bool referenced() const override { return sim->referenced(); }
+    // `estop_input`: an emergency-stop input the drives do not react to
+    // by themselves (the controller has to).
     bool emergency_stop_active() const override {
-      return sim->emergency_stop_active();
+      return estop_input || sim->emergency_stop_active();
     }
     absl::Status SetDigitalOutput(int i, bool v) override {
       return sim->SetDigitalOutput(i, v);
@@ -54,6 +60,8 @@ class ControllerTest : public ::testing::Test {
     SimBackend* sim;
     std::vector<JointSetpoint> setpoints;
     int disables = 0;
+    int quick_stops = 0;
+    bool estop_input = false;
   };
 
   void SetUp() override { Make(SimOptions()); }
@@ -409,6 +417,9 @@ TEST_F(ControllerTest, EachFaultReachesFaultWithinOneCycleAndHolds) {
     const ControllerSnapshot s = controller_->Snapshot();
     EXPECT_EQ(s.state, ControllerState::kFault);
     EXPECT_EQ(s.fault, c.expected);
+    // The backend's fault word says why, also when the feedback is lost.
+    EXPECT_NE(s.fault_word, 0u);
+    EXPECT_EQ(s.feedback_valid, c.expected != ControllerFault::kFeedbackLost);
     EXPECT_EQ(m->outcome(), MotionOutcome::kAborted);
     const JointAngles held = s.commanded;
     const size_t n = rec_->setpoints.size();
@@ -432,6 +443,45 @@ TEST_F(ControllerTest, EachFaultReachesFaultWithinOneCycleAndHolds) {
       EXPECT_EQ(m2->outcome(), MotionOutcome::kRejected);
     }
   }
+}
+
+// The emergency stop is a stop category 1 by the drives: the controller
+// quick-stops them (it does not cut the power and let the arm coast), so
+// each joint is at rest after v / a of the drives' quick-stop ramp.
+TEST_F(ControllerTest, EmergencyStopQuickStopsTheDrives) {
+  SimOptions o;
+  Make(o);
+  EnableNow();
+  auto m = Line({40, -150});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(150);  // cruising
+  JointState js;
+  ASSERT_EQ(sim_->ReadState(&js), absl::StatusCode::kOk);
+  const double v = std::max(std::fabs(js.velocity.theta1_rad_per_s),
+                            std::fabs(js.velocity.theta4_rad_per_s));
+  ASSERT_GT(v, 0.2);
+  const int disables = rec_->disables;
+  rec_->estop_input = true;
+  Cycle();
+  EXPECT_EQ(State(), ControllerState::kFault);
+  EXPECT_EQ(controller_->Snapshot().fault, ControllerFault::kEmergencyStop);
+  EXPECT_EQ(m->outcome(), MotionOutcome::kAborted);
+  EXPECT_EQ(rec_->quick_stops, 1);
+  EXPECT_EQ(rec_->disables, disables);
+  // At rest after the ramp (a coast would still move v e^(-t/tau)).
+  const double t_stop = v / o.quick_stop_deceleration_rad_per_s2;
+  Cycle(static_cast<int>(std::ceil(t_stop * 1e3)) + 2);
+  ASSERT_EQ(sim_->ReadState(&js), absl::StatusCode::kOk);
+  EXPECT_FALSE(js.enabled);
+  EXPECT_EQ(js.velocity.theta1_rad_per_s, 0.0);
+  EXPECT_EQ(js.velocity.theta4_rad_per_s, 0.0);
+  // Released and reset: DISABLED, the drives off until an Enable.
+  rec_->estop_input = false;
+  sim_->SetEmergencyStop(false);
+  ASSERT_TRUE(controller_->ResetFaults().ok());
+  Cycle();
+  EXPECT_EQ(State(), ControllerState::kDisabled);
+  EnableNow();
 }
 
 TEST_F(ControllerTest, ResetAfterAFaultReturnsToDisabled) {
@@ -507,10 +557,12 @@ TEST_F(ControllerTest, PowerOffWorksInFaultAndRightAfterEnable) {
   sim_->InjectFault(SimFault::kEncoderDropout);  // drives stay powered
   Cycle();
   ASSERT_EQ(State(), ControllerState::kFault);
-  const int before = rec_->disables;
+  // Category 1 with no path to brake on: the drives' quick stop.
+  const int before = rec_->quick_stops;
   controller_->RequestStop(StopCategory::kCategory1);
   Cycle();
-  EXPECT_EQ(rec_->disables, before + 1);
+  EXPECT_EQ(rec_->quick_stops, before + 1);
+  EXPECT_FALSE(controller_->Snapshot().enabled);
   EXPECT_EQ(State(), ControllerState::kFault);
   sim_->ClearFault(SimFault::kEncoderDropout);
   ASSERT_TRUE(controller_->ResetFaults().ok());

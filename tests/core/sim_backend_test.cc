@@ -177,12 +177,89 @@ TEST_F(SimTest, CommunicationTimeoutStopsTheDrivesByThemselves) {
   EXPECT_LT(std::fabs(s.velocity.theta1_rad_per_s), 1e-6 * moving + 1e-8);
 }
 
-TEST_F(SimTest, EmergencyStopDisablesAtOnceAndBlocksEnable) {
+// Drives a joint pair to a cruise speed (theta1 at the velocity limit,
+// theta4 slower) and returns the true velocities there.
+JointRates Cruise(SimBackend* sim, SteppedClock* clock) {
+  const double v1 = 6.0, v4 = -2.5;  // theta1 at max_velocity_rad_per_s
+  for (int ms = 1; ms <= 100; ++ms) {
+    clock->AdvanceNs(1'000'000);
+    const double t = ms * 1e-3;
+    EXPECT_EQ(sim->WriteSetpoint({{v1 * t, v4 * t}, {v1, v4}}),
+              absl::StatusCode::kOk);
+  }
+  JointState s;
+  EXPECT_EQ(sim->ReadState(&s), absl::StatusCode::kOk);
+  return s.velocity;
+}
+
+// The quick stop is a constant deceleration per joint: rest after v / a,
+// having travelled v^2 / (2 a), then power off (no coasting tail: a
+// disabled joint would still move v tau).
+TEST_F(SimTest, QuickStopBrakesEachJointOnTheRampThenPowersOff) {
+  SimOptions o = Quiet();
+  Make(o);
+  const JointRates v = Cruise(sim_.get(), &clock_);
+  ASSERT_NEAR(v.theta1_rad_per_s, 6.0, 1e-3);
+  ASSERT_NEAR(v.theta4_rad_per_s, -2.5, 0.05);
+  const JointAngles x0 = sim_->TruePosition();
+  sim_->QuickStop();
+  const double a = o.quick_stop_deceleration_rad_per_s2;
+  EXPECT_FALSE(Read()->enabled);  // braking is not following setpoints
+  EXPECT_EQ(Write(To(0, 0)).code(), absl::StatusCode::kFailedPrecondition);
+  clock_.AdvanceNs(20'000'000);
+  EXPECT_NEAR(Read()->velocity.theta1_rad_per_s, v.theta1_rad_per_s - a * 0.020,
+              1e-9);
+  EXPECT_NEAR(Read()->velocity.theta4_rad_per_s, v.theta4_rad_per_s + a * 0.020,
+              1e-9);
+  const double t_stop = std::fabs(v.theta1_rad_per_s) / a;  // the longer
+  clock_.AdvanceS(t_stop + 0.001);
+  const JointState rest = Read().value();
+  EXPECT_EQ(rest.velocity.theta1_rad_per_s, 0.0);
+  EXPECT_EQ(rest.velocity.theta4_rad_per_s, 0.0);
+  const JointAngles x1 = sim_->TruePosition();
+  const auto travel = [a](double w) { return w * std::fabs(w) / (2 * a); };
+  EXPECT_NEAR(x1.theta1_rad - x0.theta1_rad, travel(v.theta1_rad_per_s), 1e-9);
+  EXPECT_NEAR(x1.theta4_rad - x0.theta4_rad, travel(v.theta4_rad_per_s), 1e-9);
+  clock_.AdvanceS(0.5);
+  EXPECT_FALSE(Read()->enabled);
+  EXPECT_EQ(sim_->TruePosition().theta1_rad, x1.theta1_rad);
+  // Powered off: a setpoint needs an explicit Enable, which is bumpless.
+  EXPECT_EQ(Write(To(0, 0)).code(), absl::StatusCode::kFailedPrecondition);
+  ASSERT_TRUE(sim_->Enable().ok());
+  clock_.AdvanceS(0.1);
+  EXPECT_NEAR(sim_->TruePosition().theta1_rad, x1.theta1_rad, 1e-12);
+}
+
+TEST_F(SimTest, EnableEndsAQuickStopAndDisableTurnsItIntoACoast) {
   Make(Quiet());
+  Cruise(sim_.get(), &clock_);
+  sim_->QuickStop();
+  clock_.AdvanceNs(10'000'000);
+  ASSERT_TRUE(sim_->Enable().ok());
+  EXPECT_TRUE(Read()->enabled);
+  EXPECT_TRUE(Write(To(0.1, 0.1)).ok());
+
+  Cruise(sim_.get(), &clock_);
+  sim_->QuickStop();
+  sim_->Disable();
+  const double v = Read()->velocity.theta1_rad_per_s;
+  clock_.AdvanceS(0.1);  // two coast time constants: still moving
+  EXPECT_NEAR(Read()->velocity.theta1_rad_per_s, v * std::exp(-2.0), 1e-3 * v);
+}
+
+// The emergency-stop input is wired as a safe stop 1: the drives brake on
+// the quick-stop ramp, then power is off until released and reset.
+TEST_F(SimTest, EmergencyStopQuickStopsAndBlocksEnableUntilReleased) {
+  SimOptions o = Quiet();
+  Make(o);
+  const JointRates v = Cruise(sim_.get(), &clock_);
   sim_->SetEmergencyStop(true);
   EXPECT_TRUE(sim_->emergency_stop_active());
   EXPECT_FALSE(Read()->enabled);
   EXPECT_EQ(Read()->fault_word & kFaultEmergencyStop, kFaultEmergencyStop);
+  clock_.AdvanceS(v.theta1_rad_per_s / o.quick_stop_deceleration_rad_per_s2 +
+                  0.001);
+  EXPECT_EQ(Read()->velocity.theta1_rad_per_s, 0.0);
   EXPECT_EQ(sim_->Enable().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_EQ(sim_->ResetFaults().code(), absl::StatusCode::kFailedPrecondition);
   sim_->SetEmergencyStop(false);

@@ -159,6 +159,25 @@ TEST(ModbusOptionsTest, MessagesNameTheField) {
        "watchdog_ms"},
       {[](ModbusBackendOptions* o) { o->watchdog_ms = -1; },
        "watchdog_ms = -1 must be in [0, 65535]", "watchdog_ms"},
+      {[](ModbusBackendOptions* o) {
+         o->emergency_stop_input = EmergencyStopInput{};
+         o->emergency_stop_input->bit = 32;
+       },
+       "emergency_stop_input.bit = 32 must be in [0, 31]",
+       "emergency_stop_input.bit"},
+      {[](ModbusBackendOptions* o) {
+         o->emergency_stop_input = EmergencyStopInput{};
+         o->emergency_stop_input->drive = 2;
+       },
+       "emergency_stop_input.drive = 2 must be in [0, 1]",
+       "emergency_stop_input.drive"},
+      {[](ModbusBackendOptions* o) {
+         o->emergency_stop_input = EmergencyStopInput{};
+         o->registers.digital_inputs = -1;
+       },
+       "registers.digital_inputs = -1: an emergency_stop_input needs the "
+       "drive's digital inputs register",
+       "registers.digital_inputs"},
   };
   for (const Case& c : cases) {
     ModbusBackendOptions o = ValidOptions();
@@ -538,6 +557,96 @@ TEST_F(ModbusBackendTest, DriveFaultIsReportedAndReset) {
   ASSERT_TRUE(r.ok()) << r;
   EXPECT_EQ(FaultWord(), 0u);
   EXPECT_EQ(StateOf(*fake4_), State::kSwitchOnDisabled);
+  const absl::Status e2 = backend_->Enable();
+  EXPECT_TRUE(e2.ok()) << e2;
+}
+
+// Sends theta1 towards a far target and waits until it moves fast.
+void StartAFastMove(core::Backend* backend, const FakeDrive& fake) {
+  JointState js;
+  ASSERT_EQ(backend->ReadState(&js), absl::StatusCode::kOk);
+  ASSERT_EQ(
+      backend->WriteSetpoint(JointSetpoint{
+          {js.position.theta1_rad + 20.0, js.position.theta4_rad}, {0.0, 0.0}}),
+      absl::StatusCode::kOk);
+  ASSERT_TRUE(WaitFor(
+      [&] { return std::fabs(fake.velocity_counts_per_s()) > 100'000.0; },
+      1000));
+}
+
+// Polls the fake every millisecond: whether it showed quick stop active
+// before it ended switched off, and where it came to rest.
+struct StopWatch {
+  bool saw_quick_stop = false;
+  bool switched_off = false;
+};
+StopWatch WatchTheStop(const FakeDrive& fake, int timeout_ms) {
+  StopWatch w;
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (std::chrono::steady_clock::now() < deadline) {
+    const State s = StateOf(fake);
+    w.saw_quick_stop |= s == State::kQuickStopActive;
+    if (s == State::kSwitchOnDisabled) {
+      w.switched_off = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return w;
+}
+
+// QuickStop brakes on the drive's ramp (it stops short of the target it
+// was following), then switches the drive off; it is not a fault.
+TEST_F(ModbusBackendTest, QuickStopBrakesOnTheDriveRampThenSwitchesOff) {
+  StartFakes();
+  ASSERT_NO_FATAL_FAILURE(OpenAndEnable());
+  ASSERT_NO_FATAL_FAILURE(StartAFastMove(backend_.get(), *fake1_));
+  backend_->QuickStop();
+  EXPECT_EQ(Write(0.0, 0.0), absl::StatusCode::kFailedPrecondition);
+  const StopWatch w = WatchTheStop(*fake1_, 2000);
+  EXPECT_TRUE(w.saw_quick_stop);
+  EXPECT_TRUE(w.switched_off);
+  EXPECT_EQ(fake1_->velocity_counts_per_s(), 0.0);
+  EXPECT_GT(std::llabs(fake1_->target_counts() - fake1_->position_counts()),
+            100'000);  // braked, did not follow on to the target
+  EXPECT_TRUE(WaitFor(
+      [&] { return StateOf(*fake4_) == State::kSwitchOnDisabled; }, 1000));
+  auto js = Read();
+  ASSERT_TRUE(js.ok());
+  EXPECT_FALSE(js->enabled);
+  EXPECT_EQ(js->fault_word, 0u);
+  const absl::Status e = backend_->Enable();
+  EXPECT_TRUE(e.ok()) << e;
+}
+
+// An emergency-stop input on theta1's digital inputs (bit 16, active low):
+// pressed while moving, the backend quick-stops both drives by itself,
+// reports it, and refuses Enable and the reset until it is released.
+TEST_F(ModbusBackendTest, EmergencyStopInputQuickStopsAndBlocksEnable) {
+  StartFakes();
+  options_.emergency_stop_input = EmergencyStopInput{};
+  ASSERT_NO_FATAL_FAILURE(OpenAndEnable());
+  EXPECT_FALSE(backend_->emergency_stop_active());
+  ASSERT_NO_FATAL_FAILURE(StartAFastMove(backend_.get(), *fake1_));
+  fake1_->SetDigitalInputs(0);  // the button opens the circuit
+  const StopWatch w = WatchTheStop(*fake1_, 2000);
+  EXPECT_TRUE(w.saw_quick_stop);
+  EXPECT_TRUE(w.switched_off);
+  EXPECT_TRUE(backend_->emergency_stop_active());
+  EXPECT_NE(FaultWord() & core::kFaultEmergencyStop, 0u);
+  const absl::Status e = backend_->Enable();
+  EXPECT_EQ(e.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(e.message()),
+              HasSubstr("emergency-stop input active (theta1 digital_inputs "
+                        "bit 16 low)"));
+  EXPECT_EQ(backend_->ResetFaults().code(),
+            absl::StatusCode::kFailedPrecondition);
+  fake1_->SetDigitalInputs(1u << 16);  // released
+  EXPECT_TRUE(WaitFor([&] { return !backend_->emergency_stop_active(); }, 500));
+  const absl::Status r = backend_->ResetFaults();
+  ASSERT_TRUE(r.ok()) << r;
+  EXPECT_EQ(FaultWord(), 0u);
   const absl::Status e2 = backend_->Enable();
   EXPECT_TRUE(e2.ok()) << e2;
 }

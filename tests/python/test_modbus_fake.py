@@ -18,12 +18,19 @@ from d2delta.v1 import motion_service_pb2 as motion_pb2
 
 
 class FakeDrives:
-    def __init__(self):
-        self.proc = subprocess.Popen(
-            [str(BUILD / "bin" / "d2fakedrive"), "--port", "0", "--drives",
-             "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    """One d2fakedrive process with `drives` drives on port, port + 1, ...
+    (port 0: any free ports, one each, not necessarily consecutive)."""
+
+    def __init__(self, drives=2, port=0, initial_position_counts=()):
+        args = [str(BUILD / "bin" / "d2fakedrive"), "--port", str(port),
+                "--drives", str(drives)]
+        if initial_position_counts:
+            args += ["--initial-position-counts",
+                     *(str(c) for c in initial_position_counts)]
+        self.proc = subprocess.Popen(args, stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True)
         self.ports = []
-        for _ in range(2):
+        for _ in range(drives):
             line = self.proc.stdout.readline()
             if "listening on" not in line:
                 self.proc.kill()
@@ -136,3 +143,215 @@ def test_a_dead_drive_is_a_fault_and_a_dead_server_trips_the_watchdog(rig):
     finally:
         if again.proc.poll() is None:
             again.stop()
+
+
+# Encoder counts of the fake drives per joint radian (counts_per_revolution
+# 131072, gear 1, zero 0: the config's defaults).
+_COUNTS_PER_RAD = 131072 / (2 * 3.141592653589793)
+
+
+@pytest.fixture
+def split_rig():
+    """As `rig`, but one d2fakedrive process per drive, so that one drive
+    can die and a new one come back on its port. drives[i] may be replaced
+    by the test; whatever is in the list at the end is killed."""
+    drives = [FakeDrives(drives=1), FakeDrives(drives=1)]
+    config = _config([d.ports[0] for d in drives])
+    server = ServerProcess("--config", config)
+    yield drives, server
+    if server.proc.poll() is None:
+        server.stop()
+    for d in drives:
+        d.kill()
+    os.unlink(config)
+
+
+def _connections_to(port):
+    """Established TCP connections accepted on 127.0.0.1:`port` (Linux
+    /proc/net/tcp): the drive's own view of who is connected to it."""
+    count = 0
+    with open("/proc/net/tcp", encoding="ascii") as f:
+        next(f)
+        for line in f:
+            fields = line.split()
+            local_port = int(fields[1].rsplit(":", 1)[1], 16)
+            if local_port == port and fields[3] == "01":  # ESTABLISHED
+                count += 1
+    return count
+
+
+def test_a_dropped_drive_reconnects_only_disabled_after_reset(split_rig):
+    """docs/backends.md, Reconnect: a dropped TCP connection is a fault; the
+    backend reconnects only after ResetFaults, with the drives disabled, and
+    re-enabling is an explicit Enable. Truth: the drive processes (which one
+    died, on which port the new one listens, where it starts) and the
+    commanded joint target."""
+    import d2delta
+    drives, server = split_rig
+    theta4_port = drives[1].ports[0]
+    with d2delta.connect(server.target) as robot, \
+            robot.lease("pytest-modbus"):
+        robot.enable()
+        before = robot.state().bus
+        assert before.reconnects == 0 and before.last_error == ""
+        # A slow joint move (about 2 s); theta4's drive dies under it.
+        moving = robot.move_joints(0.3, -0.3, wait=False,
+                                   joint_velocity_rad_per_s=0.15)
+        time.sleep(0.3)
+        drives[1].kill()
+
+        # A fault at once (the peer reset the connection), blaming theta4's
+        # link only: theta1 was quick-stopped by the backend, not faulted.
+        assert _wait_for(lambda: robot.state().controller_state ==
+                         motion_pb2.CONTROLLER_STATE_FAULT)
+        ended = robot.wait(moving.motion_id, timeout_s=10, check=False)
+        assert ended.outcome == motion_pb2.MOTION_OUTCOME_ABORTED, ended
+        assert "communication timeout" in ended.end_reason
+        state = robot.state()
+        assert not state.enabled
+        assert state.fault == "feedback lost"
+        assert state.fault_word_text == "communication timeout"
+        # The measured joints are the last good ones, and say so.
+        assert not state.feedback_valid
+        assert state.measured_time.ToNanoseconds() < \
+            state.time.ToNanoseconds()
+        errors = (state.bus.timeouts + state.bus.exceptions +
+                  state.bus.crc_errors + state.bus.other_errors)
+        before_errors = (before.timeouts + before.exceptions +
+                         before.crc_errors + before.other_errors)
+        assert errors > before_errors
+        assert state.bus.last_error.startswith("theta4 "), state.bus.last_error
+        assert state.bus.reconnects == 0
+        died_theta4 = state.measured_joints.theta4_rad
+
+        # While theta4 is still dead a reset cannot reconnect: it fails and
+        # says why; the robot stays in FAULT.
+        with pytest.raises(d2delta.D2DeltaError) as refused:
+            robot.reset_faults()
+        assert refused.value.code.name == "FAILED_PRECONDITION"
+        assert "theta4" in refused.value.message
+        assert "cannot reconnect" in refused.value.message
+        state = robot.state()
+        assert state.controller_state == motion_pb2.CONTROLLER_STATE_FAULT
+        assert state.bus.reconnects == 0
+        assert "cannot reconnect" in state.bus.last_error
+
+        # A new theta4 drive on the same port, somewhere else than where the
+        # old one died (as if the arm had been moved by hand meanwhile).
+        restart_rad = 0.05
+        assert abs(died_theta4 - restart_rad) > 0.05, died_theta4
+        restart_counts = round(restart_rad * _COUNTS_PER_RAD)
+        drives[1] = FakeDrives(drives=1, port=theta4_port,
+                               initial_position_counts=[restart_counts])
+        assert drives[1].ports == [theta4_port]
+        # (1) No reset, no reconnect: the backend leaves the link closed (the
+        # new drive sees nobody connect), the robot stays in FAULT and
+        # Enable is refused.
+        time.sleep(0.5)
+        assert _connections_to(theta4_port) == 0
+        state = robot.state()
+        assert state.controller_state == motion_pb2.CONTROLLER_STATE_FAULT
+        assert state.bus.reconnects == 0
+        with pytest.raises(d2delta.D2DeltaError) as refused:
+            robot.enable()
+        assert refused.value.code.name == "FAILED_PRECONDITION"
+        assert "reset faults first" in refused.value.message
+        assert robot.state().controller_state == \
+            motion_pb2.CONTROLLER_STATE_FAULT
+
+        # (2) ResetFaults reconnects (retried briefly in case the new drive
+        # is slow to answer on a loaded machine): DISABLED, not enabled, one
+        # reconnect (theta4's link; theta1's stayed up), fresh feedback from
+        # the new drive.
+        end = time.monotonic() + 5.0
+        while True:
+            try:
+                state = robot.reset_faults()
+                break
+            except d2delta.D2DeltaError as error:
+                if time.monotonic() > end:
+                    raise
+                print(f"reset retried: {error}")
+                time.sleep(0.2)
+        assert state.controller_state == motion_pb2.CONTROLLER_STATE_DISABLED
+        assert not state.enabled
+        assert state.fault_word == 0 and state.fault == ""
+        assert state.feedback_valid
+        assert state.bus.reconnects == 1
+        assert _connections_to(theta4_port) == 1
+        assert list(state.bus.drive_error_codes) == [0, 0]
+        # The new drive's position (quantised to a count), not the old one.
+        restart_measured = restart_counts / _COUNTS_PER_RAD
+        assert _wait_for(lambda: abs(
+            robot.state().measured_joints.theta4_rad - restart_measured) <
+            1.5 / _COUNTS_PER_RAD)
+        # Still disabled a while later: nothing enables by itself.
+        time.sleep(0.3)
+        state = robot.state()
+        assert state.controller_state == motion_pb2.CONTROLLER_STATE_DISABLED
+        assert not state.enabled
+        held = state.measured_joints
+
+        # (3) An explicit Enable works, bumpless at the new position (a hold
+        # at the old one would jump theta4 by more than 0.05 rad), and a move
+        # reaches its target on the new connection.
+        state = robot.enable()
+        assert state.enabled
+        assert state.controller_state == motion_pb2.CONTROLLER_STATE_IDLE
+        time.sleep(0.2)
+        state = robot.state()
+        assert abs(state.measured_joints.theta1_rad - held.theta1_rad) < 1e-3
+        assert abs(state.measured_joints.theta4_rad - held.theta4_rad) < 1e-3
+        target = (0.1, -0.1)
+        done = robot.move_joints(*target, joint_velocity_rad_per_s=0.5)
+        assert done.outcome == motion_pb2.MOTION_OUTCOME_SUCCEEDED
+        # The fake servo (30 Hz, damping 0.9: time constant ~6 ms; a
+        # transient of ~2 counts past the target at the move's end) settles
+        # on the commanded count within ~0.1 s: the target to within its
+        # quantisation (half a count), plus margin.
+        tolerance = 1.0 / _COUNTS_PER_RAD
+
+        def at_target():
+            m = robot.state().measured_joints
+            return (abs(m.theta1_rad - target[0]) < tolerance and
+                    abs(m.theta4_rad - target[1]) < tolerance)
+
+        assert _wait_for(at_target, timeout_s=3.0), robot.state()
+        time.sleep(0.2)
+        assert at_target(), robot.state()  # settled, not passing through
+        state = robot.state()
+        assert state.controller_state == motion_pb2.CONTROLLER_STATE_IDLE
+        assert state.bus.reconnects == 1
+        print(f"settled at {state.measured_joints.theta1_rad:.6f} "
+              f"{state.measured_joints.theta4_rad:.6f}; "
+              f"bus errors {state.bus.other_errors}")
+
+
+def test_the_shipped_modbus_fake_config_runs(tmp_path):
+    """deploy/modbus-fake.yaml as shipped (only its drive ports moved to
+    free ones): it starts, the emergency-stop input it configures reads as
+    released on the fake, and a move reaches its target."""
+    import d2delta
+    from conftest import ROOT
+    text = (ROOT / "deploy" / "modbus-fake.yaml").read_text()
+    assert "port: 5020" in text and "port: 5021" in text
+    drives = [FakeDrives(drives=1), FakeDrives(drives=1)]
+    config = tmp_path / "modbus-fake.yaml"
+    config.write_text(text.replace("port: 5020", f"port: {drives[0].ports[0]}")
+                      .replace("port: 5021", f"port: {drives[1].ports[0]}"))
+    server = ServerProcess("--config", str(config))
+    try:
+        with d2delta.connect(server.target) as robot, \
+                robot.lease("pytest-modbus"):
+            state = robot.enable()
+            assert state.enabled and state.fault_word == 0, state
+            done = robot.move_joints(0.05, -0.05, joint_velocity_rad_per_s=0.5)
+            assert done.outcome == motion_pb2.MOTION_OUTCOME_SUCCEEDED
+            assert _wait_for(lambda: abs(
+                robot.state().measured_joints.theta1_rad - 0.05) <
+                1.0 / _COUNTS_PER_RAD, timeout_s=3.0), robot.state()
+    finally:
+        if server.proc.poll() is None:
+            server.stop()
+        for d in drives:
+            d.kill()

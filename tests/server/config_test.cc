@@ -91,6 +91,15 @@ TEST(ConfigTest, UnknownKeysAndBadValuesNameKeyAndReason) {
       {"modbus:\n  theta1:\n    unit_id: 0\n", {"modbus", "theta1.unit_id"}},
       {"modbus:\n  registers:\n    statusword: 24676\n",
        {"modbus", "statusword", "overlaps"}},
+      {"modbus:\n  emergency_stop_input:\n    drive: theta5\n",
+       {"modbus", "emergency_stop_input.drive", "theta5"}},
+      {"modbus:\n  emergency_stop_input:\n    bit: 40\n",
+       {"modbus", "emergency_stop_input.bit = 40", "[0, 31]"}},
+      {"modbus:\n  emergency_stop_input: {}\n  registers:\n"
+       "    digital_inputs: -1\n",
+       {"modbus", "registers.digital_inputs"}},
+      {"sim:\n  quick_stop_deceleration_rad_per_s2: 0\n",
+       {"quick_stop_deceleration_rad_per_s2"}},
       {"log_level: loud\n", {"log_level", "loud"}},
       {"listen_address: nowhere\n", {"listen_address", "host:port"}},
       {"limits:\n  max_batch_points: -1\n", {"limits.max_batch_points"}},
@@ -136,6 +145,39 @@ sim:
   EXPECT_EQ(s.sim.natural_frequency_hz, 12.0);
   EXPECT_EQ(s.sim.latency_ns, 2'000'000);
   EXPECT_TRUE(s.motion.debug_service);  // default with the sim backend
+}
+
+TEST(ConfigTest, ModbusSafetyKeysAreRead) {
+  const std::string yaml = R"(
+backend: modbus
+modbus:
+  registers:
+    digital_inputs: 8192
+  emergency_stop_input:
+    drive: theta4
+    bit: 3
+    active_low: false
+sim:
+  quick_stop_deceleration_rad_per_s2: 40
+)";
+  const ServerSettings s = Resolve(yaml, TempDir("d2cfg-modbus")).value();
+  EXPECT_EQ(s.modbus.registers.digital_inputs, 8192);
+  ASSERT_TRUE(s.modbus.emergency_stop_input.has_value());
+  EXPECT_EQ(s.modbus.emergency_stop_input->drive, 1);
+  EXPECT_EQ(s.modbus.emergency_stop_input->bit, 3);
+  EXPECT_FALSE(s.modbus.emergency_stop_input->active_low);
+  EXPECT_EQ(s.sim.quick_stop_deceleration_rad_per_s2, 40.0);
+  // Absent: no input; `{}`: the defaults (theta1, bit 16, active low).
+  EXPECT_FALSE(Resolve("backend: modbus\n", TempDir("d2cfg-modbus0"))
+                   .value()
+                   .modbus.emergency_stop_input.has_value());
+  const ServerSettings d =
+      Resolve("modbus:\n  emergency_stop_input: {}\n", TempDir("d2cfg-modbus1"))
+          .value();
+  ASSERT_TRUE(d.modbus.emergency_stop_input.has_value());
+  EXPECT_EQ(d.modbus.emergency_stop_input->drive, 0);
+  EXPECT_EQ(d.modbus.emergency_stop_input->bit, 16);
+  EXPECT_TRUE(d.modbus.emergency_stop_input->active_low);
 }
 
 TEST(ConfigTest, BadMotionValuesNameTheKey) {

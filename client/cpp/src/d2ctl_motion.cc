@@ -225,11 +225,13 @@ void PrintState(const v1::RobotState& s) {
                           : absl::StrCat(fault, "; ", s.fault_word_text());
   }
   absl::PrintF(
-      "%s %s theta=(%.6f, %.6f) rad tool=(%.3f, %.3f) mm motion=%s fault=%s "
-      "lease=%s\n",
+      "%s %s theta=(%.6f, %.6f) rad tool=(%.3f, %.3f) mm%s motion=%s "
+      "fault=%s lease=%s\n",
       absl::FormatTime("%Y-%m-%dT%H:%M:%E3SZ", time, absl::UTCTimeZone()),
       dc::ShortName(s.controller_state()), s.measured_joints().theta1_rad(),
       s.measured_joints().theta4_rad(), s.tool().x_mm(), s.tool().y_mm(),
+      // Lost feedback: the last good values, not the present ones.
+      s.feedback_valid() ? "" : " (last good feedback)",
       s.active_motion_id() == 0 ? std::string("-")
                                 : absl::StrCat(s.active_motion_id()),
       fault.empty() ? "-" : absl::StrCat("\"", fault, "\""),

@@ -46,7 +46,7 @@ std::vector<Object> Objects(const RegisterMap& m) {
       {m.target_position, 2, kReadWrite},    {m.velocity_offset, 2, kReadWrite},
       {m.position_actual, 2, kReadOnly},     {m.velocity_actual, 2, kReadOnly},
       {m.error_code, 1, kReadOnly},          {m.homing_method, 1, kReadWrite},
-      {m.watchdog_ms, 1, kReadWrite},
+      {m.watchdog_ms, 1, kReadWrite},        {m.digital_inputs, 2, kReadOnly},
   };
   objects.erase(std::remove_if(objects.begin(), objects.end(),
                                [](const Object& o) { return o.address < 0; }),
@@ -162,6 +162,7 @@ DriveModel::DriveModel(const FakeDriveOptions& options,
       mapping_(mapping),
       access_(static_cast<size_t>(mapping->nb_registers), kAbsent),
       position_(static_cast<double>(options.initial_position_counts)),
+      digital_inputs_(options.initial_digital_inputs),
       last_request_(now),
       last_step_(now) {
   for (const Object& o : Objects(map_)) {
@@ -417,6 +418,7 @@ void DriveModel::Publish() {
   Write32(map_.velocity_actual,
           static_cast<uint32_t>(SaturateToInt32(velocity_)));
   Reg(map_.error_code) = error_code_;
+  if (map_.digital_inputs >= 0) Write32(map_.digital_inputs, digital_inputs_);
 }
 
 void DriveModel::InjectFault(FakeFault fault, uint16_t error_code) {
@@ -438,6 +440,12 @@ void DriveModel::InjectFault(FakeFault fault, uint16_t error_code) {
       Publish();
       break;
   }
+}
+
+void DriveModel::SetDigitalInputs(uint32_t bits) {
+  std::lock_guard<std::mutex> lock(mu_);
+  digital_inputs_ = bits;
+  Publish();
 }
 
 void DriveModel::ClearFault() {

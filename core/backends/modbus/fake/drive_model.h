@@ -53,6 +53,7 @@ class DriveModel {
 
   void InjectFault(FakeFault fault, uint16_t error_code);
   void ClearFault();
+  void SetDigitalInputs(uint32_t bits);
 
   uint16_t statusword() const;
   int64_t position_counts() const;
@@ -102,6 +103,7 @@ class DriveModel {
   double position_ = 0.0;  // counts
   double velocity_ = 0.0;  // counts/s
   uint16_t error_code_ = 0;
+  uint32_t digital_inputs_ = 0;
   FakeFault injected_ = FakeFault::kNone;  // exceptions / no response
   bool drop_pending_ = false;
   uint64_t requests_ = 0;

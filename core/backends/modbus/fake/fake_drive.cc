@@ -86,6 +86,9 @@ class FakeDriveHandle : public FakeDrive {
     drive_->InjectFault(fault, error_code);
   }
   void ClearFault() override { drive_->ClearFault(); }
+  void SetDigitalInputs(uint32_t bits) override {
+    drive_->SetDigitalInputs(bits);
+  }
   uint16_t statusword() const override { return drive_->statusword(); }
   int64_t position_counts() const override { return drive_->position_counts(); }
   int64_t target_counts() const override { return drive_->target_counts(); }

@@ -88,6 +88,10 @@ bool DriveChannel::ReadModesDisplay(int8_t* mode) {
   return true;
 }
 
+bool DriveChannel::ReadDigitalInputs(uint32_t* bits) {
+  return Read32("digital_inputs", map_.digital_inputs, bits);
+}
+
 bool DriveChannel::WriteControlword(uint16_t value) {
   return Write16("controlword", map_.controlword, value);
 }

@@ -38,6 +38,7 @@ class DriveChannel {
   bool ReadErrorCode(uint16_t* value);
   /// -1 in `*mode` when the map has no modes_display.
   bool ReadModesDisplay(int8_t* mode);
+  bool ReadDigitalInputs(uint32_t* bits);
 
   bool WriteControlword(uint16_t value);
   bool WriteTargetPosition(uint32_t raw_counts);

@@ -154,6 +154,12 @@ void ModbusBackend::ReadDrive(DriveIo* d, Goal goal_hint) {
     RequestFailed(d);
     return;
   }
+  const auto& estop = options_.emergency_stop_input;
+  if (estop.has_value() && estop->drive == d->index &&
+      !ch.ReadDigitalInputs(&d->digital_inputs)) {
+    RequestFailed(d);
+    return;
+  }
   const bool faulted = Faulted(cia402::Decode(statusword));
   if (faulted || ++d->cycles_since_error_code >= kErrorCodeEveryCycles ||
       d->read_ns == 0) {
@@ -283,13 +289,21 @@ void ModbusBackend::PublishReads() {
     v.statusword = d.statusword;
     v.error_code = d.error_code;
     v.referenced = d.sequencer->homed();
+    const auto& estop = options_.emergency_stop_input;
+    if (estop.has_value() && estop->drive == d.index) {
+      const bool high = ((d.digital_inputs >> estop->bit) & 1u) != 0;
+      estop_input_active_ = high != estop->active_low;
+    }
   }
 }
 
 void ModbusBackend::EvaluateFaults(int64_t now_ns) {
   bool dropped = false;
   bool powered = false;
+  bool at_rest = true;  // every drive read, unpowered or quick-stopped still
+  if (estop_input_active_) latched_ |= core::kFaultEmergencyStop;
   for (const DriveIo& d : io_) {
+    if (!d.read_ok) at_rest = false;
     const DriveView& v = view_[d.index];
     if (!v.connected || Stale(v, now_ns)) latched_ |= kFaultCommTimeout;
     if (!d.read_ok) continue;
@@ -301,18 +315,28 @@ void ModbusBackend::EvaluateFaults(int64_t now_ns) {
     }
     if (enabled_ && s != State::kOperationEnabled) dropped = true;
     powered |= cia402::PowerOn(s);
+    if (cia402::PowerOn(s) &&
+        !(s == State::kQuickStopActive &&
+          (d.statusword & cia402::kStatusTargetReached) != 0)) {
+      at_rest = false;
+    }
   }
   if ((latched_ != 0 || dropped) && goal_ == Goal::kEnabled) {
-    // One drive is gone: the other brakes on its quick-stop ramp.
-    goal_ = Goal::kQuickStop;
-    quick_stop_since_ns_ = SteadyNowNs();
-    enabled_ = false;
-    setpoint_valid_ = false;
+    // A drive is gone or the emergency stop is pressed: the drives brake on
+    // their quick-stop ramps.
+    BeginQuickStop();
   } else if (goal_ == Goal::kQuickStop &&
-             (!powered ||
+             (!powered || at_rest ||
               SteadyNowNs() - quick_stop_since_ns_ > kQuickStopHoldNs)) {
     goal_ = Goal::kDisabled;
   }
+}
+
+void ModbusBackend::BeginQuickStop() {
+  goal_ = Goal::kQuickStop;
+  quick_stop_since_ns_ = SteadyNowNs();
+  enabled_ = false;
+  setpoint_valid_ = false;
 }
 
 void ModbusBackend::FinishResetIfDue(int64_t now_ns) {
@@ -337,6 +361,7 @@ void ModbusBackend::FinishResetIfDue(int64_t now_ns) {
     comm_ok &= v.connected && v.read_ns >= job_.start_ns && !Stale(v, now_ns);
   }
   if (comm_ok) latched_ &= ~kFaultCommTimeout;
+  if (!estop_input_active_) latched_ &= ~core::kFaultEmergencyStop;
   if (latched_ == 0) {
     reset_result_ = absl::OkStatus();
   } else {

@@ -293,6 +293,13 @@ std::string ModbusBackend::DescribeProblems(int64_t now_ns) const {
     const std::string d = DescribeDrive(i, now_ns);
     if (!d.empty()) absl::StrAppend(&out, out.empty() ? "" : "; ", d);
   }
+  if (estop_input_active_) {
+    const EmergencyStopInput& e = *options_.emergency_stop_input;
+    absl::StrAppend(&out, out.empty() ? "" : "; ",
+                    "emergency-stop input active (", io_[e.drive].name,
+                    " digital_inputs bit ", e.bit,
+                    e.active_low ? " low)" : " high)");
+  }
   if (out.empty() && latched_ != 0) {
     out = core::FaultWordToString(latched_);
   }
@@ -389,6 +396,21 @@ void ModbusBackend::Disable() {
   cv_.notify_all();
 }
 
+void ModbusBackend::QuickStop() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    // Only drives that are (being) powered can brake; the I/O thread sends
+    // the quick stop in its next cycle and disable voltage once at rest.
+    if (goal_ == Goal::kEnabled) BeginQuickStop();
+  }
+  cv_.notify_all();
+}
+
+bool ModbusBackend::emergency_stop_active() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return estop_input_active_;
+}
+
 absl::Status ModbusBackend::ResetFaults() {
   std::unique_lock<std::mutex> lock(mu_);
   if (!open_)
@@ -434,8 +456,9 @@ absl::StatusCode ModbusBackend::ReadState(core::JointState* state) {
   std::lock_guard<std::mutex> lock(mu_);
   if (!open_) return absl::StatusCode::kFailedPrecondition;
   const int64_t now = clock_->NowNs();
-  if (AnyStale(now)) {
-    // Never stale data as fresh; the I/O thread stops the drives.
+  if (AnyStale(now) || !view_[0].connected || !view_[1].connected) {
+    // Never stale data as fresh (a lost link's last reading is old at
+    // once); the I/O thread stops the drives.
     latched_ |= kFaultCommTimeout;
     enabled_ = false;
     setpoint_valid_ = false;

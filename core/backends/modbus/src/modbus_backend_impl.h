@@ -34,8 +34,10 @@
 
 namespace d2delta::modbus::internal {
 
-/// A quick stop (one drive faulted while enabled: the other brakes) ends in
-/// disable voltage after this long, or once no drive holds power.
+/// A quick stop (QuickStop, the emergency-stop input, or one drive faulted
+/// while enabled: the other brakes) ends in disable voltage once every
+/// drive is at rest in quick stop active (statusword bit 10) or unpowered,
+/// and after this long at the latest.
 inline constexpr int64_t kQuickStopHoldNs = 500'000'000;
 /// An unchanged controlword is rewritten every this many cycles.
 inline constexpr int kControlwordRefreshCycles = 10;
@@ -67,12 +69,13 @@ class ModbusBackend final : public core::Backend {
   void Close() override;
   absl::Status Enable() override;
   void Disable() override;
+  void QuickStop() override;
   absl::StatusCode ReadState(core::JointState* state) override;
   absl::StatusCode WriteSetpoint(const core::JointSetpoint& setpoint) override;
   absl::Status ResetFaults() override;
   bool referenced() const override;
-  /// The drives have no emergency-stop input this backend reads.
-  bool emergency_stop_active() const override { return false; }
+  /// The configured emergency-stop input (always false without one).
+  bool emergency_stop_active() const override;
   absl::Status SetDigitalOutput(int index, bool value) override;
 
   BusDiagnostics Diagnostics() const { return log_.Snapshot(); }
@@ -110,6 +113,7 @@ class ModbusBackend final : public core::Backend {
     int32_t velocity_counts_per_s = 0;
     int8_t mode_display = -1;
     uint16_t error_code = 0;
+    uint32_t digital_inputs = 0;  // only for the emergency-stop drive
     // What was written.
     int64_t hold_counts = 0;
     int mode_written = -1000;      ///< Forces a write when unknown.
@@ -154,6 +158,7 @@ class ModbusBackend final : public core::Backend {
   /// A request failed: a lost connection closes the link.
   void RequestFailed(DriveIo* d);
   void StartReset(uint64_t seq, Goal goal);
+  void BeginQuickStop();                  // mu_ held
   void PublishReads();                    // mu_ held
   void EvaluateFaults(int64_t now_ns);    // mu_ held
   void FinishResetIfDue(int64_t now_ns);  // mu_ held
@@ -178,6 +183,7 @@ class ModbusBackend final : public core::Backend {
   Goal goal_ = Goal::kDisabled;
   int64_t quick_stop_since_ns_ = 0;  // steady time
   bool enabled_ = false;
+  bool estop_input_active_ = false;
   uint32_t latched_ = 0;
   core::JointSetpoint setpoint_;
   bool setpoint_valid_ = false;

@@ -156,8 +156,28 @@ absl::Status ModbusBackendOptions::Validate() const {
       !s.ok()) {
     return s;
   }
-  return PositiveFinite("max_acceleration_rad_per_s2",
-                        max_acceleration_rad_per_s2);
+  if (absl::Status s = PositiveFinite("max_acceleration_rad_per_s2",
+                                      max_acceleration_rad_per_s2);
+      !s.ok()) {
+    return s;
+  }
+  if (emergency_stop_input.has_value()) {
+    const EmergencyStopInput& e = *emergency_stop_input;
+    if (absl::Status s = IntIn("emergency_stop_input.drive", e.drive, 0, 1);
+        !s.ok()) {
+      return s;
+    }
+    if (absl::Status s = IntIn("emergency_stop_input.bit", e.bit, 0, 31);
+        !s.ok()) {
+      return s;
+    }
+    if (registers.digital_inputs < 0) {
+      return Invalid("registers.digital_inputs",
+                     "registers.digital_inputs = -1: an emergency_stop_input "
+                     "needs the drive's digital inputs register");
+    }
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace d2delta::modbus

@@ -74,9 +74,19 @@ class Backend {
   virtual absl::Status Enable() = 0;
   /// Removes power; the joints coast. Always succeeds.
   virtual void Disable() = 0;
+  /// The drives' own quick stop: each joint brakes to rest on the drive's
+  /// quick-stop ramp (whatever the setpoints say from now on), then power
+  /// is removed; IEC 60204-1 stop category 1 done by the drives. For the
+  /// emergency stop and for stops the controller cannot brake on the path
+  /// itself. While it brakes, JointState::enabled is false and setpoints
+  /// are refused. Enable ends it; Disable turns it into a coast. Always
+  /// succeeds, never blocks, no allocation. The default (a backend without
+  /// a drive-side ramp) is Disable().
+  virtual void QuickStop() { Disable(); }
 
   /// Fills `state` with the latest feedback. UNAVAILABLE when there is none
-  /// to trust (never stale data presented as fresh); `state` is then
+  /// to trust (never stale data presented as fresh); only
+  /// `state->fault_word` is then set (it says why), the rest is
   /// unspecified. No allocation.
   virtual absl::StatusCode ReadState(JointState* state) = 0;
   /// Sends a setpoint. INVALID_ARGUMENT for a non-finite value;

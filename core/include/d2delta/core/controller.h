@@ -90,6 +90,10 @@ struct ControllerSnapshot {
   uint32_t fault_word = 0;
   bool enabled = false;
   bool referenced = false;
+  /// Whether this cycle's feedback was good. When false (lost feedback),
+  /// `measured*` are the last good values, read at measured_time_ns.
+  bool feedback_valid = false;
+  int64_t measured_time_ns = 0;
   JointAngles measured;
   JointRates measured_velocity;
   JointAngles commanded;

@@ -27,6 +27,8 @@ struct SimOptions {
   double damping_ratio = 0.9;
   double max_velocity_rad_per_s = 6.0;
   double max_acceleration_rad_per_s2 = 200.0;
+  /// The drives' quick-stop ramp (QuickStop, the emergency stop).
+  double quick_stop_deceleration_rad_per_s2 = 100.0;
   /// Encoder resolution; 0 disables quantisation.
   int64_t counts_per_revolution = 1 << 17;
   double position_noise_rad = 0.0;        ///< Standard deviation.
@@ -72,6 +74,7 @@ class SimBackend final : public Backend {
   void Close() override;
   absl::Status Enable() override;
   void Disable() override;
+  void QuickStop() override;
   absl::StatusCode ReadState(JointState* state) override;
   absl::StatusCode WriteSetpoint(const JointSetpoint& setpoint) override;
   absl::Status ResetFaults() override;
@@ -84,7 +87,9 @@ class SimBackend final : public Backend {
   /// Ends an active fault (encoder dropout, communication timeout); latched
   /// bits stay until ResetFaults.
   void ClearFault(SimFault fault);
-  /// The emergency-stop input: true disables the drives at once.
+  /// The emergency-stop input, wired as a safe stop 1: true starts the
+  /// drives' quick stop (then power off) and blocks Enable until it is
+  /// false and the fault is reset.
   void SetEmergencyStop(bool active);
   void SetReferenced(bool referenced);
   /// The true (noise-free, unquantised) joint positions.
@@ -101,8 +106,10 @@ class SimBackend final : public Backend {
     JointSetpoint setpoint;
   };
 
-  void AdvanceTo(int64_t t_ns);  // mu_ held
-  void Step(double dt);          // mu_ held
+  void AdvanceTo(int64_t t_ns);   // mu_ held
+  void Step(double dt);           // mu_ held
+  void StepQuickStop(double dt);  // mu_ held
+  void BeginQuickStop();          // mu_ held
   double Accel(const Joint& j, double x, double v) const;
   double Measure(double x);
   uint32_t FaultWord() const;  // mu_ held
@@ -117,6 +124,7 @@ class SimBackend final : public Backend {
   int64_t sim_time_ns_ = 0;
   bool open_ = false;
   bool enabled_ = false;
+  bool quick_stopping_ = false;  // enabled_ stays true until at rest
   bool referenced_ = true;
   bool estop_ = false;
   bool dropout_active_ = false;

@@ -68,6 +68,9 @@ struct FakeDriveOptions {
   double damping_ratio = 0.9;
   double max_velocity_counts_per_s = 131072.0 * 8;
   int64_t initial_position_counts = 0;
+  /// The digital inputs register (registers.digital_inputs) at start. Bit
+  /// 16 high: the default emergency-stop input (active low) is released.
+  uint32_t initial_digital_inputs = 1u << 16;
   /// Integration step of the dynamics thread.
   int64_t step_ns = 500'000;
 };
@@ -110,6 +113,9 @@ class FakeDrive {
   /// Clears kExceptionResponses / kNoResponse (a drive fault needs the
   /// controlword's fault reset).
   virtual void ClearFault() = 0;
+  /// What the digital inputs register shows from now on (e.g. an
+  /// emergency-stop button wired to an input).
+  virtual void SetDigitalInputs(uint32_t bits) = 0;
 
   /// What the drive shows now.
   virtual uint16_t statusword() const = 0;

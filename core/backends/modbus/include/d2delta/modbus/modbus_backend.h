@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "absl/status/status.h"
@@ -41,6 +42,19 @@ struct DriveOptions {
   int homing_method = 35;  ///< CiA 402 method (35: current position).
 };
 
+/// An emergency-stop input wired to one drive's digital inputs
+/// (RegisterMap::digital_inputs, CiA 402 0x60FD), read every bus cycle.
+/// Active: the backend quick-stops the drives in that cycle (without
+/// waiting for the control loop), reports kFaultEmergencyStop and refuses
+/// Enable and the fault reset until the input is released.
+struct EmergencyStopInput {
+  int drive = 0;  ///< 0: theta1's drive, 1: theta4's.
+  int bit = 16;   ///< 0..31 (16..31 are manufacturer-specific in CiA 402).
+  /// The usual safety wiring: the input is energised while all is well, so
+  /// a broken wire stops the robot too.
+  bool active_low = true;
+};
+
 struct ModbusBackendOptions {
   Transport transport = Transport::kTcp;
   /// RTU line.
@@ -68,6 +82,8 @@ struct ModbusBackendOptions {
   int64_t homing_timeout_ns = 30'000'000'000;
   double max_velocity_rad_per_s = 6.0;
   double max_acceleration_rad_per_s2 = 60.0;
+  /// None: the drives' own safety wiring (STO) is outside this backend.
+  std::optional<EmergencyStopInput> emergency_stop_input;
 
   /// @return INVALID_ARGUMENT naming the field ("theta4.unit_id = 0 must be
   ///   in [1, 247]"), the register map's and scalings' rules included.

@@ -35,6 +35,9 @@ struct RegisterMap {
   int velocity_actual = 0x606C;     ///< i32 counts/s, read.
   int error_code = 0x603F;          ///< u16, read.
   int homing_method = 0x6098;       ///< i8, written; optional.
+  /// u32 digital inputs, read when an emergency-stop input is configured
+  /// (ModbusBackendOptions::emergency_stop_input); optional.
+  int digital_inputs = 0x60FD;
   /// The drive's communication watchdog in ms (vendor-specific; the drive
   /// stops by itself when no request arrives within it). Written at open.
   int watchdog_ms = 0x2010;
