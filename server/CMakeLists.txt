@@ -24,6 +24,9 @@ add_library(d2delta_server
   src/motion_convert.cc
   src/motion_service.cc
   src/geometry_versions.cc
+  src/atomic_file.cc
+  src/cell_store.cc
+  src/cell_service.cc
   src/calibration_service.cc
   src/calibration_jobs.cc
   src/calibration_convert.cc

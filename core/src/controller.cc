@@ -324,6 +324,8 @@ void Controller::RunCycle() {
       } else {
         last_setpoint_ = sp;
         if (active_ != nullptr) {
+          // Outputs fire in the cycle whose setpoint passes their point.
+          active_->FireEventsUpTo(path_state_.s, now - motion_t0_ns_, backend_);
           RecordSample r;
           r.t_ns = now - motion_t0_ns_;
           r.path = path_state_;

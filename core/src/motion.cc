@@ -1,5 +1,6 @@
 #include "d2delta/core/motion.h"
 
+#include <algorithm>
 #include <utility>
 
 namespace d2delta::core {
@@ -81,6 +82,28 @@ void Motion::Record(const RecordSample& sample, uint64_t cycle_index) {
   }
   record_[n] = sample;
   record_size_.store(n + 1, std::memory_order_release);
+}
+
+void Motion::SetOutputEvents(std::vector<OutputEvent> events) {
+  std::stable_sort(
+      events.begin(), events.end(),
+      [](const OutputEvent& a, const OutputEvent& b) { return a.s < b.s; });
+  events_ = std::move(events);
+  fired_ns_ = std::make_unique<std::atomic<int64_t>[]>(events_.size());
+  for (size_t i = 0; i < events_.size(); ++i) fired_ns_[i].store(-1);
+  next_event_ = 0;
+}
+
+void Motion::FireEventsUpTo(double s, int64_t t_ns, Backend* backend) {
+  while (next_event_ < events_.size() && events_[next_event_].s <= s) {
+    const OutputEvent& e = events_[next_event_];
+    // The index was checked when the motion was made: on the loop a
+    // failure can only be the backend's, and the time is noted anyway (the
+    // state's fault word tells the rest).
+    (void)backend->SetDigitalOutput(e.output, e.value);
+    fired_ns_[next_event_].store(t_ns, std::memory_order_release);
+    ++next_event_;
+  }
 }
 
 void Motion::NoteFollowingError(double error_rad) {

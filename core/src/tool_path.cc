@@ -49,6 +49,7 @@ absl::StatusOr<ToolPath> ToolPath::Line(ToolPoint start, ToolPoint end) {
   p.direction = Unit(end - start);
   p.length_mm = len;
   path.Add(p);
+  path.vertex_s_mm_ = {0.0, path.length_mm_};
   return path;
 }
 
@@ -76,6 +77,7 @@ absl::StatusOr<ToolPath> ToolPath::Arc(const CircularArc& arc) {
   p.sign = arc.sweep_rad > 0.0 ? 1.0 : -1.0;
   p.length_mm = arc.radius_mm * std::fabs(arc.sweep_rad);
   path.Add(p);
+  path.vertex_s_mm_ = {0.0, path.length_mm_};
   return path;
 }
 
@@ -106,6 +108,7 @@ absl::StatusOr<ToolPath> ToolPath::Waypoints(
     }
   }
   ToolPath path;
+  path.vertex_s_mm_.push_back(0.0);
   ToolPoint cursor = points[0];
   for (size_t i = 1; i < points.size(); ++i) {
     const ToolPoint corner = points[i];
@@ -147,8 +150,11 @@ absl::StatusOr<ToolPath> ToolPath::Waypoints(
       arc.start_angle_rad = std::atan2(r0.y_mm, r0.x_mm);
       arc.sign = turn;
       arc.length_mm = rho * phi;
+      path.vertex_s_mm_.push_back(path.length_mm_ + 0.5 * arc.length_mm);
       path.Add(arc);
       cursor = corner + t * u2;
+    } else {
+      path.vertex_s_mm_.push_back(path.length_mm_);  // sharp corner, or end
     }
   }
   return path;

@@ -13,6 +13,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "atomic_file.h"
 #include "d2delta/config/v1/server_config.pb.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/server/config.h"
@@ -114,26 +115,6 @@ GeometryVersions::GeometryVersions(std::string state_dir,
   }
 }
 
-absl::Status GeometryVersions::WriteAtomically(const std::string& path,
-                                               const std::string& text) const {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) {
-      return absl::InternalError(absl::StrCat("cannot write ", tmp));
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    return absl::InternalError(
-        absl::StrCat("cannot rename ", tmp, " to ", path, ": ", ec.message()));
-  }
-  return absl::OkStatus();
-}
-
 absl::StatusOr<GeometryVersion> GeometryVersions::Apply(
     const core::GeometrySpec& spec, const std::string& source) {
   absl::StatusOr<core::RobotGeometry> g = core::RobotGeometry::Create(spec);
@@ -152,13 +133,13 @@ absl::StatusOr<GeometryVersion> GeometryVersions::Apply(
   record.set_source(source);
   record.set_applied_unix_s(v.applied_unix_s);
   *record.mutable_geometry() = ToProto(spec);
-  if (absl::Status s =
-          WriteAtomically(VersionFile(dir_, v.version), Json(record));
+  if (absl::Status s = internal::WriteFileAtomically(
+          VersionFile(dir_, v.version), Json(record));
       !s.ok()) {
     return s;
   }
-  if (absl::Status s =
-          WriteAtomically(dir_ + "/" + kStateGeometryFile, Json(ToProto(spec)));
+  if (absl::Status s = internal::WriteFileAtomically(
+          dir_ + "/" + kStateGeometryFile, Json(ToProto(spec)));
       !s.ok()) {
     return s;
   }

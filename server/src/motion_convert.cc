@@ -22,13 +22,13 @@ absl::Status Finite(const char* path, double v) {
   return InvalidField(path, absl::StrCat(path, " = ", v, " must be finite"));
 }
 
+}  // namespace
+
 absl::Status FinitePoint(const std::string& path, const v1::ToolPoint& p) {
   if (absl::Status s = Finite((path + ".x_mm").c_str(), p.x_mm()); !s.ok())
     return s;
   return Finite((path + ".y_mm").c_str(), p.y_mm());
 }
-
-}  // namespace
 
 google::protobuf::Timestamp SteadyToTimestamp(int64_t steady_ns,
                                               const core::Clock& clock) {
@@ -59,9 +59,67 @@ int64_t DurationToNs(const google::protobuf::Duration& d) {
   return seconds * 1'000'000'000 + d.nanos();
 }
 
-absl::StatusOr<MoveSpec> FromProto(const v1::JointMove& m) {
+namespace {
+
+// A move's taught point, given instead of a target.
+absl::StatusOr<TaughtPointRecord> TaughtTarget(const std::string& name,
+                                               bool has_target,
+                                               const std::string& frame,
+                                               const CellTargets& cell) {
+  if (has_target) {
+    return InvalidField("move.taught_point",
+                        "give move.target or move.taught_point, not both");
+  }
+  if (!frame.empty()) {
+    return InvalidField("move.frame",
+                        "move.frame is not used with move.taught_point (a "
+                        "taught point is a pose)");
+  }
+  return cell.data->Point("move.taught_point", name);
+}
+
+}  // namespace
+
+// A move's output events (where they fire is checked against the plan).
+absl::Status EventsFromProto(
+    const google::protobuf::RepeatedPtrField<v1::OutputEvent>& events,
+    MoveSpec* spec) {
+  for (int i = 0; i < events.size(); ++i) {
+    const v1::OutputEvent& e = events.Get(i);
+    MoveSpec::Event ev;
+    ev.output = e.output();
+    ev.value = e.value();
+    switch (e.at_case()) {
+      case v1::OutputEvent::kArcLengthMm:
+        ev.arc_length_mm = e.arc_length_mm();
+        break;
+      case v1::OutputEvent::kWaypoint:
+        ev.waypoint = e.waypoint();
+        break;
+      case v1::OutputEvent::AT_NOT_SET:
+        return InvalidField(absl::StrCat("move.events[", i, "]"),
+                            absl::StrCat("move.events[", i,
+                                         "]: give arc_length_mm or waypoint"));
+    }
+    spec->events.push_back(ev);
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<MoveSpec> FromProto(const v1::JointMove& m,
+                                   const CellTargets& cell) {
+  MoveSpec spec;
+  spec.kind = MoveSpec::Kind::kJoints;
+  if (!m.taught_point().empty()) {
+    absl::StatusOr<TaughtPointRecord> p =
+        TaughtTarget(m.taught_point(), m.has_target(), "", cell);
+    if (!p.ok()) return p.status();
+    spec.joint_target = p->joints;
+    return spec;
+  }
   if (!m.has_target())
-    return InvalidField("move.target", "move.target is required");
+    return InvalidField("move.target",
+                        "move.target (or move.taught_point) is required");
   if (absl::Status s =
           Finite("move.target.theta1_rad", m.target().theta1_rad());
       !s.ok())
@@ -70,24 +128,43 @@ absl::StatusOr<MoveSpec> FromProto(const v1::JointMove& m) {
           Finite("move.target.theta4_rad", m.target().theta4_rad());
       !s.ok())
     return s;
-  MoveSpec spec;
-  spec.kind = MoveSpec::Kind::kJoints;
   spec.joint_target = server::FromProto(m.target());
   return spec;
 }
 
-absl::StatusOr<MoveSpec> FromProto(const v1::LinearMove& m) {
-  if (!m.has_target())
-    return InvalidField("move.target", "move.target is required");
-  if (absl::Status s = FinitePoint("move.target", m.target()); !s.ok())
-    return s;
+absl::StatusOr<MoveSpec> FromProto(const v1::LinearMove& m,
+                                   const CellTargets& cell) {
   MoveSpec spec;
   spec.kind = MoveSpec::Kind::kLinear;
-  spec.tool_target = server::FromProto(m.target());
+  if (!m.taught_point().empty()) {
+    absl::StatusOr<TaughtPointRecord> p =
+        TaughtTarget(m.taught_point(), m.has_target(), m.frame(), cell);
+    if (!p.ok()) return p.status();
+    // The pose's point o under the geometry in use (a calibration may have
+    // moved it since it was taught; the joints are the pose).
+    absl::StatusOr<core::Configuration> fk =
+        core::ForwardKinematics(*cell.geometry, p->joints);
+    if (!fk.ok()) return WithFieldPrefix(fk.status(), "move.taught_point");
+    spec.tool_target = fk->tool;
+    if (absl::Status s = EventsFromProto(m.events(), &spec); !s.ok()) return s;
+    return spec;
+  }
+  if (!m.has_target())
+    return InvalidField("move.target",
+                        "move.target (or move.taught_point) is required");
+  if (absl::Status s = FinitePoint("move.target", m.target()); !s.ok())
+    return s;
+  absl::StatusOr<core::WorkFrame> frame =
+      cell.data->Frame("move.frame", m.frame());
+  if (!frame.ok()) return frame.status();
+  spec.tool_target = core::ToolPointForTcp(*frame, cell.data->tool_offset,
+                                           server::FromProto(m.target()));
+  if (absl::Status s = EventsFromProto(m.events(), &spec); !s.ok()) return s;
   return spec;
 }
 
-absl::StatusOr<MoveSpec> FromProto(const v1::ArcMove& m) {
+absl::StatusOr<MoveSpec> FromProto(const v1::ArcMove& m,
+                                   const CellTargets& cell) {
   if (!m.has_center())
     return InvalidField("move.center", "move.center is required");
   if (absl::Status s = FinitePoint("move.center", m.center()); !s.ok())
@@ -99,9 +176,15 @@ absl::StatusOr<MoveSpec> FromProto(const v1::ArcMove& m) {
     return InvalidField("move.turns",
                         "give either move.sweep_rad or move.turns, not both");
   }
+  absl::StatusOr<core::WorkFrame> frame =
+      cell.data->Frame("move.frame", m.frame());
+  if (!frame.ok()) return frame.status();
   MoveSpec spec;
   spec.kind = MoveSpec::Kind::kArc;
-  spec.center = server::FromProto(m.center());
+  // A TCP arc is the same arc of o, shifted by the tool offset; a frame
+  // rotates it (counter-clockwise stays counter-clockwise).
+  spec.center = core::ToolPointForTcp(*frame, cell.data->tool_offset,
+                                      server::FromProto(m.center()));
   spec.sweep_rad =
       m.sweep_rad() != 0.0 ? m.sweep_rad() : 2.0 * M_PI * m.turns();
   if (spec.sweep_rad == 0.0) {
@@ -117,12 +200,14 @@ absl::StatusOr<MoveSpec> FromProto(const v1::ArcMove& m) {
     if (absl::Status s = Finite("move.start_angle_rad", m.start_angle_rad());
         !s.ok())
       return s;
-    spec.start_angle_rad = m.start_angle_rad();
+    spec.start_angle_rad = m.start_angle_rad() + frame->rotation_rad;
   }
+  if (absl::Status s = EventsFromProto(m.events(), &spec); !s.ok()) return s;
   return spec;
 }
 
-absl::StatusOr<MoveSpec> FromProto(const v1::PathMove& m, int max_points) {
+absl::StatusOr<MoveSpec> FromProto(const v1::PathMove& m, int max_points,
+                                   const CellTargets& cell) {
   if (m.waypoints_size() == 0) {
     return InvalidField("move.waypoints", "move.waypoints is empty");
   }
@@ -132,6 +217,9 @@ absl::StatusOr<MoveSpec> FromProto(const v1::PathMove& m, int max_points) {
                                      " points, more than the limit of ",
                                      max_points, " (limits.max_batch_points)"));
   }
+  absl::StatusOr<core::WorkFrame> frame =
+      cell.data->Frame("move.frame", m.frame());
+  if (!frame.ok()) return frame.status();
   MoveSpec spec;
   spec.kind = MoveSpec::Kind::kPath;
   for (int i = 0; i < m.waypoints_size(); ++i) {
@@ -139,7 +227,8 @@ absl::StatusOr<MoveSpec> FromProto(const v1::PathMove& m, int max_points) {
                                      m.waypoints(i));
         !s.ok())
       return s;
-    spec.waypoints.push_back(server::FromProto(m.waypoints(i)));
+    spec.waypoints.push_back(core::ToolPointForTcp(
+        *frame, cell.data->tool_offset, server::FromProto(m.waypoints(i))));
   }
   if (!std::isfinite(m.blend_mm()) || m.blend_mm() < 0.0) {
     return InvalidField("move.blend_mm",
@@ -147,6 +236,7 @@ absl::StatusOr<MoveSpec> FromProto(const v1::PathMove& m, int max_points) {
                                      " must be finite and >= 0"));
   }
   spec.blend_mm = m.blend_mm();
+  if (absl::Status s = EventsFromProto(m.events(), &spec); !s.ok()) return s;
   return spec;
 }
 
@@ -220,13 +310,27 @@ v1::MotionStatus ToProto(const MotionEntry& entry, const core::Clock& clock) {
   out.set_max_following_error_rad(m.max_following_error_rad());
   out.set_fault_word(m.fault_word());
   out.set_stop_cycle(m.stop_cycle());
+  const absl::Span<const core::OutputEvent> events = m.output_events();
+  for (size_t i = 0; i < events.size(); ++i) {
+    v1::OutputEventStatus* e = out.add_output_events();
+    e->set_output(events[i].output);
+    e->set_value(events[i].value);
+    e->set_arc_length_mm(events[i].s);
+    if (const int64_t ns = m.event_fired_ns(i); ns >= 0) {
+      e->mutable_fire_offset()->set_seconds(ns / 1'000'000'000);
+      e->mutable_fire_offset()->set_nanos(
+          static_cast<int32_t>(ns % 1'000'000'000));
+    }
+  }
   return out;
 }
 
 v1::RobotState ToProto(const core::ControllerSnapshot& s,
                        const core::RobotGeometry& geometry,
                        const core::LeaseManager& leases,
-                       const core::Clock& clock) {
+                       const core::Clock& clock, const CellData& cell,
+                       const std::string& tcp_frame_id,
+                       const core::WorkFrame& tcp_frame) {
   v1::RobotState out;
   *out.mutable_time() = SteadyToTimestamp(s.time_ns, clock);
   out.set_cycle(s.cycle);
@@ -247,6 +351,9 @@ v1::RobotState ToProto(const core::ControllerSnapshot& s,
       geometry, {s.measured, s.measured_velocity, {0.0, 0.0}});
   if (tool.ok()) {
     *out.mutable_tool() = server::ToProto(tool->position);
+    *out.mutable_tcp() = server::ToProto(
+        core::TcpInFrame(tcp_frame, cell.tool_offset, tool->position));
+    out.set_tcp_frame(tcp_frame_id);
     out.mutable_tool_velocity()->set_vx_mm_per_s(tool->velocity.vx_mm_per_s);
     out.mutable_tool_velocity()->set_vy_mm_per_s(tool->velocity.vy_mm_per_s);
   }

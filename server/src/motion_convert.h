@@ -4,11 +4,13 @@
 // Internal: messages of motion_service.proto <-> core and runtime types.
 
 #include <cstdint>
+#include <string>
 
 #include "absl/status/statusor.h"
 #include "d2delta/core/controller.h"
 #include "d2delta/core/lease.h"
 #include "d2delta/core/trajectory.h"
+#include "d2delta/server/cell_store.h"
 #include "d2delta/server/motion_runtime.h"
 #include "d2delta/v1/motion_service.pb.h"
 #include "google/protobuf/duration.pb.h"
@@ -22,21 +24,41 @@ google::protobuf::Timestamp SteadyToTimestamp(int64_t steady_ns,
 google::protobuf::Duration SecondsToDuration(double seconds);
 int64_t DurationToNs(const google::protobuf::Duration& d);
 
-/// Checks finiteness and shape; `path` prefixes field names in errors.
-absl::StatusOr<MoveSpec> FromProto(const v1::JointMove& m);
-absl::StatusOr<MoveSpec> FromProto(const v1::LinearMove& m);
-absl::StatusOr<MoveSpec> FromProto(const v1::ArcMove& m);
-absl::StatusOr<MoveSpec> FromProto(const v1::PathMove& m, int max_points);
+/// NaN/inf in either coordinate: INVALID_ARGUMENT naming `path`.x_mm/y_mm.
+absl::Status FinitePoint(const std::string& path, const v1::ToolPoint& p);
+
+/// What cell references in a move resolve against (one snapshot per call).
+struct CellTargets {
+  const CellData* data = nullptr;
+  const core::RobotGeometry* geometry = nullptr;
+};
+
+/// Checks finiteness and shape and resolves the cell references (taught
+/// points, work frames, the tool offset): the MoveSpec holds point-o
+/// targets in the robot frame. Errors name the field ("move.frame: no work
+/// frame \"x\" (known: ...)").
+absl::StatusOr<MoveSpec> FromProto(const v1::JointMove& m,
+                                   const CellTargets& cell);
+absl::StatusOr<MoveSpec> FromProto(const v1::LinearMove& m,
+                                   const CellTargets& cell);
+absl::StatusOr<MoveSpec> FromProto(const v1::ArcMove& m,
+                                   const CellTargets& cell);
+absl::StatusOr<MoveSpec> FromProto(const v1::PathMove& m, int max_points,
+                                   const CellTargets& cell);
 
 v1::ControllerState ToProto(core::ControllerState s);
 v1::MotionOutcome ToProto(core::MotionOutcome o);
 v1::Lease ToProto(const core::LeaseInfo& lease, const core::Clock& clock);
 v1::MotionStatus ToProto(const MotionEntry& entry, const core::Clock& clock);
-/// The state message from a snapshot: tool by FK of the measured joints.
+/// The state message from a snapshot: tool by FK of the measured joints,
+/// the TCP (tool + offset) in `tcp_frame` (named `tcp_frame_id`, "" for
+/// the robot frame).
 v1::RobotState ToProto(const core::ControllerSnapshot& s,
                        const core::RobotGeometry& geometry,
                        const core::LeaseManager& leases,
-                       const core::Clock& clock);
+                       const core::Clock& clock, const CellData& cell,
+                       const std::string& tcp_frame_id,
+                       const core::WorkFrame& tcp_frame);
 /// The bus counters of a backend that has them (modbus); nothing otherwise.
 void FillBusDiagnostics(const core::Backend& backend, v1::RobotState* state);
 v1::TrajectorySample ToProto(const core::TrajectorySample& s);

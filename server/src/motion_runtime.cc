@@ -14,9 +14,71 @@
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/tool_path.h"
 #include "d2delta/modbus/modbus_backend.h"
+#include "d2delta/server/status_mapping.h"
 
 namespace d2delta::server {
 namespace {
+
+// Output events of a move as path parameters of its plan. Errors name
+// `move.events[i]` and the rule.
+absl::StatusOr<std::vector<core::OutputEvent>> ResolveEvents(
+    const MoveSpec& spec, const core::Trajectory& t,
+    const core::Backend& backend) {
+  const int outputs = backend.capabilities().digital_outputs;
+  std::vector<core::OutputEvent> out;
+  if (spec.events.empty()) return out;
+  const core::ToolPath* path = t.tool_path();
+  // The last cycle's path parameter: an event at the very end fires there.
+  const double end = t.section_end(t.section_count() - 1);
+  for (size_t i = 0; i < spec.events.size(); ++i) {
+    const MoveSpec::Event& e = spec.events[i];
+    const std::string field = absl::StrCat("move.events[", i, "]");
+    if (path == nullptr) {
+      return InvalidField(field,
+                          "output events need a tool path (linear, "
+                          "arc or path move)");
+    }
+    if (e.output < 0 || e.output >= outputs) {
+      return InvalidField(
+          field + ".output",
+          absl::StrCat(field, ".output = ", e.output, ": the ", backend.name(),
+                       " backend has ", outputs, " digital outputs",
+                       outputs > 0 ? " (0.." : "",
+                       outputs > 0 ? absl::StrCat(outputs - 1, ")") : ""));
+    }
+    core::OutputEvent ev;
+    ev.output = e.output;
+    ev.value = e.value;
+    if (e.waypoint.has_value()) {
+      const std::vector<double>& v = path->vertex_arc_lengths_mm();
+      if (spec.kind != MoveSpec::Kind::kPath || *e.waypoint < 0 ||
+          static_cast<size_t>(*e.waypoint) + 1 >= v.size()) {
+        return InvalidField(
+            field + ".waypoint",
+            absl::StrCat(
+                field, ".waypoint = ", *e.waypoint,
+                spec.kind == MoveSpec::Kind::kPath
+                    ? absl::StrCat(" is not in [0, ", v.size() - 2, "]")
+                    : std::string(": only a path move has "
+                                  "waypoints")));
+      }
+      ev.s = v[static_cast<size_t>(*e.waypoint) + 1];  // [0] is the start
+    } else {
+      const double s = e.arc_length_mm.value_or(0.0);
+      if (!std::isfinite(s) || s < 0.0 || s > path->length_mm() + 1e-9) {
+        return core::WithErrorInfo(
+            absl::OutOfRangeError(absl::StrCat(field, ".arc_length_mm = ", s,
+                                               " is outside the path [0, ",
+                                               path->length_mm(), "] mm")),
+            core::kReasonInvalidValue, field + ".arc_length_mm");
+      }
+      ev.s = s;
+    }
+    ev.s = std::min(ev.s, end);
+    out.push_back(ev);
+  }
+  return out;
+}
 
 using core::ControllerState;
 
@@ -309,6 +371,9 @@ absl::StatusOr<MotionEntry> MotionRuntime::StartMotion(
   absl::StatusOr<std::shared_ptr<const core::Trajectory>> t =
       Plan(spec, snap.commanded, limits, std::move(geometry), options, nullptr);
   if (!t.ok()) return t.status();
+  absl::StatusOr<std::vector<core::OutputEvent>> events =
+      ResolveEvents(spec, **t, *backend_);
+  if (!events.ok()) return events.status();
   const double cycles =
       std::ceil((*t)->duration_s() / controller_->period_s()) + 16.0;
   const double max = settings_.record_max_samples;
@@ -322,6 +387,7 @@ absl::StatusOr<MotionEntry> MotionRuntime::StartMotion(
     entry.motion = std::make_shared<core::Motion>(
         ++next_id_, *t, start_deadline_ns, capacity, every, stop_epoch,
         lease->generation);
+    entry.motion->SetOutputEvents(*std::move(events));
     registry_.push_back(entry);
     // Forget the oldest finished motions beyond records_kept.
     while (static_cast<int>(registry_.size()) > settings_.records_kept &&

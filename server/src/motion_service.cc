@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "absl/strings/str_cat.h"
+#include "d2delta/server/cell_store.h"
 #include "d2delta/server/convert.h"
 #include "d2delta/server/motion_runtime.h"
 #include "d2delta/server/services.h"
@@ -57,14 +58,19 @@ grpc::ServerUnaryReactor* Move(grpc::CallbackServerContext* ctx,
       return s;
     }
     if (!request->has_move()) return InvalidField("move", "move is required");
-    absl::StatusOr<MoveSpec> spec = to_spec(request->move());
+    // One snapshot of the geometry and the cell data for the whole call.
+    const std::shared_ptr<const core::RobotGeometry> geometry =
+        sc.geometry->Get();
+    const std::shared_ptr<const CellData> cell = sc.cell->Snapshot();
+    absl::StatusOr<MoveSpec> spec = to_spec(
+        request->move(), internal::CellTargets{cell.get(), geometry.get()});
     if (!spec.ok()) return spec.status();
     absl::StatusOr<core::MotionLimits> limits = Limits(request->limits(), rt);
     if (!limits.ok()) return limits.status();
     absl::StatusOr<MotionEntry> entry =
-        rt.StartMotion(*spec, *limits, sc.geometry->Get(),
-                       sc.settings->default_margins, request->preempt(),
-                       StartDeadlineNs(ctx, rt.clock()), request->lease_id());
+        rt.StartMotion(*spec, *limits, geometry, sc.settings->default_margins,
+                       request->preempt(), StartDeadlineNs(ctx, rt.clock()),
+                       request->lease_id());
     if (!entry.ok()) return entry.status();
     *response->mutable_motion() = internal::ToProto(*entry, rt.clock());
     return absl::OkStatus();
@@ -81,12 +87,16 @@ absl::StatusOr<MotionEntry> FindMotion(const MotionRuntime& rt, uint64_t id) {
   return *e;
 }
 
-// The robot state now: the controller's snapshot, the tool by FK, the lease
-// and the backend's bus counters.
-v1::RobotState StateNow(const ServiceContext& sc) {
+// The robot state now: the controller's snapshot, the tool by FK, the TCP
+// in `frame` (named `frame_id`; default: the robot frame), the lease and
+// the backend's bus counters.
+v1::RobotState StateNow(const ServiceContext& sc,
+                        const std::string& frame_id = "",
+                        const core::WorkFrame& frame = core::WorkFrame{}) {
   MotionRuntime& rt = *sc.motion;
   v1::RobotState state = internal::ToProto(
-      rt.controller().Snapshot(), *sc.geometry->Get(), rt.leases(), rt.clock());
+      rt.controller().Snapshot(), *sc.geometry->Get(), rt.leases(), rt.clock(),
+      *sc.cell->Snapshot(), frame_id, frame);
   internal::FillBusDiagnostics(rt.backend(), &state);
   return state;
 }
@@ -96,9 +106,17 @@ v1::RobotState StateNow(const ServiceContext& sc) {
 class StateStream final
     : public grpc::ServerWriteReactor<v1::StreamStateResponse> {
  public:
+  // `frame`: the placement of `frame_id` when the call started, kept for
+  // the whole stream (a later change or deletion of the frame does not
+  // silently change what the coordinates mean).
   StateStream(const ServiceContext& sc, internal::Ticker* ticker,
-              int64_t interval_ns)
-      : sc_(sc), ticker_(ticker), interval_ns_(interval_ns) {
+              int64_t interval_ns, std::string frame_id,
+              const core::WorkFrame& frame)
+      : sc_(sc),
+        ticker_(ticker),
+        interval_ns_(interval_ns),
+        frame_id_(std::move(frame_id)),
+        frame_(frame) {
     ticker_->Add(this, [this](int64_t now_ns) { return Tick(now_ns); });
   }
   void OnWriteDone(bool ok) override {
@@ -132,7 +150,7 @@ class StateStream final
     // rather than sending the missed messages back to back.
     next_ns_ = (next_ns_ == 0 ? now_ns : next_ns_) + interval_ns_;
     if (next_ns_ < now_ns) next_ns_ = now_ns + interval_ns_;
-    *message_.mutable_state() = StateNow(sc_);
+    *message_.mutable_state() = StateNow(sc_, frame_id_, frame_);
     in_flight_ = true;
     StartWrite(&message_);
     return true;
@@ -141,10 +159,20 @@ class StateStream final
   const ServiceContext sc_;
   internal::Ticker* const ticker_;
   const int64_t interval_ns_;
+  const std::string frame_id_;
+  const core::WorkFrame frame_;
   std::mutex mu_;
   int64_t next_ns_ = 0;
   bool in_flight_ = false, finishing_ = false, finished_ = false;
   v1::StreamStateResponse message_;
+};
+
+// A StreamState call refused before it starts (bad request).
+class RefusedStream final
+    : public grpc::ServerWriteReactor<v1::StreamStateResponse> {
+ public:
+  explicit RefusedStream(const absl::Status& s) { Finish(ToGrpcStatus(s)); }
+  void OnDone() override { delete this; }
 };
 
 }  // namespace
@@ -226,31 +254,38 @@ grpc::ServerUnaryReactor* MotionServiceImpl::MoveJoints(
     grpc::CallbackServerContext* ctx, const v1::MoveJointsRequest* request,
     v1::MoveJointsResponse* response) {
   return Move(ctx, sc_, "MoveJoints", request, response,
-              [](const v1::JointMove& m) { return internal::FromProto(m); });
+              [](const v1::JointMove& m, const internal::CellTargets& c) {
+                return internal::FromProto(m, c);
+              });
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::MoveLinear(
     grpc::CallbackServerContext* ctx, const v1::MoveLinearRequest* request,
     v1::MoveLinearResponse* response) {
   return Move(ctx, sc_, "MoveLinear", request, response,
-              [](const v1::LinearMove& m) { return internal::FromProto(m); });
+              [](const v1::LinearMove& m, const internal::CellTargets& c) {
+                return internal::FromProto(m, c);
+              });
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::MoveArc(
     grpc::CallbackServerContext* ctx, const v1::MoveArcRequest* request,
     v1::MoveArcResponse* response) {
   return Move(ctx, sc_, "MoveArc", request, response,
-              [](const v1::ArcMove& m) { return internal::FromProto(m); });
+              [](const v1::ArcMove& m, const internal::CellTargets& c) {
+                return internal::FromProto(m, c);
+              });
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::MovePath(
     grpc::CallbackServerContext* ctx, const v1::MovePathRequest* request,
     v1::MovePathResponse* response) {
   const int max_points = sc_.settings->max_batch_points;
-  return Move(ctx, sc_, "MovePath", request, response,
-              [max_points](const v1::PathMove& m) {
-                return internal::FromProto(m, max_points);
-              });
+  return Move(
+      ctx, sc_, "MovePath", request, response,
+      [max_points](const v1::PathMove& m, const internal::CellTargets& c) {
+        return internal::FromProto(m, max_points, c);
+      });
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::PlanMotion(
@@ -258,20 +293,24 @@ grpc::ServerUnaryReactor* MotionServiceImpl::PlanMotion(
     v1::PlanMotionResponse* response) {
   return internal::Unary(ctx, sc_, "PlanMotion", [&]() -> absl::Status {
     MotionRuntime& rt = *sc_.motion;
+    const std::shared_ptr<const core::RobotGeometry> geometry =
+        sc_.geometry->Get();
+    const std::shared_ptr<const CellData> cell = sc_.cell->Snapshot();
+    const internal::CellTargets targets{cell.get(), geometry.get()};
     absl::StatusOr<MoveSpec> spec = absl::InvalidArgumentError("");
     switch (request->move_case()) {
       case v1::PlanMotionRequest::kJoints:
-        spec = internal::FromProto(request->joints());
+        spec = internal::FromProto(request->joints(), targets);
         break;
       case v1::PlanMotionRequest::kLinear:
-        spec = internal::FromProto(request->linear());
+        spec = internal::FromProto(request->linear(), targets);
         break;
       case v1::PlanMotionRequest::kArc:
-        spec = internal::FromProto(request->arc());
+        spec = internal::FromProto(request->arc(), targets);
         break;
       case v1::PlanMotionRequest::kPath:
         spec = internal::FromProto(request->path(),
-                                   sc_.settings->max_batch_points);
+                                   sc_.settings->max_batch_points, targets);
         break;
       case v1::PlanMotionRequest::MOVE_NOT_SET:
         return InvalidField("move",
@@ -296,7 +335,7 @@ grpc::ServerUnaryReactor* MotionServiceImpl::PlanMotion(
                                        : rt.controller().Snapshot().commanded;
     core::PlanReport report;
     absl::StatusOr<std::shared_ptr<const core::Trajectory>> t =
-        rt.Plan(*spec, from, *limits, sc_.geometry->Get(), options, &report);
+        rt.Plan(*spec, from, *limits, geometry, options, &report);
     if (!t.ok()) return t.status();
     *response->mutable_duration() =
         internal::SecondsToDuration(report.duration_s);
@@ -416,21 +455,16 @@ MotionServiceImpl::StreamState(grpc::CallbackServerContext* ctx,
   int64_t interval_ns = 10'000'000;
   if (request->has_interval()) interval_ns = DurationToNs(request->interval());
   if (interval_ns < 1'000'000 || interval_ns > 60'000'000'000) {
-    class Refuse final
-        : public grpc::ServerWriteReactor<v1::StreamStateResponse> {
-     public:
-      explicit Refuse(int64_t ns) {
-        Finish(ToGrpcStatus(InvalidField(
-            "interval",
-            absl::StrCat("interval = ", static_cast<double>(ns) * 1e-9,
-                         " s is outside [1 ms (1 kHz), 60 s]"))));
-      }
-      void OnDone() override { delete this; }
-    };
-    return new Refuse(interval_ns);
+    return new RefusedStream(InvalidField(
+        "interval",
+        absl::StrCat("interval = ", static_cast<double>(interval_ns) * 1e-9,
+                     " s is outside [1 ms (1 kHz), 60 s]")));
   }
   (void)ctx;
-  return new StateStream(sc_, ticker_, interval_ns);
+  absl::StatusOr<core::WorkFrame> frame =
+      sc_.cell->Snapshot()->Frame("frame", request->frame());
+  if (!frame.ok()) return new RefusedStream(frame.status());
+  return new StateStream(sc_, ticker_, interval_ns, request->frame(), *frame);
 }
 
 grpc::ServerUnaryReactor* DebugServiceImpl::InjectFault(

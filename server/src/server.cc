@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "d2delta/server/calibration_jobs.h"
+#include "d2delta/server/cell_store.h"
 #include "ticker.h"
 
 namespace d2delta::server {
@@ -24,9 +25,9 @@ ServiceContext MakeContext(const ServerSettings* settings, GeometryStore* g,
 }
 
 constexpr const char* kServiceNames[] = {
-    "d2delta.v1.RobotService", "d2delta.v1.KinematicsService",
-    "d2delta.v1.WorkspaceService", "d2delta.v1.MotionService",
-    "d2delta.v1.CalibrationService"};
+    "d2delta.v1.RobotService",       "d2delta.v1.KinematicsService",
+    "d2delta.v1.WorkspaceService",   "d2delta.v1.MotionService",
+    "d2delta.v1.CalibrationService", "d2delta.v1.CellService"};
 
 }  // namespace
 
@@ -48,6 +49,13 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
     const ServerSettings& settings, const Logger* log,
     const ServerHooks& hooks) {
   std::unique_ptr<Server> s(new Server(settings, log));
+  // The cell data first: a damaged file stops the start before the drives
+  // are touched.
+  absl::StatusOr<std::unique_ptr<CellStore>> cell =
+      CellStore::Open(s->settings_.state_dir);
+  if (!cell.ok()) return cell.status();
+  s->cell_ = *std::move(cell);
+  s->context_.cell = s->cell_.get();
   absl::StatusOr<std::unique_ptr<MotionRuntime>> runtime =
       MotionRuntime::Create(s->settings_, log);
   if (!runtime.ok()) return runtime.status();
@@ -65,6 +73,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   s->jobs_ = std::make_unique<CalibrationJobs>();
   s->calibration_service_ = std::make_unique<CalibrationServiceImpl>(
       s->context_, s->versions_.get(), s->jobs_.get(), s->ticker_.get());
+  s->cell_service_ =
+      std::make_unique<CellServiceImpl>(s->context_, s->cell_.get());
   grpc::EnableDefaultHealthCheckService(hooks.default_health_service);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
@@ -85,6 +95,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   builder.RegisterService(&s->workspace_service_);
   builder.RegisterService(s->motion_service_.get());
   builder.RegisterService(s->calibration_service_.get());
+  builder.RegisterService(s->cell_service_.get());
   if (s->debug_service_ != nullptr) {
     builder.RegisterService(s->debug_service_.get());
   }

@@ -22,19 +22,12 @@
 #include "d2delta/client/record_csv.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/server/server.h"
+#include "tests/tracking_tolerance.h"
 
 namespace d2delta::client {
 namespace {
 
-// The measured tool tracks the plan within 0.2 mm with the default simulator
-// (docs/motion.md). Under AddressSanitizer everything runs several times
-// slower and the real-time loop wakes late, which shows up as tracking error;
-// there the bound only guards against gross errors.
-#if defined(__SANITIZE_ADDRESS__)
-constexpr double kTrackingToleranceMm = 1.0;
-#else
-constexpr double kTrackingToleranceMm = 0.2;
-#endif
+using d2delta::testing::kTrackingToleranceMm;
 
 using ::testing::HasSubstr;
 

@@ -484,6 +484,60 @@ TEST_F(ControllerTest, EmergencyStopQuickStopsTheDrives) {
   EnableNow();
 }
 
+// Path-synchronised outputs fire in the cycle whose setpoint passes their
+// arc length: within one control period after the exact crossing time of
+// the plan (found by bisection on s(t), independent of the loop).
+TEST_F(ControllerTest, OutputEventsFireOnTheCycleThatPassesTheirPoint) {
+  EnableNow();
+  auto m = Line({40, -150});
+  const Trajectory& traj = m->trajectory();
+  const double length = traj.length();
+  ASSERT_NEAR(length, 40.0, 1e-9);
+  const std::vector<OutputEvent> events = {
+      {25.0, 1, true}, {10.0, 0, true}, {length, 0, false}, {0.0, 2, true}};
+  m->SetOutputEvents(events);
+  ASSERT_EQ(m->output_events()[0].s, 0.0);  // sorted by s
+  const auto crossing_s = [&](double s) {
+    double lo = 0.0, hi = traj.duration_s();
+    for (int i = 0; i < 100; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (traj.StateAt(mid).s >= s ? hi : lo) = mid;
+    }
+    return hi;
+  };
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  RunToEnd(*m);
+  ASSERT_EQ(m->outcome(), MotionOutcome::kSucceeded);
+  const std::vector<DigitalOutputEvent> log = sim_->DigitalOutputLog();
+  ASSERT_EQ(log.size(), 4u);
+  for (size_t i = 0; i < m->output_events().size(); ++i) {
+    const OutputEvent& e = m->output_events()[i];
+    SCOPED_TRACE(e.s);
+    const double fired_s = static_cast<double>(m->event_fired_ns(i)) * 1e-9;
+    const double exact_s = crossing_s(e.s);
+    EXPECT_GE(fired_s, exact_s - 1e-9);
+    EXPECT_LE(fired_s, exact_s + kPeriodNs * 1e-9 + 1e-9);
+    // The backend saw it then, in order, with the right index and value.
+    EXPECT_EQ(log[i].index, e.output);
+    EXPECT_EQ(log[i].value, e.value);
+    EXPECT_EQ(log[i].time_ns - m->started_ns(), m->event_fired_ns(i));
+  }
+}
+
+// A stop before an event's point: the event never fires.
+TEST_F(ControllerTest, AnOutputEventBeyondAStopNeverFires) {
+  EnableNow();
+  auto m = Line({40, -150});
+  m->SetOutputEvents({{39.0, 0, true}});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(30);
+  controller_->RequestStop(StopCategory::kCategory2);
+  RunToEnd(*m);
+  EXPECT_EQ(m->outcome(), MotionOutcome::kStopped);
+  EXPECT_EQ(m->event_fired_ns(0), -1);
+  EXPECT_TRUE(sim_->DigitalOutputLog().empty());
+}
+
 TEST_F(ControllerTest, ResetAfterAFaultReturnsToDisabled) {
   EnableNow();
   sim_->InjectFault(SimFault::kDriveTheta1);

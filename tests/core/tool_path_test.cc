@@ -138,3 +138,34 @@ TEST(ToolPathTest, BadInputNamesTheProblem) {
 
 }  // namespace
 }  // namespace d2delta::core
+
+namespace d2delta::core {
+namespace {
+
+// A right-angle corner rounded with blend 2 mm, worked by hand: the lines
+// end 2 mm before the corner, the blend radius is 2 / tan(45 deg) = 2 mm
+// and its arc pi mm long; the corner's arc length is the arc's middle,
+// 2 (sqrt 2 - 1) mm from the corner.
+TEST(ToolPathVertexTest, WaypointArcLengthsByHand) {
+  const ToolPath p =
+      ToolPath::Waypoints({{0, 0}, {10, 0}, {10, 10}}, 2.0).value();
+  const std::vector<double>& v = p.vertex_arc_lengths_mm();
+  ASSERT_EQ(v.size(), 3u);
+  EXPECT_EQ(v[0], 0.0);
+  EXPECT_NEAR(v[1], 8.0 + M_PI / 2, 1e-12);
+  EXPECT_NEAR(v[2], 8.0 + M_PI + 8.0, 1e-12);
+  EXPECT_NEAR(v[2], p.length_mm(), 1e-12);
+  const ToolPoint mid = p.At(v[1]).position;
+  EXPECT_NEAR(Norm(mid - ToolPoint{10, 0}), 2.0 * (std::sqrt(2.0) - 1.0),
+              1e-12);
+  // Sharp corners: the corner itself.
+  const ToolPath sharp =
+      ToolPath::Waypoints({{0, 0}, {3, 4}, {3, 10}}, 0.0).value();
+  EXPECT_NEAR(sharp.vertex_arc_lengths_mm()[1], 5.0, 1e-12);
+  EXPECT_NEAR(sharp.vertex_arc_lengths_mm()[2], 11.0, 1e-12);
+  const ToolPath line = ToolPath::Line({0, 0}, {0, -7}).value();
+  EXPECT_EQ(line.vertex_arc_lengths_mm(), (std::vector<double>{0.0, 7.0}));
+}
+
+}  // namespace
+}  // namespace d2delta::core

@@ -21,8 +21,13 @@ if os.environ.get("D2DELTA_PYTHON_INSTALLED") != "1":
 
 
 class ServerProcess:
-    def __init__(self, *extra_args):
-        self.state_dir = tempfile.mkdtemp(prefix="d2delta-state-")
+    """d2deltad on a free port. state_dir: its state directory (e.g. the
+    same one again, to restart a server on its data); default a new
+    temporary one."""
+
+    def __init__(self, *extra_args, state_dir=None):
+        self.state_dir = (str(state_dir) if state_dir is not None
+                          else tempfile.mkdtemp(prefix="d2delta-state-"))
         self.proc = subprocess.Popen(
             [str(BUILD / "bin" / "d2deltad"), "--listen", "127.0.0.1:0",
              "--state-dir", self.state_dir, *extra_args],

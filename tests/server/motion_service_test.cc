@@ -20,19 +20,12 @@
 #include "d2delta/server/server.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
 #include "d2delta/v1/motion_service.grpc.pb.h"
+#include "tests/tracking_tolerance.h"
 
 namespace d2delta::server {
 namespace {
 
-// The measured tool tracks the plan within 0.2 mm with the default simulator
-// (docs/motion.md). Under AddressSanitizer everything runs several times
-// slower and the real-time loop wakes late, which shows up as tracking error;
-// there the bound only guards against gross errors.
-#if defined(__SANITIZE_ADDRESS__)
-constexpr double kTrackingToleranceMm = 1.0;
-#else
-constexpr double kTrackingToleranceMm = 0.2;
-#endif
+using d2delta::testing::kTrackingToleranceMm;
 
 using ::testing::HasSubstr;
 using v1::MotionService;
@@ -195,6 +188,95 @@ TEST_F(MotionServiceTest, PaperCircleThroughTheServerTracksThePlan) {
   }
   EXPECT_LT(max_err, kTrackingToleranceMm);
   RecordProperty("max_tracking_error_mm", std::to_string(max_err));
+}
+
+// Path-synchronised outputs through the API: each fires on the first cycle
+// whose planned point is at or past its arc length (the polyline's own arc
+// length of the recorded plan: independent of the firing code), the sim's
+// outputs show the values, and bad events are refused naming the field.
+TEST_F(MotionServiceTest, OutputEventsFireWhereThePathPassesThem) {
+  const std::string lease = Lease();
+  EnableWith(lease);
+  v1::MovePathRequest req;
+  req.set_lease_id(lease);
+  auto* w0 = req.mutable_move()->add_waypoints();
+  w0->set_x_mm(20);
+  w0->set_y_mm(-150);
+  auto* w1 = req.mutable_move()->add_waypoints();
+  w1->set_x_mm(20);
+  w1->set_y_mm(-165);
+  req.mutable_limits()->set_tool_speed_mm_per_s(50);
+  auto add = [&](int output, bool value) {
+    v1::OutputEvent* e = req.mutable_move()->add_events();
+    e->set_output(output);
+    e->set_value(value);
+    return e;
+  };
+  add(1, true)->set_waypoint(0);          // s = 20 (the sharp corner)
+  add(2, true)->set_arc_length_mm(10.0);  // s = 10
+  add(1, false)->set_waypoint(1);         // s = 35 (the end)
+  v1::MovePathResponse resp;
+  grpc::Status s = Call(&MotionService::Stub::MovePath, req, &resp);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  const v1::MotionStatus done = Wait(resp.motion().motion_id());
+  ASSERT_EQ(done.outcome(), v1::MOTION_OUTCOME_SUCCEEDED);
+  ASSERT_EQ(done.output_events_size(), 3);
+  v1::GetExecutionRecordRequest rr;
+  rr.set_motion_id(done.motion_id());
+  v1::GetExecutionRecordResponse rec;
+  ASSERT_TRUE(Call(&MotionService::Stub::GetExecutionRecord, rr, &rec).ok());
+  // Arc length of a point of the polyline (0,-150) -> (20,-150) -> (20,-165).
+  auto arc_length = [](const v1::ToolPoint& p) {
+    return p.y_mm() > -150.0 + 1e-9 || p.x_mm() < 20.0 - 1e-9
+               ? p.x_mm()
+               : 20.0 + (-150.0 - p.y_mm());
+  };
+  const double expected_s[] = {10.0, 20.0, 35.0};
+  const int expected_output[] = {2, 1, 1};
+  for (int i = 0; i < 3; ++i) {
+    const v1::OutputEventStatus& e = done.output_events(i);
+    SCOPED_TRACE(i);
+    EXPECT_EQ(e.output(), expected_output[i]);
+    EXPECT_NEAR(e.arc_length_mm(), expected_s[i], 1e-9);
+    ASSERT_TRUE(e.has_fire_offset());
+    const double t = static_cast<double>(e.fire_offset().seconds()) +
+                     e.fire_offset().nanos() * 1e-9;
+    int k = 0;
+    while (k < rec.samples_size() && rec.samples(k).time_s() < t - 1e-9) ++k;
+    ASSERT_LT(k, rec.samples_size());
+    ASSERT_NEAR(rec.samples(k).time_s(), t, 1e-9);  // the firing cycle
+    const double s_fire = arc_length(rec.samples(k).planned_tool().position());
+    EXPECT_GE(s_fire, expected_s[i] - 1e-6);
+    // At 50 mm/s a cycle (or a late one: at most 5 periods) moves <= 0.25 mm.
+    EXPECT_LE(s_fire, expected_s[i] + 0.25 + 1e-6);
+    if (k > 0) {
+      EXPECT_LT(arc_length(rec.samples(k - 1).planned_tool().position()),
+                expected_s[i]);
+    }
+  }
+  // Bad events: named, nothing moves.
+  v1::MoveLinearRequest bad;
+  bad.set_lease_id(lease);
+  bad.mutable_move()->mutable_target()->set_x_mm(0);
+  bad.mutable_move()->mutable_target()->set_y_mm(-150);
+  v1::OutputEvent* e = bad.mutable_move()->add_events();
+  e->set_output(7);
+  e->set_arc_length_mm(1);
+  v1::MoveLinearResponse lr;
+  s = Call(&MotionService::Stub::MoveLinear, bad, &lr);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.error_message(),
+              HasSubstr("move.events[0].output = 7: the sim backend has 4 "
+                        "digital outputs (0..3)"));
+  e->set_output(0);
+  e->set_arc_length_mm(100);
+  s = Call(&MotionService::Stub::MoveLinear, bad, &lr);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::OUT_OF_RANGE);
+  EXPECT_THAT(s.error_message(), HasSubstr("move.events[0].arc_length_mm"));
+  e->set_waypoint(0);
+  s = Call(&MotionService::Stub::MoveLinear, bad, &lr);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.error_message(), HasSubstr("only a path move has waypoints"));
 }
 
 TEST_F(MotionServiceTest, BadMovesAreRejectedAndTheRobotDoesNotMove) {

@@ -56,7 +56,8 @@ Client::Client(std::shared_ptr<grpc::Channel> channel, absl::Duration timeout)
       workspace_(v1::WorkspaceService::NewStub(channel_)),
       motion_(v1::MotionService::NewStub(channel_)),
       debug_(v1::DebugService::NewStub(channel_)),
-      calibration_(v1::CalibrationService::NewStub(channel_)) {}
+      calibration_(v1::CalibrationService::NewStub(channel_)),
+      cell_(v1::CellService::NewStub(channel_)) {}
 
 template <typename Stub, typename Request, typename Response>
 absl::StatusOr<Response> Client::Call(
@@ -129,6 +130,16 @@ D2_CLIENT_METHOD(calibration_, CalibrationService, CreateCalibrationJob)
 D2_CLIENT_METHOD(calibration_, CalibrationService, GetCalibrationJob)
 D2_CLIENT_METHOD(calibration_, CalibrationService, ListCalibrationJobs)
 D2_CLIENT_METHOD(calibration_, CalibrationService, CancelCalibrationJob)
+D2_CLIENT_METHOD(cell_, CellService, CreateTaughtPoint)
+D2_CLIENT_METHOD(cell_, CellService, GetTaughtPoint)
+D2_CLIENT_METHOD(cell_, CellService, ListTaughtPoints)
+D2_CLIENT_METHOD(cell_, CellService, RenameTaughtPoint)
+D2_CLIENT_METHOD(cell_, CellService, DeleteTaughtPoint)
+D2_CLIENT_METHOD(cell_, CellService, CreateWorkFrame)
+D2_CLIENT_METHOD(cell_, CellService, ListWorkFrames)
+D2_CLIENT_METHOD(cell_, CellService, DeleteWorkFrame)
+D2_CLIENT_METHOD(cell_, CellService, GetToolOffset)
+D2_CLIENT_METHOD(cell_, CellService, UpdateToolOffset)
 #undef D2_CLIENT_METHOD
 
 absl::StatusOr<v1::GetWorkspaceExtremesResponse>
@@ -215,6 +226,18 @@ v1::JointMove JointsTo(double theta1_rad, double theta4_rad) {
 v1::LinearMove LineTo(double x_mm, double y_mm) {
   v1::LinearMove move;
   *move.mutable_target() = Point(x_mm, y_mm);
+  return move;
+}
+
+v1::JointMove JointsToPoint(const std::string& point_id) {
+  v1::JointMove move;
+  move.set_taught_point(point_id);
+  return move;
+}
+
+v1::LinearMove LineToPoint(const std::string& point_id) {
+  v1::LinearMove move;
+  move.set_taught_point(point_id);
   return move;
 }
 
@@ -542,9 +565,10 @@ absl::StatusOr<v1::MotionStatus> Client::Motion(uint64_t motion_id) {
   return r->motion();
 }
 
-absl::StatusOr<v1::RobotState> Client::State() {
+absl::StatusOr<v1::RobotState> Client::State(const std::string& frame) {
   v1::StreamStateRequest request;
   *request.mutable_interval() = ToProto(absl::Milliseconds(1));
+  request.set_frame(frame);
   std::unique_ptr<StateStream> stream = StreamState(request);
   v1::RobotState state, ignored;
   const bool got = stream->Read(&state);

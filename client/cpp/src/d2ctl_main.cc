@@ -19,6 +19,14 @@
 //     stop [--category 0|1|2]           (default 2; no lease)
 //     watch [--interval-ms N] [--count N]
 //     record MOTION_ID [--csv FILE]     planned vs measured trace
+//     (line, circle and path take --frame F: TCP coordinates in a work
+//     frame; joints and line take --point NAME instead of numbers; watch
+//     --frame F prints the TCP in F)
+//   cell (taught points, work frames, tool offset; docs/api.md):
+//     point save NAME [--joints T1 T4 | --tcp X Y [--frame F]] [--replace]
+//     point list | show NAME | rename OLD NEW | delete NAME
+//     frame set NAME X Y [ROTATION_RAD] [--replace] | list | delete NAME
+//     tool show | set X Y               TCP relative to o, robot frame, mm
 //   calibration (docs/calibration.md):
 //     calibrate capture POSES.csv --out CAPTURE.csv [--settle-ms N ...]
 //     calibrate fit SAMPLES.csv [--free A,B --loss L --prior N=S ...]
@@ -64,6 +72,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/time/time.h"
 #include "d2ctl_calibration.h"
+#include "d2ctl_cell.h"
 #include "d2ctl_common.h"
 #include "d2ctl_motion.h"
 #include "d2delta/client/client.h"
@@ -209,6 +218,8 @@ int main(int argc, char** argv) {
   CalibrationArgs calibration_args;
   const CalibrationCommands calibration =
       AddCalibrationCommands(app, calibration_args);
+  CellArgs cell_args;
+  const CellCommands cell = AddCellCommands(app, cell_args);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& err) {
@@ -224,6 +235,9 @@ int main(int argc, char** argv) {
   }
   if (std::optional<int> code = RunCalibrationCommand(
           client, calibration, calibration_args, motion_args.holder)) {
+    return *code;
+  }
+  if (std::optional<int> code = RunCellCommand(client, cell, cell_args)) {
     return *code;
   }
 

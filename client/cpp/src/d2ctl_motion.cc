@@ -76,14 +76,33 @@ std::string DefaultHolder() {
   return absl::StrCat("d2ctl@", host);
 }
 
+/// The target of `shape`: two numbers, or --point NAME (a taught point).
+/// Both given are sent as given (the server refuses them). @return the
+/// first number's option.
+CLI::Option* TargetOrPoint(CLI::App* shape, MotionArgs& m, const char* first,
+                           const char* second, const char* unit) {
+  CLI::Option* a = shape->add_option(first, m.a, unit);
+  CLI::Option* b = shape->add_option(second, m.b, unit);
+  CLI::Option* point =
+      shape->add_option("--point", m.point, "instead: a taught point's name");
+  const std::string name = shape->get_name();
+  shape->callback([=] {
+    if (point->count() == 0 && (a->count() == 0 || b->count() == 0)) {
+      throw CLI::ValidationError(
+          name,
+          absl::StrCat("give ", first, " and ", second, ", or --point NAME"));
+    }
+  });
+  return a;
+}
+
 ShapeCommands AddShapes(CLI::App* parent, MotionArgs& m) {
   ShapeCommands s;
   s.joints = parent->add_subcommand("joints", "synchronised joint move");
-  s.joints->add_option("theta1", m.a, "rad")->required();
-  s.joints->add_option("theta4", m.b, "rad")->required();
-  s.line = parent->add_subcommand("line", "straight line of the tool");
-  s.line->add_option("x", m.a, "mm")->required();
-  s.line->add_option("y", m.b, "mm")->required();
+  s.joints_target = TargetOrPoint(s.joints, m, "theta1", "theta4", "rad");
+  s.line = parent->add_subcommand(
+      "line", "straight line of the tool (TCP target in --frame)");
+  s.line_target = TargetOrPoint(s.line, m, "x", "y", "mm (the TCP)");
   s.circle = parent->add_subcommand(
       "circle", "circle or arc about a centre, from where the tool is");
   s.circle->add_option("cx", m.a, "centre, mm")->required();
@@ -103,6 +122,11 @@ ShapeCommands AddShapes(CLI::App* parent, MotionArgs& m) {
   s.path->add_option("points", m.path_mm, "X1 Y1 X2 Y2 ... mm")->required();
   s.path->add_option("--blend", m.blend_mm,
                      "corner blend, mm (0: sharp corners, stops there)");
+  for (CLI::App* shape : {s.line, s.circle, s.path}) {
+    shape->add_option("--frame", m.frame,
+                      "work frame of the TCP coordinates (default: the "
+                      "robot frame)");
+  }
   for (CLI::App* shape : {s.joints, s.line, s.circle, s.path}) {
     shape->add_option("--speed", m.speed_mm_per_s, "tool speed limit, mm/s");
     shape->add_option("--joint-speed", m.joint_speed_rad_per_s,
@@ -128,6 +152,8 @@ MotionCommands AddMotionCommands(CLI::App& app, MotionArgs& m) {
       ->check(CLI::Range(1, 3600000));
   c.watch->add_option("--count", m.count, "stop after N messages (0: never)")
       ->check(CLI::NonNegativeNumber);
+  c.watch->add_option("--frame", m.frame,
+                      "also print the TCP in this work frame");
   c.record = app.add_subcommand("record", "execution record of a motion");
   c.record->add_option("motion_id", m.motion_id)->required();
   c.record->add_option("--csv", m.csv, "write the samples to this CSV file");
@@ -164,10 +190,26 @@ v1::MotionLimits Limits(const MotionArgs& m) {
 /// Calls `f` with the move the parsed shape command describes.
 template <typename F>
 int WithShape(const ShapeCommands& s, const MotionArgs& m, F&& f) {
-  if (s.joints->parsed()) return f(dc::JointsTo(m.a, m.b));
-  if (s.line->parsed()) return f(dc::LineTo(m.a, m.b));
+  // The numbers are sent when given (with --point too: the server then
+  // refuses the move, naming both).
+  if (s.joints->parsed()) {
+    v1::JointMove move = s.joints_target->count() != 0
+                             ? dc::JointsTo(m.a, m.b)
+                             : dc::JointsToPoint(m.point);
+    move.set_taught_point(m.point);
+    return f(move);
+  }
+  if (s.line->parsed()) {
+    v1::LinearMove move = s.line_target->count() != 0
+                              ? dc::LineTo(m.a, m.b)
+                              : dc::LineToPoint(m.point);
+    move.set_taught_point(m.point);
+    move.set_frame(m.frame);
+    return f(move);
+  }
   if (s.circle->parsed()) {
     v1::ArcMove move = dc::Arc(m.a, m.b, m.sweep_rad.value_or(0.0));
+    move.set_frame(m.frame);
     if (!m.sweep_rad) move.set_turns(m.turns.value_or(1.0));
     if (m.radius_mm) {  // a circle as specified (the Python move_circle)
       move.set_radius_mm(*m.radius_mm);
@@ -185,7 +227,9 @@ int WithShape(const ShapeCommands& s, const MotionArgs& m, F&& f) {
   for (size_t i = 0; i + 1 < m.path_mm.size(); i += 2) {
     points.emplace_back(m.path_mm[i], m.path_mm[i + 1]);
   }
-  return f(dc::PathThrough(points, m.blend_mm));
+  v1::PathMove move = dc::PathThrough(points, m.blend_mm);
+  move.set_frame(m.frame);
+  return f(move);
 }
 
 double Seconds(const google::protobuf::Duration& d) {
@@ -216,6 +260,19 @@ double Ms(const google::protobuf::Duration& d) {
   return static_cast<double>(d.seconds()) * 1e3 + d.nanos() * 1e-6;
 }
 
+/// The TCP, when it says more than `tool`: in a work frame, or with a tool
+/// offset.
+std::string TcpText(const v1::RobotState& s) {
+  if (!s.has_tcp()) return "";
+  if (s.tcp_frame().empty() && s.tcp().x_mm() == s.tool().x_mm() &&
+      s.tcp().y_mm() == s.tool().y_mm()) {
+    return "";
+  }
+  return absl::StrFormat(
+      " tcp=(%.3f, %.3f) mm%s", s.tcp().x_mm(), s.tcp().y_mm(),
+      s.tcp_frame().empty() ? "" : absl::StrCat(" in ", s.tcp_frame()));
+}
+
 void PrintState(const v1::RobotState& s) {
   const absl::Time time = absl::FromUnixSeconds(s.time().seconds()) +
                           absl::Nanoseconds(s.time().nanos());
@@ -225,11 +282,12 @@ void PrintState(const v1::RobotState& s) {
                           : absl::StrCat(fault, "; ", s.fault_word_text());
   }
   absl::PrintF(
-      "%s %s theta=(%.6f, %.6f) rad tool=(%.3f, %.3f) mm%s motion=%s "
+      "%s %s theta=(%.6f, %.6f) rad tool=(%.3f, %.3f) mm%s%s motion=%s "
       "fault=%s lease=%s\n",
       absl::FormatTime("%Y-%m-%dT%H:%M:%E3SZ", time, absl::UTCTimeZone()),
       dc::ShortName(s.controller_state()), s.measured_joints().theta1_rad(),
       s.measured_joints().theta4_rad(), s.tool().x_mm(), s.tool().y_mm(),
+      TcpText(s),
       // Lost feedback: the last good values, not the present ones.
       s.feedback_valid() ? "" : " (last good feedback)",
       s.active_motion_id() == 0 ? std::string("-")
@@ -371,6 +429,7 @@ int Watch(Client& client, const MotionArgs& m) {
   request.mutable_interval()->set_nanos(
       static_cast<int32_t>(m.interval_ms % 1000) * 1'000'000);
   request.mutable_interval()->set_seconds(m.interval_ms / 1000);
+  request.set_frame(m.frame);
   std::unique_ptr<dc::StateStream> stream = client.StreamState(request);
   OnInterrupt cancel_on_interrupt([&stream] { stream->Cancel(); });
   v1::RobotState state;

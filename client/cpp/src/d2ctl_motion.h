@@ -23,6 +23,8 @@ struct MotionArgs {
   std::string holder = DefaultHolder();
   absl::Duration timeout;
   double a = 0.0, b = 0.0;  // joint or tool target, circle centre
+  std::string point;        // joints/line --point: a taught point
+  std::string frame;        // line/circle/path/watch --frame: a work frame
   std::optional<double> speed_mm_per_s, joint_speed_rad_per_s;
   bool preempt = false;
   std::optional<double> radius_mm, start_angle_rad, turns, sweep_rad;
@@ -43,6 +45,9 @@ struct ShapeCommands {
   CLI::App* line = nullptr;
   CLI::App* circle = nullptr;
   CLI::App* path = nullptr;
+  /// The first number of the joints and line targets (unset with --point).
+  CLI::Option* joints_target = nullptr;
+  CLI::Option* line_target = nullptr;
 };
 
 struct MotionCommands {

@@ -14,6 +14,10 @@ which carries the gRPC status code, the message, and the server's ErrorInfo
 Motion: `with robot.lease("me"): robot.enable(); robot.move_line(10, -150)`
 (see _motion.py for the whole set: move_joints/line/arc/circle/path, plan,
 stop, wait, watch, record, record_csv).
+
+Cell: taught points, work frames and the tool offset (see _cell.py):
+`robot.teach("home")`, `robot.set_frame("tray", 10, -160, 0.5)`,
+`robot.move_line(5, 2, frame="tray")`, `robot.move_joints(point="home")`.
 """
 from ._client import D2DeltaError, Robot, connect
 from ._motion import RECORD_CSV_COLUMNS, Lease

@@ -13,6 +13,7 @@ from d2delta.v1 import workspace_service_pb2 as _w
 from d2delta.v1 import workspace_service_pb2_grpc as _wg
 
 from ._calibration import CalibrationMixin, calibration_stub
+from ._cell import CellMixin, cell_stub
 from ._motion import MotionMixin, motion_stubs
 
 try:  # the rich error details; optional so a bare install still works
@@ -54,10 +55,12 @@ def _elbow(mode):
     return {"out": types.ELBOW_MODE_OUT, "in": types.ELBOW_MODE_IN}[mode]
 
 
-class Robot(MotionMixin, CalibrationMixin):
+class Robot(MotionMixin, CalibrationMixin, CellMixin):
     """A connection to d2deltad. Use connect(); close() or use `with`.
     Motion methods (lease, enable, move_*, plan, stop, watch, record) come
-    from MotionMixin (_motion.py)."""
+    from MotionMixin (_motion.py); taught points, work frames and the tool
+    offset (teach, points, set_frame, set_tool_offset, ...) from CellMixin
+    (_cell.py)."""
 
     def __init__(self, channel, timeout):
         self._channel = channel
@@ -67,6 +70,7 @@ class Robot(MotionMixin, CalibrationMixin):
         self._ws = _wg.WorkspaceServiceStub(channel)
         self._motion, self._debug = motion_stubs(channel)
         self._calibration = calibration_stub(channel)
+        self._cell = cell_stub(channel)
         self._lease_id = ""
 
     def __enter__(self):

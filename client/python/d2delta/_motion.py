@@ -10,6 +10,13 @@
 Moves wait for their end by default (wait=False returns once started) and
 raise D2DeltaError when the motion does not succeed (code ABORTED with the
 outcome in the message), so a script stops at the first surprise.
+
+Cartesian targets (move_line, move_arc/move_circle, move_path, plan) are
+tool centre point (TCP) positions, mm: point o plus the tool offset
+(set_tool_offset), in the work frame `frame` (set_frame; None: the robot
+frame). With no tool offset and no frame that is point o in the robot frame,
+as before. move_joints(point=...) and move_line(point=...) go to a taught
+point (teach): its joints, or the point o of that pose along a line.
 """
 
 import csv
@@ -53,6 +60,42 @@ def _duration(seconds):
 
 def _point(p):
     return types.ToolPoint(x_mm=p[0], y_mm=p[1])
+
+
+def _joint_move(theta1_rad, theta4_rad, point):
+    """A JointMove to the joints or the taught point (both given: both are
+    sent, and the server refuses them)."""
+    move = _m.JointMove(taught_point=point or "")
+    if theta1_rad is not None or theta4_rad is not None or point is None:
+        if theta1_rad is None or theta4_rad is None:
+            raise TypeError("give theta1_rad and theta4_rad, or point=")
+        move.target.CopyFrom(types.JointAngles(theta1_rad=theta1_rad,
+                                               theta4_rad=theta4_rad))
+    return move
+
+
+def _linear_move(x_mm, y_mm, frame, point):
+    """A LinearMove to the TCP target in `frame` or to the taught point."""
+    move = _m.LinearMove(taught_point=point or "", frame=frame or "")
+    if x_mm is not None or y_mm is not None or point is None:
+        if x_mm is None or y_mm is None:
+            raise TypeError("give x_mm and y_mm, or point=")
+        move.target.CopyFrom(types.ToolPoint(x_mm=x_mm, y_mm=y_mm))
+    return move
+
+
+def _events(events):
+    """OutputEvent messages from (output, value, at) tuples: `at` is an
+    arc length in mm (float) or ("waypoint", i)."""
+    out = []
+    for output, value, at in events or ():
+        e = _m.OutputEvent(output=output, value=value)
+        if isinstance(at, tuple) and len(at) == 2 and at[0] == "waypoint":
+            e.waypoint = at[1]
+        else:
+            e.arc_length_mm = float(at)
+        out.append(e)
+    return out
 
 
 def _limits(kwargs):
@@ -138,22 +181,30 @@ class MotionMixin:
         status = self._call(method, request).motion
         return self.wait(status.motion_id) if wait else status
 
-    def move_joints(self, theta1_rad, theta4_rad, *, preempt=False, wait=True,
-                    **limits):
-        move = _m.JointMove(target=types.JointAngles(theta1_rad=theta1_rad,
-                                                     theta4_rad=theta4_rad))
-        return self._move(self._motion.MoveJoints, _m.MoveJointsRequest, move,
+    def move_joints(self, theta1_rad=None, theta4_rad=None, *, point=None,
+                    preempt=False, wait=True, **limits):
+        """Synchronised joint move to (theta1_rad, theta4_rad), rad, or to
+        the taught point `point` (its joints)."""
+        return self._move(self._motion.MoveJoints, _m.MoveJointsRequest,
+                          _joint_move(theta1_rad, theta4_rad, point),
                           preempt, wait, limits)
 
-    def move_line(self, x_mm, y_mm, *, preempt=False, wait=True, **limits):
-        move = _m.LinearMove(target=types.ToolPoint(x_mm=x_mm, y_mm=y_mm))
-        return self._move(self._motion.MoveLinear, _m.MoveLinearRequest, move,
-                          preempt, wait, limits)
+    def move_line(self, x_mm=None, y_mm=None, *, frame=None, point=None,
+                  events=None, preempt=False, wait=True, **limits):
+        """Straight line of the tool to the TCP target (x_mm, y_mm) in work
+        frame `frame` (None: the robot frame), or to the taught point
+        `point` (the point o of its pose; `frame` must then be None).
+        events: path-synchronised outputs [(output, value, arc_length_mm),
+        ...]; the returned status's output_events say when each fired."""
+        move = _linear_move(x_mm, y_mm, frame, point)
+        move.events.extend(_events(events))
+        return self._move(self._motion.MoveLinear, _m.MoveLinearRequest,
+                          move, preempt, wait, limits)
 
     @staticmethod
-    def _arc(center, sweep_rad, turns, radius_mm, start_angle_rad):
+    def _arc(center, sweep_rad, turns, radius_mm, start_angle_rad, frame=None):
         move = _m.ArcMove(center=_point(center), sweep_rad=sweep_rad or 0.0,
-                          turns=turns or 0.0)
+                          turns=turns or 0.0, frame=frame or "")
         if radius_mm is not None:
             move.radius_mm = radius_mm
         if start_angle_rad is not None:
@@ -161,42 +212,65 @@ class MotionMixin:
         return move
 
     def move_arc(self, center, sweep_rad=None, *, turns=None, radius_mm=None,
-                 start_angle_rad=None, preempt=False, wait=True, **limits):
-        """Arc about `center` from where the tool is (sweep or turns)."""
-        move = self._arc(center, sweep_rad, turns, radius_mm, start_angle_rad)
+                 start_angle_rad=None, frame=None, events=None, preempt=False,
+                 wait=True, **limits):
+        """Arc of the TCP about `center` (x_mm, y_mm) from where it is, by
+        sweep_rad (signed, counter-clockwise positive) or turns. `center`
+        and start_angle_rad are in work frame `frame` (None: the robot
+        frame; the angle from the frame's x axis)."""
+        move = self._arc(center, sweep_rad, turns, radius_mm, start_angle_rad,
+                         frame)
+        move.events.extend(_events(events))
         return self._move(self._motion.MoveArc, _m.MoveArcRequest, move,
                           preempt, wait, limits)
 
     def move_circle(self, center, radius_mm, start_angle_rad=0.0, turns=1.0,
                     **kwargs):
-        """A circle as specified; the tool must be at its start point."""
+        """A circle as specified (centre, radius mm, start angle rad, turns;
+        frame= as in move_arc); the TCP must be at its start point."""
         return self.move_arc(center, turns=turns, radius_mm=radius_mm,
                              start_angle_rad=start_angle_rad, **kwargs)
 
-    def move_path(self, waypoints, blend_mm=0.0, *, preempt=False, wait=True,
-                  **limits):
+    def move_path(self, waypoints, blend_mm=0.0, *, frame=None, events=None,
+                  preempt=False, wait=True, **limits):
+        """Straight lines of the TCP through `waypoints` [(x_mm, y_mm), ...]
+        in work frame `frame` (None: the robot frame), inner corners rounded
+        by blend_mm (0: sharp corners, where the motion stops). events:
+        [(output, value, arc_length_mm or ("waypoint", i)), ...], set when
+        the path passes there (docs/operating.md)."""
         move = _m.PathMove(waypoints=[_point(p) for p in waypoints],
-                           blend_mm=blend_mm)
+                           blend_mm=blend_mm, frame=frame or "",
+                           events=_events(events))
         return self._move(self._motion.MovePath, _m.MovePathRequest, move,
                           preempt, wait, limits)
 
     def plan(self, *, joints=None, line=None, arc=None, path=None, blend_mm=0.0,
-             start=None, sample_interval_s=0.01, **limits):
-        """Dry run. Give one of joints=(t1, t4), line=(x, y),
-        arc=dict(center=..., sweep_rad=... | turns=...), path=[(x, y), ...]."""
+             frame=None, start=None, sample_interval_s=0.01, **limits):
+        """Dry run. Give one of joints=(t1, t4) or a taught point's name,
+        line=(x, y) or a taught point's name, arc=dict(center=...,
+        sweep_rad=... | turns=..., radius_mm=..., start_angle_rad=...),
+        path=[(x, y), ...]. Cartesian targets are TCP positions in work
+        frame `frame` (None: the robot frame)."""
         request = _m.PlanMotionRequest(limits=_limits(limits))
         request.sample_interval.CopyFrom(_duration(sample_interval_s))
         if joints is not None:
-            request.joints.target.theta1_rad, request.joints.target.theta4_rad = joints
+            if isinstance(joints, str):
+                request.joints.CopyFrom(_joint_move(None, None, joints))
+            else:
+                request.joints.CopyFrom(_joint_move(*joints, None))
         elif line is not None:
-            request.linear.target.x_mm, request.linear.target.y_mm = line
+            if isinstance(line, str):
+                request.linear.CopyFrom(_linear_move(None, None, frame, line))
+            else:
+                request.linear.CopyFrom(_linear_move(*line, frame, None))
         elif arc is not None:
             request.arc.CopyFrom(self._arc(arc["center"], arc.get("sweep_rad"),
                                            arc.get("turns"), arc.get("radius_mm"),
-                                           arc.get("start_angle_rad")))
+                                           arc.get("start_angle_rad"), frame))
         elif path is not None:
             request.path.CopyFrom(_m.PathMove(
-                waypoints=[_point(p) for p in path], blend_mm=blend_mm))
+                waypoints=[_point(p) for p in path], blend_mm=blend_mm,
+                frame=frame or ""))
         if start is not None:
             request.start.theta1_rad, request.start.theta4_rad = start
         return self._call(self._motion.PlanMotion, request)
@@ -229,15 +303,19 @@ class MotionMixin:
         return self._call(self._motion.GetMotion,
                           _m.GetMotionRequest(motion_id=motion_id)).motion
 
-    def state(self):
-        """One RobotState (the first message of the state stream)."""
-        for s in self.watch(interval_s=0.001):
+    def state(self, frame=None):
+        """One RobotState (the first message of the state stream); its `tcp`
+        is the TCP in work frame `frame` (None: the robot frame)."""
+        for s in self.watch(interval_s=0.001, frame=frame):
             return s
 
-    def watch(self, interval_s=0.01):
-        """Yields RobotState messages at the requested interval (>= 1 ms)."""
+    def watch(self, interval_s=0.01, frame=None):
+        """Yields RobotState messages at the requested interval (>= 1 ms),
+        `tcp` in work frame `frame` (None: the robot frame; an unknown frame
+        raises NOT_FOUND)."""
         from ._client import D2DeltaError  # noqa: circular at import time
-        request = _m.StreamStateRequest(interval=_duration(interval_s))
+        request = _m.StreamStateRequest(interval=_duration(interval_s),
+                                        frame=frame or "")
         stream = self._motion.StreamState(request)
         try:
             for message in stream:

@@ -23,6 +23,9 @@ inline constexpr char kReasonAssemblyMode[] = "ASSEMBLY_MODE";
 inline constexpr char kReasonDoesNotAssemble[] = "DOES_NOT_ASSEMBLE";
 inline constexpr char kReasonSingularity[] = "SINGULARITY";
 inline constexpr char kReasonInvalidGeometry[] = "INVALID_GEOMETRY";
+/// A taught point or work frame name that is taken / not known.
+inline constexpr char kReasonNameTaken[] = "NAME_TAKEN";
+inline constexpr char kReasonUnknownName[] = "UNKNOWN_NAME";
 
 /// Attaches `reason` and (if not empty) `field` to `status` and returns it.
 absl::Status WithErrorInfo(absl::Status status, const std::string& reason,

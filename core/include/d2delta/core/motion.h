@@ -60,6 +60,13 @@ struct RecordSample {
   uint8_t braking = 0;  ///< 1 while stopping.
 };
 
+/// A digital output set when the path passes an arc length.
+struct OutputEvent {
+  double s = 0.0;  ///< Path parameter where it fires (mm of tool path).
+  int output = 0;  ///< Digital output index (backend capabilities).
+  bool value = true;
+};
+
 class Motion {
  public:
   /// @param record_capacity samples preallocated for the execution record;
@@ -108,6 +115,19 @@ class Motion {
     return stop_cycle_.load(std::memory_order_acquire);
   }
   int record_every() const { return record_every_; }
+
+  /// Path-synchronised outputs, sorted by s (equal s: in the given order).
+  /// @pre called before the motion is submitted; indices valid for the
+  ///   backend (the loop does not check them).
+  void SetOutputEvents(std::vector<OutputEvent> events);
+  absl::Span<const OutputEvent> output_events() const { return events_; }
+  /// When output event `i` fired, ns since the motion started (-1: not).
+  int64_t event_fired_ns(size_t i) const {
+    return fired_ns_[i].load(std::memory_order_acquire);
+  }
+  /// The loop's side: fires, in order, the events up to path parameter `s`
+  /// through `backend` and notes `t_ns` (since start). No allocation.
+  void FireEventsUpTo(double s, int64_t t_ns, Backend* backend);
   bool record_truncated() const {
     return record_truncated_.load(std::memory_order_acquire);
   }
@@ -139,6 +159,9 @@ class Motion {
   std::atomic<uint32_t> fault_word_{0};
   std::atomic<double> max_following_error_rad_{0.0};
   std::atomic<uint64_t> stop_cycle_{0};
+  std::vector<OutputEvent> events_;
+  std::unique_ptr<std::atomic<int64_t>[]> fired_ns_;
+  size_t next_event_ = 0;  // the loop's
 };
 
 }  // namespace d2delta::core

@@ -43,6 +43,12 @@ class ToolPath {
       const std::vector<ToolPoint>& waypoints, double blend_mm);
 
   double length_mm() const { return length_mm_; }
+  /// Arc length at each waypoint of a Waypoints path, the first (0) and the
+  /// last (the length) included; at a rounded corner the middle of its blend
+  /// arc (the path's nearest point to the corner). Other paths: start, end.
+  const std::vector<double>& vertex_arc_lengths_mm() const {
+    return vertex_s_mm_;
+  }
   /// The path at arc length s (clamped to [0, length]).
   PathPoint At(double s_mm) const;
   /// Arc lengths where the curvature jumps (piece boundaries), ascending,
@@ -66,6 +72,7 @@ class ToolPath {
   void Add(Piece piece);
 
   std::vector<Piece> pieces_;
+  std::vector<double> vertex_s_mm_;
   double length_mm_ = 0.0;
 };
 

@@ -147,6 +147,10 @@ class Trajectory {
   JointAngles start_joints() const { return start_joints_; }
   JointAngles end_joints() const { return end_joints_; }
   int section_count() const { return static_cast<int>(sections_.size()); }
+  /// The tool path (kToolPath), else null.
+  const ToolPath* tool_path() const { return path_ ? &*path_ : nullptr; }
+  /// Total length of the path parameter (mm, or rad for joint lines).
+  double length() const { return length_; }
   /// The section's limits on s (for stops).
   const AxisLimits& section_limits(int section) const {
     return sections_[static_cast<size_t>(section)].limits;

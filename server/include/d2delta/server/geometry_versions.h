@@ -60,9 +60,6 @@ class GeometryVersions {
   int current() const;
 
  private:
-  absl::Status WriteAtomically(const std::string& path,
-                               const std::string& text) const;
-
   const std::string dir_;
   const core::GeometrySpec nominal_;
   GeometryStore* store_;

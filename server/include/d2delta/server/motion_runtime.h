@@ -41,6 +41,14 @@ struct MoveSpec {
   std::optional<double> start_angle_rad;
   std::vector<core::ToolPoint> waypoints;  ///< kPath, after the position
   double blend_mm = 0.0;
+  /// Path-synchronised outputs (tool paths); resolved against the plan.
+  struct Event {
+    int output = 0;
+    bool value = true;
+    std::optional<double> arc_length_mm;
+    std::optional<int> waypoint;  ///< Index into `waypoints`.
+  };
+  std::vector<Event> events;
 };
 const char* ToString(MoveSpec::Kind kind);
 

@@ -73,6 +73,8 @@ class Server {
   std::unique_ptr<GeometryVersions> versions_;
   std::unique_ptr<CalibrationJobs> jobs_;
   std::unique_ptr<CalibrationServiceImpl> calibration_service_;
+  std::unique_ptr<CellStore> cell_;
+  std::unique_ptr<CellServiceImpl> cell_service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
   std::string address_;

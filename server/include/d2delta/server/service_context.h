@@ -49,6 +49,7 @@ class GeometryStore {
 };
 
 class MotionRuntime;
+class CellStore;
 
 struct ServiceContext {
   const ServerSettings* settings = nullptr;
@@ -56,6 +57,7 @@ struct ServiceContext {
   const Logger* log = nullptr;
   absl::Time start_time;
   MotionRuntime* motion = nullptr;
+  CellStore* cell = nullptr;  ///< Taught points, frames, tool offset.
 };
 
 }  // namespace d2delta::server

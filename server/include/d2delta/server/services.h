@@ -9,6 +9,7 @@
 
 #include "d2delta/server/service_context.h"
 #include "d2delta/v1/calibration_service.grpc.pb.h"
+#include "d2delta/v1/cell_service.grpc.pb.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
 #include "d2delta/v1/motion_service.grpc.pb.h"
 #include "d2delta/v1/robot_service.grpc.pb.h"
@@ -150,6 +151,37 @@ class DebugServiceImpl final : public v1::DebugService::CallbackService {
 
  private:
   ServiceContext sc_;
+};
+
+class CellStore;
+
+/// Taught points, work frames, tool offset (cell_service.proto). Needs
+/// sc.motion (current pose, moving or not).
+class CellServiceImpl final : public v1::CellService::CallbackService {
+ public:
+  /// @pre store outlives this and every call it serves.
+  CellServiceImpl(ServiceContext context, CellStore* store)
+      : sc_(context), store_(store) {}
+
+#define D2DELTA_UNARY(Method)                                          \
+  grpc::ServerUnaryReactor* Method(grpc::CallbackServerContext* ctx,   \
+                                   const v1::Method##Request* request, \
+                                   v1::Method##Response* response) override;
+  D2DELTA_UNARY(CreateTaughtPoint)
+  D2DELTA_UNARY(GetTaughtPoint)
+  D2DELTA_UNARY(ListTaughtPoints)
+  D2DELTA_UNARY(RenameTaughtPoint)
+  D2DELTA_UNARY(DeleteTaughtPoint)
+  D2DELTA_UNARY(CreateWorkFrame)
+  D2DELTA_UNARY(ListWorkFrames)
+  D2DELTA_UNARY(DeleteWorkFrame)
+  D2DELTA_UNARY(GetToolOffset)
+  D2DELTA_UNARY(UpdateToolOffset)
+#undef D2DELTA_UNARY
+
+ private:
+  ServiceContext sc_;
+  CellStore* store_;
 };
 
 class GeometryVersions;

@@ -22,6 +22,15 @@
 ///
 /// Moves wait for their end by default and fail with ABORTED (the outcome
 /// and end reason in the message) when the motion does not succeed.
+///
+/// Cartesian targets are TCP positions (point o plus the tool offset) in the
+/// move's work frame (`frame`; empty: the robot frame); taught points, work
+/// frames and the tool offset are CellService's (cell_service.proto):
+///
+///     v1::LinearMove in_tray = LineTo(5, 2);
+///     in_tray.set_frame("tray");
+///     c.Move(in_tray);
+///     c.Move(JointsToPoint("home"));
 
 #include <grpcpp/grpcpp.h>
 
@@ -40,6 +49,7 @@
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 #include "d2delta/v1/calibration_service.grpc.pb.h"
+#include "d2delta/v1/cell_service.grpc.pb.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
 #include "d2delta/v1/motion_service.grpc.pb.h"
 #include "d2delta/v1/robot_service.grpc.pb.h"
@@ -61,6 +71,9 @@ absl::Status FromGrpcStatus(const grpc::Status& status);
 /// Builders of the moves (for Client::Move and Client::Plan).
 v1::JointMove JointsTo(double theta1_rad, double theta4_rad);
 v1::LinearMove LineTo(double x_mm, double y_mm);
+/// To a taught point (CellService): its joints, or a line to its point o.
+v1::JointMove JointsToPoint(const std::string& point_id);
+v1::LinearMove LineToPoint(const std::string& point_id);
 /// An arc about the centre from where the tool is, by a signed sweep
 /// (counter-clockwise positive).
 v1::ArcMove Arc(double center_x_mm, double center_y_mm, double sweep_rad);
@@ -266,6 +279,28 @@ class Client {
       const std::function<void(const v1::CalibrationJob&)>& on_update = {},
       absl::Duration timeout = absl::Hours(1));
 
+  // Cell: taught points, work frames, tool offset (cell_service.proto).
+  absl::StatusOr<v1::CreateTaughtPointResponse> CreateTaughtPoint(
+      const v1::CreateTaughtPointRequest& request);
+  absl::StatusOr<v1::GetTaughtPointResponse> GetTaughtPoint(
+      const v1::GetTaughtPointRequest& request);
+  absl::StatusOr<v1::ListTaughtPointsResponse> ListTaughtPoints(
+      const v1::ListTaughtPointsRequest& request = {});
+  absl::StatusOr<v1::RenameTaughtPointResponse> RenameTaughtPoint(
+      const v1::RenameTaughtPointRequest& request);
+  absl::StatusOr<v1::DeleteTaughtPointResponse> DeleteTaughtPoint(
+      const v1::DeleteTaughtPointRequest& request);
+  absl::StatusOr<v1::CreateWorkFrameResponse> CreateWorkFrame(
+      const v1::CreateWorkFrameRequest& request);
+  absl::StatusOr<v1::ListWorkFramesResponse> ListWorkFrames(
+      const v1::ListWorkFramesRequest& request = {});
+  absl::StatusOr<v1::DeleteWorkFrameResponse> DeleteWorkFrame(
+      const v1::DeleteWorkFrameRequest& request);
+  absl::StatusOr<v1::GetToolOffsetResponse> GetToolOffset(
+      const v1::GetToolOffsetRequest& request = {});
+  absl::StatusOr<v1::UpdateToolOffsetResponse> UpdateToolOffset(
+      const v1::UpdateToolOffsetRequest& request);
+
   /// Conveniences for the common calls.
   absl::StatusOr<v1::ForwardKinematicsResponse> Fk(double theta1_rad,
                                                    double theta4_rad);
@@ -312,8 +347,9 @@ class Client {
                                         absl::Duration timeout = absl::Hours(1),
                                         bool check = true);
   absl::StatusOr<v1::MotionStatus> Motion(uint64_t motion_id);
-  /// One RobotState (the first message of the state stream).
-  absl::StatusOr<v1::RobotState> State();
+  /// One RobotState (the first message of the state stream), its `tcp` in
+  /// work frame `frame` ("": the robot frame; unknown: NOT_FOUND).
+  absl::StatusOr<v1::RobotState> State(const std::string& frame = "");
   /// Planned and measured trace of a recent motion.
   absl::StatusOr<v1::GetExecutionRecordResponse> Record(uint64_t motion_id);
 
@@ -353,6 +389,7 @@ class Client {
   std::unique_ptr<v1::MotionService::Stub> motion_;
   std::unique_ptr<v1::DebugService::Stub> debug_;
   std::unique_ptr<v1::CalibrationService::Stub> calibration_;
+  std::unique_ptr<v1::CellService::Stub> cell_;
   /// Guards lease_id_ (a pointer, so that a Client stays movable).
   std::unique_ptr<std::mutex> lease_mu_ = std::make_unique<std::mutex>();
   std::string lease_id_;
