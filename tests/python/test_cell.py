@@ -579,3 +579,23 @@ def test_output_events_through_python(robot):
         assert s_before < 12.5
         assert math.isclose(record.samples[-1].planned_tool.position.x_mm, 30,
                             abs_tol=1e-6)
+
+
+def test_d2ctl_move_with_output_events(server):
+    """d2ctl move --event: the motion's events are printed with where and
+    when they fired; a malformed one is a usage error and nothing moves."""
+    assert d2ctl(server, "enable").returncode == 0
+    assert d2ctl(server, "move", "line", "0", "-150").returncode == 0
+    out = d2ctl(server, "move", "path", "20", "-150", "20", "-160",
+                "--speed", "50", "--event", "2=1@5", "--event", "2=0@wp0",
+                "--event", "3=1@wp1")
+    assert out.returncode == 0, out.stdout + out.stderr
+    lines = [l for l in out.stdout.splitlines() if l.startswith("output ")]
+    # Sorted by arc length: 5 mm, the corner at 20 mm, the end at 30 mm.
+    assert [l.split(": ")[0] for l in lines] == [
+        "output 2 -> 1 at s = 5.000 mm", "output 2 -> 0 at s = 20.000 mm",
+        "output 3 -> 1 at s = 30.000 mm"], out.stdout
+    assert all("fired at" in l for l in lines), out.stdout
+    bad = d2ctl(server, "move", "line", "10", "-150", "--event", "2=on@5")
+    assert bad.returncode == 2
+    assert "OUTPUT=VALUE@S" in bad.stderr

@@ -16,6 +16,7 @@
 #include <thread>
 #include <utility>
 
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "d2ctl_common.h"
@@ -163,6 +164,13 @@ MotionCommands AddMotionCommands(CLI::App& app, MotionArgs& m) {
                           c.move_shapes.circle, c.move_shapes.path}) {
     shape->add_flag("--preempt", m.preempt, "stop a running motion first");
   }
+  for (CLI::App* shape :
+       {c.move_shapes.line, c.move_shapes.circle, c.move_shapes.path}) {
+    shape->add_option("--event", m.events,
+                      "OUTPUT=VALUE@S: set a digital output when the path "
+                      "passes arc length S mm, or @wpN: waypoint N (path); "
+                      "repeatable, e.g. --event 0=1@12.5");
+  }
   c.plan = app.add_subcommand("plan", "plan a move without moving");
   c.plan_shapes = AddShapes(c.plan, m);
   for (CLI::App* shape : {c.plan_shapes.joints, c.plan_shapes.line,
@@ -187,6 +195,55 @@ v1::MotionLimits Limits(const MotionArgs& m) {
   return limits;
 }
 
+namespace {
+
+/// "0=1@12.5" or "1=0@wp2" -> an OutputEvent. INVALID_ARGUMENT naming the
+/// text and the form otherwise.
+absl::StatusOr<v1::OutputEvent> ParseEvent(const std::string& text) {
+  const auto bad = [&]() {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--event \"", text,
+                     "\" is not OUTPUT=VALUE@S (mm) or OUTPUT=VALUE@wpN"));
+  };
+  const size_t eq = text.find('='), at = text.find('@');
+  if (eq == std::string::npos || at == std::string::npos || at < eq) {
+    return bad();
+  }
+  v1::OutputEvent e;
+  int output = 0;
+  if (!absl::SimpleAtoi(text.substr(0, eq), &output)) return bad();
+  const std::string value = text.substr(eq + 1, at - eq - 1);
+  if (value != "0" && value != "1") return bad();
+  e.set_output(output);
+  e.set_value(value == "1");
+  const std::string where = text.substr(at + 1);
+  int waypoint = 0;
+  double s_mm = 0.0;
+  if (where.rfind("wp", 0) == 0 &&
+      absl::SimpleAtoi(where.substr(2), &waypoint)) {
+    e.set_waypoint(waypoint);
+  } else if (absl::SimpleAtod(where, &s_mm)) {
+    e.set_arc_length_mm(s_mm);
+  } else {
+    return bad();
+  }
+  return e;
+}
+
+/// Adds the --event options to a move's events.
+absl::Status AddEvents(
+    const MotionArgs& m,
+    google::protobuf::RepeatedPtrField<v1::OutputEvent>* out) {
+  for (const std::string& text : m.events) {
+    absl::StatusOr<v1::OutputEvent> e = ParseEvent(text);
+    if (!e.ok()) return e.status();
+    *out->Add() = *e;
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
 /// Calls `f` with the move the parsed shape command describes.
 template <typename F>
 int WithShape(const ShapeCommands& s, const MotionArgs& m, F&& f) {
@@ -205,6 +262,9 @@ int WithShape(const ShapeCommands& s, const MotionArgs& m, F&& f) {
                               : dc::LineToPoint(m.point);
     move.set_taught_point(m.point);
     move.set_frame(m.frame);
+    if (absl::Status e = AddEvents(m, move.mutable_events()); !e.ok()) {
+      return Fail(e);
+    }
     return f(move);
   }
   if (s.circle->parsed()) {
@@ -216,6 +276,9 @@ int WithShape(const ShapeCommands& s, const MotionArgs& m, F&& f) {
       move.set_start_angle_rad(m.start_angle_rad.value_or(0.0));
     } else if (m.start_angle_rad) {
       move.set_start_angle_rad(*m.start_angle_rad);
+    }
+    if (absl::Status e = AddEvents(m, move.mutable_events()); !e.ok()) {
+      return Fail(e);
     }
     return f(move);
   }
@@ -229,6 +292,9 @@ int WithShape(const ShapeCommands& s, const MotionArgs& m, F&& f) {
   }
   v1::PathMove move = dc::PathThrough(points, m.blend_mm);
   move.set_frame(m.frame);
+  if (absl::Status e = AddEvents(m, move.mutable_events()); !e.ok()) {
+    return Fail(e);
+  }
   return f(move);
 }
 
@@ -254,6 +320,14 @@ void PrintMotion(const v1::MotionStatus& s) {
                duration, Seconds(s.planned_duration()),
                s.max_following_error_rad());
   if (s.fault_word() != 0) absl::PrintF("fault word 0x%x\n", s.fault_word());
+  for (const v1::OutputEventStatus& e : s.output_events()) {
+    absl::PrintF("output %d -> %d at s = %.3f mm: %s\n", e.output(),
+                 e.value() ? 1 : 0, e.arc_length_mm(),
+                 e.has_fire_offset()
+                     ? absl::StrFormat("fired at %.1f ms",
+                                       Seconds(e.fire_offset()) * 1e3)
+                     : std::string("not fired"));
+  }
 }
 
 double Ms(const google::protobuf::Duration& d) {

@@ -25,6 +25,7 @@ struct MotionArgs {
   double a = 0.0, b = 0.0;  // joint or tool target, circle centre
   std::string point;        // joints/line --point: a taught point
   std::string frame;        // line/circle/path/watch --frame: a work frame
+  std::vector<std::string> events;  // move line/circle/path --event
   std::optional<double> speed_mm_per_s, joint_speed_rad_per_s;
   bool preempt = false;
   std::optional<double> radius_mm, start_angle_rad, turns, sweep_rad;
