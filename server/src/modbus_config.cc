@@ -53,19 +53,24 @@ void ResolveRegisters(const config::v1::ModbusRegisters& c,
   if (c.has_homing_method()) r->homing_method = c.homing_method();
   if (c.has_watchdog_ms()) r->watchdog_ms = c.watchdog_ms();
   if (c.has_digital_inputs()) r->digital_inputs = c.digital_inputs();
+  if (c.has_digital_outputs()) r->digital_outputs = c.digital_outputs();
+}
+
+// "theta1" (or empty) -> 0, "theta4" -> 1; `field` names the key.
+absl::StatusOr<int> DriveIndex(absl::string_view field,
+                               const std::string& drive) {
+  if (drive == "theta4") return 1;
+  if (drive.empty() || drive == "theta1") return 0;
+  return BadValue(
+      field, absl::StrCat("'", drive, "' is not \"theta1\" or \"theta4\""));
 }
 
 absl::Status ResolveEmergencyStop(const config::v1::ModbusEmergencyStopInput& c,
                                   modbus::EmergencyStopInput* e) {
-  if (c.drive() == "theta4") {
-    e->drive = 1;
-  } else if (c.drive().empty() || c.drive() == "theta1") {
-    e->drive = 0;
-  } else {
-    return BadValue(
-        "emergency_stop_input.drive",
-        absl::StrCat("'", c.drive(), "' is not \"theta1\" or \"theta4\""));
-  }
+  absl::StatusOr<int> drive =
+      DriveIndex("emergency_stop_input.drive", c.drive());
+  if (!drive.ok()) return drive.status();
+  e->drive = *drive;
   if (c.has_bit()) e->bit = c.bit();
   if (c.has_active_low()) e->active_low = c.active_low();
   return absl::OkStatus();
@@ -138,6 +143,13 @@ absl::Status ResolveModbusSettings(const config::v1::ServerConfig& config,
         !s.ok()) {
       return KeyError(source, "modbus", s);
     }
+  }
+  if (c.has_digital_outputs()) {
+    absl::StatusOr<int> drive =
+        DriveIndex("digital_outputs.drive", c.digital_outputs().drive());
+    if (!drive.ok()) return KeyError(source, "modbus", drive.status());
+    o.digital_outputs.drive = *drive;
+    o.digital_outputs.count = c.digital_outputs().count();
   }
   if (settings->backend == "modbus" || config.has_modbus()) {
     if (absl::Status s = o.Validate(); !s.ok()) {

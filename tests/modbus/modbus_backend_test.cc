@@ -171,6 +171,16 @@ TEST(ModbusOptionsTest, MessagesNameTheField) {
        },
        "emergency_stop_input.drive = 2 must be in [0, 1]",
        "emergency_stop_input.drive"},
+      {[](ModbusBackendOptions* o) { o->digital_outputs.count = 33; },
+       "digital_outputs.count = 33 must be in [0, 32]",
+       "digital_outputs.count"},
+      {[](ModbusBackendOptions* o) {
+         o->digital_outputs.count = 2;
+         o->registers.digital_outputs = -1;
+       },
+       "registers.digital_outputs = -1: digital_outputs.count > 0 needs the "
+       "drive's digital outputs register",
+       "registers.digital_outputs"},
       {[](ModbusBackendOptions* o) {
          o->emergency_stop_input = EmergencyStopInput{};
          o->registers.digital_inputs = -1;
@@ -212,9 +222,11 @@ TEST(ModbusOptionsTest, GetBusDiagnosticsIsFalseForOtherBackends) {
 class ModbusBackendTest : public ::testing::Test {
  protected:
   void StartFakes(int64_t counts1 = 0, int64_t counts4 = 0) {
-    auto f1 = FakeDrive::Start(FakeOptions(1, counts1));
+    FakeDriveOptions o1 = FakeOptions(1, counts1), o4 = FakeOptions(2, counts4);
+    o1.registers = o4.registers = options_.registers;  // the same map
+    auto f1 = FakeDrive::Start(o1);
     ASSERT_TRUE(f1.ok()) << f1.status();
-    auto f4 = FakeDrive::Start(FakeOptions(2, counts4));
+    auto f4 = FakeDrive::Start(o4);
     ASSERT_TRUE(f4.ok()) << f4.status();
     fake1_ = *std::move(f1);
     fake4_ = *std::move(f4);
@@ -649,6 +661,31 @@ TEST_F(ModbusBackendTest, EmergencyStopInputQuickStopsAndBlocksEnable) {
   EXPECT_EQ(FaultWord(), 0u);
   const absl::Status e2 = backend_->Enable();
   EXPECT_TRUE(e2.ok()) << e2;
+}
+
+// Digital outputs are bits of one drive's 0x60FE, written by the I/O thread
+// after a change, enabled or not; an index beyond the configured count is
+// refused naming it.
+TEST_F(ModbusBackendTest, DigitalOutputsReachTheDrivesRegister) {
+  options_.registers.digital_outputs = 0x2020;  // a vendor-area address
+  StartFakes();
+  options_.digital_outputs = DigitalOutputs{1, 4};  // theta4's drive
+  ASSERT_NO_FATAL_FAILURE(Open());
+  EXPECT_EQ(backend_->capabilities().digital_outputs, 4);
+  ASSERT_TRUE(backend_->SetDigitalOutput(0, true).ok());
+  ASSERT_TRUE(backend_->SetDigitalOutput(3, true).ok());
+  EXPECT_TRUE(
+      WaitFor([&] { return fake4_->digital_outputs() == 0b1001u; }, 1000));
+  ASSERT_TRUE(backend_->SetDigitalOutput(0, false).ok());
+  EXPECT_TRUE(
+      WaitFor([&] { return fake4_->digital_outputs() == 0b1000u; }, 1000));
+  EXPECT_EQ(fake1_->digital_outputs(), 0u);  // the other drive untouched
+  const absl::Status bad = backend_->SetDigitalOutput(4, true);
+  EXPECT_EQ(bad.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(bad.message()),
+              HasSubstr("digital output 4 does not exist (the modbus backend "
+                        "has 4 outputs"));
+  EXPECT_EQ(Diag().exceptions, 0u);
 }
 
 TEST_F(ModbusBackendTest, FaultedDriveRefusesEnable) {

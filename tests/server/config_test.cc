@@ -98,6 +98,10 @@ TEST(ConfigTest, UnknownKeysAndBadValuesNameKeyAndReason) {
       {"modbus:\n  emergency_stop_input: {}\n  registers:\n"
        "    digital_inputs: -1\n",
        {"modbus", "registers.digital_inputs"}},
+      {"modbus:\n  digital_outputs:\n    count: 33\n",
+       {"modbus", "digital_outputs.count = 33", "[0, 32]"}},
+      {"modbus:\n  digital_outputs:\n    drive: left\n",
+       {"modbus", "digital_outputs.drive", "left"}},
       {"sim:\n  quick_stop_deceleration_rad_per_s2: 0\n",
        {"quick_stop_deceleration_rad_per_s2"}},
       {"log_level: loud\n", {"log_level", "loud"}},
@@ -153,15 +157,22 @@ backend: modbus
 modbus:
   registers:
     digital_inputs: 8192
+    digital_outputs: 8196
   emergency_stop_input:
     drive: theta4
     bit: 3
     active_low: false
+  digital_outputs:
+    drive: theta4
+    count: 6
 sim:
   quick_stop_deceleration_rad_per_s2: 40
 )";
   const ServerSettings s = Resolve(yaml, TempDir("d2cfg-modbus")).value();
   EXPECT_EQ(s.modbus.registers.digital_inputs, 8192);
+  EXPECT_EQ(s.modbus.registers.digital_outputs, 8196);
+  EXPECT_EQ(s.modbus.digital_outputs.drive, 1);
+  EXPECT_EQ(s.modbus.digital_outputs.count, 6);
   ASSERT_TRUE(s.modbus.emergency_stop_input.has_value());
   EXPECT_EQ(s.modbus.emergency_stop_input->drive, 1);
   EXPECT_EQ(s.modbus.emergency_stop_input->bit, 3);

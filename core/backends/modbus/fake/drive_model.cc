@@ -47,6 +47,7 @@ std::vector<Object> Objects(const RegisterMap& m) {
       {m.position_actual, 2, kReadOnly},     {m.velocity_actual, 2, kReadOnly},
       {m.error_code, 1, kReadOnly},          {m.homing_method, 1, kReadWrite},
       {m.watchdog_ms, 1, kReadWrite},        {m.digital_inputs, 2, kReadOnly},
+      {m.digital_outputs, 2, kReadWrite},
   };
   objects.erase(std::remove_if(objects.begin(), objects.end(),
                                [](const Object& o) { return o.address < 0; }),
@@ -477,6 +478,11 @@ int8_t DriveModel::mode_display() const {
 double DriveModel::velocity_counts_per_s() const {
   std::lock_guard<std::mutex> lock(mu_);
   return velocity_;
+}
+
+uint32_t DriveModel::digital_outputs() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return map_.digital_outputs >= 0 ? Read32(map_.digital_outputs) : 0u;
 }
 
 uint16_t DriveModel::error_code() const {

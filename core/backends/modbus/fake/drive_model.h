@@ -61,6 +61,7 @@ class DriveModel {
   int8_t mode_display() const;
   double velocity_counts_per_s() const;
   uint16_t error_code() const;
+  uint32_t digital_outputs() const;
   int watchdog_ms() const;
   uint64_t requests() const;
 

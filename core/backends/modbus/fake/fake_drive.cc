@@ -97,6 +97,9 @@ class FakeDriveHandle : public FakeDrive {
     return drive_->velocity_counts_per_s();
   }
   uint16_t error_code() const override { return drive_->error_code(); }
+  uint32_t digital_outputs() const override {
+    return drive_->digital_outputs();
+  }
   int watchdog_ms() const override { return drive_->watchdog_ms(); }
   uint64_t requests() const override { return drive_->requests(); }
 

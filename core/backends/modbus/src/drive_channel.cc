@@ -113,6 +113,10 @@ bool DriveChannel::WriteHomingMethod(int8_t method) {
   return Write16("homing_method", map_.homing_method, FromI8(method));
 }
 
+bool DriveChannel::WriteDigitalOutputs(uint32_t bits) {
+  return Write32("digital_outputs", map_.digital_outputs, bits);
+}
+
 bool DriveChannel::WriteWatchdogMs(uint16_t ms) {
   return Write16("watchdog_ms", map_.watchdog_ms, ms);
 }

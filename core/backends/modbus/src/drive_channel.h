@@ -46,6 +46,7 @@ class DriveChannel {
   bool WriteModesOfOperation(int8_t mode);
   bool WriteHomingMethod(int8_t method);
   bool WriteWatchdogMs(uint16_t ms);
+  bool WriteDigitalOutputs(uint32_t bits);
 
  private:
   bool Read16(const char* object, int address, uint16_t* value);

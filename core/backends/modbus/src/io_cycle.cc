@@ -86,6 +86,7 @@ void ModbusBackend::IoCycle() {
   Goal goal;
   core::JointSetpoint setpoint;
   bool setpoint_valid;
+  uint32_t outputs;
   {
     std::lock_guard<std::mutex> lock(mu_);
     PublishReads();
@@ -93,6 +94,19 @@ void ModbusBackend::IoCycle() {
     goal = goal_;
     setpoint = setpoint_;
     setpoint_valid = setpoint_valid_ && enabled_;
+    outputs = outputs_;
+  }
+  // Digital outputs: only on a change (or after a (re)connect), whatever
+  // the power state (a gripper may have to open with the drives off).
+  if (options_.digital_outputs.count > 0) {
+    DriveIo& d = io_[static_cast<size_t>(options_.digital_outputs.drive)];
+    if (d.read_ok && d.outputs_written != static_cast<int64_t>(outputs)) {
+      if (d.channel->WriteDigitalOutputs(outputs)) {
+        d.outputs_written = outputs;
+      } else {
+        RequestFailed(&d);
+      }
+    }
   }
   std::array<SequencerOutput, 2> out;
   for (DriveIo& d : io_) {

@@ -88,7 +88,7 @@ core::BackendCapabilities ModbusBackend::capabilities() const {
   c.max_cycle_hz = options_.bus_cycle_hz;
   c.max_velocity_rad_per_s = options_.max_velocity_rad_per_s;
   c.max_acceleration_rad_per_s2 = options_.max_acceleration_rad_per_s2;
-  c.digital_outputs = 0;
+  c.digital_outputs = options_.digital_outputs.count;
   return c;
 }
 
@@ -137,6 +137,7 @@ bool ModbusBackend::ConfigureDrive(DriveIo* d) {
   }
   d->mode_written = cia402::kModeCyclicSynchronousPosition;
   d->controlword_written = -1;
+  d->outputs_written = -1;
   return true;
 }
 
@@ -441,12 +442,21 @@ bool ModbusBackend::referenced() const {
   return view_[0].referenced && view_[1].referenced;
 }
 
-absl::Status ModbusBackend::SetDigitalOutput(int index, bool) {
-  return core::WithErrorInfo(
-      absl::InvalidArgumentError(
-          absl::StrCat("digital output ", index,
-                       " does not exist (the modbus backend has none)")),
-      core::kReasonInvalidValue, "index");
+absl::Status ModbusBackend::SetDigitalOutput(int index, bool value) {
+  const int count = options_.digital_outputs.count;
+  if (index < 0 || index >= count) {
+    return core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+                                   "digital output ", index,
+                                   " does not exist (the modbus backend has ",
+                                   count, count == 1 ? " output" : " outputs",
+                                   ": modbus.digital_outputs.count)")),
+                               core::kReasonInvalidValue, "index");
+  }
+  // The loop may call this: a bit under the short lock, no I/O here.
+  std::lock_guard<std::mutex> lock(mu_);
+  const uint32_t bit = 1u << index;
+  outputs_ = value ? (outputs_ | bit) : (outputs_ & ~bit);
+  return absl::OkStatus();
 }
 
 // ---------------------------------------------------------------------------

@@ -121,6 +121,7 @@ class ModbusBackend final : public core::Backend {
     int cycles_since_controlword = 0;
     int cycles_since_error_code = 0;
     bool ready = false;
+    int64_t outputs_written = -1;  // -1: unknown, write at the next cycle
   };
 
   /// A fault reset in progress (I/O thread only).
@@ -184,6 +185,7 @@ class ModbusBackend final : public core::Backend {
   int64_t quick_stop_since_ns_ = 0;  // steady time
   bool enabled_ = false;
   bool estop_input_active_ = false;
+  uint32_t outputs_ = 0;  // digital outputs wanted (SetDigitalOutput)
   uint32_t latched_ = 0;
   core::JointSetpoint setpoint_;
   bool setpoint_valid_ = false;

@@ -161,6 +161,21 @@ absl::Status ModbusBackendOptions::Validate() const {
       !s.ok()) {
     return s;
   }
+  if (absl::Status s =
+          IntIn("digital_outputs.drive", digital_outputs.drive, 0, 1);
+      !s.ok()) {
+    return s;
+  }
+  if (absl::Status s =
+          IntIn("digital_outputs.count", digital_outputs.count, 0, 32);
+      !s.ok()) {
+    return s;
+  }
+  if (digital_outputs.count > 0 && registers.digital_outputs < 0) {
+    return Invalid("registers.digital_outputs",
+                   "registers.digital_outputs = -1: digital_outputs.count > 0 "
+                   "needs the drive's digital outputs register");
+  }
   if (emergency_stop_input.has_value()) {
     const EmergencyStopInput& e = *emergency_stop_input;
     if (absl::Status s = IntIn("emergency_stop_input.drive", e.drive, 0, 1);

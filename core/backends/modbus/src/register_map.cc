@@ -45,6 +45,7 @@ std::vector<MapEntry> Entries(const RegisterMap& m) {
       {"error_code", m.error_code, 1, false},
       {"homing_method", m.homing_method, 1, true},
       {"digital_inputs", m.digital_inputs, 2, true},
+      {"digital_outputs", m.digital_outputs, 2, true},
       {"watchdog_ms", m.watchdog_ms, 1, false},
   };
 }

@@ -127,6 +127,8 @@ class FakeDrive {
   virtual int8_t mode_of_operation() const = 0;
   virtual double velocity_counts_per_s() const = 0;
   virtual uint16_t error_code() const = 0;
+  /// The digital outputs register as the client last wrote it.
+  virtual uint32_t digital_outputs() const = 0;
   /// The watchdog value the client configured (ms; 0 = off).
   virtual int watchdog_ms() const = 0;
   /// Requests addressed to this drive since start, answered or not.

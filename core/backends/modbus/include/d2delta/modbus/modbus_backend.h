@@ -55,6 +55,15 @@ struct EmergencyStopInput {
   bool active_low = true;
 };
 
+/// The backend's digital outputs (path-synchronised outputs, grippers):
+/// bits 0..count-1 of one drive's digital outputs register
+/// (RegisterMap::digital_outputs, CiA 402 0x60FE), written by the I/O
+/// thread in the cycle after a change (the latest state wins).
+struct DigitalOutputs {
+  int drive = 0;  ///< 0: theta1's drive, 1: theta4's.
+  int count = 0;  ///< 0..32; 0: no outputs.
+};
+
 struct ModbusBackendOptions {
   Transport transport = Transport::kTcp;
   /// RTU line.
@@ -84,6 +93,7 @@ struct ModbusBackendOptions {
   double max_acceleration_rad_per_s2 = 60.0;
   /// None: the drives' own safety wiring (STO) is outside this backend.
   std::optional<EmergencyStopInput> emergency_stop_input;
+  DigitalOutputs digital_outputs;
 
   /// @return INVALID_ARGUMENT naming the field ("theta4.unit_id = 0 must be
   ///   in [1, 247]"), the register map's and scalings' rules included.

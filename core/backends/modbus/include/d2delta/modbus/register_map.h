@@ -38,6 +38,11 @@ struct RegisterMap {
   /// u32 digital inputs, read when an emergency-stop input is configured
   /// (ModbusBackendOptions::emergency_stop_input); optional.
   int digital_inputs = 0x60FD;
+  /// u32 digital outputs (CiA 402 0x60FE sub 1, physical outputs), written
+  /// when the backend has outputs (ModbusBackendOptions::digital_outputs).
+  /// No default: with "address = object index" the 32-bit 0x60FD already
+  /// takes 0x60FE, so drives map this object elsewhere; give its address.
+  int digital_outputs = -1;
   /// The drive's communication watchdog in ms (vendor-specific; the drive
   /// stops by itself when no request arrives within it). Written at open.
   int watchdog_ms = 0x2010;
