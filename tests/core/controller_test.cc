@@ -322,6 +322,49 @@ TEST_F(ControllerTest, ALateCycleSlowsTheMotionInsteadOfJumpingTheSetpoint) {
   EXPECT_NEAR(end.y_mm, b.y_mm, 1e-9);
 }
 
+// docs/motion.md's tracking bound, on a clock no machine load can disturb:
+// the paper's circle at 100 mm/s, the default simulated drives (servo lag,
+// latency, limits; no noise or quantisation), measured tool within 0.2 mm of
+// the plan on every cycle. tests/python/test_motion.py checks the same run
+// through the real-time server, where late cycles get a looser bound.
+TEST_F(ControllerTest, TheCircleTracksThePlanWithinTwoTenthsOfAMillimetre) {
+  EnableNow();
+  const ToolPoint centre{0, -155};
+  auto to_start = Line({20, -155});
+  ASSERT_TRUE(controller_->Submit(to_start).ok());
+  RunToEnd(*to_start);
+  ASSERT_EQ(to_start->outcome(), MotionOutcome::kSucceeded);
+  Cycle(200);  // settle
+  MotionLimits limits;
+  limits.tool_speed_mm_per_s = 100;
+  auto t = Trajectory::PlanToolPath(
+      geometry_, controller_->Snapshot().commanded,
+      ToolPath::Circle(centre, 20, 0, 1).value(), limits, PlanOptions());
+  ASSERT_TRUE(t.ok()) << t.status();
+  auto circle =
+      std::make_shared<Motion>(++id_, *t, clock_.NowNs() + 1'000'000'000,
+                               100000, 1, controller_->stop_epoch());
+  ASSERT_TRUE(controller_->Submit(circle).ok());
+  double worst_mm = 0;
+  int cycles = 0;
+  for (; cycles < 5000 && !IsFinal(circle->outcome()); ++cycles) {
+    Cycle();
+    const ControllerSnapshot s = controller_->Snapshot();
+    const ToolPoint planned =
+        ForwardKinematics(PaperGeometry(), s.commanded).value().tool;
+    const ToolPoint measured =
+        ForwardKinematics(PaperGeometry(), s.measured).value().tool;
+    EXPECT_NEAR(std::hypot(planned.x_mm - centre.x_mm,
+                           planned.y_mm - centre.y_mm),
+                20.0, 1e-6);
+    worst_mm = std::max(worst_mm, std::hypot(planned.x_mm - measured.x_mm,
+                                             planned.y_mm - measured.y_mm));
+  }
+  EXPECT_EQ(circle->outcome(), MotionOutcome::kSucceeded);
+  EXPECT_GT(cycles, 1200);  // 125.7 mm at 100 mm/s, plus the ramps
+  EXPECT_LT(worst_mm, 0.2);
+}
+
 TEST_F(ControllerTest, Category1StopsThenDisablesCategory0DisablesAtOnce) {
   EnableNow();
   auto m = Line({40, -150});
