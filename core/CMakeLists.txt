@@ -18,6 +18,8 @@ add_library(d2delta_core
   src/jerk_profile.cc
   src/tool_path.cc
   src/motion_math.cc
+  src/jog.cc
+  src/speed_override.cc
   src/speed_profile.cc
   src/trajectory.cc
   src/motion.cc

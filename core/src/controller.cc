@@ -95,6 +95,11 @@ absl::Status ControllerOptions::Validate() const {
                              " must be finite and > 0")),
                          kReasonInvalidValue, "following_error_rad");
   }
+  if (absl::Status s = speed_override.Validate(); !s.ok()) {
+    return WithErrorInfo(absl::InvalidArgumentError(
+                             absl::StrCat("speed_override.", s.message())),
+                         kReasonInvalidValue, "speed_override");
+  }
   if (realtime_priority < 0 || realtime_priority > 99) {
     return WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(
@@ -109,7 +114,8 @@ Controller::Controller(const ControllerOptions& options, Backend* backend,
     : options_(options),
       backend_(backend),
       clock_(clock),
-      period_ns_(std::llround(1e9 / options.cycle_hz)) {
+      period_ns_(std::llround(1e9 / options.cycle_hz)),
+      override_(options.speed_override, 1.0 / options.cycle_hz) {
   snapshot_.referenced = backend_->referenced();
 }
 
@@ -149,6 +155,17 @@ absl::Status Controller::ResetFaults() {
   return absl::OkStatus();
 }
 
+absl::Status Controller::SetSpeedOverride(double fraction) {
+  if (!std::isfinite(fraction) || fraction < 0.0 || fraction > 1.0) {
+    return WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+                             "speed override = ", Num(fraction * 100.0),
+                             " % must be in [0, 100] %")),
+                         kReasonInvalidValue, "speed_override");
+  }
+  speed_override_.store(fraction, std::memory_order_release);
+  return absl::OkStatus();
+}
+
 uint64_t Controller::RequestStop(StopCategory category,
                                  MotionEndReason reason) {
   const uint64_t epoch =
@@ -178,6 +195,18 @@ absl::Status Controller::Submit(std::shared_ptr<Motion> motion) {
   return absl::OkStatus();
 }
 
+absl::Status Controller::SubmitJog(std::shared_ptr<JogSession> jog) {
+  std::lock_guard<std::mutex> lock(submit_mu_);
+  if (kept_jog_[0] != nullptr && !kept_jog_[0]->finished()) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("jog ", kept_jog_[0]->id(), " is still running"));
+  }
+  kept_jog_[1] = std::move(kept_jog_[0]);
+  kept_jog_[0] = jog;
+  jog_mailbox_.store(jog.get(), std::memory_order_release);
+  return absl::OkStatus();
+}
+
 ControllerSnapshot Controller::Snapshot() const {
   std::lock_guard<std::mutex> lock(snapshot_mu_);
   return snapshot_;
@@ -199,7 +228,19 @@ void Controller::RunCycle() {
           ? period_ns_
           : std::clamp<int64_t>(now - last_cycle_ns_, 0, max_step_ns);
   last_cycle_ns_ = now;
-  if (active_ != nullptr) trajectory_time_ns_ += step_ns;
+  const double override_target =
+      speed_override_.load(std::memory_order_acquire);
+  if (active_ != nullptr) {
+    trajectory_time_ns_ += step_ns;
+    // The plan runs at the override's pace (brakes use the wall clock).
+    if (!braking_) {
+      plan_time_s_ =
+          override_.Step(active_->trajectory(), plan_time_s_, override_target,
+                         static_cast<double>(step_ns) * 1e-9);
+    }
+  } else {
+    override_.Reset(override_target);  // nothing runs: apply at once
+  }
   JointState js;
   const absl::StatusCode read = backend_->ReadState(&js);
   // Non-finite feedback is no feedback.
@@ -273,8 +314,16 @@ void Controller::RunCycle() {
                        ? MotionOutcome::kPreempted
                        : MotionOutcome::kStopped,
                    reason, now);
+      FinishJog(reason == MotionEndReason::kLeaseLapsed
+                    ? JogEndReason::kLeaseLapsed
+                    : JogEndReason::kStopRequested);
       if (state_ != ControllerState::kFault)
         state_ = ControllerState::kDisabled;
+    } else if (jog_ != nullptr) {
+      EndJog(reason == MotionEndReason::kLeaseLapsed
+                 ? JogEndReason::kLeaseLapsed
+                 : JogEndReason::kStopRequested,
+             power_off);
     } else if (state_ == ControllerState::kMoving) {
       BeginBrake(category, reason);
     } else if (state_ == ControllerState::kStopping) {
@@ -301,12 +350,17 @@ void Controller::RunCycle() {
   const int64_t lease = lease_deadline_ns_.load(std::memory_order_acquire);
   const uint64_t lease_generation =
       lease_generation_.load(std::memory_order_acquire);
-  if (state_ == ControllerState::kMoving &&
-      ((lease != 0 && now > lease) ||
-       active_->lease_generation() != lease_generation)) {
+  const bool lease_lapsed = lease != 0 && now > lease;
+  if (state_ == ControllerState::kMoving && active_ != nullptr &&
+      (lease_lapsed || active_->lease_generation() != lease_generation)) {
     BeginBrake(StopCategory::kCategory2, MotionEndReason::kLeaseLapsed);
   }
+  if (jog_ != nullptr && jog_end_ == JogEndReason::kNone &&
+      (lease_lapsed || jog_->lease_generation() != lease_generation)) {
+    EndJog(JogEndReason::kLeaseLapsed, false);
+  }
   TakeNewMotion(now);
+  TakeNewJog(now);
 
   // 3. Setpoint.
   if (state_ == ControllerState::kIdle || state_ == ControllerState::kMoving ||
@@ -336,7 +390,17 @@ void Controller::RunCycle() {
           r.braking = braking_ ? 1 : 0;
           active_->Record(r, motion_cycle_++);
         }
-        if (done) {
+        if (done && jog_ != nullptr) {
+          hold_ = sp.position;
+          last_setpoint_.velocity_feedforward = {0.0, 0.0};
+          FinishJog(jog_end_);
+          state_ = ControllerState::kIdle;
+          if (jog_disable_after_) {
+            backend_->Disable();
+            enabled_ = false;
+            state_ = ControllerState::kDisabled;
+          }
+        } else if (done) {
           hold_ = sp.position;
           last_setpoint_.velocity_feedforward = {0.0, 0.0};
           if (!braking_) {
@@ -367,6 +431,7 @@ void Controller::RunCycle() {
 }
 
 bool Controller::ComputeSetpoint(int64_t now_ns, JointSetpoint* sp) {
+  if (jog_ != nullptr) return JogSetpoint(now_ns, sp);
   if (state_ == ControllerState::kIdle || active_ == nullptr) {
     *sp = {hold_, {0.0, 0.0}};
     has_sample_ = false;
@@ -375,9 +440,8 @@ bool Controller::ComputeSetpoint(int64_t now_ns, JointSetpoint* sp) {
   const Trajectory& traj = active_->trajectory();
   bool done;
   if (!braking_) {
-    const double t = static_cast<double>(trajectory_time_ns_) * 1e-9;
-    path_state_ = traj.StateAt(t);
-    done = t >= traj.duration_s();
+    path_state_ = ExecutedState(traj);
+    done = plan_time_s_ >= traj.duration_s();
   } else {
     const double tb =
         static_cast<double>(trajectory_time_ns_ - brake_.t0_ns) * 1e-9;
@@ -399,11 +463,16 @@ bool Controller::ComputeSetpoint(int64_t now_ns, JointSetpoint* sp) {
   return done;
 }
 
+PathState Controller::ExecutedState(const Trajectory& traj) const {
+  return ScaledPathState(traj.StateAt(plan_time_s_), override_.scale(),
+                         override_.rate_per_s(),
+                         override_.rate_change_per_s2());
+}
+
 void Controller::BeginBrake(StopCategory category, MotionEndReason reason) {
   if (active_ == nullptr) return;
   const Trajectory& traj = active_->trajectory();
-  const PathState st =
-      traj.StateAt(static_cast<double>(trajectory_time_ns_) * 1e-9);
+  const PathState st = ExecutedState(traj);
   brake_.profile = JerkProfile::Brake(st.s, st.s_dot, st.s_ddot,
                                       traj.section_limits(st.section));
   brake_.section = st.section;
@@ -442,11 +511,77 @@ void Controller::TakeNewMotion(int64_t now_ns) {
   active_ = m;
   motion_t0_ns_ = now_ns;
   trajectory_time_ns_ = 0;
+  plan_time_s_ = 0.0;
   motion_cycle_ = 0;
   braking_ = false;
   last_motion_id_ = m->id();
   m->MarkStarted(now_ns);
   state_ = ControllerState::kMoving;
+}
+
+void Controller::TakeNewJog(int64_t now_ns) {
+  JogSession* j = jog_mailbox_.exchange(nullptr, std::memory_order_acq_rel);
+  if (j == nullptr) return;
+  const int64_t lease = lease_deadline_ns_.load(std::memory_order_acquire);
+  JogEndReason reject = JogEndReason::kNone;
+  if (state_ != ControllerState::kIdle || !backend_->referenced() ||
+      j->stop_epoch() != stop_epoch_.load(std::memory_order_acquire)) {
+    reject = JogEndReason::kNotReady;
+  } else if ((lease != 0 && now_ns > lease) ||
+             j->lease_generation() !=
+                 lease_generation_.load(std::memory_order_acquire)) {
+    reject = JogEndReason::kLeaseLapsed;
+  } else if (!j->motion().Start(hold_)) {
+    reject = JogEndReason::kNotReady;
+  }
+  if (reject != JogEndReason::kNone) {
+    j->Finish(reject);
+    return;
+  }
+  jog_ = j;
+  jog_end_ = JogEndReason::kNone;
+  jog_disable_after_ = false;
+  j->MarkStarted();
+  state_ = ControllerState::kMoving;
+}
+
+void Controller::EndJog(JogEndReason reason, bool disable_after) {
+  if (jog_ == nullptr) return;
+  // A stop or a lease lapse is what the jog reports, even when it came
+  // while the jog was already braking for its deadman or its client's end.
+  const bool stronger = reason == JogEndReason::kStopRequested ||
+                        reason == JogEndReason::kLeaseLapsed;
+  if (jog_end_ == JogEndReason::kNone ||
+      (stronger && jog_end_ != JogEndReason::kStopRequested)) {
+    jog_end_ = reason;
+  }
+  jog_disable_after_ |= disable_after;
+  state_ = ControllerState::kStopping;
+}
+
+void Controller::FinishJog(JogEndReason reason) {
+  if (jog_ == nullptr) return;
+  JogSession* j = jog_;
+  jog_ = nullptr;
+  j->Finish(reason);  // last touch of j
+}
+
+bool Controller::JogSetpoint(int64_t now_ns, JointSetpoint* sp) {
+  has_sample_ = false;
+  if (jog_end_ == JogEndReason::kNone) {
+    if (jog_->end_requested()) {
+      EndJog(JogEndReason::kClientEnded, false);
+    } else if (now_ns > jog_->deadline_ns()) {
+      // The deadman: this is the first cycle after the timeout.
+      EndJog(JogEndReason::kDeadman, false);
+    }
+  }
+  const bool commanded = jog_end_ == JogEndReason::kNone;
+  JogMotion& m = jog_->motion();
+  m.Step(commanded ? jog_->fraction(0) : 0.0,
+         commanded ? jog_->fraction(1) : 0.0, sp);
+  jog_->NoteHold(m.hold().held ? m.hold().constraint : "");
+  return !commanded && m.at_rest();
 }
 
 void Controller::FinishActive(MotionOutcome outcome, MotionEndReason reason,
@@ -462,6 +597,7 @@ void Controller::EnterFault(ControllerFault fault, const JointState& js,
                             bool have_js, int64_t now_ns) {
   if (have_js) fault_word_ = js.fault_word;
   FinishActive(MotionOutcome::kAborted, MotionEndReason::kFault, now_ns);
+  FinishJog(JogEndReason::kFault);
   hold_ = have_js ? js.position : last_setpoint_.position;
   fault_ = fault;
   state_ = ControllerState::kFault;
@@ -498,7 +634,13 @@ void Controller::Publish(int64_t now_ns, const JointState& js, bool have_js) {
   }
   s.following_error_rad = following_error_rad_;
   s.active_motion_id = active_ != nullptr ? active_->id() : 0;
+  s.active_jog_id = jog_ != nullptr ? jog_->id() : 0;
+  s.jog_hold = jog_ != nullptr && jog_->motion().hold().held
+                   ? jog_->motion().hold().constraint
+                   : "";
   s.last_motion_id = last_motion_id_;
+  s.speed_override = speed_override_.load(std::memory_order_acquire);
+  s.effective_speed_override = override_.scale();
 }
 
 // ---------------------------------------------------------------------------
@@ -540,6 +682,7 @@ void Controller::Shutdown() {
   enabled_ = false;
   FinishActive(MotionOutcome::kStopped, MotionEndReason::kStopRequested,
                clock_->NowNs());
+  FinishJog(JogEndReason::kStopRequested);
 }
 
 std::string Controller::realtime_report() const { return realtime_report_; }

@@ -504,6 +504,7 @@ PathState Trajectory::StateAt(double t_s) const {
   st.s = a.position;
   st.s_dot = a.velocity;
   st.s_ddot = a.acceleration;
+  st.s_dddot = a.jerk;
   return st;
 }
 

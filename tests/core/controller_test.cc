@@ -354,15 +354,75 @@ TEST_F(ControllerTest, TheCircleTracksThePlanWithinTwoTenthsOfAMillimetre) {
         ForwardKinematics(PaperGeometry(), s.commanded).value().tool;
     const ToolPoint measured =
         ForwardKinematics(PaperGeometry(), s.measured).value().tool;
-    EXPECT_NEAR(std::hypot(planned.x_mm - centre.x_mm,
-                           planned.y_mm - centre.y_mm),
-                20.0, 1e-6);
+    EXPECT_NEAR(
+        std::hypot(planned.x_mm - centre.x_mm, planned.y_mm - centre.y_mm),
+        20.0, 1e-6);
     worst_mm = std::max(worst_mm, std::hypot(planned.x_mm - measured.x_mm,
                                              planned.y_mm - measured.y_mm));
   }
   EXPECT_EQ(circle->outcome(), MotionOutcome::kSucceeded);
   EXPECT_GT(cycles, 1200);  // 125.7 mm at 100 mm/s, plus the ramps
   EXPECT_LT(worst_mm, 0.2);
+}
+
+TEST_F(ControllerTest, SpeedOverrideSlowsHoldsAndResumesTheRunningMotion) {
+  EXPECT_EQ(controller_->SetSpeedOverride(1.5).code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(controller_->SetSpeedOverride(-0.1).message().find("-10 %"),
+            std::string::npos);
+  EnableNow();
+  const ToolPoint b{40, -150};
+  MotionLimits slow;
+  slow.tool_speed_mm_per_s = 50;
+  auto m = Line(b, slow);  // 0.8 s
+  const double planned_s = m->trajectory().duration_s();
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(100);
+  ASSERT_TRUE(controller_->SetSpeedOverride(0.0).ok());
+  Cycle(1000);
+  ControllerSnapshot s = controller_->Snapshot();
+  EXPECT_EQ(s.state, ControllerState::kMoving);
+  EXPECT_EQ(s.speed_override, 0.0);
+  EXPECT_EQ(s.effective_speed_override, 0.0);
+  const JointAngles held = s.commanded;
+  Cycle(200);
+  EXPECT_EQ(controller_->Snapshot().commanded.theta1_rad, held.theta1_rad);
+  EXPECT_EQ(controller_->Snapshot().commanded.theta4_rad, held.theta4_rad);
+  ASSERT_TRUE(controller_->SetSpeedOverride(1.0).ok());
+  RunToEnd(*m);
+  EXPECT_EQ(m->outcome(), MotionOutcome::kSucceeded);
+  EXPECT_GT(static_cast<double>(m->ended_ns() - m->started_ns()) * 1e-9,
+            planned_s + 1.0);
+  const ToolPoint end =
+      ForwardKinematics(PaperGeometry(), controller_->Snapshot().commanded)
+          .value()
+          .tool;
+  EXPECT_NEAR(end.x_mm, b.x_mm, 1e-9);
+  EXPECT_NEAR(end.y_mm, b.y_mm, 1e-9);
+  // Idle, a new override applies at once.
+  ASSERT_TRUE(controller_->SetSpeedOverride(0.25).ok());
+  Cycle();
+  EXPECT_EQ(controller_->Snapshot().effective_speed_override, 0.25);
+}
+
+TEST_F(ControllerTest, AStopUnderOverrideBrakesFromTheExecutedSpeed) {
+  EnableNow();
+  ASSERT_TRUE(controller_->SetSpeedOverride(0.3).ok());
+  auto m = Line({40, -150});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(300);
+  ASSERT_EQ(State(), ControllerState::kMoving);
+  const JointSetpoint before = rec_->setpoints.back();
+  controller_->RequestStop(StopCategory::kCategory2);
+  Cycle();
+  const JointSetpoint after = rec_->setpoints.back();
+  // The first braking step continues at the executed (30 %) speed.
+  const double expected =
+      std::abs(before.velocity_feedforward.theta1_rad_per_s) * 1e-3;
+  EXPECT_NEAR(std::abs(after.position.theta1_rad - before.position.theta1_rad),
+              expected, 0.05 * expected + 1e-9);
+  RunToEnd(*m);
+  EXPECT_EQ(m->outcome(), MotionOutcome::kStopped);
 }
 
 TEST_F(ControllerTest, Category1StopsThenDisablesCategory0DisablesAtOnce) {
@@ -693,6 +753,165 @@ TEST_F(ControllerTest, AMotionDoesNotRunOnUnderAnotherLease) {
   EXPECT_EQ(State(), ControllerState::kStopping);
   RunToEnd(*m);
   EXPECT_EQ(m->end_reason(), MotionEndReason::kLeaseLapsed);
+}
+
+}  // namespace
+}  // namespace d2delta::core
+
+namespace d2delta::core {
+namespace {
+
+class ControllerJogTest : public ControllerTest {
+ protected:
+  std::shared_ptr<JogSession> NewJog(double f1, double f2,
+                                     JogMode mode = JogMode::kJoint) {
+    JogOptions o;
+    o.mode = mode;
+    o.geometry = geometry_;
+    o.limits = mode == JogMode::kJoint ? AxisLimits{0.4, 4.0, 100.0}
+                                       : AxisLimits{25.0, 250.0, 5000.0};
+    auto jog = std::make_shared<JogSession>(++id_, o, 1e-3,
+                                            controller_->stop_epoch(), 0);
+    jog->Command(f1, f2, clock_.NowNs());
+    return jog;
+  }
+  double Theta1RateFeedForward() {
+    return rec_->setpoints.back().velocity_feedforward.theta1_rad_per_s;
+  }
+  void RunUntilFinished(const JogSession& j, int max_cycles = 10000) {
+    for (int i = 0; i < max_cycles && !j.finished(); ++i) Cycle();
+    ASSERT_TRUE(j.finished());
+  }
+};
+
+// The deadman test: the stop begins on the first cycle after the
+// jog timeout, not later.
+TEST_F(ControllerJogTest, TheDeadmanStartsTheStopWithinOneCycleOfTheTimeout) {
+  EnableNow();
+  auto jog = NewJog(1.0, 0.0);
+  ASSERT_TRUE(controller_->SubmitJog(jog).ok());
+  int64_t last_command_ns = 0;
+  for (int i = 0; i < 300; ++i) {  // commands every 20 ms for 0.3 s
+    if (i % 20 == 0) {
+      last_command_ns = clock_.NowNs();
+      jog->Command(1.0, 0.0, last_command_ns);
+    }
+    Cycle();
+  }
+  ASSERT_TRUE(jog->started());
+  ASSERT_EQ(State(), ControllerState::kMoving);
+  EXPECT_NEAR(Theta1RateFeedForward(), 0.4, 1e-9);  // jog speed
+  const int64_t deadline = last_command_ns + 200'000'000;
+  while (clock_.NowNs() + kPeriodNs <= deadline) {
+    Cycle();
+    ASSERT_EQ(State(), ControllerState::kMoving);
+    ASSERT_NEAR(Theta1RateFeedForward(), 0.4, 1e-9);
+  }
+  Cycle();  // the first cycle after the deadline
+  EXPECT_GT(clock_.NowNs(), deadline);
+  EXPECT_LE(clock_.NowNs(), deadline + kPeriodNs);
+  EXPECT_EQ(State(), ControllerState::kStopping);
+  EXPECT_LT(Theta1RateFeedForward(), 0.4);
+  RunUntilFinished(*jog);
+  EXPECT_EQ(jog->end_reason(), JogEndReason::kDeadman);
+  EXPECT_EQ(State(), ControllerState::kIdle);
+  EXPECT_EQ(Theta1RateFeedForward(), 0.0);
+  // The next motion starts where the jog ended.
+  auto m = Line({0, -150});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  RunToEnd(*m);
+  EXPECT_EQ(m->outcome(), MotionOutcome::kSucceeded);
+}
+
+TEST_F(ControllerJogTest, TheClientsEndBrakesToRestAndStaysEnabled) {
+  EnableNow();
+  auto jog = NewJog(0.0, -1.0, JogMode::kCartesian);
+  ASSERT_TRUE(controller_->SubmitJog(jog).ok());
+  Cycle(100);
+  auto m = Line({0, -150});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle();
+  EXPECT_EQ(m->outcome(), MotionOutcome::kRejected);  // busy jogging
+  jog->End();
+  RunUntilFinished(*jog);
+  EXPECT_EQ(jog->end_reason(), JogEndReason::kClientEnded);
+  EXPECT_EQ(State(), ControllerState::kIdle);
+  const ToolPoint p =
+      ForwardKinematics(PaperGeometry(), controller_->Snapshot().commanded)
+          .value()
+          .tool;
+  EXPECT_NEAR(p.x_mm, 0.0, 1e-6);  // straight down
+  EXPECT_LT(p.y_mm, -151.0);
+}
+
+TEST_F(ControllerJogTest, StopsLeasesAndFaultsEndAJog) {
+  EnableNow();
+  // Category 1: brakes, then powers off.
+  auto jog = NewJog(-1.0, 0.0);
+  ASSERT_TRUE(controller_->SubmitJog(jog).ok());
+  Cycle(50);
+  controller_->RequestStop(StopCategory::kCategory1);
+  Cycle();
+  EXPECT_EQ(State(), ControllerState::kStopping);
+  RunUntilFinished(*jog);
+  EXPECT_EQ(jog->end_reason(), JogEndReason::kStopRequested);
+  EXPECT_EQ(State(), ControllerState::kDisabled);
+  // A lease that lapses.
+  EnableNow();
+  controller_->SetLeaseGeneration(5);
+  controller_->SetLeaseDeadline(clock_.NowNs() + 50'000'000);
+  JogOptions o = NewJog(0, 0)->options();
+  auto leased = std::make_shared<JogSession>(++id_, o, 1e-3,
+                                             controller_->stop_epoch(), 5);
+  for (int i = 0; i < 100; ++i) {
+    leased->Command(1.0, 0.0, clock_.NowNs());
+    if (i == 0) {
+      ASSERT_TRUE(controller_->SubmitJog(leased).ok());
+    }
+    Cycle();
+  }
+  RunUntilFinished(*leased);
+  EXPECT_EQ(leased->end_reason(), JogEndReason::kLeaseLapsed);
+  // Another lease's jog never starts.
+  controller_->SetLeaseDeadline(0);
+  auto other = NewJog(1.0, 0.0);  // generation 0, live one is 5
+  ASSERT_TRUE(controller_->SubmitJog(other).ok());
+  Cycle();
+  EXPECT_TRUE(other->finished());
+  EXPECT_FALSE(other->started());
+  EXPECT_EQ(other->end_reason(), JogEndReason::kLeaseLapsed);
+  // A fault ends it at once.
+  controller_->SetLeaseGeneration(0);
+  auto faulted = NewJog(1.0, 0.0);
+  ASSERT_TRUE(controller_->SubmitJog(faulted).ok());
+  Cycle(20);
+  ASSERT_TRUE(faulted->started());
+  sim_->InjectFault(SimFault::kDriveTheta1);
+  Cycle();
+  EXPECT_TRUE(faulted->finished());
+  EXPECT_EQ(faulted->end_reason(), JogEndReason::kFault);
+  EXPECT_EQ(State(), ControllerState::kFault);
+}
+
+TEST_F(ControllerJogTest, AJogHeldAtAJointLimitIsReported) {
+  EnableNow();
+  auto jog = NewJog(1.0, 0.0);
+  ASSERT_TRUE(controller_->SubmitJog(jog).ok());
+  bool held = false;
+  for (int i = 0; i < 8000 && !held; ++i) {
+    jog->Command(1.0, 0.0, clock_.NowNs());
+    Cycle();
+    held = controller_->Snapshot().jog_hold[0] != '\0';
+  }
+  ASSERT_TRUE(held);
+  EXPECT_EQ(jog->hold_count(), 1);
+  EXPECT_STRNE(jog->last_hold(), "");
+  EXPECT_EQ(controller_->Snapshot().active_jog_id, jog->id());
+  EXPECT_TRUE(
+      CheckJointLimits(PaperGeometry(), controller_->Snapshot().commanded)
+          .ok());
+  jog->End();
+  RunUntilFinished(*jog);
 }
 
 }  // namespace

@@ -35,8 +35,10 @@
 #include "d2delta/core/backend.h"
 #include "d2delta/core/clock.h"
 #include "d2delta/core/jerk_profile.h"
+#include "d2delta/core/jog.h"
 #include "d2delta/core/loop_timing.h"
 #include "d2delta/core/motion.h"
+#include "d2delta/core/speed_override.h"
 
 namespace d2delta::core {
 
@@ -75,6 +77,8 @@ struct ControllerOptions {
   /// Ask for SCHED_FIFO at this priority for the loop thread (1..99); 0
   /// keeps the default scheduler.
   int realtime_priority = 50;
+  /// How fast the speed override may change the running motion.
+  SpeedOverrideOptions speed_override;
   /// Called first on the loop thread (tests count allocations from there).
   std::function<void()> on_loop_thread_start;
 
@@ -104,6 +108,14 @@ struct ControllerSnapshot {
   double following_error_rad = 0.0;
   uint64_t active_motion_id = 0;
   uint64_t last_motion_id = 0;
+  /// A jog runs (MOVING), or brakes at its end (STOPPING).
+  uint64_t active_jog_id = 0;
+  /// The constraint a running jog is held at, or "".
+  const char* jog_hold = "";
+  /// The operator's speed override (0..1) and the scale the running motion
+  /// has reached on its way there.
+  double speed_override = 1.0;
+  double effective_speed_override = 1.0;
 };
 
 class Controller {
@@ -155,6 +167,15 @@ class Controller {
   /// deadline, else marks it kRejected. The controller keeps it alive.
   /// @return FAILED_PRECONDITION when another motion is waiting to start.
   absl::Status Submit(std::shared_ptr<Motion> motion);
+  /// Hands over a jog; the loop starts it on its next cycle under the same
+  /// conditions as a motion (IDLE, referenced, lease, no stop since it was
+  /// made), else finishes it with kNotReady or kLeaseLapsed. While it runs,
+  /// each cycle steps its JogMotion toward the session's command; a command
+  /// older than the timeout, End(), a stop or a lease lapse brake it to
+  /// rest (category 1 then powers off), a fault ends it at once. The
+  /// controller keeps it alive. @pre jog->Command() called once (it arms
+  /// the deadman). @return FAILED_PRECONDITION while another jog runs.
+  absl::Status SubmitJog(std::shared_ptr<JogSession> jog);
   /// Time after which a running motion is stopped (category 2, reason
   /// kLeaseLapsed), and a waiting one is rejected; 0 = no deadline.
   void SetLeaseDeadline(int64_t deadline_ns) {
@@ -164,6 +185,14 @@ class Controller {
   /// started under another generation is stopped or rejected.
   void SetLeaseGeneration(uint64_t generation) {
     lease_generation_.store(generation, std::memory_order_release);
+  }
+  /// Speed override for programmed motions, a fraction in [0, 1]: the
+  /// running motion follows it smoothly (SpeedOverrideGovernor); stops,
+  /// brakes and jogs are not scaled. Lock-free.
+  /// @return INVALID_ARGUMENT outside [0, 1] (message names the value).
+  absl::Status SetSpeedOverride(double fraction);
+  double speed_override() const {
+    return speed_override_.load(std::memory_order_acquire);
   }
   ControllerSnapshot Snapshot() const;
   double period_s() const { return 1.0 / options_.cycle_hz; }
@@ -183,7 +212,15 @@ class Controller {
                     int64_t now_ns);
   void BeginBrake(StopCategory category, MotionEndReason reason);
   void TakeNewMotion(int64_t now_ns);
+  void TakeNewJog(int64_t now_ns);
+  // Ends the running jog's command phase: it brakes to rest.
+  void EndJog(JogEndReason reason, bool disable_after);
+  void FinishJog(JogEndReason reason);
+  // The running jog's setpoint; true when it has come to rest after its end.
+  bool JogSetpoint(int64_t now_ns, JointSetpoint* sp);
   bool ComputeSetpoint(int64_t now_ns, JointSetpoint* sp);
+  // The running motion's path state with the speed override applied.
+  PathState ExecutedState(const Trajectory& traj) const;
   void Publish(int64_t now_ns, const JointState& js, bool have_js);
   void ThreadMain();
 
@@ -202,11 +239,16 @@ class Controller {
   bool has_sample_ = false;
   Motion* active_ = nullptr;
   int64_t motion_t0_ns_ = 0;        // wall time the motion started
-  int64_t trajectory_time_ns_ = 0;  // time along its trajectory
-  int64_t last_cycle_ns_ = 0;       // wall time of the previous cycle
+  int64_t trajectory_time_ns_ = 0;  // wall time since it started (brakes)
+  double plan_time_s_ = 0.0;        // time along its plan (override-scaled)
+  SpeedOverrideGovernor override_;
+  int64_t last_cycle_ns_ = 0;  // wall time of the previous cycle
   PathState path_state_;
   Brake brake_{JerkProfile::Brake(0.0, 0.0, 0.0, {1.0, 1.0, 1.0})};
   bool braking_ = false;
+  JogSession* jog_ = nullptr;
+  JogEndReason jog_end_ = JogEndReason::kNone;  // kNone: still commanded
+  bool jog_disable_after_ = false;
   double following_error_rad_ = 0.0;
   uint64_t cycle_ = 0;
   uint64_t motion_cycle_ = 0;
@@ -221,8 +263,11 @@ class Controller {
   std::atomic<bool> reset_request_{false};
   std::atomic<Motion*> mailbox_{nullptr};
   std::atomic<int64_t> lease_deadline_ns_{0};
+  std::atomic<double> speed_override_{1.0};
   std::mutex submit_mu_;  // service side only: keeps motions alive
   std::shared_ptr<Motion> kept_[2];
+  std::atomic<JogSession*> jog_mailbox_{nullptr};
+  std::shared_ptr<JogSession> kept_jog_[2];
 
   // Published state.
   mutable std::mutex snapshot_mu_;  // the loop only try_locks it

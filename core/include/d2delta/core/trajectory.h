@@ -95,10 +95,12 @@ struct TrajectorySample {
   ToolAcceleration tool_acceleration;
 };
 
-/// The state of the path parameter (section, s, s_dot, s_ddot).
+/// The state of the path parameter (section, s, s_dot, s_ddot, and the
+/// jerk s_dddot of the time-optimal profile, which the speed override needs).
 struct PathState {
   int section = 0;
   double s = 0.0, s_dot = 0.0, s_ddot = 0.0;
+  double s_dddot = 0.0;
 };
 
 /// What a dry run tells before moving.
