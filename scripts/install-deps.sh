@@ -26,6 +26,8 @@ packages=(
   python3-pip python3-setuptools python3-wheel python3-venv
   # Rendering the workspace SVG in tests
   librsvg2-bin
+  # Driving the interactive `d2ctl jog` through a pseudo-terminal in tests
+  tmux
 )
 
 # Node.js and npm (JavaScript example, buf lint). A machine may already carry a

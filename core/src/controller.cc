@@ -96,9 +96,11 @@ absl::Status ControllerOptions::Validate() const {
                          kReasonInvalidValue, "following_error_rad");
   }
   if (absl::Status s = speed_override.Validate(); !s.ok()) {
+    // Named as the server's config keys are (motion.speed_override_...).
     return WithErrorInfo(absl::InvalidArgumentError(
-                             absl::StrCat("speed_override.", s.message())),
-                         kReasonInvalidValue, "speed_override");
+                             absl::StrCat("speed_override_", s.message())),
+                         kReasonInvalidValue,
+                         absl::StrCat("speed_override_", ErrorField(s)));
   }
   if (realtime_priority < 0 || realtime_priority > 99) {
     return WithErrorInfo(

@@ -51,6 +51,14 @@ absl::Status ResolveMotionSettings(const config::v1::ServerConfig& config,
     m.controller.following_error_rad = c.following_error_rad();
   if (c.has_realtime_priority())
     m.controller.realtime_priority = c.realtime_priority();
+  if (c.has_speed_override_max_rate_per_s()) {
+    m.controller.speed_override.max_rate_per_s =
+        c.speed_override_max_rate_per_s();
+  }
+  if (c.has_speed_override_max_rate_change_per_s2()) {
+    m.controller.speed_override.max_rate_change_per_s2 =
+        c.speed_override_max_rate_change_per_s2();
+  }
   if (absl::Status s = m.controller.Validate(); !s.ok()) {
     return KeyError(source, "motion", s);
   }
@@ -102,6 +110,27 @@ absl::Status ResolveMotionSettings(const config::v1::ServerConfig& config,
                         absl::InvalidArgumentError(absl::StrCat(
                             m.record_max_samples, " must be in [100, 1e7]")),
                         core::kReasonInvalidValue, "record_max_samples"));
+  }
+  if (c.jog().has_timeout()) {
+    m.jog_timeout_ns = DurationNs(c.jog().timeout());
+    if (m.jog_timeout_ns < 10'000'000 || m.jog_timeout_ns > 5'000'000'000) {
+      return KeyError(
+          source, "motion.jog",
+          core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+                                  static_cast<double>(m.jog_timeout_ns) * 1e-9,
+                                  " s must be in [0.01 s, 5 s]")),
+                              core::kReasonInvalidValue, "timeout"));
+    }
+  }
+  if (c.jog().has_speed_fraction()) {
+    m.jog_speed_fraction = c.jog().speed_fraction();
+    if (!(m.jog_speed_fraction > 0.0 && m.jog_speed_fraction <= 1.0)) {
+      return KeyError(
+          source, "motion.jog",
+          core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+                                  m.jog_speed_fraction, " must be in (0, 1]")),
+                              core::kReasonInvalidValue, "speed_fraction"));
+    }
   }
   m.debug_service =
       c.has_debug_service() ? c.debug_service() : settings->backend == "sim";

@@ -365,6 +365,10 @@ v1::RobotState ToProto(const core::ControllerSnapshot& s,
   out.set_fault_word_text(core::FaultWordToString(s.fault_word));
   if (auto lease = leases.Current()) out.set_lease_holder(lease->holder);
   out.set_following_error_rad(s.following_error_rad);
+  out.set_speed_override_percent(s.speed_override * 100.0);
+  out.set_effective_speed_override_percent(s.effective_speed_override * 100.0);
+  out.set_active_jog_id(s.active_jog_id);
+  out.set_jog_limit(s.jog_hold);
   return out;
 }
 

@@ -415,6 +415,86 @@ absl::StatusOr<MotionEntry> MotionRuntime::StartMotion(
   return entry;
 }
 
+core::AxisLimits MotionRuntime::JogLimits(core::JogMode mode) const {
+  const double f = settings_.jog_speed_fraction;
+  const core::MotionLimits& l = settings_.limits;
+  if (mode == core::JogMode::kJoint) {
+    return {f * l.joint_velocity_rad_per_s, f * l.joint_acceleration_rad_per_s2,
+            f * l.joint_jerk_rad_per_s3};
+  }
+  return {f * l.tool_speed_mm_per_s, f * l.tool_acceleration_mm_per_s2,
+          f * l.tool_jerk_mm_per_s3};
+}
+
+absl::StatusOr<std::shared_ptr<core::JogSession>> MotionRuntime::StartJog(
+    core::JogMode mode, double fraction1, double fraction2,
+    std::shared_ptr<const core::RobotGeometry> geometry,
+    const core::SingularityMargins& margins, const std::string& lease_id) {
+  std::lock_guard<std::mutex> lock(start_mu_);
+  if (shutting_down_.load()) {
+    return absl::UnavailableError("the server is shutting down");
+  }
+  if (absl::Status s = leases_.Check(lease_id); !s.ok()) return s;
+  const std::optional<core::LeaseInfo> lease = leases_.Current();
+  if (!lease || lease->lease_id != lease_id) {
+    return absl::FailedPreconditionError("the lease lapsed");
+  }
+  const uint64_t stop_epoch = controller_->stop_epoch();
+  const core::ControllerSnapshot snap = controller_->Snapshot();
+  switch (snap.state) {
+    case ControllerState::kFault:
+      return absl::FailedPreconditionError(
+          absl::StrCat("controller is in FAULT (", core::ToString(snap.fault),
+                       "); reset faults and enable first"));
+    case ControllerState::kDisabled:
+      return absl::FailedPreconditionError("drives are disabled: enable first");
+    case ControllerState::kMoving:
+    case ControllerState::kStopping:
+      return absl::FailedPreconditionError(absl::StrCat(
+          snap.active_jog_id != 0 ? "jog " : "motion ",
+          snap.active_jog_id != 0 ? snap.active_jog_id : snap.active_motion_id,
+          " is running: wait for it or stop it"));
+    case ControllerState::kIdle:
+      break;
+  }
+  if (!snap.referenced) {
+    return absl::FailedPreconditionError(
+        "the joints are not referenced (homed): jogging is refused");
+  }
+  core::JogOptions options;
+  options.mode = mode;
+  options.limits = JogLimits(mode);
+  options.timeout_ns = settings_.jog_timeout_ns;
+  options.geometry = std::move(geometry);
+  options.margins = margins;
+  if (absl::Status s = options.Validate(); !s.ok()) return s;
+  auto jog = std::make_shared<core::JogSession>(++next_jog_id_, options,
+                                                controller_->period_s(),
+                                                stop_epoch, lease->generation);
+  jog->Command(fraction1, fraction2, clock_.NowNs());
+  if (absl::Status s = controller_->SubmitJog(jog); !s.ok()) return s;
+  const int64_t wait_until = clock_.NowNs() + kHandOverWaitNs;
+  while (!jog->started() && !jog->finished() && clock_.NowNs() < wait_until) {
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  if (!jog->started()) {
+    jog->End();
+    return absl::FailedPreconditionError(absl::StrCat(
+        "jog refused: ",
+        jog->finished() ? core::ToString(jog->end_reason())
+                        : "the control loop did not take it within 0.5 s",
+        jog->motion().hold().held
+            ? absl::StrCat(
+                  " (start is outside: ", jog->motion().hold().constraint, ")")
+            : ""));
+  }
+  log_->Info("jog",
+             absl::StrCat("id=", jog->id(), " mode=",
+                          mode == core::JogMode::kJoint ? "joint" : "cartesian",
+                          " holder=\"", lease->holder, "\""));
+  return jog;
+}
+
 std::optional<MotionEntry> MotionRuntime::Find(uint64_t motion_id) const {
   std::lock_guard<std::mutex> lock(registry_mu_);
   for (const MotionEntry& e : registry_) {

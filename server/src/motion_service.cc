@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -175,7 +176,238 @@ class RefusedStream final
   void OnDone() override { delete this; }
 };
 
+// One Jog call. The first message starts the jog; each one re-arms the
+// deadman (and renews the lease, so a jogging client needs no separate
+// heartbeat). The call finishes when the jog has ended: OK after the
+// client's half-close, ABORTED when something else ended it. A cancelled
+// call (the client went away) brakes the jog to rest like a half-close.
+class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
+ public:
+  JogCall(const ServiceContext& sc, internal::Ticker* ticker,
+          v1::JogResponse* response)
+      : sc_(sc), ticker_(ticker), response_(response) {
+    start_ns_ = sc_.motion->clock().NowNs();
+    StartRead(&request_);
+  }
+
+  void OnReadDone(bool ok) override {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (finished_) return;
+    if (!ok) {  // half-close (or a broken call)
+      if (jog_ == nullptr) {
+        FinishLocked(InvalidField("mode", "the jog call sent no message"));
+        return;
+      }
+      client_ended_ = true;
+      jog_->End();
+      WatchLocked();
+      return;
+    }
+    absl::Status s = jog_ == nullptr ? StartLocked() : CommandLocked();
+    if (!s.ok()) {
+      if (jog_ != nullptr) jog_->End();
+      if (jog_ == nullptr || jog_->finished()) {
+        FinishLocked(s);
+      } else {
+        pending_error_ = s;  // finish once the jog is at rest
+        WatchLocked();
+      }
+      return;
+    }
+    StartRead(&request_);
+  }
+
+  void OnCancel() override {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (jog_ != nullptr) jog_->End();
+    if (!finished_) {
+      finished_ = true;
+      Finish(grpc::Status::CANCELLED);
+    }
+  }
+
+  void OnDone() override {
+    ticker_->Remove(this);
+    delete this;
+  }
+
+ private:
+  absl::Status StartLocked() {
+    MotionRuntime& rt = *sc_.motion;
+    if (absl::Status s = rt.leases().Check(request_.lease_id()); !s.ok()) {
+      return s;
+    }
+    switch (request_.mode()) {
+      case v1::JOG_MODE_JOINT:
+        mode_ = core::JogMode::kJoint;
+        break;
+      case v1::JOG_MODE_CARTESIAN:
+        mode_ = core::JogMode::kCartesian;
+        break;
+      default:
+        return InvalidField(
+            "mode",
+            absl::StrCat("mode = ", request_.mode(),
+                         " must be JOG_MODE_JOINT or JOG_MODE_CARTESIAN"));
+    }
+    if (mode_ == core::JogMode::kCartesian) {
+      absl::StatusOr<core::WorkFrame> frame =
+          sc_.cell->Snapshot()->Frame("frame", request_.frame());
+      if (!frame.ok()) return frame.status();
+      frame_ = *frame;
+    } else if (!request_.frame().empty()) {
+      return InvalidField("frame", "a joint jog has no frame");
+    }
+    lease_id_ = request_.lease_id();
+    double f[2];
+    if (absl::Status s = Fractions(f); !s.ok()) return s;
+    absl::StatusOr<std::shared_ptr<core::JogSession>> jog =
+        rt.StartJog(mode_, f[0], f[1], sc_.geometry->Get(),
+                    sc_.settings->default_margins, lease_id_);
+    if (!jog.ok()) return jog.status();
+    jog_ = *std::move(jog);
+    commands_ = 1;
+    // Ends the call when the loop ends the jog (deadman, stop, fault).
+    WatchLocked();
+    return absl::OkStatus();
+  }
+
+  absl::Status CommandLocked() {
+    double f[2];
+    if (absl::Status s = Fractions(f); !s.ok()) return s;
+    MotionRuntime& rt = *sc_.motion;
+    (void)rt.leases().Renew(lease_id_);  // a lapsed lease ends the jog
+    jog_->Command(f[0], f[1], rt.clock().NowNs());
+    ++commands_;
+    return absl::OkStatus();
+  }
+
+  // The request's fractions, checked, as robot-frame axes.
+  absl::Status Fractions(double* f) const {
+    const double a = request_.axis1_fraction(), b = request_.axis2_fraction();
+    const char* names[2] = {"axis1_fraction", "axis2_fraction"};
+    const double v[2] = {a, b};
+    for (int i = 0; i < 2; ++i) {
+      if (!std::isfinite(v[i]) || v[i] < -1.0 || v[i] > 1.0) {
+        return InvalidField(names[i], absl::StrCat(names[i], " = ", v[i],
+                                                   " must be in [-1, 1]"));
+      }
+    }
+    if (mode_ == core::JogMode::kCartesian) {
+      const core::Point2Mm r = frame_.VectorToRobot({a, b});
+      f[0] = r.x_mm;
+      f[1] = r.y_mm;
+    } else {
+      f[0] = a;
+      f[1] = b;
+    }
+    return absl::OkStatus();
+  }
+
+  void WatchLocked() {
+    if (watching_) return;
+    watching_ = true;
+    ticker_->Add(this, [this](int64_t) {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (finished_) return false;
+      if (!jog_->finished()) return true;
+      FinishLocked(EndStatus());
+      return false;
+    });
+  }
+
+  absl::Status EndStatus() {
+    if (!pending_error_.ok()) return pending_error_;
+    const core::JogEndReason reason = jog_->end_reason();
+    MotionRuntime& rt = *sc_.motion;
+    const core::ControllerSnapshot snap = rt.controller().Snapshot();
+    response_->set_end_reason(core::ToString(reason));
+    response_->set_limit_holds(jog_->hold_count());
+    response_->set_last_limit(jog_->last_hold());
+    *response_->mutable_final_joints() = ToProto(snap.commanded);
+    if (absl::StatusOr<core::Configuration> c =
+            core::ForwardKinematics(*sc_.geometry->Get(), snap.commanded);
+        c.ok()) {
+      *response_->mutable_final_tool() = ToProto(c->tool);
+    }
+    response_->set_commands(commands_);
+    *response_->mutable_duration() = internal::SecondsToDuration(
+        static_cast<double>(rt.clock().NowNs() - start_ns_) * 1e-9);
+    if (reason == core::JogEndReason::kClientEnded && client_ended_) {
+      return absl::OkStatus();
+    }
+    std::string why = core::ToString(reason);
+    if (reason == core::JogEndReason::kDeadman) {
+      why = absl::StrCat(
+          why, " (", static_cast<double>(rt.settings().jog_timeout_ns) * 1e-6,
+          " ms)");
+    } else if (reason == core::JogEndReason::kFault) {
+      why = absl::StrCat(why, ": ", core::ToString(snap.fault));
+    }
+    return absl::AbortedError(
+        absl::StrCat("jog ", jog_->id(), " ended: ", why));
+  }
+
+  void FinishLocked(const absl::Status& s) {
+    if (finished_) return;
+    finished_ = true;
+    Finish(ToGrpcStatus(s));
+  }
+
+  const ServiceContext sc_;
+  internal::Ticker* const ticker_;
+  v1::JogResponse* const response_;
+  std::mutex mu_;
+  v1::JogRequest request_;
+  std::shared_ptr<core::JogSession> jog_;
+  core::JogMode mode_ = core::JogMode::kJoint;
+  core::WorkFrame frame_;
+  std::string lease_id_;
+  absl::Status pending_error_;
+  int64_t start_ns_ = 0;
+  int64_t commands_ = 0;
+  bool client_ended_ = false, watching_ = false, finished_ = false;
+};
+
 }  // namespace
+
+grpc::ServerReadReactor<v1::JogRequest>* MotionServiceImpl::Jog(
+    grpc::CallbackServerContext* ctx, v1::JogResponse* response) {
+  (void)ctx;
+  return new JogCall(sc_, ticker_, response);
+}
+
+grpc::ServerUnaryReactor* MotionServiceImpl::SetSpeedOverride(
+    grpc::CallbackServerContext* ctx,
+    const v1::SetSpeedOverrideRequest* request,
+    v1::SetSpeedOverrideResponse* response) {
+  return internal::Unary(ctx, sc_, "SetSpeedOverride", [&]() -> absl::Status {
+    MotionRuntime& rt = *sc_.motion;
+    const double p = request->speed_override_percent();
+    if (!std::isfinite(p) || p < 0.0 || p > 100.0) {
+      return InvalidField(
+          "speed_override_percent",
+          absl::StrCat("speed_override_percent = ", p, " must be in [0, 100]"));
+    }
+    // Slowing down is always allowed (like a stop); speeding up needs the
+    // live lease, when there is one.
+    const double current = rt.controller().speed_override() * 100.0;
+    if (p > current && rt.leases().Current().has_value()) {
+      if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok()) {
+        return absl::FailedPreconditionError(absl::StrCat(
+            "raising the speed override (", current, " % -> ", p,
+            " %) needs the lease; lowering it does not: ", s.message()));
+      }
+    }
+    if (absl::Status s = rt.controller().SetSpeedOverride(p / 100.0); !s.ok()) {
+      return s;
+    }
+    response->set_speed_override_percent(p);
+    sc_.log->Info("override",
+                  absl::StrCat("percent=", p, " peer=", ctx->peer()));
+    return absl::OkStatus();
+  });
+}
 
 grpc::ServerUnaryReactor* MotionServiceImpl::AcquireLease(
     grpc::CallbackServerContext* ctx, const v1::AcquireLeaseRequest* request,

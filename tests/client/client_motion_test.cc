@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -16,6 +17,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "d2delta/client/client.h"
@@ -232,6 +234,45 @@ TEST_F(ClientMotionTest, PlanStateAndStopNeedNoLease) {
   while (stream->Read(&s)) {
   }
   EXPECT_TRUE(stream->Finish().ok());
+}
+
+// The C++ JogStream: a fed jog moves theta1 at the jog speed (10 % of
+// 4 rad/s) and ends OK after the half-close; a jog left unfed ends ABORTED
+// by the deadman; the override shows in the state.
+TEST_F(ClientMotionTest, JogStreamAndSpeedOverride) {
+  Client& c = *client_;
+  std::unique_ptr<Lease> lease = c.TakeLease("client_jog_test").value();
+  ASSERT_TRUE(c.Enable().ok());
+  const double q0 = c.State().value().commanded_joints().theta1_rad();
+  const auto t0 = std::chrono::steady_clock::now();
+  std::unique_ptr<JogStream> jog = c.Jog(v1::JOG_MODE_JOINT, "", 1.0, 0.0);
+  for (int i = 0; i < 10; ++i) {  // 0.5 s
+    ASSERT_TRUE(jog->Send(1.0, 0.0));
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  const double fed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
+  const absl::StatusOr<v1::JogResponse> done = jog->Finish();
+  ASSERT_TRUE(done.ok()) << done.status();
+  EXPECT_EQ(done->end_reason(), "client ended the jog");
+  EXPECT_EQ(done->commands(), 11);
+  // 0.4 rad/s while fed (the braking travel and the ramp-up's shortfall
+  // cancel: the ramps are symmetric), less the call latencies.
+  EXPECT_NEAR(done->final_joints().theta1_rad() - q0, 0.4 * fed_s, 0.03);
+  EXPECT_NEAR(c.State().value().commanded_joints().theta1_rad(),
+              done->final_joints().theta1_rad(), 1e-12);
+
+  std::unique_ptr<JogStream> unfed = c.Jog(v1::JOG_MODE_JOINT, "", -1.0, 0.0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  const absl::StatusOr<v1::JogResponse> lapsed = unfed->Finish();
+  EXPECT_EQ(lapsed.status().code(), absl::StatusCode::kAborted);
+  EXPECT_THAT(lapsed.status().message(), HasSubstr("deadman"));
+
+  EXPECT_TRUE(c.SetSpeedOverride(40).ok());
+  EXPECT_DOUBLE_EQ(c.State().value().speed_override_percent(), 40.0);
+  EXPECT_EQ(c.SetSpeedOverride(101).code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_TRUE(c.SetSpeedOverride(100).ok());
 }
 
 TEST(RecordCsvTest, NumbersAreWrittenAsPythonsRepr) {

@@ -122,6 +122,7 @@ D2_CLIENT_METHOD(motion_, MotionService, PlanMotion)
 D2_CLIENT_METHOD(motion_, MotionService, Stop)
 D2_CLIENT_METHOD(motion_, MotionService, GetMotion)
 D2_CLIENT_METHOD(motion_, MotionService, GetExecutionRecord)
+D2_CLIENT_METHOD(motion_, MotionService, SetSpeedOverride)
 D2_CLIENT_METHOD(debug_, DebugService, InjectFault)
 D2_CLIENT_METHOD(calibration_, CalibrationService, ApplyCalibration)
 D2_CLIENT_METHOD(calibration_, CalibrationService, RollbackCalibration)
@@ -366,6 +367,57 @@ absl::Status StateStream::Finish() {
     return absl::OkStatus();
   }
   return FromGrpcStatus(status);
+}
+
+JogStream::JogStream(v1::MotionService::Stub& stub, const v1::JogRequest& first)
+    : writer_(stub.Jog(&context_, &response_)) {
+  open_ = writer_->Write(first);
+}
+
+JogStream::~JogStream() {
+  if (!finished_) (void)Finish();
+}
+
+bool JogStream::Send(double axis1_fraction, double axis2_fraction) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!open_ || finished_) return false;
+  v1::JogRequest request;
+  request.set_axis1_fraction(axis1_fraction);
+  request.set_axis2_fraction(axis2_fraction);
+  open_ = writer_->Write(request);
+  return open_;
+}
+
+absl::StatusOr<v1::JogResponse> JogStream::Finish() {
+  std::lock_guard<std::mutex> lock(mu_);
+  finished_ = true;
+  if (open_) (void)writer_->WritesDone();
+  open_ = false;
+  const grpc::Status status = writer_->Finish();
+  if (!status.ok()) return FromGrpcStatus(status);
+  return response_;
+}
+
+void JogStream::Cancel() { context_.TryCancel(); }
+
+std::unique_ptr<JogStream> Client::Jog(v1::JogMode mode,
+                                       const std::string& frame,
+                                       double axis1_fraction,
+                                       double axis2_fraction) {
+  v1::JogRequest first;
+  first.set_lease_id(lease_id());
+  first.set_mode(mode);
+  first.set_frame(frame);
+  first.set_axis1_fraction(axis1_fraction);
+  first.set_axis2_fraction(axis2_fraction);
+  return std::unique_ptr<JogStream>(new JogStream(*motion_, first));
+}
+
+absl::Status Client::SetSpeedOverride(double percent) {
+  v1::SetSpeedOverrideRequest request;
+  request.set_lease_id(lease_id());
+  request.set_speed_override_percent(percent);
+  return SetSpeedOverride(request).status();
 }
 
 // --- Client: calibration jobs ------------------------------------------------

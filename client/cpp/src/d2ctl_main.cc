@@ -22,6 +22,11 @@
 //     (line, circle and path take --frame F: TCP coordinates in a work
 //     frame; joints and line take --point NAME instead of numbers; watch
 //     --frame F prints the TCP in F)
+//   operating (docs/operating.md):
+//     jog [joint|cartesian] [--frame F] [--speed PERCENT]   interactive:
+//          arrows move while held, space stops, 1-9/0 speed, q quits
+//     jog [joint|cartesian] --axis1 F --axis2 F --for S     for scripts
+//     override PERCENT              speed override (lowering: no lease)
 //   cell (taught points, work frames, tool offset; docs/api.md):
 //     point save NAME [--joints T1 T4 | --tcp X Y [--frame F]] [--replace]
 //     point list | show NAME | rename OLD NEW | delete NAME
@@ -74,6 +79,7 @@
 #include "d2ctl_calibration.h"
 #include "d2ctl_cell.h"
 #include "d2ctl_common.h"
+#include "d2ctl_jog.h"
 #include "d2ctl_motion.h"
 #include "d2delta/client/client.h"
 #include "d2delta/client/record_csv.h"
@@ -220,6 +226,8 @@ int main(int argc, char** argv) {
       AddCalibrationCommands(app, calibration_args);
   CellArgs cell_args;
   const CellCommands cell = AddCellCommands(app, cell_args);
+  JogArgs jog_args;
+  const JogCommands jog = AddJogCommands(app, jog_args);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& err) {
@@ -228,7 +236,9 @@ int main(int argc, char** argv) {
   }
   options.timeout = absl::Milliseconds(timeout_s * 1000.0);
   motion_args.timeout = options.timeout;
-  if (motion.Interruptible()) BlockInterrupts();  // before the first thread
+  if (motion.Interruptible() || jog.Interruptible()) {
+    BlockInterrupts();  // before the first thread
+  }
   Client client(options);
   if (std::optional<int> code = RunMotionCommand(client, motion, motion_args)) {
     return *code;
@@ -238,6 +248,10 @@ int main(int argc, char** argv) {
     return *code;
   }
   if (std::optional<int> code = RunCellCommand(client, cell, cell_args)) {
+    return *code;
+  }
+  if (std::optional<int> code =
+          RunJogCommand(client, jog, jog_args, motion_args.holder)) {
     return *code;
   }
 

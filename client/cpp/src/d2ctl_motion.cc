@@ -20,6 +20,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "d2ctl_common.h"
+#include "d2ctl_interrupt.h"
 #include "d2delta/client/record_csv.h"
 
 namespace d2delta::client::cli {
@@ -35,41 +36,6 @@ void BlockInterrupts() {
   sigaddset(&set, SIGINT);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
 }
-
-/// While alive, runs `action` on a thread of its own at the first Ctrl-C
-/// (after BlockInterrupts()); a second Ctrl-C exits at once with 130.
-class OnInterrupt {
- public:
-  explicit OnInterrupt(std::function<void()> action)
-      : thread_([this, action = std::move(action)] { Watch(action); }) {}
-  ~OnInterrupt() {
-    done_ = true;
-    thread_.join();
-  }
-  OnInterrupt(const OnInterrupt&) = delete;
-  OnInterrupt& operator=(const OnInterrupt&) = delete;
-  /// True from just before the action runs.
-  bool interrupted() const { return interrupted_; }
-
- private:
-  void Watch(const std::function<void()>& action) {
-    sigset_t set;
-    sigemptyset(&set);
-    sigaddset(&set, SIGINT);
-    timespec tick{};
-    tick.tv_nsec = 50'000'000;
-    while (!done_) {
-      if (sigtimedwait(&set, nullptr, &tick) != SIGINT) continue;
-      if (interrupted_) std::_Exit(130);
-      interrupted_ = true;
-      action();
-    }
-  }
-
-  std::atomic<bool> done_{false};
-  std::atomic<bool> interrupted_{false};
-  std::thread thread_;
-};
 
 std::string DefaultHolder() {
   char host[256] = {};

@@ -15,12 +15,18 @@ Motion: `with robot.lease("me"): robot.enable(); robot.move_line(10, -150)`
 (see _motion.py for the whole set: move_joints/line/arc/circle/path, plan,
 stop, wait, watch, record, record_csv).
 
+Operating: `with robot.jog("cartesian") as jog: jog.set(0.5, 0)` moves by
+hand (deadman: the stream must stay alive), `robot.set_speed_override(25)`
+slows programmed motions (see _jog.py).
+
 Cell: taught points, work frames and the tool offset (see _cell.py):
 `robot.teach("home")`, `robot.set_frame("tray", 10, -160, 0.5)`,
 `robot.move_line(5, 2, frame="tray")`, `robot.move_joints(point="home")`.
 """
 from ._client import D2DeltaError, Robot, connect
+from ._jog import Jog
 from ._motion import RECORD_CSV_COLUMNS, Lease
 
-__all__ = ["D2DeltaError", "Lease", "RECORD_CSV_COLUMNS", "Robot", "connect"]
+__all__ = ["D2DeltaError", "Jog", "Lease", "RECORD_CSV_COLUMNS", "Robot",
+           "connect"]
 __version__ = "0.1.0"

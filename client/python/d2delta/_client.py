@@ -14,6 +14,7 @@ from d2delta.v1 import workspace_service_pb2_grpc as _wg
 
 from ._calibration import CalibrationMixin, calibration_stub
 from ._cell import CellMixin, cell_stub
+from ._jog import JogMixin
 from ._motion import MotionMixin, motion_stubs
 
 try:  # the rich error details; optional so a bare install still works
@@ -55,7 +56,7 @@ def _elbow(mode):
     return {"out": types.ELBOW_MODE_OUT, "in": types.ELBOW_MODE_IN}[mode]
 
 
-class Robot(MotionMixin, CalibrationMixin, CellMixin):
+class Robot(MotionMixin, JogMixin, CalibrationMixin, CellMixin):
     """A connection to d2deltad. Use connect(); close() or use `with`.
     Motion methods (lease, enable, move_*, plan, stop, watch, record) come
     from MotionMixin (_motion.py); taught points, work frames and the tool

@@ -33,6 +33,10 @@ struct MotionSettings {
   int records_kept = 16;
   int record_max_samples = 120000;
   bool debug_service = true;
+  /// Jogging: the deadman's timeout, and the jog limits as a fraction of
+  /// `limits` (docs/operating.md).
+  int64_t jog_timeout_ns = 200'000'000;
+  double jog_speed_fraction = 0.1;
 };
 
 /// Everything the server needs, validated.

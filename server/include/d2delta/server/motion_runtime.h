@@ -20,6 +20,7 @@
 #include "d2delta/core/backend.h"
 #include "d2delta/core/clock.h"
 #include "d2delta/core/controller.h"
+#include "d2delta/core/jog.h"
 #include "d2delta/core/lease.h"
 #include "d2delta/core/motion.h"
 #include "d2delta/core/sim_backend.h"
@@ -98,6 +99,19 @@ class MotionRuntime {
       const core::SingularityMargins& margins, bool preempt,
       int64_t start_deadline_ns, const std::string& lease_id);
 
+  /// Starts a jog under lease `lease_id` with its first command (fractions
+  /// of the jog limits, robot-frame axes) and returns once the loop has
+  /// taken it. The caller feeds it (JogSession::Command) and ends it.
+  /// @return FAILED_PRECONDITION (lease, not IDLE, not referenced, a start
+  ///   pose that does not assemble), UNAVAILABLE while shutting down.
+  absl::StatusOr<std::shared_ptr<core::JogSession>> StartJog(
+      core::JogMode mode, double fraction1, double fraction2,
+      std::shared_ptr<const core::RobotGeometry> geometry,
+      const core::SingularityMargins& margins, const std::string& lease_id);
+  /// The jog limits: settings().jog_speed_fraction of the motion limits
+  /// (joint: rad/s..., Cartesian: mm/s...).
+  core::AxisLimits JogLimits(core::JogMode mode) const;
+
   /// Enables and waits (<= 0.5 s) until IDLE.
   absl::Status Enable();
   /// Resets faults and waits (<= 0.5 s) until DISABLED.
@@ -127,6 +141,7 @@ class MotionRuntime {
   mutable std::mutex registry_mu_;
   std::deque<MotionEntry> registry_;
   uint64_t next_id_ = 0;
+  uint64_t next_jog_id_ = 0;
   bool shut_down_ = false;
   std::atomic<bool> shutting_down_{false};
 };

@@ -131,7 +131,10 @@ class MotionServiceImpl final : public v1::MotionService::CallbackService {
   D2DELTA_UNARY(WaitMotion)
   D2DELTA_UNARY(GetMotion)
   D2DELTA_UNARY(GetExecutionRecord)
+  D2DELTA_UNARY(SetSpeedOverride)
 #undef D2DELTA_UNARY
+  grpc::ServerReadReactor<v1::JogRequest>* Jog(
+      grpc::CallbackServerContext* ctx, v1::JogResponse* response) override;
   grpc::ServerWriteReactor<v1::StreamStateResponse>* StreamState(
       grpc::CallbackServerContext* ctx,
       const v1::StreamStateRequest* request) override;

@@ -176,6 +176,40 @@ class StateStream {
   bool finished_ = false;
 };
 
+/// A live Jog call (client-streaming; docs/operating.md). The robot moves
+/// only while the stream is fed: Send() at least every jog timeout (200 ms
+/// by default; 50 ms is a good period) re-arms the server's deadman.
+/// Finish() half-closes: the server brakes to rest and answers.
+class JogStream {
+ public:
+  ~JogStream();
+  JogStream(const JogStream&) = delete;
+  JogStream& operator=(const JogStream&) = delete;
+
+  /// The wanted velocity of both axes, fractions of the jog limit in
+  /// [-1, 1]. Thread-safe. @return false once the server has ended the
+  /// call (then Finish() says why).
+  bool Send(double axis1_fraction, double axis2_fraction);
+  /// Half-closes and waits for the answer: OK with the JogResponse after
+  /// braking to rest; ABORTED when the deadman, a stop, a lease lapse or a
+  /// fault ended the jog; FAILED_PRECONDITION when it could not start.
+  /// Call once.
+  absl::StatusOr<v1::JogResponse> Finish();
+  /// Ends the call at once (the server brakes the robot to rest).
+  void Cancel();
+
+ private:
+  friend class Client;
+  JogStream(v1::MotionService::Stub& stub, const v1::JogRequest& first);
+
+  grpc::ClientContext context_;
+  v1::JogResponse response_;
+  std::unique_ptr<grpc::ClientWriter<v1::JogRequest>> writer_;
+  std::mutex mu_;
+  bool open_ = true;
+  bool finished_ = false;
+};
+
 class Client {
  public:
   /// Creates a channel (connection is lazy; the first call connects).
@@ -249,6 +283,15 @@ class Client {
   absl::StatusOr<v1::GetExecutionRecordResponse> GetExecutionRecord(
       const v1::GetExecutionRecordRequest& request);
   /// A live state stream (no deadline; Cancel() ends it).
+  absl::StatusOr<v1::SetSpeedOverrideResponse> SetSpeedOverride(
+      const v1::SetSpeedOverrideRequest& request);
+  /// Starts a jog with the held lease and its first command. The stream
+  /// reports a refusal (lease, state) at Finish() (or Send() returns false).
+  std::unique_ptr<JogStream> Jog(v1::JogMode mode, const std::string& frame,
+                                 double axis1_fraction, double axis2_fraction);
+  /// The speed override in percent with the held lease (if any; lowering
+  /// needs none).
+  absl::Status SetSpeedOverride(double percent);
   std::unique_ptr<StateStream> StreamState(
       const v1::StreamStateRequest& request);
   /// DebugService (simulated backend only).

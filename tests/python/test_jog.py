@@ -1,0 +1,265 @@
+"""Jogging and the speed override, end to end: the Python package and d2ctl
+against a real d2deltad (simulated robot, real-time loop). Truth: the jog
+limits (10 % of the motion limits by default), the deadman's timeout, the
+workspace (CheckReachability), the documented status codes."""
+
+import math
+import os
+import shutil
+import subprocess
+import time
+
+import grpc
+import pytest
+
+from conftest import BUILD
+
+JOG_SPEED_MM_PER_S = 25.0  # 10 % of 250 mm/s
+
+
+def d2ctl(server, *args, timeout=30):
+    return subprocess.run([str(BUILD / "bin" / "d2ctl"), "--target",
+                           server.target, *args],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def tool(robot):
+    s = robot.state()
+    return s.tool.x_mm, s.tool.y_mm
+
+
+def wait_at_rest(robot, timeout_s=3.0):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        s = robot.state()
+        if s.controller_state == 2 and s.active_jog_id == 0 and \
+                math.hypot(s.tool_velocity.vx_mm_per_s,
+                           s.tool_velocity.vy_mm_per_s) < 0.05:
+            return s
+        time.sleep(0.02)
+    raise AssertionError("the robot did not come to rest")
+
+
+@pytest.fixture
+def enabled(robot):
+    with robot.lease("pytest-jog") as lease:
+        robot.enable()
+        robot.move_line(0, -155)
+        yield robot
+        assert lease.error is None
+
+
+def test_a_cartesian_jog_moves_at_the_jog_speed_while_fed(enabled):
+    robot = enabled
+    x0, y0 = tool(robot)
+    with robot.jog("cartesian") as jog:
+        jog.set(1.0, 0.0)
+        time.sleep(0.3)
+        (xa, _), ta = tool(robot), time.monotonic()
+        time.sleep(0.4)
+        (xb, yb), tb = tool(robot), time.monotonic()
+        state = robot.state()
+        assert state.active_jog_id != 0
+        assert state.controller_state == 3  # MOVING
+    result = jog.result
+    assert result.end_reason == "client ended the jog"
+    speed = (xb - xa) / (tb - ta)
+    assert speed == pytest.approx(JOG_SPEED_MM_PER_S, rel=0.1)
+    assert yb == pytest.approx(y0, abs=0.05)  # along x only
+    s = wait_at_rest(robot)
+    assert s.tool.x_mm > x0 + 10
+    assert result.final_tool.x_mm == pytest.approx(s.tool.x_mm, abs=0.05)
+    assert result.commands >= 10  # fed every 50 ms
+
+
+def test_the_deadman_stops_a_jog_whose_client_goes_quiet(enabled, server):
+    import d2delta
+    from d2delta.v1 import motion_service_pb2 as m
+    robot = enabled
+    sent = []
+
+    def requests():
+        yield m.JogRequest(lease_id=robot._lease_id,
+                           mode=m.JOG_MODE_JOINT, axis1_fraction=1.0)
+        sent.append(time.monotonic())
+        time.sleep(1.5)  # a stalled client: no message for 1.5 s
+
+    start = time.monotonic()
+    with pytest.raises(grpc.RpcError) as e:
+        robot._motion.Jog(requests(), timeout=10)
+    ended = time.monotonic()
+    assert e.value.code() == grpc.StatusCode.ABORTED
+    assert "deadman" in e.value.details()
+    assert "200 ms" in e.value.details()
+    # Braked to rest after the 200 ms timeout: the call ends well before
+    # the stalled client would have sent again.
+    assert ended - start < 1.0
+    wait_at_rest(robot)
+
+
+def test_a_jog_stops_at_the_workspace_edge_and_says_where(enabled):
+    robot = enabled
+    with robot.jog("cartesian") as jog:
+        jog.set(0.0, -1.0)  # straight down, far past the workspace
+        limit = ""
+        end = time.monotonic() + 8
+        while time.monotonic() < end and not limit:
+            limit = robot.state().jog_limit
+            time.sleep(0.05)
+        assert limit, "the jog never reached an edge"
+        time.sleep(0.3)
+        held = robot.state()
+    assert jog.result.limit_holds >= 1
+    assert jog.result.last_limit == limit
+    reach = robot.reach(held.tool.x_mm, held.tool.y_mm)
+    assert reach.reachable, reach
+    # Drive back up: allowed.
+    with robot.jog("cartesian") as jog:
+        jog.set(0.0, 1.0)
+        time.sleep(0.5)
+    assert jog.result.final_tool.y_mm > held.tool.y_mm + 5
+
+
+def test_a_joint_jog_in_a_work_frame_is_refused_and_cartesian_axes_rotate(
+        enabled):
+    import d2delta
+    robot = enabled
+    with pytest.raises(d2delta.D2DeltaError) as e:
+        with robot.jog("joint", frame="nowhere"):
+            pass
+    assert e.value.code == grpc.StatusCode.INVALID_ARGUMENT
+    robot.set_frame("quarter", 0, -155, math.pi / 2, replace=True)
+    x0, y0 = tool(robot)
+    with robot.jog("cartesian", frame="quarter") as jog:
+        jog.set(1.0, 0.0)  # +x of the frame is +y of the robot
+        time.sleep(0.4)
+    s = wait_at_rest(robot)
+    assert s.tool.y_mm > y0 + 5
+    assert s.tool.x_mm == pytest.approx(x0, abs=0.05)
+
+
+def test_jogging_needs_the_lease_and_an_enabled_robot(server, robot):
+    import d2delta
+    with pytest.raises(d2delta.D2DeltaError) as e:
+        robot.jog("joint")
+    assert e.value.code == grpc.StatusCode.FAILED_PRECONDITION
+    with robot.lease("pytest-jog"):
+        robot.disable()
+        time.sleep(0.2)
+        with pytest.raises(d2delta.D2DeltaError) as e:
+            robot.jog("joint")
+        assert e.value.code == grpc.StatusCode.FAILED_PRECONDITION
+        assert "disabled" in e.value.message
+        with pytest.raises(d2delta.D2DeltaError) as e:
+            with robot.jog("cartesian", fractions=(2.0, 0.0)):
+                pass
+        assert e.value.field == "axis1_fraction"
+
+
+def test_the_speed_override_slows_the_running_move_smoothly(enabled, server):
+    import d2delta
+    robot = enabled
+    planned = robot.plan(line=(-40, -155), tool_speed_mm_per_s=50)
+    m = robot.move_line(-40, -155, wait=False, tool_speed_mm_per_s=50)
+    time.sleep(0.2)
+    assert robot.set_speed_override(50) == 50
+    time.sleep(0.3)  # the scale reaches 50 % within 0.2 s
+    s = robot.state()
+    assert s.speed_override_percent == 50
+    assert s.effective_speed_override_percent == pytest.approx(50, abs=1e-6)
+    (xa, _), ta = tool(robot), time.monotonic()
+    time.sleep(0.2)
+    (xb, _), tb = tool(robot), time.monotonic()
+    assert abs(xb - xa) / (tb - ta) == pytest.approx(25, rel=0.1)
+    done = robot.wait(m.motion_id)
+    took = (done.end_time.ToNanoseconds() -
+            done.start_time.ToNanoseconds()) * 1e-9
+    assert took > planned.duration.ToNanoseconds() * 1e-9 + 0.3
+    # Another client may lower it but not raise it while we hold the lease.
+    with d2delta.connect(server.target) as other:
+        assert other.set_speed_override(20) == 20
+        with pytest.raises(d2delta.D2DeltaError) as e:
+            other.set_speed_override(80)
+        assert e.value.code == grpc.StatusCode.FAILED_PRECONDITION
+        assert "lowering it does not" in e.value.message
+        with pytest.raises(d2delta.D2DeltaError) as e:
+            other.set_speed_override(120)
+        assert e.value.field == "speed_override_percent"
+    assert robot.set_speed_override(100) == 100
+
+
+def test_d2ctl_jog_for_a_time_and_override(server, robot):
+    with robot.lease("pytest-jog"):  # d2ctl takes a lease of its own
+        robot.enable()
+        robot.move_line(0, -155)
+    q0 = robot.state().measured_joints.theta1_rad
+    out = d2ctl(server, "jog", "joint", "--axis1", "0.5", "--for", "0.5")
+    assert out.returncode == 0, out.stderr
+    assert "jog ended: client ended the jog" in out.stdout
+    q1 = robot.state().measured_joints.theta1_rad
+    # 0.5 x 0.4 rad/s for 0.5 s, less the ramps.
+    assert q1 - q0 == pytest.approx(0.1, abs=0.03)
+    out = d2ctl(server, "override", "30")
+    assert out.returncode == 0, out.stderr
+    assert "speed override: 30 %" in out.stdout
+    assert robot.state().speed_override_percent == 30
+    out = d2ctl(server, "override", "100")
+    assert out.returncode == 0, out.stderr
+    out = d2ctl(server, "override", "130")
+    assert out.returncode == 2
+
+
+@pytest.mark.skipif(shutil.which("tmux") is None, reason="needs tmux")
+def test_d2ctl_interactive_jog_through_a_terminal(server, robot, tmp_path):
+    """The interactive jog driven through a pseudo-terminal (tmux): a held
+    arrow key (auto-repeat) moves, releasing it stops, q quits."""
+    with robot.lease("pytest-jog"):
+        robot.enable()
+        robot.move_line(0, -155)
+    session = f"d2jog{os.getpid()}"
+    log = tmp_path / "jog.out"
+    cmd = (f"{BUILD / 'bin' / 'd2ctl'} --target {server.target} jog cartesian"
+           f" --speed 100 > {log} 2>&1; echo EXIT=$? >> {log}; sleep 30")
+    env = {**os.environ, "TMUX": ""}
+    subprocess.run(["tmux", "-L", session, "new-session", "-d", "-s", session,
+                    "-x", "120", "-y", "20", cmd], check=True, env=env)
+
+    def keys(*k):
+        subprocess.run(["tmux", "-L", session, "send-keys", "-t", session,
+                        *k], check=True, env=env)
+    try:
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and "jogging" not in (
+                log.read_text() if log.exists() else ""):
+            time.sleep(0.05)
+        assert "jogging" in log.read_text()
+        x0, y0 = tool(robot)
+        # Hold Right: a press, then auto-repeat every 30 ms for 1 s.
+        for _ in range(34):
+            keys("Right")
+            time.sleep(0.03)
+        x1, _ = tool(robot)
+        assert x1 > x0 + 10  # about 25 mm/s for 1 s, less the ramp
+        time.sleep(0.6)  # released: stops within the repeat window + brake
+        xa, _ = tool(robot)
+        time.sleep(0.3)
+        xb, yb = tool(robot)
+        assert xb == pytest.approx(xa, abs=0.02)
+        assert yb == pytest.approx(y0, abs=0.05)
+        keys("Up")
+        time.sleep(0.1)
+        keys("Space")  # stops at once
+        time.sleep(0.5)
+        ya = tool(robot)[1]
+        time.sleep(0.3)
+        assert tool(robot)[1] == pytest.approx(ya, abs=0.02)
+        assert ya > y0
+        keys("q")
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and "EXIT=" not in log.read_text():
+            time.sleep(0.05)
+        out = log.read_text()
+        assert "EXIT=0" in out, out
+        assert "jog ended: client ended the jog" in out
+    finally:
+        subprocess.run(["tmux", "-L", session, "kill-server"], env=env)
