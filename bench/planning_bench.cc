@@ -11,6 +11,16 @@
 //  - BM_IkBaseline: one checked InverseKinematics call (on the path's
 //    waypoints in turn); one item = one call.
 // Both plans include building the ToolPath, as the server does per request.
+//
+// Per-cycle costs on the control loop (issue 7), in units of
+// BM_CycleSample (what one cycle of a running motion computes: the plan's
+// state and its joints by checked IK):
+//  - BM_OverrideStepSteady: the speed override governor at its target (the
+//    common case: no look-ahead);
+//  - BM_OverrideStepChanging: while the override changes (the look-ahead
+//    that proves the step safe, up to 100 cycles of the plan);
+//  - BM_JogStep: one cycle of a Cartesian jog at full jog speed (its
+//    braking look-ahead against every workspace constraint).
 
 #include <benchmark/benchmark.h>
 
@@ -20,7 +30,9 @@
 #include <utility>
 #include <vector>
 
+#include "d2delta/core/jog.h"
 #include "d2delta/core/kinematics.h"
+#include "d2delta/core/speed_override.h"
 #include "d2delta/core/tool_path.h"
 #include "d2delta/core/trajectory.h"
 
@@ -144,6 +156,74 @@ void BM_IkBaseline(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_IkBaseline)->UseRealTime();
+
+std::shared_ptr<const Trajectory> CircleTrajectory() {
+  const ToolPoint start{20.0, -155.0};
+  auto t = Trajectory::PlanToolPath(
+      Geometry(), InverseKinematics(*Geometry(), start).value(),
+      ToolPath::Circle({0.0, -155.0}, 20.0, 0.0, 2.0).value(), [] {
+        MotionLimits l;
+        l.tool_speed_mm_per_s = 100.0;
+        return l;
+      }(),
+      PlanOptions());
+  return t.value();
+}
+
+void BM_CycleSample(benchmark::State& state) {
+  const auto t = CircleTrajectory();
+  TrajectorySample sample;
+  double tau = 0.0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(t->Evaluate(t->StateAt(tau), false, &sample));
+    tau += 1e-3;
+    if (tau > t->duration_s()) tau = 0.0;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_CycleSample)->UseRealTime();
+
+void OverrideSteps(benchmark::State& state, bool changing) {
+  const auto t = CircleTrajectory();
+  SpeedOverrideGovernor g(SpeedOverrideOptions(), 1e-3);
+  double tau = 0.0;
+  int64_t cycle = 0;
+  for (auto _ : state) {
+    // Changing: a new target every 150 ms, between 20 % and 100 %.
+    const double target = changing && (cycle++ / 150) % 2 ? 0.2 : 1.0;
+    tau = g.Step(*t, tau, target, 1e-3);
+    if (tau >= t->duration_s()) tau = 0.0;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+void BM_OverrideStepSteady(benchmark::State& state) {
+  OverrideSteps(state, false);
+}
+BENCHMARK(BM_OverrideStepSteady)->UseRealTime();
+void BM_OverrideStepChanging(benchmark::State& state) {
+  OverrideSteps(state, true);
+}
+BENCHMARK(BM_OverrideStepChanging)->UseRealTime();
+
+void BM_JogStep(benchmark::State& state) {
+  JogOptions o;
+  o.mode = JogMode::kCartesian;
+  o.limits = {25.0, 250.0, 5000.0};
+  o.geometry = Geometry();
+  JogMotion jog(o, 1e-3);
+  const JointAngles home = InverseKinematics(*Geometry(), {0, -155}).value();
+  JointSetpoint sp;
+  int64_t cycle = 0;
+  for (auto _ : state) {
+    // Back and forth along x, 1 s each way: at speed, never at an edge.
+    if (cycle == 0) jog.Start(home);
+    jog.Step((cycle / 1000) % 2 ? -1.0 : 1.0, 0.0, &sp);
+    benchmark::DoNotOptimize(sp);
+    if (++cycle == 4000) cycle = 0;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_JogStep)->UseRealTime();
 
 }  // namespace
 }  // namespace d2delta::core

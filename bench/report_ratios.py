@@ -35,6 +35,14 @@ TARGETS = [
      None, None),
     ("1,000-waypoint plan, per waypoint / checked IK call",
      "BM_PlanWaypoints1000", "BM_IkBaseline", None, None),
+    # Per-cycle costs on the control loop (bench_planning, issue 7), in
+    # units of one cycle's plan sample (state + checked IK).
+    ("override governor at its target / cycle sample",
+     "BM_OverrideStepSteady", "BM_CycleSample", 2.0, "max"),
+    ("override governor while changing / cycle sample",
+     "BM_OverrideStepChanging", "BM_CycleSample", None, None),
+    ("Cartesian jog cycle at speed / cycle sample", "BM_JogStep",
+     "BM_CycleSample", None, None),
     # Modbus bus cycle, both drives (bench_modbus_bus): the I/O of one cycle
     # in raw Modbus TCP round trips on the same loopback. A steady-state
     # cycle makes 10.3 requests (per drive 3 reads and 2 writes, plus the

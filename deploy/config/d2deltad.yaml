@@ -52,6 +52,11 @@ motion:                           # docs/motion.md
   records_kept: 16                # execution records of the last motions
   record_max_samples: 120000      # per record (2 min at 1 kHz)
   # debug_service: true           # fault injection; default on with sim only
+  jog:
+    timeout: 0.2s                 # deadman: longest gap between jog commands
+    speed_fraction: 0.1           # jog limits: 10 % of the limits above
+  speed_override_max_rate_per_s: 5          # override ramp of a running motion
+  speed_override_max_rate_change_per_s2: 50
 
 sim:                              # the simulated robot (backend: sim)
   natural_frequency_hz: 30

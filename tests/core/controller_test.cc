@@ -768,7 +768,7 @@ class ControllerJogTest : public ControllerTest {
     JogOptions o;
     o.mode = mode;
     o.geometry = geometry_;
-    o.limits = mode == JogMode::kJoint ? AxisLimits{0.4, 4.0, 100.0}
+    o.limits = mode == JogMode::kJoint ? AxisLimits{0.4, 6.0, 150.0}
                                        : AxisLimits{25.0, 250.0, 5000.0};
     auto jog = std::make_shared<JogSession>(++id_, o, 1e-3,
                                             controller_->stop_epoch(), 0);

@@ -22,8 +22,9 @@ JogOptions Options(JogMode mode) {
   JogOptions o;
   o.mode = mode;
   o.geometry = std::make_shared<const RobotGeometry>(PaperGeometry());
-  // 10 % of the default motion limits (docs/operating.md).
-  o.limits = mode == JogMode::kJoint ? AxisLimits{0.4, 4.0, 100.0}
+  // 10 % of the default motion limits (docs/operating.md): 0.4 rad/s,
+  // 6 rad/s^2, 150 rad/s^3 and 25 mm/s, 250 mm/s^2, 5000 mm/s^3.
+  o.limits = mode == JogMode::kJoint ? AxisLimits{0.4, 6.0, 150.0}
                                      : AxisLimits{25.0, 250.0, 5000.0};
   return o;
 }

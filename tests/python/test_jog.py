@@ -203,6 +203,9 @@ def test_d2ctl_jog_for_a_time_and_override(server, robot):
     assert out.returncode == 0, out.stderr
     assert "speed override: 30 %" in out.stdout
     assert robot.state().speed_override_percent == 30
+    out = d2ctl(server, "watch", "--count", "1")
+    assert out.returncode == 0, out.stderr
+    assert "override=30%" in out.stdout
     out = d2ctl(server, "override", "100")
     assert out.returncode == 0, out.stderr
     out = d2ctl(server, "override", "130")

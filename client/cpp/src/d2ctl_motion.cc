@@ -313,6 +313,27 @@ std::string TcpText(const v1::RobotState& s) {
       s.tcp_frame().empty() ? "" : absl::StrCat(" in ", s.tcp_frame()));
 }
 
+// The speed override when not 100 % (and where a running motion's scale
+// has got to), and a running jog with the edge it is held at.
+std::string OperatingText(const v1::RobotState& s) {
+  std::string text;
+  if (s.speed_override_percent() != 100.0 ||
+      s.effective_speed_override_percent() != 100.0) {
+    text = absl::StrFormat(" override=%g%%", s.speed_override_percent());
+    if (s.effective_speed_override_percent() != s.speed_override_percent()) {
+      absl::StrAppendFormat(&text, " (at %.1f%%)",
+                            s.effective_speed_override_percent());
+    }
+  }
+  if (s.active_jog_id() != 0) {
+    absl::StrAppend(&text, " jog=", s.active_jog_id());
+    if (!s.jog_limit().empty()) {
+      absl::StrAppend(&text, " held at \"", s.jog_limit(), "\"");
+    }
+  }
+  return text;
+}
+
 void PrintState(const v1::RobotState& s) {
   const absl::Time time = absl::FromUnixSeconds(s.time().seconds()) +
                           absl::Nanoseconds(s.time().nanos());
@@ -323,7 +344,7 @@ void PrintState(const v1::RobotState& s) {
   }
   absl::PrintF(
       "%s %s theta=(%.6f, %.6f) rad tool=(%.3f, %.3f) mm%s%s motion=%s "
-      "fault=%s lease=%s\n",
+      "fault=%s lease=%s%s\n",
       absl::FormatTime("%Y-%m-%dT%H:%M:%E3SZ", time, absl::UTCTimeZone()),
       dc::ShortName(s.controller_state()), s.measured_joints().theta1_rad(),
       s.measured_joints().theta4_rad(), s.tool().x_mm(), s.tool().y_mm(),
@@ -334,7 +355,8 @@ void PrintState(const v1::RobotState& s) {
                                 : absl::StrCat(s.active_motion_id()),
       fault.empty() ? "-" : absl::StrCat("\"", fault, "\""),
       s.lease_holder().empty() ? "-"
-                               : absl::StrCat("\"", s.lease_holder(), "\""));
+                               : absl::StrCat("\"", s.lease_holder(), "\""),
+      OperatingText(s));
   if (s.has_bus()) {
     // The field bus (modbus backend): errors, cycle time, drive codes.
     const v1::BusDiagnostics& b = s.bus();

@@ -4,14 +4,15 @@
 A gripper 10 mm below point o (tool offset (0, -10)), a tray and a conveyor
 given as work frames, the grip and release as path-synchronised outputs:
 
-  1. teach "home" where the robot stands; teach the pick and place poses as
-     TCP positions in their frames;
+  1. jog up by hand (as an operator would) and teach "home" there; teach
+     the pick pose as a TCP position in the tray's frame; run this first
+     cycle at a 50 % speed override, as a dry run;
   2. approach above the part in the tray, go down, close the gripper
      (output 0 on) exactly at the end of the descent, lift;
   3. lift, carry it over to the conveyor along a path rounded above the
      drop point, signal the conveyor (output 1 on) where the path passes
      that corner and open the gripper (output 0 off) at the bottom;
-  4. return home.
+  4. return home, and put the override back to 100 %.
 
 It prints each output event with the arc length and time it fired and exits
 1 unless every event fired and the TCP ended within 0.2 mm of each target.
@@ -26,6 +27,7 @@ import pathlib
 import subprocess
 import sys
 import tempfile
+import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 BUILD = pathlib.Path(os.environ.get("D2DELTA_BUILD_DIR", ROOT / "build"))
@@ -67,7 +69,15 @@ def run(target):
         robot.set_frame("conveyor", 24.0, -168.0, -0.3, replace=True)
         with robot.lease("pick-and-place"):
             robot.enable()
+            print("jog up by hand (0.8 s at half the jog speed), teach home")
+            with robot.jog("cartesian") as jog:
+                jog.set(0.0, 0.5)
+                time.sleep(0.8)
+            print(f"    {jog.result.end_reason}: o at "
+                  f"({jog.result.final_tool.x_mm:.3f}, "
+                  f"{jog.result.final_tool.y_mm:.3f}) mm")
             robot.teach("home", replace=True)
+            robot.set_speed_override(50)  # the first cycle is a dry run
             robot.teach("above-pick", tcp=(0.0, 12.0), frame="tray",
                         replace=True)
             print("approach above the part")
@@ -89,6 +99,7 @@ def run(target):
             ok &= fired(carry) and tcp_near(robot, "conveyor", 0.0, 0.0)
             print("home")
             robot.move_joints(point="home")
+            robot.set_speed_override(100)  # the server keeps the override
     return ok
 
 
