@@ -92,6 +92,16 @@ constexpr int64_t kPreemptWaitNs = 10'000'000'000;
 
 std::string Fmt(double v) { return absl::StrFormat("%.6g", v); }
 
+// Why the controller cannot take a motion or a jog in FAULT or DISABLED.
+absl::Status NotPowered(const core::ControllerSnapshot& snap) {
+  if (snap.state == ControllerState::kFault) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("controller is in FAULT (", core::ToString(snap.fault),
+                     "); reset faults and enable first"));
+  }
+  return absl::FailedPreconditionError("drives are disabled: enable first");
+}
+
 absl::Status FromEndReason(const core::Motion& m) {
   const std::string why = core::ToString(m.end_reason());
   switch (m.end_reason()) {
@@ -308,11 +318,8 @@ absl::StatusOr<MotionEntry> MotionRuntime::StartMotion(
   }
   // Checked again here (the caller checked before waiting for start_mu_):
   // the motion runs under this lease generation and no other.
-  if (absl::Status s = leases_.Check(lease_id); !s.ok()) return s;
-  const std::optional<core::LeaseInfo> lease = leases_.Current();
-  if (!lease || lease->lease_id != lease_id) {
-    return absl::FailedPreconditionError("the lease lapsed");
-  }
+  const absl::StatusOr<core::LeaseInfo> lease = HeldLease(lease_id);
+  if (!lease.ok()) return lease.status();
   // A stop after this point cancels the motion (the loop compares epochs).
   uint64_t stop_epoch = controller_->stop_epoch();
   core::PlanOptions options;
@@ -321,11 +328,8 @@ absl::StatusOr<MotionEntry> MotionRuntime::StartMotion(
   core::ControllerSnapshot snap = controller_->Snapshot();
   switch (snap.state) {
     case ControllerState::kFault:
-      return absl::FailedPreconditionError(
-          absl::StrCat("controller is in FAULT (", core::ToString(snap.fault),
-                       "); reset faults and enable first"));
     case ControllerState::kDisabled:
-      return absl::FailedPreconditionError("drives are disabled: enable first");
+      return NotPowered(snap);
     case ControllerState::kMoving:
     case ControllerState::kStopping:
       if (!preempt) {
@@ -415,6 +419,16 @@ absl::StatusOr<MotionEntry> MotionRuntime::StartMotion(
   return entry;
 }
 
+absl::StatusOr<core::LeaseInfo> MotionRuntime::HeldLease(
+    const std::string& lease_id) const {
+  if (absl::Status s = leases_.Check(lease_id); !s.ok()) return s;
+  const std::optional<core::LeaseInfo> lease = leases_.Current();
+  if (!lease || lease->lease_id != lease_id) {
+    return absl::FailedPreconditionError("the lease lapsed");
+  }
+  return *lease;
+}
+
 core::AxisLimits MotionRuntime::JogLimits(core::JogMode mode) const {
   const double f = settings_.jog_speed_fraction;
   const core::MotionLimits& l = settings_.limits;
@@ -434,20 +448,14 @@ absl::StatusOr<std::shared_ptr<core::JogSession>> MotionRuntime::StartJog(
   if (shutting_down_.load()) {
     return absl::UnavailableError("the server is shutting down");
   }
-  if (absl::Status s = leases_.Check(lease_id); !s.ok()) return s;
-  const std::optional<core::LeaseInfo> lease = leases_.Current();
-  if (!lease || lease->lease_id != lease_id) {
-    return absl::FailedPreconditionError("the lease lapsed");
-  }
+  const absl::StatusOr<core::LeaseInfo> lease = HeldLease(lease_id);
+  if (!lease.ok()) return lease.status();
   const uint64_t stop_epoch = controller_->stop_epoch();
   const core::ControllerSnapshot snap = controller_->Snapshot();
   switch (snap.state) {
     case ControllerState::kFault:
-      return absl::FailedPreconditionError(
-          absl::StrCat("controller is in FAULT (", core::ToString(snap.fault),
-                       "); reset faults and enable first"));
     case ControllerState::kDisabled:
-      return absl::FailedPreconditionError("drives are disabled: enable first");
+      return NotPowered(snap);
     case ControllerState::kMoving:
     case ControllerState::kStopping:
       return absl::FailedPreconditionError(absl::StrCat(

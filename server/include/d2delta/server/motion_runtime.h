@@ -129,6 +129,8 @@ class MotionRuntime {
   MotionRuntime(const ServerSettings& settings, const Logger* log);
   bool WaitForState(std::initializer_list<core::ControllerState> states,
                     int64_t deadline_ns) const;
+  // The live lease, if `lease_id` is it; FAILED_PRECONDITION otherwise.
+  absl::StatusOr<core::LeaseInfo> HeldLease(const std::string& lease_id) const;
 
   const MotionSettings settings_;
   const Logger* log_;

@@ -105,6 +105,12 @@ namespace internal {
 class Ticker;
 }
 
+// Declares a unary handler of the callback API (MotionService, CellService).
+#define D2DELTA_UNARY(Method)                                          \
+  grpc::ServerUnaryReactor* Method(grpc::CallbackServerContext* ctx,   \
+                                   const v1::Method##Request* request, \
+                                   v1::Method##Response* response) override;
+
 /// Motion execution (motion_service.proto). Needs sc.motion.
 class MotionServiceImpl final : public v1::MotionService::CallbackService {
  public:
@@ -112,10 +118,6 @@ class MotionServiceImpl final : public v1::MotionService::CallbackService {
   MotionServiceImpl(ServiceContext context, internal::Ticker* ticker)
       : sc_(context), ticker_(ticker) {}
 
-#define D2DELTA_UNARY(Method)                                          \
-  grpc::ServerUnaryReactor* Method(grpc::CallbackServerContext* ctx,   \
-                                   const v1::Method##Request* request, \
-                                   v1::Method##Response* response) override;
   D2DELTA_UNARY(AcquireLease)
   D2DELTA_UNARY(RenewLease)
   D2DELTA_UNARY(ReleaseLease)
@@ -132,7 +134,6 @@ class MotionServiceImpl final : public v1::MotionService::CallbackService {
   D2DELTA_UNARY(GetMotion)
   D2DELTA_UNARY(GetExecutionRecord)
   D2DELTA_UNARY(SetSpeedOverride)
-#undef D2DELTA_UNARY
   grpc::ServerReadReactor<v1::JogRequest>* Jog(
       grpc::CallbackServerContext* ctx, v1::JogResponse* response) override;
   grpc::ServerWriteReactor<v1::StreamStateResponse>* StreamState(
@@ -166,10 +167,6 @@ class CellServiceImpl final : public v1::CellService::CallbackService {
   CellServiceImpl(ServiceContext context, CellStore* store)
       : sc_(context), store_(store) {}
 
-#define D2DELTA_UNARY(Method)                                          \
-  grpc::ServerUnaryReactor* Method(grpc::CallbackServerContext* ctx,   \
-                                   const v1::Method##Request* request, \
-                                   v1::Method##Response* response) override;
   D2DELTA_UNARY(CreateTaughtPoint)
   D2DELTA_UNARY(GetTaughtPoint)
   D2DELTA_UNARY(ListTaughtPoints)
