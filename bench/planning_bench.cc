@@ -161,7 +161,8 @@ std::shared_ptr<const Trajectory> CircleTrajectory() {
   const ToolPoint start{20.0, -155.0};
   auto t = Trajectory::PlanToolPath(
       Geometry(), InverseKinematics(*Geometry(), start).value(),
-      ToolPath::Circle({0.0, -155.0}, 20.0, 0.0, 2.0).value(), [] {
+      ToolPath::Circle({0.0, -155.0}, 20.0, 0.0, 2.0).value(),
+      [] {
         MotionLimits l;
         l.tool_speed_mm_per_s = 100.0;
         return l;
