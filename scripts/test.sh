@@ -3,8 +3,10 @@
 #   ./scripts/test.sh          everything CI runs: format, proto lint, C++ tests,
 #                              Python tests, the JS example, the Python wheel in
 #                              a fresh venv, the sanitizer build and its tests,
-#                              and a benchmark smoke run with the ratio report
-#   ./scripts/test.sh --quick  inner loop: skips the wheel, sanitizers, benchmarks
+#                              a benchmark smoke run with the ratio report, and
+#                              the container image built and run offline
+#   ./scripts/test.sh --quick  inner loop: skips the wheel, sanitizers, benchmarks,
+#                              the container
 # Budget (docs/testing.md): well inside the 45 minutes CI allows on 2 cores.
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
@@ -62,6 +64,9 @@ if [ "$quick" -eq 0 ]; then
 
   step "benchmark smoke run (ratios are reported, not gated: see docs/performance.md)"
   "$ROOT/scripts/bench.sh" --short
+
+  step "container image, built and run offline (docs/deploy.md)"
+  "$ROOT/scripts/container-test.sh"
 fi
 
 step "all tests passed in $((SECONDS - start)) s"

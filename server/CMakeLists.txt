@@ -1,10 +1,14 @@
 # d2delta::server: thin gRPC adapters over the core, and d2deltad.
 find_package(yaml-cpp REQUIRED)
 
-execute_process(COMMAND git rev-parse --short HEAD
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-  OUTPUT_VARIABLE D2DELTA_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
-  ERROR_QUIET)
+# The commit in GetRobotInfo; -DD2DELTA_GIT_COMMIT=... where there is no .git
+# (the container build).
+if(NOT D2DELTA_GIT_COMMIT)
+  execute_process(COMMAND git rev-parse --short HEAD
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    OUTPUT_VARIABLE D2DELTA_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
+    ERROR_QUIET)
+endif()
 if(NOT D2DELTA_GIT_COMMIT)
   set(D2DELTA_GIT_COMMIT "unknown")
 endif()

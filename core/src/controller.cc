@@ -656,6 +656,7 @@ void Controller::Start() {
     param.sched_priority = options_.realtime_priority;
     const int err =
         pthread_setschedparam(thread_.native_handle(), SCHED_FIFO, &param);
+    realtime_.store(err == 0, std::memory_order_release);
     realtime_report_ =
         err == 0
             ? absl::StrCat("SCHED_FIFO priority ", options_.realtime_priority)

@@ -3,7 +3,8 @@
 # Units: mm, rad. Every key is optional; shown here with its default.
 
 listen_address: 127.0.0.1:50051   # host:port; port 0 picks a free port
-backend: sim                      # hardware backend by name; only "sim" so far
+allow_plaintext_non_loopback: false  # plaintext only on loopback unless true
+backend: sim                      # hardware backend: sim or modbus (docs/backends.md)
 log_level: info                   # debug (one line per call), info, warning, error
 state_dir: /var/lib/d2delta       # written by the server; geometry.json there
                                   # (an applied calibration) overrides `geometry`

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "d2delta/core/error_info.h"
 #include "d2delta/server/convert.h"
@@ -175,6 +176,17 @@ absl::StatusOr<config::v1::ServerConfig> LoadConfigFile(
   return ParseConfigYaml(text.str(), path);
 }
 
+bool IsLoopbackAddress(const std::string& listen_address) {
+  // A Unix socket never leaves the machine.
+  if (absl::StartsWith(listen_address, "unix:")) return true;
+  const size_t colon = listen_address.rfind(':');
+  std::string host = listen_address.substr(0, colon);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  }
+  return host == "localhost" || host == "::1" || absl::StartsWith(host, "127.");
+}
+
 absl::StatusOr<ServerSettings> ResolveSettings(
     const config::v1::ServerConfig& config, const ConfigOverrides& overrides,
     absl::string_view source) {
@@ -186,6 +198,17 @@ absl::StatusOr<ServerSettings> ResolveSettings(
     return ConfigError(source, "listen_address",
                        absl::StrCat("\"", s.listen_address,
                                     "\" must be host:port (port 0: any free)"));
+  }
+
+  s.allow_plaintext_non_loopback = config.allow_plaintext_non_loopback();
+  if (!IsLoopbackAddress(s.listen_address) && !s.allow_plaintext_non_loopback) {
+    return ConfigError(
+        source, "listen_address",
+        absl::StrCat("\"", s.listen_address,
+                     "\" is not a loopback address: plaintext gRPC there lets "
+                     "anyone on the network move the robot; listen on "
+                     "127.0.0.1, or set allow_plaintext_non_loopback: true "
+                     "behind a firewall (docs/deploy.md)"));
   }
 
   if (!config.backend().empty()) s.backend = config.backend();

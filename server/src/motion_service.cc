@@ -99,6 +99,7 @@ v1::RobotState StateNow(const ServiceContext& sc,
       rt.controller().Snapshot(), *sc.geometry->Get(), rt.leases(), rt.clock(),
       *sc.cell->Snapshot(), frame_id, frame);
   internal::FillBusDiagnostics(rt.backend(), &state);
+  state.set_realtime(rt.controller().realtime());
   return state;
 }
 
@@ -259,7 +260,7 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
       return InvalidField("frame", "a joint jog has no frame");
     }
     lease_id_ = request_.lease_id();
-    double f[2];
+    double f[2] = {0.0, 0.0};
     if (absl::Status s = Fractions(f); !s.ok()) return s;
     absl::StatusOr<std::shared_ptr<core::JogSession>> jog =
         rt.StartJog(mode_, f[0], f[1], sc_.geometry->Get(),
@@ -273,7 +274,7 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
   }
 
   absl::Status CommandLocked() {
-    double f[2];
+    double f[2] = {0.0, 0.0};
     if (absl::Status s = Fractions(f); !s.ok()) return s;
     MotionRuntime& rt = *sc_.motion;
     (void)rt.leases().Renew(lease_id_);  // a lapsed lease ends the jog

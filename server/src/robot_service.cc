@@ -2,6 +2,7 @@
 
 #include "absl/time/time.h"
 #include "d2delta/server/convert.h"
+#include "d2delta/server/motion_runtime.h"
 #include "d2delta/server/services.h"
 #include "unary.h"
 #include "version.h"
@@ -29,6 +30,11 @@ grpc::ServerUnaryReactor* RobotServiceImpl::GetRobotInfo(
         google::protobuf::util::TimeUtil::NanosecondsToTimestamp(
             absl::ToUnixNanos(sc_.start_time));
     response->set_max_batch_points(sc_.settings->max_batch_points);
+    if (sc_.motion != nullptr) {
+      response->set_realtime(sc_.motion->controller().realtime());
+      response->set_realtime_scheduler(
+          sc_.motion->controller().realtime_report());
+    }
     return absl::OkStatus();
   });
 }

@@ -36,7 +36,6 @@ Server::Server(const ServerSettings& settings, const Logger* log)
       log_(log),
       geometry_(settings.geometry, settings.geometry_source),
       context_(MakeContext(&settings_, &geometry_, log)),
-      robot_service_(context_),
       kinematics_service_(context_),
       workspace_service_(context_) {}
 
@@ -61,6 +60,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   if (!runtime.ok()) return runtime.status();
   s->runtime_ = std::move(*runtime);
   s->context_.motion = s->runtime_.get();
+  // GetRobotInfo reports the control loop's scheduler: built after it.
+  s->robot_service_ = std::make_unique<RobotServiceImpl>(s->context_);
   s->ticker_ = std::make_unique<internal::Ticker>();
   s->motion_service_ =
       std::make_unique<MotionServiceImpl>(s->context_, s->ticker_.get());
@@ -90,7 +91,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   builder.AddChannelArgument(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 8 << 20);
   builder.SetMaxReceiveMessageSize(settings.max_receive_message_bytes);
   builder.SetMaxSendMessageSize(settings.max_send_message_bytes);
-  builder.RegisterService(&s->robot_service_);
+  builder.RegisterService(s->robot_service_.get());
   builder.RegisterService(&s->kinematics_service_);
   builder.RegisterService(&s->workspace_service_);
   builder.RegisterService(s->motion_service_.get());

@@ -41,6 +41,7 @@ TEST(ConfigTest, EmptyFileGivesTheDefaults) {
 TEST(ConfigTest, EveryKeyIsRead) {
   const std::string yaml = R"(
 listen_address: 0.0.0.0:6000
+allow_plaintext_non_loopback: true
 backend: sim
 log_level: debug
 geometry:
@@ -59,6 +60,7 @@ limits:
 )";
   const ServerSettings s = Resolve(yaml, TempDir("d2cfg-all")).value();
   EXPECT_EQ(s.listen_address, "0.0.0.0:6000");
+  EXPECT_TRUE(s.allow_plaintext_non_loopback);
   EXPECT_EQ(s.log_level, LogLevel::kDebug);
   EXPECT_EQ(s.geometry.l1_mm(), 60.0);
   EXPECT_EQ(s.geometry.l6_mm(), 38.5);
@@ -246,6 +248,36 @@ TEST(ConfigTest, AnUnwritableStateDirIsRefused) {
   ASSERT_FALSE(s.ok());
   EXPECT_EQ(s.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_THAT(std::string(s.status().message()), HasSubstr("state_dir"));
+}
+
+}  // namespace
+}  // namespace d2delta::server
+
+namespace d2delta::server {
+namespace {
+
+TEST(ConfigTest, PlaintextOffLoopbackNeedsTheExplicitAllowance) {
+  const absl::StatusOr<ServerSettings> refused =
+      Resolve("listen_address: 0.0.0.0:50051\n", TempDir("d2cfg-plain"));
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(refused.status().message()),
+              ::testing::HasSubstr("\"0.0.0.0:50051\" is not a loopback "
+                                   "address"));
+  EXPECT_THAT(std::string(refused.status().message()),
+              ::testing::HasSubstr("allow_plaintext_non_loopback: true"));
+  EXPECT_TRUE(Resolve("listen_address: 0.0.0.0:50051\n"
+                      "allow_plaintext_non_loopback: true\n",
+                      TempDir("d2cfg-plain-ok"))
+                  .ok());
+  for (const char* loopback : {"127.0.0.1:1", "127.8.9.10:0", "localhost:50051",
+                               "[::1]:50051", "unix:/run/d2delta.sock"}) {
+    EXPECT_TRUE(IsLoopbackAddress(loopback)) << loopback;
+  }
+  for (const char* open : {"0.0.0.0:1", "[::]:50051", "192.168.1.5:50051",
+                           "cell-pc:50051", "128.0.0.1:1"}) {
+    EXPECT_FALSE(IsLoopbackAddress(open)) << open;
+  }
 }
 
 }  // namespace

@@ -284,6 +284,8 @@ int main(int argc, char** argv) {
       std::printf("default margins: type1 %.4f rad, type2 %.4f rad\n",
                   r.default_margins().type1_rad(),
                   r.default_margins().type2_rad());
+      std::printf("control loop: %s%s\n", r.realtime_scheduler().c_str(),
+                  r.realtime() ? "" : " (NOT real-time)");
       return 0;
     });
   }

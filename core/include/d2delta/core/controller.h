@@ -134,6 +134,8 @@ class Controller {
   void Shutdown();
   /// "SCHED_FIFO priority 50" or why not ("default scheduler: EPERM ...").
   std::string realtime_report() const;
+  /// Whether the loop thread runs under SCHED_FIFO (false before Start()).
+  bool realtime() const { return realtime_.load(std::memory_order_acquire); }
   LoopTiming loop_timing() const;
 
   /// One cycle now. Tests call it with a SteppedClock instead of Start().
@@ -279,6 +281,7 @@ class Controller {
   std::thread thread_;
   std::atomic<bool> running_{false};
   std::string realtime_report_ = "not started";
+  std::atomic<bool> realtime_{false};
   LatenessHistogram lateness_;
 };
 

@@ -42,6 +42,9 @@ struct MotionSettings {
 /// Everything the server needs, validated.
 struct ServerSettings {
   std::string listen_address = "127.0.0.1:50051";
+  /// Plaintext on a non-loopback address only when allowed (config
+  /// allow_plaintext_non_loopback); checked by ResolveSettings.
+  bool allow_plaintext_non_loopback = false;
   core::RobotGeometry nominal_geometry = core::RobotGeometry::Default();
   /// The geometry in use: the nominal one, or the state directory's
   /// geometry.json when present.
@@ -63,6 +66,10 @@ struct ServerSettings {
   /// The servo drives (backend "modbus"); docs/backends.md.
   modbus::ModbusBackendOptions modbus;
 };
+
+/// Whether `listen_address` (host:port) is a loopback address: 127.0.0.0/8,
+/// [::1], ::1 or localhost (or a unix: socket).
+bool IsLoopbackAddress(const std::string& listen_address);
 
 /// Command-line values that override the file.
 struct ConfigOverrides {

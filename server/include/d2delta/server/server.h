@@ -61,7 +61,7 @@ class Server {
   const Logger* log_;
   GeometryStore geometry_;
   ServiceContext context_;
-  RobotServiceImpl robot_service_;
+  std::unique_ptr<RobotServiceImpl> robot_service_;  // after the runtime
   KinematicsServiceImpl kinematics_service_;
   WorkspaceServiceImpl workspace_service_;
   std::unique_ptr<MotionRuntime> runtime_;

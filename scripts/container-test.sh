@@ -1,0 +1,204 @@
+#!/usr/bin/env bash
+# Builds the container image (deploy/Containerfile) offline and proves it
+# works: healthy by its own HEALTHCHECK, FK/IK through d2ctl from the host,
+# an applied calibration that survives a container restart, a clean and quick
+# exit on SIGTERM, the runtime image's size (target: under 200 MB).
+#
+# No registry is reachable here, so the Debian base image is made locally
+# (debootstrap from apt's own mirror) and cached; podman runs with settings
+# of this script's own (CONTAINERS_CONF, CONTAINERS_STORAGE_CONF), never
+# /etc/containers. docs/deploy.md.
+#
+#   ./scripts/container-test.sh            needs root (debootstrap, podman)
+#   D2DELTA_CONTAINER_CACHE=DIR            where the base tarball and podman's
+#                                          storage live (default
+#                                          /var/tmp/d2delta-container)
+set -euo pipefail
+source "$(dirname "$0")/common.sh"
+
+CACHE=${D2DELTA_CONTAINER_CACHE:-/var/tmp/d2delta-container}
+IMAGE=localhost/d2delta:test
+NAME=d2delta-container-test
+VOLUME=d2delta-container-test-state
+start=$SECONDS
+export BUILD_DIR
+
+need=()
+for p in podman buildah debootstrap uidmap runc; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' ||
+    need+=("$p")
+done
+if [ ${#need[@]} -gt 0 ]; then
+  step "installing ${need[*]}"
+  DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
+    "${need[@]}"
+fi
+
+# --- podman settings of our own --------------------------------------------
+mkdir -p "$CACHE/storage" "$CACHE/run"
+cat > "$CACHE/containers.conf" <<EOF
+[containers]
+default_ulimits = ["nofile=20000:20000", "nproc=32768:32768"]
+[engine]
+runtime = "runc"
+cgroup_manager = "cgroupfs"
+events_logger = "file"
+EOF
+cat > "$CACHE/storage.conf" <<EOF
+[storage]
+driver = "overlay"
+graphroot = "$CACHE/storage"
+runroot = "$CACHE/run"
+EOF
+export CONTAINERS_CONF="$CACHE/containers.conf"
+export CONTAINERS_STORAGE_CONF="$CACHE/storage.conf"
+# The storage driver named from the first command on a fresh root (without
+# it every `podman run` here waits 20 s).
+# (Without systemd podman reports, harmlessly, that it cannot add health
+# timers: those lines are dropped.)
+pm() {
+  podman --storage-driver overlay "$@" 2> >(grep -v "systemd connection" >&2)
+}
+
+cleanup() {
+  pm rm -f -t 0 "$NAME" >/dev/null 2>&1 || true
+  pm volume rm -f "$VOLUME" >/dev/null 2>&1 || true
+}
+trap cleanup EXIT
+cleanup
+
+# --- the base image, made locally and cached ---------------------------------
+# The mirror apt itself uses (deb822 .sources or a classic sources.list).
+mirror() {
+  local uri=""
+  if compgen -G "/etc/apt/sources.list.d/*.sources" >/dev/null; then
+    uri=$(awk '/^URIs:/ {print $2; exit}' /etc/apt/sources.list.d/*.sources)
+  fi
+  if [ -z "$uri" ] && [ -f /etc/apt/sources.list ]; then
+    uri=$(awk '$1 == "deb" && $0 !~ /security/ {
+      for (i = 2; i <= NF; i++) if ($i ~ /^[a-z]+:\/\//) {print $i; exit}
+    }' /etc/apt/sources.list)
+  fi
+  [ -n "$uri" ] || { echo "no apt mirror found in /etc/apt" >&2; return 1; }
+  echo "$uri"
+}
+BASE_TAR="$CACHE/bookworm-minbase.tar"
+if ! pm image exists localhost/bookworm-base; then
+  if [ ! -s "$BASE_TAR" ]; then
+    step "base image: debootstrap bookworm from $(mirror)"
+    rootfs=$(mktemp -d "$CACHE/rootfs.XXXX")
+    debootstrap --variant=minbase bookworm "$rootfs" "$(mirror)" >/dev/null
+    # Trim what an image never needs: apt's caches and lists, docs, man
+    # pages, locales.
+    rm -rf "$rootfs"/var/cache/apt/archives/*.deb "$rootfs"/var/cache/apt/*.bin \
+      "$rootfs"/var/lib/apt/lists/* "$rootfs"/usr/share/doc/* \
+      "$rootfs"/usr/share/man/* "$rootfs"/usr/share/info/* \
+      "$rootfs"/usr/share/locale/* "$rootfs"/var/log/*.log
+    tar -C "$rootfs" -c . > "$BASE_TAR.tmp" && mv "$BASE_TAR.tmp" "$BASE_TAR"
+    rm -rf "$rootfs"
+  fi
+  step "base image: import"
+  pm import "$BASE_TAR" localhost/bookworm-base >/dev/null
+fi
+pm tag localhost/bookworm-base docker.io/library/debian:bookworm
+pm tag localhost/bookworm-base docker.io/library/debian:bookworm-slim
+
+# --- build ---------------------------------------------------------------------
+step "image build (deploy/Containerfile; the apt layer is cached)"
+build_start=$SECONDS
+pm build --pull=never --format docker --layers \
+  --build-arg D2DELTA_GIT_COMMIT="$(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo unknown)" \
+  -f "$ROOT/deploy/Containerfile" -t "$IMAGE" "$ROOT"
+echo "image built in $((SECONDS - build_start)) s"
+size_bytes=$(pm image inspect --format '{{.Size}}' "$IMAGE")
+size_mb=$((size_bytes / 1000000))
+echo "runtime image: $size_mb MB (target < 200 MB)"
+[ "$size_mb" -lt 200 ] || { echo "image too large" >&2; exit 1; }
+[ "$(pm image inspect --format '{{.Config.User}}' "$IMAGE")" = d2delta ] ||
+  { echo "the image does not run as user d2delta" >&2; exit 1; }
+pm image inspect --format '{{json .Config.Healthcheck}}' "$IMAGE" | grep -q d2ctl ||
+  { echo "the image has no HEALTHCHECK (built without --format docker?)" >&2; exit 1; }
+
+# --- run ----------------------------------------------------------------------
+PORT=$("$PYTHON" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+TARGET=127.0.0.1:$PORT
+D2CTL="$BUILD_DIR/bin/d2ctl"
+pm volume create "$VOLUME" >/dev/null
+# The default config (0.0.0.0:50051 with the plaintext allowance) on the
+# host's network would take the host's port 50051: listen on a free loopback
+# port instead. CAP_SYS_NICE and an rtprio limit give the loop SCHED_FIFO.
+run_container() {
+  local rt=(--cap-add SYS_NICE --ulimit rtprio=99:99)
+  pm run -d --name "$NAME" --network host "${rt[@]}" \
+    -v "$VOLUME:/var/lib/d2delta" -e D2DELTA_HEALTH_TARGET="$TARGET" \
+    "$IMAGE" --config /etc/d2delta/d2deltad.yaml --listen "$TARGET" >/dev/null 2>&1 ||
+  { pm rm -f "$NAME" >/dev/null 2>&1 || true
+    echo "(no rtprio ulimit here: without real-time priority)"
+    pm run -d --name "$NAME" --network host --cap-add SYS_NICE \
+      -v "$VOLUME:/var/lib/d2delta" -e D2DELTA_HEALTH_TARGET="$TARGET" \
+      "$IMAGE" --config /etc/d2delta/d2deltad.yaml --listen "$TARGET" >/dev/null; }
+}
+wait_healthy() {
+  local deadline=$((SECONDS + 30))
+  until pm healthcheck run "$NAME" >/dev/null 2>&1; do
+    if [ $SECONDS -gt $deadline ]; then
+      pm logs "$NAME" >&2 || true
+      echo "the container did not become healthy" >&2
+      return 1
+    fi
+    sleep 0.5
+  done
+  echo "healthy: $(pm inspect --format '{{.State.Health.Status}}' "$NAME" 2>/dev/null || echo yes)"
+}
+
+step "run, health"
+run_container
+wait_healthy
+"$D2CTL" --target "$TARGET" info | sed -n '1p;$p'
+"$D2CTL" --target "$TARGET" info | grep -q "^control loop: SCHED_FIFO" ||
+  echo "note: the control loop did not get real-time priority here"
+
+step "FK and IK through d2ctl from the host"
+"$D2CTL" --target "$TARGET" fk 0.2 -0.1
+"$D2CTL" --target "$TARGET" ik 10 -150
+
+step "a calibration applied, then the container restarted"
+D2DELTA_TARGET=$TARGET "$PYTHON" - <<'EOF'
+import os, sys
+sys.path.insert(0, os.path.join(os.environ["BUILD_DIR"], "python"))
+import d2delta
+with d2delta.connect(os.environ["D2DELTA_TARGET"]) as robot:
+    nominal = robot.info().geometry.l2_mm
+    with robot.lease("container-test"):
+        robot.apply_calibration({"l2_mm": nominal + 0.5}, source="container test")
+    info = robot.info()
+    assert abs(info.geometry.l2_mm - (nominal + 0.5)) < 1e-9, info.geometry
+    print(f"applied: l2_mm {nominal} -> {info.geometry.l2_mm} ({info.geometry_source})")
+EOF
+pm stop -t 10 "$NAME" >/dev/null
+pm rm "$NAME" >/dev/null
+run_container
+wait_healthy
+D2DELTA_TARGET=$TARGET "$PYTHON" - <<'EOF'
+import os, sys
+sys.path.insert(0, os.path.join(os.environ["BUILD_DIR"], "python"))
+import d2delta
+with d2delta.connect(os.environ["D2DELTA_TARGET"]) as robot:
+    info = robot.info()
+    assert abs(info.geometry.l2_mm - (info.nominal_geometry.l2_mm + 0.5)) < 1e-9, info
+    print(f"after the restart: l2_mm {info.geometry.l2_mm} ({info.geometry_source})")
+EOF
+
+step "SIGTERM: a clean and quick exit"
+t0=$(date +%s.%N)
+pm kill --signal TERM "$NAME" >/dev/null
+code=$(pm wait "$NAME")
+t1=$(date +%s.%N)
+took=$("$PYTHON" -c "print(f'{$t1 - $t0:.2f}')")
+echo "exit code $code after ${took} s"
+[ "$code" = 0 ] || { pm logs "$NAME" | tail -20 >&2; exit 1; }
+"$PYTHON" -c "import sys; sys.exit(0 if $t1 - $t0 < 3.0 else 1)" ||
+  { echo "the exit took longer than 3 s" >&2; exit 1; }
+pm logs "$NAME" 2>&1 | tail -2
+
+step "container test passed in $((SECONDS - start)) s (image $size_mb MB)"
