@@ -100,6 +100,9 @@ v1::RobotState StateNow(const ServiceContext& sc,
       *sc.cell->Snapshot(), frame_id, frame);
   internal::FillBusDiagnostics(rt.backend(), &state);
   state.set_realtime(rt.controller().realtime());
+  // The override as set, not as the loop last published it: a state read
+  // right after SetSpeedOverride shows the new value.
+  state.set_speed_override_percent(rt.controller().speed_override() * 100.0);
   return state;
 }
 
