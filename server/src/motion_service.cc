@@ -99,6 +99,7 @@ v1::RobotState StateNow(const ServiceContext& sc,
       rt.controller().Snapshot(), *sc.geometry->Get(), rt.leases(), rt.clock(),
       *sc.cell->Snapshot(), frame_id, frame);
   internal::FillBusDiagnostics(rt.backend(), &state);
+  state.set_realtime(rt.controller().realtime());
   // The override as set, not as the loop last published it: a state read
   // right after SetSpeedOverride shows the new value.
   state.set_speed_override_percent(rt.controller().speed_override() * 100.0);
@@ -262,7 +263,7 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
       return InvalidField("frame", "a joint jog has no frame");
     }
     lease_id_ = request_.lease_id();
-    double f[2];
+    double f[2] = {0.0, 0.0};
     if (absl::Status s = Fractions(f); !s.ok()) return s;
     absl::StatusOr<std::shared_ptr<core::JogSession>> jog =
         rt.StartJog(mode_, f[0], f[1], sc_.geometry->Get(),
@@ -276,7 +277,7 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
   }
 
   absl::Status CommandLocked() {
-    double f[2];
+    double f[2] = {0.0, 0.0};
     if (absl::Status s = Fractions(f); !s.ok()) return s;
     MotionRuntime& rt = *sc_.motion;
     (void)rt.leases().Renew(lease_id_);  // a lapsed lease ends the jog
