@@ -10,9 +10,10 @@ services:
       dockerfile: deploy/Containerfile
     restart: unless-stopped
     # Until TLS exists (issue 9) the API is plaintext: publish it on loopback
-    # only, or on the cell network behind the PC's firewall.
+    # only, or on the cell network behind the PC's firewall. The host port
+    # is D2DELTA_PORT from the environment (or .env), default 50051.
     ports:
-      - "127.0.0.1:50051:50051"
+      - "127.0.0.1:${D2DELTA_PORT:-50051}:50051"
     volumes:
       - d2delta-state:/var/lib/d2delta
       - ./config/d2deltad-container.yaml:/etc/d2delta/d2deltad.yaml:ro

@@ -2,7 +2,10 @@
 # Builds the container image (deploy/Containerfile) offline and proves it
 # works: healthy by its own HEALTHCHECK, FK/IK through d2ctl from the host,
 # an applied calibration that survives a container restart, a clean and quick
-# exit on SIGTERM, the runtime image's size (target: under 200 MB).
+# exit on SIGTERM, the runtime image's size (target: under 200 MB); then
+# deploy/compose.yaml itself under podman-compose (published port, mounted
+# config, restart policy, clean stop), and the systemd unit by
+# `systemd-analyze verify`.
 #
 # No registry is reachable here, so the Debian base image is made locally
 # (debootstrap from apt's own mirror) and cached; podman runs with settings
@@ -24,7 +27,7 @@ start=$SECONDS
 export BUILD_DIR
 
 need=()
-for p in podman buildah debootstrap uidmap runc; do
+for p in podman buildah debootstrap uidmap runc podman-compose systemd; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' ||
     need+=("$p")
 done
@@ -60,9 +63,19 @@ pm() {
   podman --storage-driver overlay "$@" 2> >(grep -v "systemd connection" >&2)
 }
 
+COMPOSE_PROJECT=d2delta-compose-test
+COMPOSE_LOG="$CACHE/compose.log"
+compose() {
+  podman-compose -p "$COMPOSE_PROJECT" -f "$ROOT/deploy/compose.yaml" \
+    -f "$CACHE/compose.test.yaml" "$@" >>"$COMPOSE_LOG" 2>&1
+}
 cleanup() {
   pm rm -f -t 0 "$NAME" >/dev/null 2>&1 || true
   pm volume rm -f "$VOLUME" >/dev/null 2>&1 || true
+  if [ -f "$CACHE/compose.test.yaml" ]; then
+    compose down -v || true
+    pm network rm -f "${COMPOSE_PROJECT}_default" >/dev/null 2>&1 || true
+  fi
 }
 trap cleanup EXIT
 cleanup
@@ -127,28 +140,30 @@ pm volume create "$VOLUME" >/dev/null
 # The default config (0.0.0.0:50051 with the plaintext allowance) on the
 # host's network would take the host's port 50051: listen on a free loopback
 # port instead. CAP_SYS_NICE and an rtprio limit give the loop SCHED_FIFO.
+RTPRIO=99
 run_container() {
   local rt=(--cap-add SYS_NICE --ulimit rtprio=99:99)
   pm run -d --name "$NAME" --network host "${rt[@]}" \
     -v "$VOLUME:/var/lib/d2delta" -e D2DELTA_HEALTH_TARGET="$TARGET" \
     "$IMAGE" --config /etc/d2delta/d2deltad.yaml --listen "$TARGET" >/dev/null 2>&1 ||
   { pm rm -f "$NAME" >/dev/null 2>&1 || true
+    RTPRIO=0
     echo "(no rtprio ulimit here: without real-time priority)"
     pm run -d --name "$NAME" --network host --cap-add SYS_NICE \
       -v "$VOLUME:/var/lib/d2delta" -e D2DELTA_HEALTH_TARGET="$TARGET" \
       "$IMAGE" --config /etc/d2delta/d2deltad.yaml --listen "$TARGET" >/dev/null; }
 }
 wait_healthy() {
-  local deadline=$((SECONDS + 30))
-  until pm healthcheck run "$NAME" >/dev/null 2>&1; do
+  local name=${1:-$NAME} deadline=$((SECONDS + 30))
+  until pm healthcheck run "$name" >/dev/null 2>&1; do
     if [ $SECONDS -gt $deadline ]; then
-      pm logs "$NAME" >&2 || true
+      pm logs "$name" >&2 || true
       echo "the container did not become healthy" >&2
       return 1
     fi
     sleep 0.5
   done
-  echo "healthy: $(pm inspect --format '{{.State.Health.Status}}' "$NAME" 2>/dev/null || echo yes)"
+  echo "healthy: $(pm inspect --format '{{.State.Health.Status}}' "$name" 2>/dev/null || echo yes)"
 }
 
 step "run, health"
@@ -200,5 +215,60 @@ echo "exit code $code after ${took} s"
 "$PYTHON" -c "import sys; sys.exit(0 if $t1 - $t0 < 3.0 else 1)" ||
   { echo "the exit took longer than 3 s" >&2; exit 1; }
 pm logs "$NAME" 2>&1 | tail -2
+
+step "deploy/compose.yaml under podman-compose"
+# The shipped file as it is, plus an override of this test's: the image just
+# built, and the ulimits this machine grants (a --ulimit replaces podman's
+# defaults, and the nofile default is refused here; rtprio only if granted).
+cat > "$CACHE/compose.test.yaml" <<EOF
+services:
+  d2deltad:
+    image: $IMAGE
+    ulimits:
+      rtprio: $RTPRIO
+      nofile: 20000
+      nproc: 32768
+EOF
+: > "$COMPOSE_LOG"
+CPORT=$("$PYTHON" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+CNAME=${COMPOSE_PROJECT}_d2deltad_1
+D2DELTA_PORT=$CPORT compose up -d --no-build ||
+  { cat "$COMPOSE_LOG" >&2; echo "podman-compose up failed" >&2; exit 1; }
+wait_healthy "$CNAME"
+# Through the published port on the compose network, with the mounted
+# container config (0.0.0.0:50051 and the plaintext allowance).
+"$D2CTL" --target "127.0.0.1:$CPORT" info | sed -n '1p'
+"$D2CTL" --target "127.0.0.1:$CPORT" fk 0.2 -0.1 >/dev/null
+pm inspect --format '{{range .Mounts}}{{.Destination}} rw={{.RW}}{{"\n"}}{{end}}' "$CNAME" |
+  grep -qx "/etc/d2delta/d2deltad.yaml rw=false" ||
+  { echo "the config is not mounted read-only" >&2; exit 1; }
+# restart: unless-stopped brings a crashed server back.
+kill -KILL "$(pm inspect --format '{{.State.Pid}}' "$CNAME")"
+deadline=$((SECONDS + 30))
+until [ "$(pm inspect --format '{{.RestartCount}}' "$CNAME")" -ge 1 ] &&
+  "$D2CTL" --target "127.0.0.1:$CPORT" --timeout 1 health >/dev/null 2>&1; do
+  [ $SECONDS -lt $deadline ] ||
+    { echo "the restart policy did not bring the server back" >&2; exit 1; }
+  sleep 0.5
+done
+echo "killed the server: restarted by the policy (restarts: $(pm inspect --format '{{.RestartCount}}' "$CNAME"))"
+compose stop
+code=$(pm inspect --format '{{.State.ExitCode}}' "$CNAME")
+echo "podman-compose stop: exit code $code"
+[ "$code" = 0 ] || { pm logs "$CNAME" | tail -20 >&2; exit 1; }
+compose down -v
+pm network rm -f "${COMPOSE_PROJECT}_default" >/dev/null 2>&1 || true
+
+step "deploy/systemd/d2deltad.service: systemd-analyze verify"
+# verify checks that ExecStart exists: the unit as installed, pointed at the
+# build's binary. It reports unknown keys and bad values as warnings with a
+# zero exit, so any output fails the test.
+unit_dir=$(mktemp -d)
+sed "s|/usr/local/bin/d2deltad|$BUILD_DIR/bin/d2deltad|" \
+  "$ROOT/deploy/systemd/d2deltad.service" > "$unit_dir/d2deltad.service"
+verify_out=$(systemd-analyze verify "$unit_dir/d2deltad.service" 2>&1) || true
+rm -rf "$unit_dir"
+[ -z "$verify_out" ] || { echo "$verify_out" >&2; exit 1; }
+echo "systemd-analyze verify: clean"
 
 step "container test passed in $((SECONDS - start)) s (image $size_mb MB)"
