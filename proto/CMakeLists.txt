@@ -14,6 +14,7 @@ if(NOT EXISTS "${D2DELTA_GOOGLEAPIS_DIR}/google/rpc/status.proto")
 endif()
 
 set(D2DELTA_PROTOS
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/access.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/types.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/robot_service.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/kinematics_service.proto

@@ -1,5 +1,6 @@
 # d2delta::server: thin gRPC adapters over the core, and d2deltad.
 find_package(yaml-cpp REQUIRED)
+find_package(OpenSSL REQUIRED)
 
 # The commit in GetRobotInfo; -DD2DELTA_GIT_COMMIT=... where there is no .git
 # (the container build).
@@ -16,6 +17,8 @@ configure_file(src/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.h)
 
 add_library(d2delta_server
   src/log.cc
+  src/access.cc
+  src/security_config.cc
   src/status_mapping.cc
   src/convert.cc
   src/config.cc
@@ -45,7 +48,7 @@ target_link_libraries(d2delta_server
   PUBLIC d2delta::core d2delta::calibration d2delta::modbus d2delta::proto
          gRPC::grpc++
          absl::time
-  PRIVATE gRPC::grpc++_reflection yaml-cpp)
+  PRIVATE gRPC::grpc++_reflection yaml-cpp OpenSSL::Crypto)
 d2delta_target_warnings(d2delta_server)
 
 add_executable(d2deltad src/d2deltad_main.cc)

@@ -11,9 +11,10 @@ d2delta_target_warnings(d2delta_client)
 
 add_executable(d2ctl src/d2ctl_main.cc src/d2ctl_common.cc src/d2ctl_motion.cc
   src/d2ctl_calibration.cc src/d2ctl_calibration_job.cc src/d2ctl_capture.cc
-  src/d2ctl_capture_run.cc src/d2ctl_cell.cc src/d2ctl_jog.cc)
+  src/d2ctl_capture_run.cc src/d2ctl_cell.cc src/d2ctl_jog.cc src/d2ctl_token.cc)
 # d2delta::calibration: the CSV layer (csv_table.h) of the poses reader.
+find_package(OpenSSL REQUIRED)
 target_link_libraries(d2ctl PRIVATE d2delta::client d2delta::calibration
-  CLI11::CLI11)
+  CLI11::CLI11 OpenSSL::Crypto)
 d2delta_target_warnings(d2ctl)
 install(TARGETS d2ctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -4,26 +4,45 @@
 //
 //   node client/js/example.js [HOST:PORT]
 //
+// Security (docs/security.md), as for d2ctl: D2DELTA_TOKEN sends a bearer
+// token with every call; D2DELTA_TLS_CA (a PEM CA bundle) turns TLS on, with
+// D2DELTA_TLS_CERT / D2DELTA_TLS_KEY for a client certificate (mutual TLS)
+// and D2DELTA_TLS_SERVER_NAME for the name checked in the server's.
+//
 // Prints the results and exits 1 if they differ from paper-notes' reference
 // values (so the test command can run it as a check).
 
+const fs = require('fs');
 const path = require('path');
 const grpc = require('@grpc/grpc-js');
 const protoLoader = require('@grpc/proto-loader');
 
 const target = process.argv[2] || process.env.D2DELTA_TARGET || '127.0.0.1:50051';
 const protoDir = path.join(__dirname, '..', '..', 'proto');
+// google/protobuf/descriptor.proto (the access option) from protoc's copy.
+const includeDirs = [protoDir, '/usr/include'].filter((d) => fs.existsSync(d));
 const definition = protoLoader.loadSync(
   path.join(protoDir, 'd2delta/v1/kinematics_service.proto'),
-  { includeDirs: [protoDir], keepCase: true, longs: Number, enums: String,
-    defaults: true });
+  { includeDirs, keepCase: true, longs: Number, enums: String, defaults: true });
 const d2delta = grpc.loadPackageDefinition(definition).d2delta.v1;
-const client = new d2delta.KinematicsService(target, grpc.credentials.createInsecure());
+
+function credentials() {
+  const env = process.env;
+  const file = (name) => (env[name] ? fs.readFileSync(env[name]) : null);
+  if (!env.D2DELTA_TLS_CA && !env.D2DELTA_TLS_CERT) return grpc.credentials.createInsecure();
+  return grpc.credentials.createSsl(file('D2DELTA_TLS_CA'), file('D2DELTA_TLS_KEY'),
+    file('D2DELTA_TLS_CERT'));
+}
+const channelOptions = process.env.D2DELTA_TLS_SERVER_NAME
+  ? { 'grpc.ssl_target_name_override': process.env.D2DELTA_TLS_SERVER_NAME } : {};
+const client = new d2delta.KinematicsService(target, credentials(), channelOptions);
+const metadata = new grpc.Metadata();
+if (process.env.D2DELTA_TOKEN) metadata.add('authorization', `Bearer ${process.env.D2DELTA_TOKEN}`);
 
 function call(method, request) {
   return new Promise((resolve, reject) => {
     const deadline = new Date(Date.now() + 5000);
-    client[method](request, { deadline }, (err, response) =>
+    client[method](request, metadata, { deadline }, (err, response) =>
       err ? reject(err) : resolve(response));
   });
 }

@@ -8,6 +8,7 @@
 #include "d2delta/server/services.h"
 #include "d2delta/server/status_mapping.h"
 #include "motion_convert.h"
+#include "reactors.h"
 #include "ticker.h"
 #include "unary.h"
 
@@ -90,15 +91,9 @@ class JobWatch final
   v1::WatchCalibrationJobResponse message_;
 };
 
-// A write reactor that only reports an error.
-class RefuseWatch final
-    : public grpc::ServerWriteReactor<v1::WatchCalibrationJobResponse> {
- public:
-  explicit RefuseWatch(const absl::Status& status) {
-    Finish(ToGrpcStatus(status));
-  }
-  void OnDone() override { delete this; }
-};
+// A watch refused before it starts (denied, bad request).
+using RefuseWatch = internal::Refused<
+    grpc::ServerWriteReactor<v1::WatchCalibrationJobResponse>>;
 
 }  // namespace
 
@@ -181,8 +176,13 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::CancelCalibrationJob(
 
 grpc::ServerWriteReactor<v1::WatchCalibrationJobResponse>*
 CalibrationServiceImpl::WatchCalibrationJob(
-    grpc::CallbackServerContext*,
+    grpc::CallbackServerContext* ctx,
     const v1::WatchCalibrationJobRequest* request) {
+  if (absl::StatusOr<Caller> caller =
+          internal::Authorize(ctx, sc_, "WatchCalibrationJob");
+      !caller.ok()) {
+    return new RefuseWatch(caller.status());
+  }
   absl::StatusOr<int64_t> id = internal::ParseJobName(request->name(), "name");
   if (!id.ok()) return new RefuseWatch(id.status());
   if (absl::Status s = jobs_->Get(*id).status(); !s.ok()) {

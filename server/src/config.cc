@@ -17,6 +17,7 @@
 #include "d2delta/server/convert.h"
 #include "modbus_config.h"
 #include "motion_config.h"
+#include "security_config.h"
 
 namespace d2delta::server {
 namespace {
@@ -69,7 +70,26 @@ std::string ScalarToJson(const YAML::Node& n) {
   return JsonQuote(v);
 }
 
-std::string ToJson(const YAML::Node& n) {
+std::string ToJson(const YAML::Node& n,
+                   const google::protobuf::Descriptor* message);
+
+// The value of a string field: scalars exactly as written.
+std::string TextToJson(const YAML::Node& n) {
+  if (n.IsScalar()) return JsonQuote(n.Scalar());
+  if (!n.IsSequence()) return ToJson(n, nullptr);
+  std::string out = "[";
+  for (size_t i = 0; i < n.size(); ++i) {
+    if (i) out += ",";
+    out += TextToJson(n[i]);
+  }
+  return out + "]";
+}
+
+// `message`: the schema of `n` when known (a map for that message), so that
+// a scalar for a string field stays the text as written (a hash of all
+// digits, a device named 0) instead of becoming a number.
+std::string ToJson(const YAML::Node& n,
+                   const google::protobuf::Descriptor* message) {
   switch (n.Type()) {
     case YAML::NodeType::Null:
     case YAML::NodeType::Undefined:
@@ -80,7 +100,7 @@ std::string ToJson(const YAML::Node& n) {
       std::string out = "[";
       for (size_t i = 0; i < n.size(); ++i) {
         if (i) out += ",";
-        out += ToJson(n[i]);
+        out += ToJson(n[i], message);
       }
       return out + "]";
     }
@@ -90,7 +110,20 @@ std::string ToJson(const YAML::Node& n) {
       for (const auto& kv : n) {
         if (!first) out += ",";
         first = false;
-        out += JsonQuote(kv.first.as<std::string>()) + ":" + ToJson(kv.second);
+        const std::string key = kv.first.as<std::string>();
+        const google::protobuf::FieldDescriptor* field = nullptr;
+        if (message != nullptr) {
+          field = message->FindFieldByName(key);
+          if (field == nullptr) field = message->FindFieldByCamelcaseName(key);
+        }
+        const bool text =
+            field != nullptr &&
+            field->type() == google::protobuf::FieldDescriptor::TYPE_STRING;
+        const std::string value =
+            text ? TextToJson(kv.second)
+                 : ToJson(kv.second,
+                          field != nullptr ? field->message_type() : nullptr);
+        out += JsonQuote(key) + ":" + value;
       }
       return out + "}";
     }
@@ -137,8 +170,8 @@ absl::Status PrepareStateDir(const std::string& dir) {
 
 }  // namespace
 
-absl::StatusOr<config::v1::ServerConfig> ParseConfigYaml(
-    absl::string_view yaml, absl::string_view source) {
+absl::Status ParseYamlInto(absl::string_view yaml, absl::string_view source,
+                           google::protobuf::Message* out) {
   YAML::Node root;
   try {
     root = YAML::Load(std::string(yaml));
@@ -147,8 +180,8 @@ absl::StatusOr<config::v1::ServerConfig> ParseConfigYaml(
         absl::StrCat(source, ":", e.mark.line + 1, ":", e.mark.column + 1,
                      ": not valid YAML: ", e.msg));
   }
-  config::v1::ServerConfig config;
-  if (root.IsNull()) return config;  // an empty file: all defaults
+  out->Clear();
+  if (root.IsNull()) return absl::OkStatus();  // an empty file: all defaults
   if (!root.IsMap()) {
     return absl::InvalidArgumentError(
         absl::StrCat(source, ": the top level must be a mapping of keys"));
@@ -156,11 +189,18 @@ absl::StatusOr<config::v1::ServerConfig> ParseConfigYaml(
   google::protobuf::util::JsonParseOptions options;
   options.ignore_unknown_fields = false;
   const auto status = google::protobuf::util::JsonStringToMessage(
-      ToJson(root), &config, options);
+      ToJson(root, out->GetDescriptor()), out, options);
   if (!status.ok()) {
     return absl::InvalidArgumentError(
         absl::StrCat(source, ": ", std::string(status.message())));
   }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<config::v1::ServerConfig> ParseConfigYaml(
+    absl::string_view yaml, absl::string_view source) {
+  config::v1::ServerConfig config;
+  if (absl::Status s = ParseYamlInto(yaml, source, &config); !s.ok()) return s;
   return config;
 }
 
@@ -200,16 +240,8 @@ absl::StatusOr<ServerSettings> ResolveSettings(
                                     "\" must be host:port (port 0: any free)"));
   }
 
-  s.allow_plaintext_non_loopback = config.allow_plaintext_non_loopback();
-  if (!IsLoopbackAddress(s.listen_address) && !s.allow_plaintext_non_loopback) {
-    return ConfigError(
-        source, "listen_address",
-        absl::StrCat("\"", s.listen_address,
-                     "\" is not a loopback address: plaintext gRPC there lets "
-                     "anyone on the network move the robot; listen on "
-                     "127.0.0.1, or set allow_plaintext_non_loopback: true "
-                     "behind a firewall (docs/deploy.md)"));
-  }
+  if (absl::Status st = ResolveSecuritySettings(config, source, &s); !st.ok())
+    return st;
 
   if (!config.backend().empty()) s.backend = config.backend();
   if (overrides.backend) s.backend = *overrides.backend;

@@ -6,6 +6,7 @@
 // Prints "d2deltad listening on HOST:PORT" on stdout once it serves (with
 // --listen 127.0.0.1:0 the port is the one the kernel chose). SIGINT/SIGTERM:
 // health goes NOT_SERVING, calls in flight get 2 s, then the server exits.
+// SIGHUP: the tokens file is read again (docs/security.md).
 
 #include <pthread.h>
 
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   Logger log;
@@ -76,18 +78,36 @@ int main(int argc, char** argv) {
                  std::string(server.status().message()).c_str());
     return 1;
   }
-  log.Info("start",
-           absl::StrCat("version=", kVersion, " address=", (*server)->address(),
-                        " backend=", settings->backend,
-                        " state_dir=", settings->state_dir, " geometry=\"",
-                        settings->geometry.DebugString(),
-                        "\" geometry_source=", settings->geometry_source));
+  log.Info(
+      "start",
+      absl::StrCat(
+          "version=", kVersion, " address=", (*server)->address(),
+          " backend=", settings->backend, " state_dir=", settings->state_dir,
+          " geometry=\"", settings->geometry.DebugString(),
+          "\" geometry_source=", settings->geometry_source, " tls=",
+          !settings->tls                         ? "off"
+          : settings->tls->require_client_cert   ? "mutual"
+          : settings->tls->client_ca_pem.empty() ? "on"
+                                                 : "on,client-cert-optional",
+          " auth=", (*server)->auth_enabled() ? settings->tokens_file : "off"));
   std::printf("d2deltad listening on %s\n", (*server)->address().c_str());
   std::fflush(stdout);
 
   std::thread stopper([&] {
     int sig = 0;
-    sigwait(&signals, &sig);
+    for (;;) {
+      sigwait(&signals, &sig);
+      if (sig != SIGHUP) break;
+      const absl::Status reloaded = (*server)->ReloadTokens();
+      if (reloaded.ok()) {
+        log.Info("tokens", absl::StrCat("reloaded ", settings->tokens_file));
+      } else {
+        log.Error("tokens",
+                  absl::StrCat("reload failed, the previous tokens stay in "
+                               "force: ",
+                               reloaded.message()));
+      }
+    }
     log.Info("stop", absl::StrCat("signal=", sig, " grace_ms=2000"));
     (*server)->Shutdown(absl::Seconds(2));
   });

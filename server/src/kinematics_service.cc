@@ -8,6 +8,7 @@
 #include "d2delta/core/singularity.h"
 #include "d2delta/server/convert.h"
 #include "d2delta/server/services.h"
+#include "reactors.h"
 #include "unary.h"
 
 namespace d2delta::server {
@@ -287,7 +288,15 @@ grpc::ServerUnaryReactor* KinematicsServiceImpl::BatchInverseKinematics(
 grpc::ServerBidiReactor<v1::StreamInverseKinematicsRequest,
                         v1::StreamInverseKinematicsResponse>*
 KinematicsServiceImpl::StreamInverseKinematics(
-    grpc::CallbackServerContext* /*ctx*/) {
+    grpc::CallbackServerContext* ctx) {
+  if (absl::StatusOr<Caller> caller =
+          internal::Authorize(ctx, sc_, "StreamInverseKinematics");
+      !caller.ok()) {
+    return new internal::Refused<
+        grpc::ServerBidiReactor<v1::StreamInverseKinematicsRequest,
+                                v1::StreamInverseKinematicsResponse>>(
+        caller.status());
+  }
   return new StreamIkReactor(sc_);
 }
 

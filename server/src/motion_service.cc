@@ -16,6 +16,7 @@
 #include "d2delta/server/status_mapping.h"
 #include "motion_config.h"
 #include "motion_convert.h"
+#include "reactors.h"
 #include "ticker.h"
 #include "unary.h"
 
@@ -172,13 +173,9 @@ class StateStream final
   v1::StreamStateResponse message_;
 };
 
-// A StreamState call refused before it starts (bad request).
-class RefusedStream final
-    : public grpc::ServerWriteReactor<v1::StreamStateResponse> {
- public:
-  explicit RefusedStream(const absl::Status& s) { Finish(ToGrpcStatus(s)); }
-  void OnDone() override { delete this; }
-};
+// A StreamState call refused before it starts (denied, bad request).
+using RefusedStream =
+    internal::Refused<grpc::ServerWriteReactor<v1::StreamStateResponse>>;
 
 // One Jog call. The first message starts the jog; each one re-arms the
 // deadman (and renews the lease, so a jogging client needs no separate
@@ -377,7 +374,11 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
 
 grpc::ServerReadReactor<v1::JogRequest>* MotionServiceImpl::Jog(
     grpc::CallbackServerContext* ctx, v1::JogResponse* response) {
-  (void)ctx;
+  if (absl::StatusOr<Caller> caller = internal::Authorize(ctx, sc_, "Jog");
+      !caller.ok()) {
+    return new internal::Refused<grpc::ServerReadReactor<v1::JogRequest>>(
+        caller.status());
+  }
   return new JogCall(sc_, ticker_, response);
 }
 
@@ -602,7 +603,16 @@ grpc::ServerUnaryReactor* MotionServiceImpl::Stop(
     grpc::CallbackServerContext* ctx, const v1::StopRequest* request,
     v1::StopResponse* response) {
   // Inline and lock-free: the request is an atomic the loop reads every
-  // cycle. No lease: anyone may stop the robot.
+  // cycle. No lease: every authenticated caller may stop the robot (the
+  // check is a hash lookup, and an unauthenticated stop is still logged).
+  absl::StatusOr<Caller> caller = internal::Authorize(ctx, sc_, "Stop");
+  if (!caller.ok()) {
+    sc_.log->Warning("stop", absl::StrCat("refused peer=", ctx->peer(), " ",
+                                          caller.status().message()));
+    grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+    reactor->Finish(ToGrpcStatus(caller.status()));
+    return reactor;
+  }
   core::Controller& c = sc_.motion->controller();
   const uint64_t cycle = c.Snapshot().cycle;
   core::StopCategory category = core::StopCategory::kCategory2;
@@ -620,8 +630,9 @@ grpc::ServerUnaryReactor* MotionServiceImpl::Stop(
   response->set_request_cycle(cycle);
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   reactor->Finish(grpc::Status::OK);
-  sc_.log->Info("stop", absl::StrCat("category=", static_cast<int>(category),
-                                     " peer=", ctx->peer()));
+  sc_.log->Info("stop",
+                absl::StrCat("category=", static_cast<int>(category),
+                             " caller=", caller->name, " peer=", ctx->peer()));
   return reactor;
 }
 
@@ -630,7 +641,9 @@ grpc::ServerUnaryReactor* MotionServiceImpl::WaitMotion(
     v1::WaitMotionResponse* response) {
   MotionRuntime& rt = *sc_.motion;
   absl::StatusOr<MotionEntry> entry = FindMotion(rt, request->motion_id());
-  if (!entry.ok() || core::IsFinal(entry->motion->outcome())) {
+  // Denied calls, unknown motions and finished ones: answered at once.
+  if (!internal::Authorize(ctx, sc_, "WaitMotion").ok() || !entry.ok() ||
+      core::IsFinal(entry->motion->outcome())) {
     return internal::Unary(ctx, sc_, "WaitMotion", [&]() -> absl::Status {
       if (!entry.ok()) return entry.status();
       *response->mutable_motion() = internal::ToProto(*entry, rt.clock());
@@ -688,6 +701,11 @@ grpc::ServerUnaryReactor* MotionServiceImpl::GetExecutionRecord(
 grpc::ServerWriteReactor<v1::StreamStateResponse>*
 MotionServiceImpl::StreamState(grpc::CallbackServerContext* ctx,
                                const v1::StreamStateRequest* request) {
+  if (absl::StatusOr<Caller> caller =
+          internal::Authorize(ctx, sc_, "StreamState");
+      !caller.ok()) {
+    return new RefusedStream(caller.status());
+  }
   int64_t interval_ns = 10'000'000;
   if (request->has_interval()) interval_ns = DurationToNs(request->interval());
   if (interval_ns < 1'000'000 || interval_ns > 60'000'000'000) {

@@ -24,6 +24,25 @@ ServiceContext MakeContext(const ServerSettings* settings, GeometryStore* g,
   return c;
 }
 
+// TLS as configured (1.2 or newer: gRPC's floor), or plaintext, which
+// ResolveSettings allows only on loopback or by the explicit allowance.
+std::shared_ptr<grpc::ServerCredentials> Credentials(
+    const ServerSettings& settings) {
+  if (!settings.tls) return grpc::InsecureServerCredentials();
+  const TlsSettings& tls = *settings.tls;
+  grpc_ssl_client_certificate_request_type request =
+      GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE;
+  if (!tls.client_ca_pem.empty()) {
+    request = tls.require_client_cert
+                  ? GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY
+                  : GRPC_SSL_REQUEST_CLIENT_CERTIFICATE_AND_VERIFY;
+  }
+  grpc::SslServerCredentialsOptions options(request);
+  options.pem_root_certs = tls.client_ca_pem;
+  options.pem_key_cert_pairs.push_back({tls.key_pem, tls.cert_pem});
+  return grpc::SslServerCredentials(options);
+}
+
 constexpr const char* kServiceNames[] = {
     "d2delta.v1.RobotService",       "d2delta.v1.KinematicsService",
     "d2delta.v1.WorkspaceService",   "d2delta.v1.MotionService",
@@ -35,9 +54,7 @@ Server::Server(const ServerSettings& settings, const Logger* log)
     : settings_(settings),
       log_(log),
       geometry_(settings.geometry, settings.geometry_source),
-      context_(MakeContext(&settings_, &geometry_, log)),
-      kinematics_service_(context_),
-      workspace_service_(context_) {}
+      context_(MakeContext(&settings_, &geometry_, log)) {}
 
 Server::~Server() {
   Shutdown(absl::ZeroDuration());
@@ -48,6 +65,20 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
     const ServerSettings& settings, const Logger* log,
     const ServerHooks& hooks) {
   std::unique_ptr<Server> s(new Server(settings, log));
+  // Who may call what, before anything is served. A method without a role
+  // stops the start (a bug in the protos).
+  absl::StatusOr<MethodRoles> roles = MethodRoles::ForAllServices();
+  if (!roles.ok()) return roles.status();
+  s->access_ = std::make_unique<Authorizer>(*std::move(roles), log);
+  if (!s->settings_.tokens_file.empty()) {
+    if (absl::Status st = s->access_->Load(s->settings_.tokens_file);
+        !st.ok()) {
+      return st;
+    }
+  }
+  s->context_.access = s->access_.get();
+  s->kinematics_service_ = std::make_unique<KinematicsServiceImpl>(s->context_);
+  s->workspace_service_ = std::make_unique<WorkspaceServiceImpl>(s->context_);
   // The cell data first: a damaged file stops the start before the drives
   // are touched.
   absl::StatusOr<std::unique_ptr<CellStore>> cell =
@@ -79,10 +110,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   grpc::EnableDefaultHealthCheckService(hooks.default_health_service);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  // Plaintext: TLS and tokens arrive with the security issue; until then
-  // the default address is loopback only.
-  builder.AddListeningPort(settings.listen_address,
-                           grpc::InsecureServerCredentials(), &s->port_);
+  builder.AddListeningPort(settings.listen_address, Credentials(s->settings_),
+                           &s->port_);
   // No SO_REUSEPORT: a second server on the same port must fail to start,
   // not silently share the traffic.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
@@ -92,8 +121,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   builder.SetMaxReceiveMessageSize(settings.max_receive_message_bytes);
   builder.SetMaxSendMessageSize(settings.max_send_message_bytes);
   builder.RegisterService(s->robot_service_.get());
-  builder.RegisterService(&s->kinematics_service_);
-  builder.RegisterService(&s->workspace_service_);
+  builder.RegisterService(s->kinematics_service_.get());
+  builder.RegisterService(s->workspace_service_.get());
   builder.RegisterService(s->motion_service_.get());
   builder.RegisterService(s->calibration_service_.get());
   builder.RegisterService(s->cell_service_.get());

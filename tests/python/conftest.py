@@ -25,19 +25,34 @@ class ServerProcess:
     same one again, to restart a server on its data); default a new
     temporary one."""
 
-    def __init__(self, *extra_args, state_dir=None):
+    def __init__(self, *extra_args, state_dir=None, log_path=None):
+        """log_path: the server's stderr goes to this file (read it with
+        log()), for servers that log more than a pipe holds."""
         self.state_dir = (str(state_dir) if state_dir is not None
                           else tempfile.mkdtemp(prefix="d2delta-state-"))
+        self.log_path = log_path
+        stderr = (open(log_path, "w") if log_path is not None
+                  else subprocess.PIPE)
         self.proc = subprocess.Popen(
             [str(BUILD / "bin" / "d2deltad"), "--listen", "127.0.0.1:0",
              "--state-dir", self.state_dir, *extra_args],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            stdout=subprocess.PIPE, stderr=stderr, text=True)
+        if log_path is not None:
+            stderr.close()
         line = self.proc.stdout.readline()
         if "listening on" not in line:
             self.proc.kill()
+            self.proc.wait()
             raise RuntimeError("d2deltad did not start: " + line +
-                               self.proc.stderr.read())
+                               self.log())
         self.target = line.split()[-1]
+
+    def log(self):
+        """What the server wrote to stderr so far (all of it once it has
+        exited, when stderr is a pipe)."""
+        if self.log_path is not None:
+            return pathlib.Path(self.log_path).read_text()
+        return self.proc.stderr.read() if self.proc.poll() is not None else ""
 
     def stop(self, sig=signal.SIGTERM, timeout=3.0):
         """Sends `sig`; returns (exit code, seconds it took)."""

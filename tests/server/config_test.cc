@@ -124,6 +124,24 @@ TEST(ConfigTest, UnknownKeysAndBadValuesNameKeyAndReason) {
   }
 }
 
+TEST(ConfigTest, StringFieldsKeepTheirTextEvenWhenItLooksLikeANumber) {
+  // YAML has no schema: "0755" and "1e3" are numbers to it, and a hash of
+  // all digits would lose its leading zeros. String fields keep the text.
+  absl::StatusOr<config::v1::ServerConfig> c = ParseConfigYaml(
+      "state_dir: 0755\nlog_level: 1e3\nmotion:\n  cycle_hz: 1e3\n",
+      "test.yaml");
+  ASSERT_TRUE(c.ok()) << c.status();
+  EXPECT_EQ(c->state_dir(), "0755");
+  EXPECT_EQ(c->log_level(), "1e3");
+  EXPECT_EQ(c->motion().cycle_hz(), 1000.0);  // numbers stay numbers
+  config::v1::TokensFile tokens;
+  ASSERT_TRUE(ParseYamlInto("tokens:\n  - sha256: 0000000000000000000000000000"
+                            "000000000000000000000000000000000000\n",
+                            "t.yaml", &tokens)
+                  .ok());
+  EXPECT_EQ(tokens.tokens(0).sha256(), std::string(64, '0'));
+}
+
 TEST(ConfigTest, MotionAndSimKeysAreRead) {
   const std::string yaml = R"(
 motion:

@@ -81,6 +81,7 @@
 #include "d2ctl_common.h"
 #include "d2ctl_jog.h"
 #include "d2ctl_motion.h"
+#include "d2ctl_token.h"
 #include "d2delta/client/client.h"
 #include "d2delta/client/record_csv.h"
 #include "d2delta/client/workspace_svg.h"
@@ -176,6 +177,23 @@ int main(int argc, char** argv) {
   app.add_option("--target", options.target, "d2deltad address host:port")
       ->envname("D2DELTA_TARGET");
   app.add_option("--timeout", timeout_s, "per-call deadline in seconds");
+  app.add_option("--token", options.token,
+                 "bearer token sent with every call (docs/security.md)")
+      ->envname("D2DELTA_TOKEN");
+  app.add_flag("--tls", options.tls, "TLS with the system's CA roots");
+  app.add_option("--tls-ca", options.tls_ca_file,
+                 "TLS: CA bundle (PEM) the server's certificate must verify "
+                 "against")
+      ->envname("D2DELTA_TLS_CA");
+  app.add_option("--tls-cert", options.tls_cert_file,
+                 "TLS: client certificate (PEM), for mutual TLS")
+      ->envname("D2DELTA_TLS_CERT");
+  app.add_option("--tls-key", options.tls_key_file,
+                 "TLS: the client certificate's key (PEM)")
+      ->envname("D2DELTA_TLS_KEY");
+  app.add_option("--tls-server-name", options.tls_server_name,
+                 "TLS: name to check in the server's certificate")
+      ->envname("D2DELTA_TLS_SERVER_NAME");
   app.add_flag("--json", g_json, "print responses as JSON");
   MotionArgs motion_args;
   app.add_option("--holder", motion_args.holder,
@@ -228,6 +246,8 @@ int main(int argc, char** argv) {
   const CellCommands cell = AddCellCommands(app, cell_args);
   JogArgs jog_args;
   const JogCommands jog = AddJogCommands(app, jog_args);
+  TokenArgs token_args;
+  CLI::App* token = AddTokenCommand(app, token_args);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& err) {
@@ -239,7 +259,12 @@ int main(int argc, char** argv) {
   if (motion.Interruptible() || jog.Interruptible()) {
     BlockInterrupts();  // before the first thread
   }
-  Client client(options);
+  // Offline: needs no server.
+  if (token->parsed()) return RunTokenCommand(token_args);
+  absl::StatusOr<std::shared_ptr<grpc::Channel>> channel =
+      d2delta::client::MakeChannel(options);
+  if (!channel.ok()) return Fail(channel.status());
+  Client client(*channel, options.timeout);
   if (std::optional<int> code = RunMotionCommand(client, motion, motion_args)) {
     return *code;
   }

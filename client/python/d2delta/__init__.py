@@ -19,6 +19,10 @@ Operating: `with robot.jog("cartesian") as jog: jog.set(0.5, 0)` moves by
 hand (deadman: the stream must stay alive), `robot.set_speed_override(25)`
 slows programmed motions (see _jog.py).
 
+Security: `d2delta.connect(target, token=..., tls_ca="ca.pem")` (or the
+D2DELTA_TOKEN / D2DELTA_TLS_* environment variables) for a server with TLS
+and tokens (docs/security.md).
+
 Cell: taught points, work frames and the tool offset (see _cell.py):
 `robot.teach("home")`, `robot.set_frame("tray", 10, -160, 0.5)`,
 `robot.move_line(5, 2, frame="tray")`, `robot.move_joints(point="home")`.

@@ -12,6 +12,7 @@ from d2delta.v1 import types_pb2 as types
 from d2delta.v1 import workspace_service_pb2 as _w
 from d2delta.v1 import workspace_service_pb2_grpc as _wg
 
+from ._channel import make_channel
 from ._calibration import CalibrationMixin, calibration_stub
 from ._cell import CellMixin, cell_stub
 from ._jog import JogMixin
@@ -63,8 +64,9 @@ class Robot(MotionMixin, JogMixin, CalibrationMixin, CellMixin):
     offset (teach, points, set_frame, set_tool_offset, ...) from CellMixin
     (_cell.py)."""
 
-    def __init__(self, channel, timeout):
+    def __init__(self, channel, timeout, closable=None):
         self._channel = channel
+        self._closable = closable if closable is not None else channel
         self._timeout = timeout
         self._robot = _rg.RobotServiceStub(channel)
         self._kin = _kg.KinematicsServiceStub(channel)
@@ -81,7 +83,7 @@ class Robot(MotionMixin, JogMixin, CalibrationMixin, CellMixin):
         self.close()
 
     def close(self):
-        self._channel.close()
+        self._closable.close()
 
     def _call(self, method, request):
         try:
@@ -218,6 +220,18 @@ def _health_request(service):
     return bytes([0x0A, len(data)]) + data  # field 1, length-delimited
 
 
-def connect(target="127.0.0.1:50051", timeout=10.0):
-    """Opens a channel to d2deltad at `target` (host:port)."""
-    return Robot(grpc.insecure_channel(target), timeout)
+def connect(target="127.0.0.1:50051", timeout=10.0, *, token=None,
+            tls=None, tls_ca=None, tls_cert=None, tls_key=None,
+            tls_server_name=None):
+    """Opens a channel to d2deltad at `target` (host:port).
+
+    token: sent as "authorization: Bearer TOKEN" with every call.
+    tls: TLS with the system's roots; tls_ca: a CA bundle (PEM file) for
+    the server's certificate instead; tls_cert/tls_key: the client's
+    certificate and key (mutual TLS); tls_server_name: the name to check in
+    the server's certificate. Unset ones come from D2DELTA_TOKEN,
+    D2DELTA_TLS_CA, D2DELTA_TLS_CERT, D2DELTA_TLS_KEY,
+    D2DELTA_TLS_SERVER_NAME (docs/security.md)."""
+    channel, closable = make_channel(target, token, tls, tls_ca, tls_cert,
+                                     tls_key, tls_server_name)
+    return Robot(channel, timeout, closable)

@@ -8,6 +8,8 @@
 /// resolved into validated settings. docs/configuration.md documents every
 /// key; deploy/config/d2deltad.yaml is the example.
 
+#include <google/protobuf/message.h>
+
 #include <optional>
 #include <string>
 
@@ -39,12 +41,30 @@ struct MotionSettings {
   double jog_speed_fraction = 0.1;
 };
 
+/// TLS for the API (config key `tls`; docs/security.md).
+struct TlsSettings {
+  std::string cert_file;
+  std::string key_file;
+  /// Empty: client certificates are not requested.
+  std::string client_ca_file;
+  bool require_client_cert = false;
+  /// The files' PEM text, read and checked by ResolveSettings.
+  std::string cert_pem;
+  std::string key_pem;
+  std::string client_ca_pem;
+};
+
 /// Everything the server needs, validated.
 struct ServerSettings {
   std::string listen_address = "127.0.0.1:50051";
   /// Plaintext on a non-loopback address only when allowed (config
   /// allow_plaintext_non_loopback); checked by ResolveSettings.
   bool allow_plaintext_non_loopback = false;
+  /// Absent: plaintext.
+  std::optional<TlsSettings> tls;
+  /// The tokens file (config auth.tokens_file); empty: authentication off,
+  /// every caller is an anonymous admin.
+  std::string tokens_file;
   core::RobotGeometry nominal_geometry = core::RobotGeometry::Default();
   /// The geometry in use: the nominal one, or the state directory's
   /// geometry.json when present.
@@ -78,6 +98,13 @@ struct ConfigOverrides {
   std::optional<std::string> log_level;
   std::optional<std::string> backend;
 };
+
+/// Parses YAML text into any config-schema message (YAML -> JSON ->
+/// JsonStringToMessage; unknown keys and wrong types are errors; an empty
+/// text leaves `out` cleared). `source` names the file in messages.
+/// @return INVALID_ARGUMENT with source, line/key and reason.
+absl::Status ParseYamlInto(absl::string_view yaml, absl::string_view source,
+                           google::protobuf::Message* out);
 
 /// Parses YAML text into the config message. `source` names the file in
 /// messages. @return INVALID_ARGUMENT with source, line/key and reason.

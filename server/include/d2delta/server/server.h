@@ -13,6 +13,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
+#include "d2delta/server/access.h"
 #include "d2delta/server/config.h"
 #include "d2delta/server/geometry_versions.h"
 #include "d2delta/server/log.h"
@@ -33,8 +34,10 @@ struct ServerHooks {
 
 class Server {
  public:
-  /// Builds and starts the server on settings.listen_address.
-  /// @return UNAVAILABLE if the address cannot be bound.
+  /// Builds and starts the server on settings.listen_address, with TLS and
+  /// tokens as configured. @return UNAVAILABLE if the address cannot be
+  /// bound; NOT_FOUND / INVALID_ARGUMENT for an unreadable or invalid tokens
+  /// file.
   static absl::StatusOr<std::unique_ptr<Server>> Start(
       const ServerSettings& settings, const Logger* log,
       const ServerHooks& hooks = {});
@@ -53,6 +56,11 @@ class Server {
   void Wait();
   /// The motion runtime (tests and benchmarks look at the controller).
   MotionRuntime& motion() { return *runtime_; }
+  /// Re-reads the tokens file (d2deltad on SIGHUP). On error the previous
+  /// tokens stay in force. FAILED_PRECONDITION when authentication is off.
+  absl::Status ReloadTokens() { return access_->Reload(); }
+  /// Whether calls need a token.
+  bool auth_enabled() const { return access_->enabled(); }
 
  private:
   Server(const ServerSettings& settings, const Logger* log);
@@ -61,9 +69,11 @@ class Server {
   const Logger* log_;
   GeometryStore geometry_;
   ServiceContext context_;
+  // Decides every call; declared before the services (it outlives them).
+  std::unique_ptr<Authorizer> access_;
   std::unique_ptr<RobotServiceImpl> robot_service_;  // after the runtime
-  KinematicsServiceImpl kinematics_service_;
-  WorkspaceServiceImpl workspace_service_;
+  std::unique_ptr<KinematicsServiceImpl> kinematics_service_;
+  std::unique_ptr<WorkspaceServiceImpl> workspace_service_;
   std::unique_ptr<MotionRuntime> runtime_;
   // Drives the streams and waiters of the services below (declared first:
   // it outlives them).

@@ -50,6 +50,7 @@ class GeometryStore {
 
 class MotionRuntime;
 class CellStore;
+class Authorizer;
 
 struct ServiceContext {
   const ServerSettings* settings = nullptr;
@@ -58,7 +59,18 @@ struct ServiceContext {
   absl::Time start_time;
   MotionRuntime* motion = nullptr;
   CellStore* cell = nullptr;  ///< Taught points, frames, tool offset.
+  /// Decides every call (docs/security.md). Never null in a server.
+  const Authorizer* access = nullptr;
+  /// The full name of the service this copy serves ("d2delta.v1.X"), for
+  /// the access check.
+  const char* service = "";
 };
+
+/// `context` for the service named `service` (its service_full_name()).
+inline ServiceContext ForService(ServiceContext context, const char* service) {
+  context.service = service;
+  return context;
+}
 
 }  // namespace d2delta::server
 

@@ -19,7 +19,8 @@ namespace d2delta::server {
 
 class RobotServiceImpl final : public v1::RobotService::CallbackService {
  public:
-  explicit RobotServiceImpl(ServiceContext context) : sc_(context) {}
+  explicit RobotServiceImpl(ServiceContext context)
+      : sc_(ForService(context, v1::RobotService::service_full_name())) {}
   grpc::ServerUnaryReactor* GetRobotInfo(
       grpc::CallbackServerContext* ctx, const v1::GetRobotInfoRequest* request,
       v1::GetRobotInfoResponse* response) override;
@@ -31,7 +32,8 @@ class RobotServiceImpl final : public v1::RobotService::CallbackService {
 class KinematicsServiceImpl final
     : public v1::KinematicsService::CallbackService {
  public:
-  explicit KinematicsServiceImpl(ServiceContext context) : sc_(context) {}
+  explicit KinematicsServiceImpl(ServiceContext context)
+      : sc_(ForService(context, v1::KinematicsService::service_full_name())) {}
   grpc::ServerUnaryReactor* ForwardKinematics(
       grpc::CallbackServerContext* ctx,
       const v1::ForwardKinematicsRequest* request,
@@ -69,7 +71,8 @@ class KinematicsServiceImpl final
 class WorkspaceServiceImpl final
     : public v1::WorkspaceService::CallbackService {
  public:
-  explicit WorkspaceServiceImpl(ServiceContext context) : sc_(context) {}
+  explicit WorkspaceServiceImpl(ServiceContext context)
+      : sc_(ForService(context, v1::WorkspaceService::service_full_name())) {}
   grpc::ServerUnaryReactor* CheckReachability(
       grpc::CallbackServerContext* ctx,
       const v1::CheckReachabilityRequest* request,
@@ -116,7 +119,8 @@ class MotionServiceImpl final : public v1::MotionService::CallbackService {
  public:
   /// @pre ticker outlives this and every call it serves.
   MotionServiceImpl(ServiceContext context, internal::Ticker* ticker)
-      : sc_(context), ticker_(ticker) {}
+      : sc_(ForService(context, v1::MotionService::service_full_name())),
+        ticker_(ticker) {}
 
   D2DELTA_UNARY(AcquireLease)
   D2DELTA_UNARY(RenewLease)
@@ -148,7 +152,8 @@ class MotionServiceImpl final : public v1::MotionService::CallbackService {
 /// Fault injection into the simulated backend (served only when enabled).
 class DebugServiceImpl final : public v1::DebugService::CallbackService {
  public:
-  explicit DebugServiceImpl(ServiceContext context) : sc_(context) {}
+  explicit DebugServiceImpl(ServiceContext context)
+      : sc_(ForService(context, v1::DebugService::service_full_name())) {}
   grpc::ServerUnaryReactor* InjectFault(
       grpc::CallbackServerContext* ctx, const v1::InjectFaultRequest* request,
       v1::InjectFaultResponse* response) override;
@@ -165,7 +170,8 @@ class CellServiceImpl final : public v1::CellService::CallbackService {
  public:
   /// @pre store outlives this and every call it serves.
   CellServiceImpl(ServiceContext context, CellStore* store)
-      : sc_(context), store_(store) {}
+      : sc_(ForService(context, v1::CellService::service_full_name())),
+        store_(store) {}
 
   D2DELTA_UNARY(CreateTaughtPoint)
   D2DELTA_UNARY(GetTaughtPoint)
@@ -195,7 +201,10 @@ class CalibrationServiceImpl final
   /// @pre versions, jobs, ticker and context.motion outlive this.
   CalibrationServiceImpl(ServiceContext context, GeometryVersions* versions,
                          CalibrationJobs* jobs, internal::Ticker* ticker)
-      : sc_(context), versions_(versions), jobs_(jobs), ticker_(ticker) {}
+      : sc_(ForService(context, v1::CalibrationService::service_full_name())),
+        versions_(versions),
+        jobs_(jobs),
+        ticker_(ticker) {}
   grpc::ServerUnaryReactor* CreateCalibrationJob(
       grpc::CallbackServerContext* ctx,
       const v1::CreateCalibrationJobRequest* request,

@@ -62,7 +62,29 @@ struct ClientOptions {
   std::string target = "127.0.0.1:50051";
   /// Deadline of every call (for a move: the deadline to start).
   absl::Duration timeout = absl::Seconds(10);
+  /// Sent with every call as "authorization: Bearer TOKEN" when the server
+  /// has authentication on (docs/security.md). Empty: none.
+  std::string token;
+  /// TLS instead of plaintext. Also implied by any tls_* file below.
+  bool tls = false;
+  /// PEM CA bundle the server's certificate must verify against; empty:
+  /// the system's roots.
+  std::string tls_ca_file;
+  /// The client's certificate and key (PEM), for servers that ask for one
+  /// (mutual TLS). Both or neither.
+  std::string tls_cert_file;
+  std::string tls_key_file;
+  /// The name checked against the server's certificate, when it differs
+  /// from the target's host (an IP address, a tunnel).
+  std::string tls_server_name;
 };
+
+/// The channel `options` describe: plaintext or TLS, and the token added to
+/// every call by an interceptor. Connection is lazy.
+/// @return NOT_FOUND naming a TLS file that cannot be read,
+/// INVALID_ARGUMENT for a certificate without its key.
+absl::StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(
+    const ClientOptions& options);
 
 /// grpc::Status -> absl::Status, keeping code, message and the details'
 /// ErrorInfo reason and field.
@@ -213,8 +235,10 @@ class JogStream {
 class Client {
  public:
   /// Creates a channel (connection is lazy; the first call connects).
+  /// @throws std::invalid_argument when MakeChannel fails (a TLS file
+  /// cannot be read); call MakeChannel first to get a Status instead.
   explicit Client(const ClientOptions& options);
-  /// For tests and custom channels (TLS later).
+  /// On a channel of the caller's (MakeChannel, or a custom one).
   Client(std::shared_ptr<grpc::Channel> channel, absl::Duration timeout);
 
   /// grpc.health.v1 Check: "SERVING", "NOT_SERVING", ... of `service` ("" =

@@ -1,0 +1,461 @@
+"""TLS, mutual TLS, bearer tokens and roles through real d2deltad processes
+(docs/security.md). Certificates are made here with Debian's openssl.
+
+The role table below is written from the issue's specification, not read
+from the protos: every method of every service (walked from the
+descriptors, so a new method cannot be missed) must be refused exactly for
+the roles below its least role, and refused to callers without a valid
+token."""
+
+import hashlib
+import os
+import pathlib
+import signal
+import subprocess
+import time
+
+import grpc
+import pytest
+
+from conftest import BUILD, ROOT, ServerProcess
+
+import d2delta  # noqa: E402  (conftest puts the package on sys.path)
+from d2delta.v1 import calibration_service_pb2
+from d2delta.v1 import cell_service_pb2
+from d2delta.v1 import kinematics_service_pb2
+from d2delta.v1 import motion_service_pb2
+from d2delta.v1 import robot_service_pb2
+from d2delta.v1 import workspace_service_pb2
+
+D2CTL = str(BUILD / "bin" / "d2ctl")
+RANK = {"observer": 1, "operator": 2, "admin": 3}
+
+# Methods above observer (everything else is observer: reads, planning,
+# the state stream, and Stop).
+OPERATOR = {
+    "MotionService": {"AcquireLease", "RenewLease", "ReleaseLease", "Enable",
+                      "Disable", "ResetFaults", "MoveJoints", "MoveLinear",
+                      "MoveArc", "MovePath", "SetSpeedOverride", "Jog"},
+    "CalibrationService": {"CreateCalibrationJob", "CancelCalibrationJob"},
+    "CellService": {"CreateTaughtPoint", "RenameTaughtPoint",
+                    "DeleteTaughtPoint"},
+}
+ADMIN = {
+    "CalibrationService": {"ApplyCalibration", "RollbackCalibration"},
+    "CellService": {"CreateWorkFrame", "DeleteWorkFrame", "UpdateToolOffset"},
+    "DebugService": {"InjectFault"},
+}
+MODULES = [robot_service_pb2, kinematics_service_pb2, workspace_service_pb2,
+           motion_service_pb2, calibration_service_pb2, cell_service_pb2]
+
+
+def expected_role(service, method):
+    if method in ADMIN.get(service, ()):
+        return "admin"
+    if method in OPERATOR.get(service, ()):
+        return "operator"
+    return "observer"
+
+
+def all_methods():
+    out = []
+    for module in MODULES:
+        for service in module.DESCRIPTOR.services_by_name.values():
+            for m in service.methods:
+                out.append((service.name, m.name,
+                            f"/{service.full_name}/{m.name}"))
+    return out
+
+
+# --- certificates -----------------------------------------------------------
+
+def openssl(*args, cwd):
+    subprocess.run(["openssl", *args], cwd=cwd, check=True,
+                   capture_output=True)
+
+
+def make_ca(d, name):
+    openssl("req", "-x509", "-newkey", "ec", "-pkeyopt",
+            "ec_paramgen_curve:prime256v1", "-nodes", "-keyout",
+            f"{name}.key", "-out", f"{name}.pem", "-days", "2", "-subj",
+            f"/CN={name}", cwd=d)
+
+
+def make_cert(d, name, ca, days=2, san=None):
+    openssl("req", "-newkey", "ec", "-pkeyopt",
+            "ec_paramgen_curve:prime256v1", "-nodes", "-keyout",
+            f"{name}.key", "-out", f"{name}.csr", "-subj", f"/CN={name}",
+            cwd=d)
+    ext = pathlib.Path(d) / f"{name}.ext"
+    ext.write_text(f"subjectAltName={san}\n" if san else
+                   "extendedKeyUsage=clientAuth\n")
+    openssl("x509", "-req", "-in", f"{name}.csr", "-CA", f"{ca}.pem",
+            "-CAkey", f"{ca}.key", "-CAcreateserial", "-days", str(days),
+            "-out", f"{name}.pem", "-extfile", ext.name, cwd=d)
+
+
+@pytest.fixture(scope="module")
+def pki(tmp_path_factory):
+    d = tmp_path_factory.mktemp("pki")
+    make_ca(d, "ca")
+    make_ca(d, "otherca")
+    make_cert(d, "server", "ca", san="DNS:localhost,IP:127.0.0.1")
+    make_cert(d, "expiredserver", "ca", days=-1,
+              san="DNS:localhost,IP:127.0.0.1")
+    make_cert(d, "client", "ca")
+    make_cert(d, "strangerclient", "otherca")
+    make_cert(d, "expiredclient", "ca", days=-1)
+    return d
+
+
+# --- tokens -------------------------------------------------------------------
+
+TOKENS = {"watcher": ("observer", "tok-observer-0123456789"),
+          "cell-plc": ("operator", "tok-operator-0123456789"),
+          "integrator": ("admin", "tok-admin-0123456789")}
+
+
+def tokens_yaml(entries):
+    lines = ["tokens:"]
+    for name, (role, token) in entries.items():
+        lines += [f"  - name: {name}", f"    role: {role}",
+                  f"    sha256: {hashlib.sha256(token.encode()).hexdigest()}"]
+    return "\n".join(lines) + "\n"
+
+
+def write_config(d, name, text):
+    path = pathlib.Path(d) / name
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.fixture(scope="module")
+def auth_server(tmp_path_factory):
+    d = tmp_path_factory.mktemp("auth")
+    tokens = write_config(d, "tokens.yaml", tokens_yaml(TOKENS))
+    config = write_config(d, "d2deltad.yaml",
+                          f"auth:\n  tokens_file: {tokens}\n")
+    s = ServerProcess("--config", config, log_path=str(d / "server.log"))
+    s.tokens_file = tokens
+    yield s
+    if s.proc.poll() is None:
+        s.stop()
+
+
+def raw_code(channel, path, metadata):
+    """The status of calling `path` with one empty request message (every
+    call type looks alike on the wire); None when a response arrived."""
+    call = channel.stream_stream(path)(iter([b""]), metadata=metadata,
+                                       timeout=5)
+    try:
+        for _ in call:
+            call.cancel()
+            return None
+        return call.code()
+    except grpc.RpcError as error:
+        return error.code()
+
+
+def bearer(token):
+    return [("authorization", f"Bearer {token}")]
+
+
+# --- roles ---------------------------------------------------------------------
+
+def test_every_method_is_walked():
+    methods = all_methods()
+    # The services as the issue lists them, and more than a handful each.
+    services = {s for s, _, _ in methods}
+    assert services == {"RobotService", "KinematicsService",
+                        "WorkspaceService", "MotionService", "DebugService",
+                        "CalibrationService", "CellService"}
+    assert len(methods) >= 50
+    for service, names in list(OPERATOR.items()) + list(ADMIN.items()):
+        known = {m for s, m, _ in methods if s == service}
+        assert names <= known, names - known
+
+
+def test_no_token_and_bad_tokens_are_unauthenticated(auth_server):
+    with grpc.insecure_channel(auth_server.target) as channel:
+        for _, _, path in all_methods():
+            for metadata in ([], bearer("not-a-token"),
+                             [("authorization", "Basic abc")],
+                             [("authorization", "Bearer")]):
+                assert raw_code(channel, path, metadata) == \
+                    grpc.StatusCode.UNAUTHENTICATED, (path, metadata)
+
+
+def test_each_role_is_refused_exactly_below_the_methods_role(auth_server):
+    with grpc.insecure_channel(auth_server.target) as channel:
+        for service, method, path in all_methods():
+            needed = RANK[expected_role(service, method)]
+            for name, (role, token) in TOKENS.items():
+                code = raw_code(channel, path, bearer(token))
+                if RANK[role] < needed:
+                    assert code == grpc.StatusCode.PERMISSION_DENIED, \
+                        (path, role, code)
+                else:
+                    assert code not in (grpc.StatusCode.PERMISSION_DENIED,
+                                        grpc.StatusCode.UNAUTHENTICATED,
+                                        grpc.StatusCode.UNIMPLEMENTED,
+                                        grpc.StatusCode.INTERNAL,
+                                        grpc.StatusCode.UNKNOWN), \
+                        (path, role, code)
+
+
+def test_denials_name_the_caller_and_the_roles_and_are_logged(auth_server):
+    _, token = TOKENS["watcher"]
+    with d2delta.connect(auth_server.target, token=token) as robot:
+        robot.info()  # an observer may read
+        with pytest.raises(d2delta.D2DeltaError) as error:
+            with robot.lease("escalation attempt"):
+                pass
+        e = error.value
+        assert e.code == grpc.StatusCode.PERMISSION_DENIED
+        assert "needs the role operator" in e.message
+        assert '"watcher" is observer' in e.message
+        assert e.reason == "ROLE_INSUFFICIENT"
+    with d2delta.connect(auth_server.target, token="wrong") as robot:
+        with pytest.raises(d2delta.D2DeltaError) as error:
+            robot.info()
+        assert error.value.code == grpc.StatusCode.UNAUTHENTICATED
+        assert error.value.reason == "TOKEN_INVALID"
+    log = auth_server.log()
+    assert "denied method=d2delta.v1.MotionService/AcquireLease " \
+           "caller=watcher" in log
+    for _, token in TOKENS.values():
+        assert token not in log
+    assert "wrong" not in log.replace("wrong token", "")
+
+
+def test_health_is_open_and_stop_is_audited(auth_server):
+    out = subprocess.run([D2CTL, "--target", auth_server.target, "health"],
+                         capture_output=True, text=True, timeout=10)
+    assert out.returncode == 0 and out.stdout.strip() == "SERVING"
+    _, token = TOKENS["watcher"]
+    with d2delta.connect(auth_server.target, token=token) as robot:
+        robot.stop()
+    time.sleep(0.1)
+    assert "stop category=" in auth_server.log()
+    assert "caller=watcher" in auth_server.log().split("stop category=")[-1]
+
+
+def test_operator_moves_with_d2ctl_token_from_the_environment(auth_server):
+    _, token = TOKENS["cell-plc"]
+    env = dict(os.environ, D2DELTA_TOKEN=token)
+    # The role walk's empty SetSpeedOverride left the override at 0 %.
+    out = subprocess.run([D2CTL, "--target", auth_server.target, "override",
+                          "100"], capture_output=True, text=True, timeout=20,
+                         env=env)
+    assert out.returncode == 0, out.stderr
+    out = subprocess.run([D2CTL, "--target", auth_server.target, "enable"],
+                         capture_output=True, text=True, timeout=20, env=env)
+    assert out.returncode == 0, out.stderr
+    out = subprocess.run([D2CTL, "--target", auth_server.target, "move",
+                          "line", "5", "-150"], capture_output=True,
+                         text=True, timeout=30, env=env)
+    assert out.returncode == 0, out.stderr
+    with d2delta.connect(auth_server.target, token=token) as robot:
+        tool = robot.state().tool
+        assert abs(tool.x_mm - 5) < 0.01 and abs(tool.y_mm + 150) < 0.01
+    out = subprocess.run([D2CTL, "--target", auth_server.target, "info"],
+                         capture_output=True, text=True, timeout=10)
+    assert out.returncode != 0 and "UNAUTHENTICATED" in out.stderr
+
+
+def test_sighup_reloads_the_tokens_and_a_broken_file_keeps_the_old(
+        auth_server):
+    path = pathlib.Path(auth_server.tokens_file)
+    original = path.read_text()
+    new = dict(TOKENS, newcomer=("observer", "tok-newcomer-0123456789"))
+    del new["integrator"]
+    try:
+        path.write_text(tokens_yaml(new))
+        auth_server.proc.send_signal(signal.SIGHUP)
+        deadline = time.monotonic() + 5
+        while "reloaded" not in auth_server.log():
+            assert time.monotonic() < deadline, auth_server.log()
+            time.sleep(0.05)
+        with d2delta.connect(auth_server.target,
+                             token="tok-newcomer-0123456789") as robot:
+            robot.info()
+        with d2delta.connect(auth_server.target,
+                             token=TOKENS["integrator"][1]) as robot:
+            with pytest.raises(d2delta.D2DeltaError) as error:
+                robot.info()
+            assert error.value.code == grpc.StatusCode.UNAUTHENTICATED
+        path.write_text("tokens:\n  - name: x\n    role: superuser\n"
+                        f"    sha256: {'0' * 64}\n")
+        auth_server.proc.send_signal(signal.SIGHUP)
+        deadline = time.monotonic() + 5
+        while "reload failed" not in auth_server.log():
+            assert time.monotonic() < deadline, auth_server.log()
+            time.sleep(0.05)
+        assert 'role "superuser" is not known' in auth_server.log()
+        with d2delta.connect(auth_server.target,
+                             token="tok-newcomer-0123456789") as robot:
+            robot.info()  # the previous table is still in force
+    finally:
+        path.write_text(original)
+        auth_server.proc.send_signal(signal.SIGHUP)
+        time.sleep(0.2)
+
+
+def test_d2ctl_token_new_prints_a_token_and_its_hash(tmp_path):
+    out = subprocess.run([D2CTL, "token", "new", "line-2", "operator"],
+                         capture_output=True, text=True, timeout=10)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    token = lines[1].strip()
+    assert token.startswith("d2d_") and len(token) == 4 + 64
+    entry = "\n".join(lines[3:])
+    assert f"sha256: {hashlib.sha256(token.encode()).hexdigest()}" in entry
+    tokens = write_config(tmp_path, "tokens.yaml", "tokens:\n" + entry + "\n")
+    config = write_config(tmp_path, "c.yaml", f"auth:\n  tokens_file: {tokens}\n")
+    s = ServerProcess("--config", config, log_path=str(tmp_path / "log"))
+    try:
+        with d2delta.connect(s.target, token=token) as robot:
+            robot.info()
+    finally:
+        s.stop()
+
+
+def test_a_bad_tokens_file_stops_the_start(tmp_path):
+    tokens = write_config(tmp_path, "tokens.yaml",
+                          "tokens:\n  - name: a\n    role: operator\n"
+                          "    sha256: abc123\n")
+    config = write_config(tmp_path, "c.yaml", f"auth:\n  tokens_file: {tokens}\n")
+    with pytest.raises(RuntimeError, match=r"tokens\[0\]\.sha256 \(a\)"):
+        ServerProcess("--config", config)
+
+
+# --- TLS ----------------------------------------------------------------------
+
+def tls_config(pki, extra=""):
+    return (f"tls:\n  cert_file: {pki}/server.pem\n"
+            f"  key_file: {pki}/server.key\n{extra}")
+
+
+@pytest.fixture(scope="module")
+def tls_server(pki):
+    s = ServerProcess("--config", write_config(pki, "tls.yaml",
+                                               tls_config(pki)),
+                      log_path=str(pki / "tls.log"))
+    yield s
+    s.stop()
+
+
+def test_tls_serves_clients_that_trust_the_ca(tls_server, pki):
+    with d2delta.connect(tls_server.target, tls_ca=str(pki / "ca.pem")) as r:
+        assert abs(r.fk(0.2, -0.1).tool.x_mm + 4.801082059) < 1e-8
+    out = subprocess.run([D2CTL, "--target", tls_server.target, "--tls-ca",
+                          str(pki / "ca.pem"), "fk", "0.2", "-0.1"],
+                         capture_output=True, text=True, timeout=10)
+    assert out.returncode == 0 and "-4.801082" in out.stdout, out.stderr
+
+
+@pytest.mark.parametrize("how", ["plaintext", "other CA"])
+def test_tls_refuses_plaintext_and_an_untrusted_server(tls_server, pki, how):
+    kwargs = {} if how == "plaintext" else {"tls_ca": str(pki / "otherca.pem")}
+    with d2delta.connect(tls_server.target, timeout=2, **kwargs) as r:
+        with pytest.raises(d2delta.D2DeltaError) as error:
+            r.info()
+        assert error.value.code == grpc.StatusCode.UNAVAILABLE
+
+
+def s_client(target, *args):
+    host, port = target.rsplit(":", 1)
+    return subprocess.run(
+        ["openssl", "s_client", "-connect", f"{host}:{port}", "-alpn", "h2",
+         *args], input="", capture_output=True, text=True, timeout=10)
+
+
+def test_tls_is_1_2_or_newer(tls_server):
+    # The client is allowed TLS 1.1 explicitly (security level 0): only the
+    # server can refuse it.
+    # A completed handshake shows the server's certificate.
+    old = s_client(tls_server.target, "-tls1_1", "-cipher", "DEFAULT@SECLEVEL=0")
+    assert "BEGIN CERTIFICATE" not in old.stdout
+    assert "Cipher    : 0000" in old.stdout, old.stdout + old.stderr
+    new = s_client(tls_server.target, "-tls1_2")
+    assert "BEGIN CERTIFICATE" in new.stdout, new.stdout + new.stderr
+    assert "Protocol  : TLSv1.2" in new.stdout
+
+
+@pytest.fixture(scope="module")
+def mtls_server(pki):
+    extra = f"  client_ca_file: {pki}/ca.pem\n  require_client_cert: true\n"
+    s = ServerProcess("--config", write_config(pki, "mtls.yaml",
+                                               tls_config(pki, extra)),
+                      log_path=str(pki / "mtls.log"))
+    yield s
+    s.stop()
+
+
+def test_mutual_tls_accepts_a_client_certificate_of_its_ca(mtls_server, pki):
+    with d2delta.connect(mtls_server.target, tls_ca=str(pki / "ca.pem"),
+                         tls_cert=str(pki / "client.pem"),
+                         tls_key=str(pki / "client.key")) as r:
+        r.info()
+
+
+@pytest.mark.parametrize("client", [None, "strangerclient", "expiredclient"])
+def test_mutual_tls_refuses_missing_foreign_and_expired_certs(
+        mtls_server, pki, client):
+    kwargs = {"tls_ca": str(pki / "ca.pem")}
+    if client:
+        kwargs.update(tls_cert=str(pki / f"{client}.pem"),
+                      tls_key=str(pki / f"{client}.key"))
+    with d2delta.connect(mtls_server.target, timeout=2, **kwargs) as r:
+        with pytest.raises(d2delta.D2DeltaError) as error:
+            r.info()
+        assert error.value.code == grpc.StatusCode.UNAVAILABLE
+
+
+def test_tls_and_tokens_together_with_the_js_example(pki, tmp_path):
+    tokens = write_config(tmp_path, "tokens.yaml", tokens_yaml(TOKENS))
+    config = write_config(tmp_path, "c.yaml", tls_config(pki) +
+                          f"auth:\n  tokens_file: {tokens}\n")
+    s = ServerProcess("--config", config, log_path=str(tmp_path / "log"))
+    try:
+        env = dict(os.environ, D2DELTA_TLS_CA=str(pki / "ca.pem"),
+                   D2DELTA_TOKEN=TOKENS["watcher"][1])
+        node = subprocess.run(["node", str(ROOT / "client/js/example.js"),
+                               s.target], capture_output=True, text=True,
+                              timeout=60, env=env, cwd=ROOT / "client/js")
+        if node.returncode != 0 and "Cannot find module" in node.stderr:
+            pytest.skip("node modules not installed (scripts/test.sh does)")
+        assert node.returncode == 0, node.stdout + node.stderr
+        del env["D2DELTA_TOKEN"]
+        node = subprocess.run(["node", str(ROOT / "client/js/example.js"),
+                               s.target], capture_output=True, text=True,
+                              timeout=60, env=env, cwd=ROOT / "client/js")
+        assert node.returncode != 0 and "UNAUTHENTICATED" in \
+            node.stdout + node.stderr
+    finally:
+        s.stop()
+
+
+@pytest.mark.parametrize("case,match", [
+    ("expired", "has expired"),
+    ("mismatch", "does not belong to the certificate"),
+    ("missing", "cannot be read"),
+    ("ca-less", "needs tls.client_ca_file"),
+    ("plaintext", "not a loopback address"),
+])
+def test_bad_tls_settings_stop_the_start(pki, tmp_path, case, match):
+    text = {
+        "expired": f"tls:\n  cert_file: {pki}/expiredserver.pem\n"
+                   f"  key_file: {pki}/expiredserver.key\n",
+        "mismatch": f"tls:\n  cert_file: {pki}/server.pem\n"
+                    f"  key_file: {pki}/client.key\n",
+        "missing": f"tls:\n  cert_file: {pki}/nothere.pem\n"
+                   f"  key_file: {pki}/server.key\n",
+        "ca-less": tls_config(pki, "  require_client_cert: true\n"),
+        "plaintext": "listen_address: 0.0.0.0:0\n",
+    }[case]
+    config = write_config(tmp_path, "c.yaml", text)
+    out = subprocess.run([str(BUILD / "bin" / "d2deltad"), "--config", config,
+                          "--state-dir", str(tmp_path / "state")],
+                         capture_output=True, text=True, timeout=10)
+    assert out.returncode == 2 and match in out.stderr, out.stderr
