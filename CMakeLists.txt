@@ -17,9 +17,24 @@ endif()
 option(D2DELTA_BUILD_TESTS "Build the tests" ON)
 option(D2DELTA_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(D2DELTA_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(D2DELTA_TSAN
+  "ThreadSanitizer build of the core, the controller and the simulator only \
+(Debian's gRPC and Abseil are not built for TSan): d2delta::core and \
+tests/core" OFF)
 
 include(GNUInstallDirs)
 include(cmake/D2deltaWarnings.cmake)
+
+if(D2DELTA_TSAN)
+  find_package(absl CONFIG REQUIRED)
+  find_package(CLI11 CONFIG REQUIRED)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  include(cmake/D2deltaTesting.cmake)
+  add_subdirectory(core)
+  add_subdirectory(tests/core)
+  return()
+endif()
 
 find_package(absl CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)

@@ -42,3 +42,10 @@ target_link_options(bench_modbus_bus PRIVATE
   LINKER:--wrap=modbus_write_register
   LINKER:--wrap=modbus_write_registers)
 d2delta_target_warnings(bench_modbus_bus)
+
+# d2load: load and soak test against a d2deltad it starts (bench/d2load.cc;
+# docs/performance.md, Soak). A short run is part of the test command.
+add_executable(d2load d2load.cc)
+target_link_libraries(d2load PRIVATE d2delta::client d2delta::core
+                      CLI11::CLI11 PkgConfig::HTTPLIB)
+d2delta_target_warnings(d2load)

@@ -9,14 +9,21 @@ services:
       context: ..
       dockerfile: deploy/Containerfile
     restart: unless-stopped
-    # Until TLS exists (issue 9) the API is plaintext: publish it on loopback
-    # only, or on the cell network behind the PC's firewall. The host port
-    # is D2DELTA_PORT from the environment (or .env), default 50051.
+    # The API over TLS with tokens (docs/security.md). On the host's
+    # loopback here; for the cell network write "${D2DELTA_PORT}:50051" or
+    # the PC's address. Host ports from the environment (or .env): D2DELTA_PORT
+    # (default 50051), D2DELTA_METRICS_PORT (9464, GET /metrics).
     ports:
       - "127.0.0.1:${D2DELTA_PORT:-50051}:50051"
+      - "127.0.0.1:${D2DELTA_METRICS_PORT:-9464}:9464"
     volumes:
       - d2delta-state:/var/lib/d2delta
       - ./config/d2deltad-container.yaml:/etc/d2delta/d2deltad.yaml:ro
+      # server.pem, server.key (readable by the image's user d2delta) and
+      # ca.pem (the health check); and the tokens file. D2DELTA_TLS_DIR and
+      # D2DELTA_TOKENS_FILE override the places.
+      - ${D2DELTA_TLS_DIR:-./tls}:/etc/d2delta/tls:ro
+      - ${D2DELTA_TOKENS_FILE:-./tokens.yaml}:/etc/d2delta/tokens.yaml:ro
     # Real-time priority for the control loop, as the non-root user: the
     # server reports in GetRobotInfo and RobotState whether it got it.
     cap_add:
@@ -33,7 +40,7 @@ services:
     #   group_add:
     #     - dialout
     # - Modbus TCP: the drives' network. Either publish nothing and use the
-    #   host's network (then listen_address 127.0.0.1:50051 or the allowance),
+    #   host's network (TLS as above; metrics then on the host's 9464),
     #     network_mode: host
     #   or keep the bridge and route the drives' subnet to it.
 

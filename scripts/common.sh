@@ -5,7 +5,9 @@ BUILD_DIR="${D2DELTA_BUILD_DIR:-$ROOT/build}"
 JOBS="${D2DELTA_JOBS:-2}"
 PYTHON=/usr/bin/python3  # Debian's, which has grpcio/protobuf/numpy/pytest
 
-step() { printf '\n==> %s\n' "$*"; }
+# A step's header, with the time since the script started (the CI budget is
+# per step in docs/testing.md).
+step() { printf '\n==> [%dm%02ds] %s\n' $((SECONDS / 60)) $((SECONDS % 60)) "$*"; }
 
 ensure_deps() {
   if [ "$(id -u)" -eq 0 ]; then

@@ -132,26 +132,55 @@ echo "runtime image: $size_mb MB (target < 200 MB)"
 pm image inspect --format '{{json .Config.Healthcheck}}' "$IMAGE" | grep -q d2ctl ||
   { echo "the image has no HEALTHCHECK (built without --format docker?)" >&2; exit 1; }
 
+# --- TLS and tokens, made for this test (docs/security.md) ----------------------
+# A CA, a server certificate for localhost and 127.0.0.1, and one admin token
+# (applying a calibration needs admin). The host's clients take them from the
+# environment, like every d2delta client.
+SECRETS="$CACHE/secrets"
+rm -rf "$SECRETS"
+mkdir -p "$SECRETS/tls"
+(
+  cd "$SECRETS/tls"
+  ec=(-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes)
+  openssl req -x509 "${ec[@]}" -keyout ca.key -out ca.pem -days 2 \
+    -subj /CN=d2delta-container-test-ca 2>/dev/null
+  openssl req "${ec[@]}" -keyout server.key -out server.csr -subj /CN=localhost \
+    2>/dev/null
+  printf 'subjectAltName=DNS:localhost,IP:127.0.0.1\n' > server.ext
+  openssl x509 -req -in server.csr -CA ca.pem -CAkey ca.key -CAcreateserial \
+    -days 2 -out server.pem -extfile server.ext 2>/dev/null
+  rm -f ca.key server.csr server.ext ca.srl
+  # The image's user (d2delta) must read the key through the bind mount.
+  chmod 644 server.key
+)
+TOKEN=$(openssl rand -hex 32)
+printf 'tokens:\n  - name: container-test\n    role: admin\n    sha256: %s\n' \
+  "$(printf %s "$TOKEN" | sha256sum | cut -d' ' -f1)" > "$SECRETS/tokens.yaml"
+export D2DELTA_TLS_CA="$SECRETS/tls/ca.pem" D2DELTA_TOKEN="$TOKEN"
+SECRET_MOUNTS=(-v "$SECRETS/tls:/etc/d2delta/tls:ro"
+               -v "$SECRETS/tokens.yaml:/etc/d2delta/tokens.yaml:ro")
+
 # --- run ----------------------------------------------------------------------
 PORT=$("$PYTHON" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 TARGET=127.0.0.1:$PORT
 D2CTL="$BUILD_DIR/bin/d2ctl"
 pm volume create "$VOLUME" >/dev/null
-# The default config (0.0.0.0:50051 with the plaintext allowance) on the
-# host's network would take the host's port 50051: listen on a free loopback
-# port instead. CAP_SYS_NICE and an rtprio limit give the loop SCHED_FIFO.
+MPORT=$("$PYTHON" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+# The image's config (0.0.0.0:50051 and 0.0.0.0:9464) on the host's network
+# would take the host's ports: listen on free loopback ports instead.
+# CAP_SYS_NICE and an rtprio limit give the loop SCHED_FIFO.
 RTPRIO=99
 run_container() {
-  local rt=(--cap-add SYS_NICE --ulimit rtprio=99:99)
-  pm run -d --name "$NAME" --network host "${rt[@]}" \
-    -v "$VOLUME:/var/lib/d2delta" -e D2DELTA_HEALTH_TARGET="$TARGET" \
-    "$IMAGE" --config /etc/d2delta/d2deltad.yaml --listen "$TARGET" >/dev/null 2>&1 ||
+  local common=(-d --name "$NAME" --network host "${SECRET_MOUNTS[@]}"
+                -v "$VOLUME:/var/lib/d2delta" -e D2DELTA_HEALTH_TARGET="$TARGET")
+  local args=(--config /etc/d2delta/d2deltad.yaml --listen "$TARGET"
+              --metrics "127.0.0.1:$MPORT")
+  pm run "${common[@]}" --cap-add SYS_NICE --ulimit rtprio=99:99 \
+    "$IMAGE" "${args[@]}" >/dev/null 2>&1 ||
   { pm rm -f "$NAME" >/dev/null 2>&1 || true
     RTPRIO=0
     echo "(no rtprio ulimit here: without real-time priority)"
-    pm run -d --name "$NAME" --network host --cap-add SYS_NICE \
-      -v "$VOLUME:/var/lib/d2delta" -e D2DELTA_HEALTH_TARGET="$TARGET" \
-      "$IMAGE" --config /etc/d2delta/d2deltad.yaml --listen "$TARGET" >/dev/null; }
+    pm run "${common[@]}" --cap-add SYS_NICE "$IMAGE" "${args[@]}" >/dev/null; }
 }
 wait_healthy() {
   local name=${1:-$NAME} deadline=$((SECONDS + 30))
@@ -172,6 +201,16 @@ wait_healthy
 "$D2CTL" --target "$TARGET" info | sed -n '1p;$p'
 "$D2CTL" --target "$TARGET" info | grep -q "^control loop: SCHED_FIFO" ||
   echo "note: the control loop did not get real-time priority here"
+
+step "TLS and tokens: refused without them, metrics served"
+env -u D2DELTA_TLS_CA "$D2CTL" --target "$TARGET" --timeout 2 info >/dev/null 2>&1 &&
+  { echo "a plaintext client was served by the TLS container" >&2; exit 1; }
+out=$(env -u D2DELTA_TOKEN "$D2CTL" --target "$TARGET" --timeout 2 info 2>&1) &&
+  { echo "a client without a token was served" >&2; exit 1; }
+echo "$out" | grep -q UNAUTHENTICATED ||
+  { echo "no token: expected UNAUTHENTICATED, got: $out" >&2; exit 1; }
+echo "plaintext: refused; no token: UNAUTHENTICATED"
+"$PYTHON" -c "import urllib.request; t = urllib.request.urlopen('http://127.0.0.1:$MPORT/metrics', timeout=5).read().decode(); assert 'd2delta_build_info' in t; print('metrics:', len(t.splitlines()), 'lines')"
 
 step "FK and IK through d2ctl from the host"
 "$D2CTL" --target "$TARGET" fk 0.2 -0.1
@@ -232,13 +271,20 @@ EOF
 : > "$COMPOSE_LOG"
 CPORT=$("$PYTHON" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 CNAME=${COMPOSE_PROJECT}_d2deltad_1
-D2DELTA_PORT=$CPORT compose up -d --no-build ||
+CMPORT=$("$PYTHON" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+# The compose file's variables (exported: the cleanup's `down` reads them
+# too).
+export D2DELTA_PORT=$CPORT D2DELTA_METRICS_PORT=$CMPORT \
+  D2DELTA_TLS_DIR="$SECRETS/tls" D2DELTA_TOKENS_FILE="$SECRETS/tokens.yaml"
+compose up -d --no-build ||
   { cat "$COMPOSE_LOG" >&2; echo "podman-compose up failed" >&2; exit 1; }
 wait_healthy "$CNAME"
-# Through the published port on the compose network, with the mounted
-# container config (0.0.0.0:50051 and the plaintext allowance).
+# Through the published ports on the compose network, with the mounted
+# container config (TLS and tokens), certificates and tokens.
 "$D2CTL" --target "127.0.0.1:$CPORT" info | sed -n '1p'
 "$D2CTL" --target "127.0.0.1:$CPORT" fk 0.2 -0.1 >/dev/null
+"$PYTHON" -c "import urllib.request; assert 'd2delta_build_info' in urllib.request.urlopen('http://127.0.0.1:$CMPORT/metrics', timeout=5).read().decode()"
+echo "TLS, token and metrics through the published ports"
 pm inspect --format '{{range .Mounts}}{{.Destination}} rw={{.RW}}{{"\n"}}{{end}}' "$CNAME" |
   grep -qx "/etc/d2delta/d2deltad.yaml rw=false" ||
   { echo "the config is not mounted read-only" >&2; exit 1; }

@@ -11,6 +11,9 @@ packages=(
   libabsl-dev libeigen3-dev libceres-dev
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc grpc-proto
   libyaml-cpp-dev libcli11-dev
+  # TLS, token hashing (OpenSSL), the /metrics endpoint (cpp-httplib), and
+  # the certificates the security tests make (openssl)
+  libssl-dev libcpp-httplib-dev openssl
   # Modbus backend (TCP/RTU) and its RTU tests over a pty pair
   libmodbus-dev socat
   # google/rpc/{status,error_details}.proto (plain proto3 copies; Debian ships

@@ -3,8 +3,10 @@
 #   ./scripts/test.sh          everything CI runs: format, proto lint, C++ tests,
 #                              Python tests, the JS example, the Python wheel in
 #                              a fresh venv, the sanitizer build and its tests,
-#                              a benchmark smoke run with the ratio report, and
-#                              the container image built and run offline
+#                              the threaded core tests under TSan, a benchmark
+#                              smoke run with the ratio report, and the
+#                              container image built and run offline (the RPC
+#                              fuzzer runs in ctest, in both C++ builds)
 #   ./scripts/test.sh --quick  inner loop: skips the wheel, sanitizers, benchmarks,
 #                              the container
 # Budget (docs/testing.md): well inside the 45 minutes CI allows on 2 cores.
@@ -61,6 +63,25 @@ if [ "$quick" -eq 0 ]; then
   configure_and_build "$ROOT/build-asan" -DCMAKE_BUILD_TYPE=Debug \
     -DD2DELTA_SANITIZE=ON -DD2DELTA_BUILD_BENCHMARKS=OFF
   (cd "$ROOT/build-asan" && ctest --output-on-failure -j"$JOBS")
+
+  step "C++ threaded core tests under ThreadSanitizer (build-tsan)"
+  # The core, controller and simulator only: Debian's gRPC and Abseil are
+  # not built for TSan (docs/testing.md). The tests whose code runs on more
+  # than one thread: the controller's loop thread against callers, the
+  # simulator, the lease, the loop timing.
+  tsan_tests=(controller_test controller_allocation_test sim_backend_test
+              lease_test loop_timing_test)
+  cmake -S "$ROOT" -B "$ROOT/build-tsan" -DD2DELTA_TSAN=ON \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+  cmake --build "$ROOT/build-tsan" -j"$JOBS" --target "${tsan_tests[@]}"
+  # Only those are built; the others show up as *_NOT_BUILT.
+  (cd "$ROOT/build-tsan" &&
+    TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+    ctest --output-on-failure -j"$JOBS" -E "_NOT_BUILT")
+
+  step "load and soak smoke run (d2load, 8 s; docs/performance.md has a long run)"
+  "$BUILD_DIR/bin/d2load" --server "$BUILD_DIR/bin/d2deltad" --seconds 8 \
+    --clients 6 --watchers 4
 
   step "benchmark smoke run (ratios are reported, not gated: see docs/performance.md)"
   "$ROOT/scripts/bench.sh" --short

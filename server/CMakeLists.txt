@@ -1,6 +1,8 @@
 # d2delta::server: thin gRPC adapters over the core, and d2deltad.
 find_package(yaml-cpp REQUIRED)
 find_package(OpenSSL REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 
 # The commit in GetRobotInfo; -DD2DELTA_GIT_COMMIT=... where there is no .git
 # (the container build).
@@ -19,6 +21,12 @@ add_library(d2delta_server
   src/log.cc
   src/access.cc
   src/security_config.cc
+  src/stream_budget.cc
+  src/audit_log.cc
+  src/rpc_metrics.cc
+  src/metrics_endpoint.cc
+  src/server_metrics.cc
+  src/json_text.cc
   src/status_mapping.cc
   src/convert.cc
   src/config.cc
@@ -48,7 +56,7 @@ target_link_libraries(d2delta_server
   PUBLIC d2delta::core d2delta::calibration d2delta::modbus d2delta::proto
          gRPC::grpc++
          absl::time
-  PRIVATE gRPC::grpc++_reflection yaml-cpp OpenSSL::Crypto)
+  PRIVATE gRPC::grpc++_reflection yaml-cpp OpenSSL::Crypto PkgConfig::HTTPLIB)
 d2delta_target_warnings(d2delta_server)
 
 add_executable(d2deltad src/d2deltad_main.cc)

@@ -598,6 +598,10 @@ void Controller::FinishActive(MotionOutcome outcome, MotionEndReason reason,
 void Controller::EnterFault(ControllerFault fault, const JointState& js,
                             bool have_js, int64_t now_ns) {
   if (have_js) fault_word_ = js.fault_word;
+  if (state_ != ControllerState::kFault) {
+    fault_counts_[static_cast<size_t>(fault)].fetch_add(
+        1, std::memory_order_relaxed);
+  }
   FinishActive(MotionOutcome::kAborted, MotionEndReason::kFault, now_ns);
   FinishJog(JogEndReason::kFault);
   hold_ = have_js ? js.position : last_setpoint_.position;

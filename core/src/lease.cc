@@ -95,6 +95,11 @@ absl::Status LeaseManager::Check(const std::string& lease_id) const {
   return NotHeldLocked(lease_id);
 }
 
+uint64_t LeaseManager::generation() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return generation_;
+}
+
 std::optional<LeaseInfo> LeaseManager::Current() const {
   std::lock_guard<std::mutex> lock(mu_);
   if (!LiveLocked()) return std::nullopt;

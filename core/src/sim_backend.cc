@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
 #include "format.h"
@@ -287,14 +290,57 @@ absl::StatusCode SimBackend::ReadState(JointState* out) {
   return absl::StatusCode::kOk;
 }
 
+std::string SimBackend::CheckSetpoint(const JointSetpoint& sp) const {
+  const double q[2] = {sp.position.theta1_rad, sp.position.theta4_rad};
+  const double v[2] = {sp.velocity_feedforward.theta1_rad_per_s,
+                       sp.velocity_feedforward.theta4_rad_per_s};
+  const double lo[2] = {position_limits_.theta1_min_rad,
+                        position_limits_.theta4_min_rad};
+  const double hi[2] = {position_limits_.theta1_max_rad,
+                        position_limits_.theta4_max_rad};
+  const char* names[2] = {"theta1", "theta4"};
+  const double vmax = options_.max_velocity_rad_per_s * 1.01;
+  for (int i = 0; i < 2; ++i) {
+    if (!std::isfinite(q[i]) || !std::isfinite(v[i])) {
+      return absl::StrFormat("%s setpoint not finite: %g rad, %g rad/s",
+                             names[i], q[i], v[i]);
+    }
+    if (std::fabs(v[i]) > vmax) {
+      return absl::StrFormat(
+          "%s velocity feed-forward %.6g rad/s beyond "
+          "%.6g rad/s",
+          names[i], v[i], vmax);
+    }
+    if (check_positions_ && (q[i] < lo[i] - 1e-6 || q[i] > hi[i] + 1e-6)) {
+      return absl::StrFormat("%s setpoint %.9g rad outside [%.9g, %.9g] rad",
+                             names[i], q[i], lo[i], hi[i]);
+    }
+  }
+  return "";
+}
+
+void SimBackend::SetPositionLimits(const JointLimits& limits) {
+  std::lock_guard<std::mutex> lock(mu_);
+  position_limits_ = limits;
+  check_positions_ = true;
+}
+
+uint64_t SimBackend::setpoint_violations() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return violations_;
+}
+
+std::string SimBackend::first_setpoint_violation() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return first_violation_;
+}
+
 absl::StatusCode SimBackend::WriteSetpoint(const JointSetpoint& sp) {
-  if (!std::isfinite(sp.position.theta1_rad) ||
-      !std::isfinite(sp.position.theta4_rad) ||
-      !std::isfinite(sp.velocity_feedforward.theta1_rad_per_s) ||
-      !std::isfinite(sp.velocity_feedforward.theta4_rad_per_s)) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (std::string why = CheckSetpoint(sp); !why.empty()) {
+    if (violations_++ == 0) first_violation_ = std::move(why);
     return absl::StatusCode::kInvalidArgument;
   }
-  std::lock_guard<std::mutex> lock(mu_);
   AdvanceTo(clock_->NowNs());
   if (comm_timeout_active_) return absl::StatusCode::kUnavailable;
   if (!enabled_ || quick_stopping_) {

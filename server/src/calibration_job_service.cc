@@ -24,12 +24,15 @@ class JobWatch final
     : public grpc::ServerWriteReactor<v1::WatchCalibrationJobResponse> {
  public:
   JobWatch(CalibrationJobs* jobs, internal::Ticker* ticker, int64_t id,
-           int64_t interval_ns, v1::CalibrationJobView view)
+           int64_t interval_ns, v1::CalibrationJobView view,
+           StreamBudget::Ticket ticket, const ServiceContext& sc)
       : jobs_(jobs),
         ticker_(ticker),
         id_(id),
         interval_ns_(interval_ns),
-        view_(view) {
+        view_(view),
+        ticket_(std::move(ticket)),
+        record_(sc, "WatchCalibrationJob") {
     ticker_->Add(this, [this](int64_t now_ns) { return Tick(now_ns); });
   }
   void OnWriteDone(bool ok) override {
@@ -55,6 +58,7 @@ class JobWatch final
   void EndLocked(const grpc::Status& status) {
     if (finished_) return;
     finished_ = true;
+    record_.set_code(status);
     Finish(status);
   }
 
@@ -89,6 +93,8 @@ class JobWatch final
   bool in_flight_ = false, final_written_ = false, cancelled_ = false,
        finished_ = false;
   v1::WatchCalibrationJobResponse message_;
+  StreamBudget::Ticket ticket_;
+  internal::CallRecord record_;
 };
 
 // A watch refused before it starts (denied, bad request).
@@ -102,7 +108,8 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::CreateCalibrationJob(
     const v1::CreateCalibrationJobRequest* request,
     v1::CreateCalibrationJobResponse* response) {
   return internal::Unary(
-      ctx, sc_, "CreateCalibrationJob", [&]() -> absl::Status {
+      ctx, sc_, "CreateCalibrationJob", *request, response,
+      [&]() -> absl::Status {
         absl::StatusOr<std::vector<calibration::Sample>> samples =
             internal::SamplesFromRequest(*request);
         if (!samples.ok()) return samples.status();
@@ -131,28 +138,30 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::GetCalibrationJob(
     grpc::CallbackServerContext* ctx,
     const v1::GetCalibrationJobRequest* request,
     v1::GetCalibrationJobResponse* response) {
-  return internal::Unary(ctx, sc_, "GetCalibrationJob", [&]() -> absl::Status {
-    absl::StatusOr<int64_t> id =
-        internal::ParseJobName(request->name(), "name");
-    if (!id.ok()) return id.status();
-    absl::StatusOr<CalibrationJobInfo> job = jobs_->Get(*id);
-    if (!job.ok()) return job.status();
-    *response->mutable_job() = internal::ToProto(*job, request->view());
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc_, "GetCalibrationJob", *request, response, [&]() -> absl::Status {
+        absl::StatusOr<int64_t> id =
+            internal::ParseJobName(request->name(), "name");
+        if (!id.ok()) return id.status();
+        absl::StatusOr<CalibrationJobInfo> job = jobs_->Get(*id);
+        if (!job.ok()) return job.status();
+        *response->mutable_job() = internal::ToProto(*job, request->view());
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::ListCalibrationJobs(
-    grpc::CallbackServerContext* ctx, const v1::ListCalibrationJobsRequest*,
+    grpc::CallbackServerContext* ctx,
+    const v1::ListCalibrationJobsRequest* request,
     v1::ListCalibrationJobsResponse* response) {
-  return internal::Unary(
-      ctx, sc_, "ListCalibrationJobs", [&]() -> absl::Status {
-        for (const CalibrationJobInfo& job : jobs_->List()) {
-          *response->add_jobs() =
-              internal::ToProto(job, v1::CALIBRATION_JOB_VIEW_BASIC);
-        }
-        return absl::OkStatus();
-      });
+  return internal::Unary(ctx, sc_, "ListCalibrationJobs", *request, response,
+                         [&]() -> absl::Status {
+                           for (const CalibrationJobInfo& job : jobs_->List()) {
+                             *response->add_jobs() = internal::ToProto(
+                                 job, v1::CALIBRATION_JOB_VIEW_BASIC);
+                           }
+                           return absl::OkStatus();
+                         });
 }
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::CancelCalibrationJob(
@@ -160,7 +169,8 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::CancelCalibrationJob(
     const v1::CancelCalibrationJobRequest* request,
     v1::CancelCalibrationJobResponse* response) {
   return internal::Unary(
-      ctx, sc_, "CancelCalibrationJob", [&]() -> absl::Status {
+      ctx, sc_, "CancelCalibrationJob", *request, response,
+      [&]() -> absl::Status {
         absl::StatusOr<int64_t> id =
             internal::ParseJobName(request->name(), "name");
         if (!id.ok()) return id.status();
@@ -178,11 +188,9 @@ grpc::ServerWriteReactor<v1::WatchCalibrationJobResponse>*
 CalibrationServiceImpl::WatchCalibrationJob(
     grpc::CallbackServerContext* ctx,
     const v1::WatchCalibrationJobRequest* request) {
-  if (absl::StatusOr<Caller> caller =
-          internal::Authorize(ctx, sc_, "WatchCalibrationJob");
-      !caller.ok()) {
-    return new RefuseWatch(caller.status());
-  }
+  absl::StatusOr<internal::OpenedStream> opened =
+      internal::OpenStream(ctx, sc_, "WatchCalibrationJob");
+  if (!opened.ok()) return new RefuseWatch(opened.status());
   absl::StatusOr<int64_t> id = internal::ParseJobName(request->name(), "name");
   if (!id.ok()) return new RefuseWatch(id.status());
   if (absl::Status s = jobs_->Get(*id).status(); !s.ok()) {
@@ -198,7 +206,8 @@ CalibrationServiceImpl::WatchCalibrationJob(
         absl::StrCat("min_interval = ", static_cast<double>(interval_ns) * 1e-9,
                      " s is outside [1 ms, 60 s]")));
   }
-  return new JobWatch(jobs_, ticker_, *id, interval_ns, request->view());
+  return new JobWatch(jobs_, ticker_, *id, interval_ns, request->view(),
+                      std::move(opened->ticket), sc_);
 }
 
 }  // namespace d2delta::server

@@ -70,36 +70,39 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::ApplyCalibration(
     grpc::CallbackServerContext* ctx,
     const v1::ApplyCalibrationRequest* request,
     v1::ApplyCalibrationResponse* response) {
-  return internal::Unary(ctx, sc_, "ApplyCalibration", [&]() -> absl::Status {
-    MotionRuntime& rt = *sc_.motion;
-    if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
-      return s;
-    if (absl::Status s = CheckNotMoving(rt); !s.ok()) return s;
-    absl::StatusOr<core::GeometrySpec> spec;
-    std::string source = request->source();
-    if (!request->job().empty()) {
-      if (request->has_geometry()) {
-        return InvalidField("geometry",
-                            "give either geometry or job, not both");
-      }
-      absl::StatusOr<std::pair<core::GeometrySpec, std::string>> fitted =
-          FittedGeometry(*jobs_, request->job());
-      if (!fitted.ok()) return fitted.status();
-      spec = fitted->first;
-      if (source.empty()) source = fitted->second;
-    } else {
-      spec = MergeGeometry(request->geometry(),
-                           sc_.settings->nominal_geometry.spec(), "geometry");
-    }
-    if (!spec.ok()) return spec.status();
-    absl::StatusOr<GeometryVersion> v =
-        versions_->Apply(*spec, source.empty() ? "ApplyCalibration" : source);
-    if (!v.ok()) return WithFieldPrefix(v.status(), "geometry");
-    *response->mutable_applied() = ToProto(*v, versions_->current());
-    sc_.log->Info("calibration", absl::StrCat("applied version=", v->version,
-                                              " source=\"", v->source, "\""));
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc_, "ApplyCalibration", *request, response, [&]() -> absl::Status {
+        MotionRuntime& rt = *sc_.motion;
+        if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
+          return s;
+        if (absl::Status s = CheckNotMoving(rt); !s.ok()) return s;
+        absl::StatusOr<core::GeometrySpec> spec;
+        std::string source = request->source();
+        if (!request->job().empty()) {
+          if (request->has_geometry()) {
+            return InvalidField("geometry",
+                                "give either geometry or job, not both");
+          }
+          absl::StatusOr<std::pair<core::GeometrySpec, std::string>> fitted =
+              FittedGeometry(*jobs_, request->job());
+          if (!fitted.ok()) return fitted.status();
+          spec = fitted->first;
+          if (source.empty()) source = fitted->second;
+        } else {
+          spec =
+              MergeGeometry(request->geometry(),
+                            sc_.settings->nominal_geometry.spec(), "geometry");
+        }
+        if (!spec.ok()) return spec.status();
+        absl::StatusOr<GeometryVersion> v = versions_->Apply(
+            *spec, source.empty() ? "ApplyCalibration" : source);
+        if (!v.ok()) return WithFieldPrefix(v.status(), "geometry");
+        *response->mutable_applied() = ToProto(*v, versions_->current());
+        sc_.log->Info("calibration",
+                      absl::StrCat("applied version=", v->version, " source=\"",
+                                   v->source, "\""));
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::RollbackCalibration(
@@ -107,7 +110,8 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::RollbackCalibration(
     const v1::RollbackCalibrationRequest* request,
     v1::RollbackCalibrationResponse* response) {
   return internal::Unary(
-      ctx, sc_, "RollbackCalibration", [&]() -> absl::Status {
+      ctx, sc_, "RollbackCalibration", *request, response,
+      [&]() -> absl::Status {
         MotionRuntime& rt = *sc_.motion;
         if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
           return s;
@@ -124,15 +128,17 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::RollbackCalibration(
 }
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::ListCalibrations(
-    grpc::CallbackServerContext* ctx, const v1::ListCalibrationsRequest*,
+    grpc::CallbackServerContext* ctx,
+    const v1::ListCalibrationsRequest* request,
     v1::ListCalibrationsResponse* response) {
-  return internal::Unary(ctx, sc_, "ListCalibrations", [&]() -> absl::Status {
-    const int current = versions_->current();
-    for (const GeometryVersion& v : versions_->List()) {
-      *response->add_versions() = ToProto(v, current);
-    }
-    return absl::OkStatus();
-  });
+  return internal::Unary(ctx, sc_, "ListCalibrations", *request, response,
+                         [&]() -> absl::Status {
+                           const int current = versions_->current();
+                           for (const GeometryVersion& v : versions_->List()) {
+                             *response->add_versions() = ToProto(v, current);
+                           }
+                           return absl::OkStatus();
+                         });
 }
 
 }  // namespace d2delta::server

@@ -10,11 +10,13 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "d2delta/core/error_info.h"
 #include "d2delta/server/convert.h"
+#include "json_text.h"
 #include "modbus_config.h"
 #include "motion_config.h"
 #include "security_config.h"
@@ -22,34 +24,7 @@
 namespace d2delta::server {
 namespace {
 
-std::string JsonQuote(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
+using internal::JsonQuote;
 
 // A plain (unquoted) YAML scalar as JSON: numbers and booleans bare, the rest
 // as strings. Quoted scalars stay strings.
@@ -242,6 +217,9 @@ absl::StatusOr<ServerSettings> ResolveSettings(
 
   if (absl::Status st = ResolveSecuritySettings(config, source, &s); !st.ok())
     return st;
+  if (overrides.metrics_listen_address) {
+    s.metrics_listen_address = *overrides.metrics_listen_address;
+  }
 
   if (!config.backend().empty()) s.backend = config.backend();
   if (overrides.backend) s.backend = *overrides.backend;
@@ -275,6 +253,36 @@ absl::StatusOr<ServerSettings> ResolveSettings(
   s.max_send_message_bytes =
       OrDefault(l.max_send_message_bytes(), s.max_send_message_bytes);
   s.max_grid_cells = OrDefault(l.max_grid_cells(), s.max_grid_cells);
+  for (const auto& [key, value] :
+       {std::pair<const char*, int>{"limits.max_streams_per_client",
+                                    l.max_streams_per_client()},
+        {"limits.max_streams_total", l.max_streams_total()}}) {
+    if (absl::Status st = CheckPositive(source, key, value); !st.ok())
+      return st;
+  }
+  s.max_streams_per_client =
+      OrDefault(l.max_streams_per_client(), s.max_streams_per_client);
+  s.max_streams_total = OrDefault(l.max_streams_total(), s.max_streams_total);
+  if (s.max_streams_per_client > s.max_streams_total) {
+    return ConfigError(source, "limits.max_streams_per_client",
+                       absl::StrCat(s.max_streams_per_client,
+                                    " must be <= limits.max_streams_total (",
+                                    s.max_streams_total, ")"));
+  }
+  for (const auto& [key, duration, out] :
+       {std::tuple<const char*, const google::protobuf::Duration*, int64_t*>{
+            "limits.stalled_stream_timeout", &l.stalled_stream_timeout(),
+            &s.stalled_stream_timeout_ns},
+        {"limits.default_wait_timeout", &l.default_wait_timeout(),
+         &s.default_wait_timeout_ns}}) {
+    const int64_t ns = duration->seconds() * 1'000'000'000 + duration->nanos();
+    if (ns < 0 || (ns > 0 && ns < 100'000'000)) {
+      return ConfigError(source, key,
+                         absl::StrCat(static_cast<double>(ns) * 1e-9,
+                                      " s must be >= 0.1 s (unset: default)"));
+    }
+    if (ns > 0) *out = ns;
+  }
 
   absl::StatusOr<core::SingularityMargins> margins = FromProto(
       config.default_margins(), core::SingularityMargins{}, "default_margins");

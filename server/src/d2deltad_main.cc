@@ -1,7 +1,7 @@
 // d2deltad: the d2delta motion-control server.
 //
 //   d2deltad [--config FILE] [--listen ADDR] [--state-dir DIR]
-//            [--log-level LEVEL] [--backend NAME]
+//            [--log-level LEVEL] [--backend NAME] [--metrics ADDR]
 //
 // Prints "d2deltad listening on HOST:PORT" on stdout once it serves (with
 // --listen 127.0.0.1:0 the port is the one the kernel chose). SIGINT/SIGTERM:
@@ -33,6 +33,9 @@ int main(int argc, char** argv) {
   app.add_option("--state-dir", state_dir, "directory for the server's data");
   app.add_option("--log-level", log_level, "debug, info, warning or error");
   app.add_option("--backend", backend, "hardware backend (sim)");
+  std::string metrics;
+  app.add_option("--metrics", metrics,
+                 "serve GET /metrics on host:port (port 0: any free)");
   app.set_version_flag("--version", kVersion);
   CLI11_PARSE(app, argc, argv);
 
@@ -62,6 +65,7 @@ int main(int argc, char** argv) {
   if (!state_dir.empty()) overrides.state_dir = state_dir;
   if (!log_level.empty()) overrides.log_level = log_level;
   if (!backend.empty()) overrides.backend = backend;
+  if (!metrics.empty()) overrides.metrics_listen_address = metrics;
   absl::StatusOr<ServerSettings> settings =
       ResolveSettings(config, overrides, source);
   if (!settings.ok()) {
@@ -89,7 +93,10 @@ int main(int argc, char** argv) {
           : settings->tls->require_client_cert   ? "mutual"
           : settings->tls->client_ca_pem.empty() ? "on"
                                                  : "on,client-cert-optional",
-          " auth=", (*server)->auth_enabled() ? settings->tokens_file : "off"));
+          " auth=", (*server)->auth_enabled() ? settings->tokens_file : "off",
+          " metrics=",
+          (*server)->metrics_address().empty() ? std::string("off")
+                                               : (*server)->metrics_address()));
   std::printf("d2deltad listening on %s\n", (*server)->address().c_str());
   std::fflush(stdout);
 

@@ -74,8 +74,11 @@ class StreamIkReactor final
     : public grpc::ServerBidiReactor<v1::StreamInverseKinematicsRequest,
                                      v1::StreamInverseKinematicsResponse> {
  public:
-  explicit StreamIkReactor(const ServiceContext& sc)
-      : sc_(sc), geometry_(sc.geometry->Get()) {
+  StreamIkReactor(const ServiceContext& sc, StreamBudget::Ticket ticket)
+      : sc_(sc),
+        geometry_(sc.geometry->Get()),
+        ticket_(std::move(ticket)),
+        record_(sc, "StreamInverseKinematics") {
     StartRead(&request_);
   }
 
@@ -88,6 +91,7 @@ class StreamIkReactor final
     const absl::Status s = BatchIk(*geometry_, sc_.settings->max_batch_points,
                                    request_, &response_);
     if (!s.ok()) {
+      record_.set_code(s.code());
       Finish(ToGrpcStatus(s));
       return;
     }
@@ -96,6 +100,7 @@ class StreamIkReactor final
 
   void OnWriteDone(bool ok) override {
     if (!ok) {
+      record_.set_code(absl::StatusCode::kCancelled);
       Finish(grpc::Status(grpc::StatusCode::CANCELLED, "stream write failed"));
       return;
     }
@@ -107,6 +112,8 @@ class StreamIkReactor final
  private:
   const ServiceContext& sc_;
   std::shared_ptr<const core::RobotGeometry> geometry_;
+  StreamBudget::Ticket ticket_;
+  internal::CallRecord record_;
   v1::StreamInverseKinematicsRequest request_;
   v1::StreamInverseKinematicsResponse response_;
 };
@@ -117,124 +124,130 @@ grpc::ServerUnaryReactor* KinematicsServiceImpl::ForwardKinematics(
     grpc::CallbackServerContext* ctx,
     const v1::ForwardKinematicsRequest* request,
     v1::ForwardKinematicsResponse* response) {
-  return internal::Unary(ctx, sc_, "ForwardKinematics", [&]() -> absl::Status {
-    const auto g = sc_.geometry->Get();
-    absl::StatusOr<core::AssemblyMode> mode = FromProto(
-        request->assembly_mode(), g->assembly_mode(), "assembly_mode");
-    if (!mode.ok()) return mode.status();
-    const core::JointAngles q = FromProto(request->joints());
-    absl::StatusOr<core::Configuration> pose =
-        core::ForwardKinematics(*g, q, *mode);
-    if (!pose.ok()) return WithFieldPrefix(pose.status(), "joints");
-    *response->mutable_configuration() = ToProto(*pose);
-    const absl::Status limits = core::CheckJointLimits(*g, q);
-    response->set_within_limits(limits.ok());
-    if (!limits.ok())
-      response->set_limit_violation(std::string(limits.message()));
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc_, "ForwardKinematics", *request, response, [&]() -> absl::Status {
+        const auto g = sc_.geometry->Get();
+        absl::StatusOr<core::AssemblyMode> mode = FromProto(
+            request->assembly_mode(), g->assembly_mode(), "assembly_mode");
+        if (!mode.ok()) return mode.status();
+        const core::JointAngles q = FromProto(request->joints());
+        absl::StatusOr<core::Configuration> pose =
+            core::ForwardKinematics(*g, q, *mode);
+        if (!pose.ok()) return WithFieldPrefix(pose.status(), "joints");
+        *response->mutable_configuration() = ToProto(*pose);
+        const absl::Status limits = core::CheckJointLimits(*g, q);
+        response->set_within_limits(limits.ok());
+        if (!limits.ok())
+          response->set_limit_violation(std::string(limits.message()));
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* KinematicsServiceImpl::InverseKinematics(
     grpc::CallbackServerContext* ctx,
     const v1::InverseKinematicsRequest* request,
     v1::InverseKinematicsResponse* response) {
-  return internal::Unary(ctx, sc_, "InverseKinematics", [&]() -> absl::Status {
-    const auto g = sc_.geometry->Get();
-    const core::ToolPoint tool = FromProto(request->tool());
-    const v1::WorkingMode& wm = request->working_mode();
-    const bool mode_set = wm.left() != v1::ELBOW_MODE_UNSPECIFIED ||
-                          wm.right() != v1::ELBOW_MODE_UNSPECIFIED;
-    absl::StatusOr<core::ElbowMode> left =
-        FromProto(wm.left(), g->working_mode().left, "working_mode.left");
-    if (!left.ok()) return left.status();
-    absl::StatusOr<core::ElbowMode> right =
-        FromProto(wm.right(), g->working_mode().right, "working_mode.right");
-    if (!right.ok()) return right.status();
-    auto add = [&](const core::IkSolution& s) {
-      v1::IkSolution* out = response->add_solutions();
-      *out->mutable_working_mode() = ToProto(s.working_mode);
-      *out->mutable_joints() = ToProto(s.joints);
-      out->set_assembly_mode(ToProto(s.assembly_mode));
-      out->set_within_limits(s.within_limits);
-    };
-    if (request->all_solutions()) {
-      if (mode_set) {
-        return InvalidField("working_mode",
-                            "working_mode must be unset when all_solutions "
-                            "is true");
-      }
-      absl::StatusOr<core::AllIkSolutions> all =
-          core::InverseKinematicsAll(*g, tool);
-      if (!all.ok()) return WithFieldPrefix(all.status(), "tool");
-      for (int i = 0; i < all->count; ++i) add(all->solutions[i]);
-      return absl::OkStatus();
-    }
-    if (!mode_set) {
-      absl::StatusOr<core::JointAngles> q = core::InverseKinematics(*g, tool);
-      if (!q.ok()) return WithFieldPrefix(q.status(), "tool");
-      add({g->working_mode(), *q, g->assembly_mode(), true});
-      return absl::OkStatus();
-    }
-    const core::WorkingMode mode = {*left, *right};
-    absl::StatusOr<core::JointAngles> q =
-        core::InverseKinematics(*g, tool, mode);
-    if (!q.ok()) return WithFieldPrefix(q.status(), "tool");
-    add({mode, *q, core::ConfigurationOf(*g, *q, tool).assembly_mode,
-         core::CheckJointLimits(*g, *q).ok()});
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc_, "InverseKinematics", *request, response, [&]() -> absl::Status {
+        const auto g = sc_.geometry->Get();
+        const core::ToolPoint tool = FromProto(request->tool());
+        const v1::WorkingMode& wm = request->working_mode();
+        const bool mode_set = wm.left() != v1::ELBOW_MODE_UNSPECIFIED ||
+                              wm.right() != v1::ELBOW_MODE_UNSPECIFIED;
+        absl::StatusOr<core::ElbowMode> left =
+            FromProto(wm.left(), g->working_mode().left, "working_mode.left");
+        if (!left.ok()) return left.status();
+        absl::StatusOr<core::ElbowMode> right = FromProto(
+            wm.right(), g->working_mode().right, "working_mode.right");
+        if (!right.ok()) return right.status();
+        auto add = [&](const core::IkSolution& s) {
+          v1::IkSolution* out = response->add_solutions();
+          *out->mutable_working_mode() = ToProto(s.working_mode);
+          *out->mutable_joints() = ToProto(s.joints);
+          out->set_assembly_mode(ToProto(s.assembly_mode));
+          out->set_within_limits(s.within_limits);
+        };
+        if (request->all_solutions()) {
+          if (mode_set) {
+            return InvalidField("working_mode",
+                                "working_mode must be unset when all_solutions "
+                                "is true");
+          }
+          absl::StatusOr<core::AllIkSolutions> all =
+              core::InverseKinematicsAll(*g, tool);
+          if (!all.ok()) return WithFieldPrefix(all.status(), "tool");
+          for (int i = 0; i < all->count; ++i) add(all->solutions[i]);
+          return absl::OkStatus();
+        }
+        if (!mode_set) {
+          absl::StatusOr<core::JointAngles> q =
+              core::InverseKinematics(*g, tool);
+          if (!q.ok()) return WithFieldPrefix(q.status(), "tool");
+          add({g->working_mode(), *q, g->assembly_mode(), true});
+          return absl::OkStatus();
+        }
+        const core::WorkingMode mode = {*left, *right};
+        absl::StatusOr<core::JointAngles> q =
+            core::InverseKinematics(*g, tool, mode);
+        if (!q.ok()) return WithFieldPrefix(q.status(), "tool");
+        add({mode, *q, core::ConfigurationOf(*g, *q, tool).assembly_mode,
+             core::CheckJointLimits(*g, *q).ok()});
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* KinematicsServiceImpl::ComputeJacobian(
     grpc::CallbackServerContext* ctx, const v1::ComputeJacobianRequest* request,
     v1::ComputeJacobianResponse* response) {
-  return internal::Unary(ctx, sc_, "ComputeJacobian", [&]() -> absl::Status {
-    const auto g = sc_.geometry->Get();
-    absl::StatusOr<core::SingularityMargins> margins =
-        FromProto(request->margins(), sc_.settings->default_margins, "margins");
-    if (!margins.ok()) return margins.status();
-    absl::StatusOr<core::Configuration> pose =
-        core::ForwardKinematics(*g, FromProto(request->joints()));
-    if (!pose.ok()) return WithFieldPrefix(pose.status(), "joints");
-    *response->mutable_configuration() = ToProto(*pose);
-    const core::ConstraintJacobians j =
-        core::ComputeConstraintJacobians(*g, *pose);
-    *response->mutable_j_o_mm() = ToProto(j.j_o_mm);
-    *response->mutable_j_q_mm2_per_rad() = ToProto(j.j_q_mm2_per_rad);
-    absl::StatusOr<core::Matrix2> tool = core::ToolJacobian(*g, *pose);
-    if (tool.ok())
-      *response->mutable_tool_jacobian_mm_per_rad() = ToProto(*tool);
-    *response->mutable_singularity() =
-        ToProto(core::MeasureSingularity(*g, *pose, *margins));
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc_, "ComputeJacobian", *request, response, [&]() -> absl::Status {
+        const auto g = sc_.geometry->Get();
+        absl::StatusOr<core::SingularityMargins> margins = FromProto(
+            request->margins(), sc_.settings->default_margins, "margins");
+        if (!margins.ok()) return margins.status();
+        absl::StatusOr<core::Configuration> pose =
+            core::ForwardKinematics(*g, FromProto(request->joints()));
+        if (!pose.ok()) return WithFieldPrefix(pose.status(), "joints");
+        *response->mutable_configuration() = ToProto(*pose);
+        const core::ConstraintJacobians j =
+            core::ComputeConstraintJacobians(*g, *pose);
+        *response->mutable_j_o_mm() = ToProto(j.j_o_mm);
+        *response->mutable_j_q_mm2_per_rad() = ToProto(j.j_q_mm2_per_rad);
+        absl::StatusOr<core::Matrix2> tool = core::ToolJacobian(*g, *pose);
+        if (tool.ok())
+          *response->mutable_tool_jacobian_mm_per_rad() = ToProto(*tool);
+        *response->mutable_singularity() =
+            ToProto(core::MeasureSingularity(*g, *pose, *margins));
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* KinematicsServiceImpl::ForwardMotion(
     grpc::CallbackServerContext* ctx, const v1::ForwardMotionRequest* request,
     v1::ForwardMotionResponse* response) {
-  return internal::Unary(ctx, sc_, "ForwardMotion", [&]() -> absl::Status {
-    const auto g = sc_.geometry->Get();
-    absl::StatusOr<core::ToolMotion> m =
-        core::ForwardMotion(*g, FromProto(request->joint_motion()));
-    if (!m.ok()) return m.status();
-    *response->mutable_tool_motion() = ToProto(*m);
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc_, "ForwardMotion", *request, response, [&]() -> absl::Status {
+        const auto g = sc_.geometry->Get();
+        absl::StatusOr<core::ToolMotion> m =
+            core::ForwardMotion(*g, FromProto(request->joint_motion()));
+        if (!m.ok()) return m.status();
+        *response->mutable_tool_motion() = ToProto(*m);
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* KinematicsServiceImpl::InverseMotion(
     grpc::CallbackServerContext* ctx, const v1::InverseMotionRequest* request,
     v1::InverseMotionResponse* response) {
-  return internal::Unary(ctx, sc_, "InverseMotion", [&]() -> absl::Status {
-    const auto g = sc_.geometry->Get();
-    absl::StatusOr<core::JointMotion> m =
-        core::InverseMotion(*g, FromProto(request->tool_motion()));
-    if (!m.ok()) return m.status();
-    *response->mutable_joint_motion() = ToProto(*m);
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc_, "InverseMotion", *request, response, [&]() -> absl::Status {
+        const auto g = sc_.geometry->Get();
+        absl::StatusOr<core::JointMotion> m =
+            core::InverseMotion(*g, FromProto(request->tool_motion()));
+        if (!m.ok()) return m.status();
+        *response->mutable_joint_motion() = ToProto(*m);
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* KinematicsServiceImpl::BatchForwardKinematics(
@@ -242,7 +255,8 @@ grpc::ServerUnaryReactor* KinematicsServiceImpl::BatchForwardKinematics(
     const v1::BatchForwardKinematicsRequest* request,
     v1::BatchForwardKinematicsResponse* response) {
   return internal::Unary(
-      ctx, sc_, "BatchForwardKinematics", [&]() -> absl::Status {
+      ctx, sc_, "BatchForwardKinematics", *request, response,
+      [&]() -> absl::Status {
         const auto g = sc_.geometry->Get();
         const int n = request->theta1_rad_size();
         if (absl::Status s =
@@ -278,26 +292,27 @@ grpc::ServerUnaryReactor* KinematicsServiceImpl::BatchInverseKinematics(
     grpc::CallbackServerContext* ctx,
     const v1::BatchInverseKinematicsRequest* request,
     v1::BatchInverseKinematicsResponse* response) {
-  return internal::Unary(
-      ctx, sc_, "BatchInverseKinematics", [&]() -> absl::Status {
-        return BatchIk(*sc_.geometry->Get(), sc_.settings->max_batch_points,
-                       *request, response);
-      });
+  return internal::Unary(ctx, sc_, "BatchInverseKinematics", *request, response,
+                         [&]() -> absl::Status {
+                           return BatchIk(*sc_.geometry->Get(),
+                                          sc_.settings->max_batch_points,
+                                          *request, response);
+                         });
 }
 
 grpc::ServerBidiReactor<v1::StreamInverseKinematicsRequest,
                         v1::StreamInverseKinematicsResponse>*
 KinematicsServiceImpl::StreamInverseKinematics(
     grpc::CallbackServerContext* ctx) {
-  if (absl::StatusOr<Caller> caller =
-          internal::Authorize(ctx, sc_, "StreamInverseKinematics");
-      !caller.ok()) {
+  absl::StatusOr<internal::OpenedStream> opened =
+      internal::OpenStream(ctx, sc_, "StreamInverseKinematics");
+  if (!opened.ok()) {
     return new internal::Refused<
         grpc::ServerBidiReactor<v1::StreamInverseKinematicsRequest,
                                 v1::StreamInverseKinematicsResponse>>(
-        caller.status());
+        opened.status());
   }
-  return new StreamIkReactor(sc_);
+  return new StreamIkReactor(sc_, std::move(opened->ticket));
 }
 
 }  // namespace d2delta::server

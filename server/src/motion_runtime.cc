@@ -192,7 +192,24 @@ void MotionRuntime::Shutdown() {
   shut_down_ = true;
   shutting_down_.store(true);
   if (controller_ != nullptr) controller_->Shutdown();
-  if (backend_ != nullptr) backend_->Close();
+  if (backend_ != nullptr) {
+    // What the drives were left in: the evidence of a controlled stop.
+    core::JointState js;
+    const bool read = backend_->ReadState(&js) == absl::StatusCode::kOk;
+    if (log_ != nullptr && controller_ != nullptr) {
+      log_->Info("shutdown",
+                 absl::StrFormat(
+                     "controller=%s drives=%s joint_speed_rad_per_s=%.6f",
+                     core::ToString(controller_->Snapshot().state),
+                     !read        ? "unknown"
+                     : js.enabled ? "enabled"
+                                  : "disabled",
+                     read ? std::max(std::fabs(js.velocity.theta1_rad_per_s),
+                                     std::fabs(js.velocity.theta4_rad_per_s))
+                          : 0.0));
+    }
+    backend_->Close();
+  }
 }
 
 bool MotionRuntime::WaitForState(

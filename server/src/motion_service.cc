@@ -25,15 +25,18 @@ namespace {
 
 using internal::DurationToNs;
 
+// Whether the client set a deadline (gRPC reports none as the far future).
+bool HasDeadline(const grpc::CallbackServerContext* ctx) {
+  return ctx->deadline() < std::chrono::system_clock::time_point::max() -
+                               std::chrono::hours(24 * 365);
+}
+
 // The call's gRPC deadline on the controller's clock: a motion that cannot
 // start before it is rejected by the loop.
 int64_t StartDeadlineNs(const grpc::CallbackServerContext* ctx,
                         const core::Clock& clock) {
   const auto deadline = ctx->deadline();
-  if (deadline >= std::chrono::system_clock::time_point::max() -
-                      std::chrono::hours(24 * 365)) {
-    return std::numeric_limits<int64_t>::max();
-  }
+  if (!HasDeadline(ctx)) return std::numeric_limits<int64_t>::max();
   const int64_t remaining_ns =
       std::chrono::duration_cast<std::chrono::nanoseconds>(
           deadline - std::chrono::system_clock::now())
@@ -54,29 +57,32 @@ grpc::ServerUnaryReactor* Move(grpc::CallbackServerContext* ctx,
                                const ServiceContext& sc, const char* method,
                                const Request* request, Response* response,
                                ToSpec to_spec) {
-  return internal::Unary(ctx, sc, method, [&]() -> absl::Status {
-    MotionRuntime& rt = *sc.motion;
-    if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok()) {
-      return s;
-    }
-    if (!request->has_move()) return InvalidField("move", "move is required");
-    // One snapshot of the geometry and the cell data for the whole call.
-    const std::shared_ptr<const core::RobotGeometry> geometry =
-        sc.geometry->Get();
-    const std::shared_ptr<const CellData> cell = sc.cell->Snapshot();
-    absl::StatusOr<MoveSpec> spec = to_spec(
-        request->move(), internal::CellTargets{cell.get(), geometry.get()});
-    if (!spec.ok()) return spec.status();
-    absl::StatusOr<core::MotionLimits> limits = Limits(request->limits(), rt);
-    if (!limits.ok()) return limits.status();
-    absl::StatusOr<MotionEntry> entry =
-        rt.StartMotion(*spec, *limits, geometry, sc.settings->default_margins,
-                       request->preempt(), StartDeadlineNs(ctx, rt.clock()),
-                       request->lease_id());
-    if (!entry.ok()) return entry.status();
-    *response->mutable_motion() = internal::ToProto(*entry, rt.clock());
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc, method, *request, response, [&]() -> absl::Status {
+        MotionRuntime& rt = *sc.motion;
+        if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok()) {
+          return s;
+        }
+        if (!request->has_move())
+          return InvalidField("move", "move is required");
+        // One snapshot of the geometry and the cell data for the whole call.
+        const std::shared_ptr<const core::RobotGeometry> geometry =
+            sc.geometry->Get();
+        const std::shared_ptr<const CellData> cell = sc.cell->Snapshot();
+        absl::StatusOr<MoveSpec> spec = to_spec(
+            request->move(), internal::CellTargets{cell.get(), geometry.get()});
+        if (!spec.ok()) return spec.status();
+        absl::StatusOr<core::MotionLimits> limits =
+            Limits(request->limits(), rt);
+        if (!limits.ok()) return limits.status();
+        absl::StatusOr<MotionEntry> entry = rt.StartMotion(
+            *spec, *limits, geometry, sc.settings->default_margins,
+            request->preempt(), StartDeadlineNs(ctx, rt.clock()),
+            request->lease_id());
+        if (!entry.ok()) return entry.status();
+        *response->mutable_motion() = internal::ToProto(*entry, rt.clock());
+        return absl::OkStatus();
+      });
 }
 
 absl::StatusOr<MotionEntry> FindMotion(const MotionRuntime& rt, uint64_t id) {
@@ -116,13 +122,17 @@ class StateStream final
   // the whole stream (a later change or deletion of the frame does not
   // silently change what the coordinates mean).
   StateStream(const ServiceContext& sc, internal::Ticker* ticker,
-              int64_t interval_ns, std::string frame_id,
-              const core::WorkFrame& frame)
+              grpc::CallbackServerContext* ctx, int64_t interval_ns,
+              std::string frame_id, const core::WorkFrame& frame,
+              internal::OpenedStream opened)
       : sc_(sc),
         ticker_(ticker),
+        ctx_(ctx),
         interval_ns_(interval_ns),
         frame_id_(std::move(frame_id)),
-        frame_(frame) {
+        frame_(frame),
+        caller_(std::move(opened.caller.name)),
+        ticket_(std::move(opened.ticket)) {
     ticker_->Add(this, [this](int64_t now_ns) { return Tick(now_ns); });
   }
   void OnWriteDone(bool ok) override {
@@ -131,12 +141,14 @@ class StateStream final
     if (!ok) finishing_ = true;
     if (finishing_ && !finished_) {
       finished_ = true;
+      if (!ok) record_.set_code(absl::StatusCode::kCancelled);
       Finish(grpc::Status::OK);
     }
   }
   void OnCancel() override {
     std::lock_guard<std::mutex> lock(mu_);
     finishing_ = true;
+    record_.set_code(absl::StatusCode::kCancelled);
     if (!in_flight_ && !finished_) {
       finished_ = true;
       Finish(grpc::Status::CANCELLED);
@@ -151,6 +163,22 @@ class StateStream final
   bool Tick(int64_t now_ns) {
     std::lock_guard<std::mutex> lock(mu_);
     if (finishing_ || finished_) return false;
+    // A client that stopped reading: its write has waited for flow-control
+    // room too long. Drop it rather than keep its stream (and a place in
+    // the stream budget) forever; the server never queues for it.
+    if (in_flight_ &&
+        now_ns - write_started_ns_ > sc_.settings->stalled_stream_timeout_ns) {
+      sc_.log->Warning(
+          "stream", absl::StrCat("dropped StreamState caller=", caller_,
+                                 " peer=", ctx_->peer(), ": not read for ",
+                                 static_cast<double>(
+                                     sc_.settings->stalled_stream_timeout_ns) /
+                                     1e9,
+                                 " s (limits.stalled_stream_timeout)"));
+      finishing_ = true;
+      ctx_->TryCancel();  // the write then completes, failed: OnWriteDone
+      return false;
+    }
     if (in_flight_ || (next_ns_ != 0 && now_ns < next_ns_)) return true;
     // Keep the requested rate without drift; after a stall, resume from now
     // rather than sending the missed messages back to back.
@@ -158,15 +186,21 @@ class StateStream final
     if (next_ns_ < now_ns) next_ns_ = now_ns + interval_ns_;
     *message_.mutable_state() = StateNow(sc_, frame_id_, frame_);
     in_flight_ = true;
+    write_started_ns_ = now_ns;
     StartWrite(&message_);
     return true;
   }
 
   const ServiceContext sc_;
   internal::Ticker* const ticker_;
+  grpc::CallbackServerContext* const ctx_;
   const int64_t interval_ns_;
   const std::string frame_id_;
   const core::WorkFrame frame_;
+  const std::string caller_;
+  StreamBudget::Ticket ticket_;
+  internal::CallRecord record_{sc_, "StreamState"};
+  int64_t write_started_ns_ = 0;
   std::mutex mu_;
   int64_t next_ns_ = 0;
   bool in_flight_ = false, finishing_ = false, finished_ = false;
@@ -185,8 +219,14 @@ using RefusedStream =
 class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
  public:
   JogCall(const ServiceContext& sc, internal::Ticker* ticker,
-          v1::JogResponse* response)
-      : sc_(sc), ticker_(ticker), response_(response) {
+          grpc::CallbackServerContext* ctx, v1::JogResponse* response,
+          internal::OpenedStream opened)
+      : sc_(sc),
+        ticker_(ticker),
+        ctx_(ctx),
+        response_(response),
+        caller_(std::move(opened.caller.name)),
+        ticket_(std::move(opened.ticket)) {
     start_ns_ = sc_.motion->clock().NowNs();
     StartRead(&request_);
   }
@@ -204,6 +244,7 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
       WatchLocked();
       return;
     }
+    if (jog_ == nullptr) first_request_ = request_;  // for the audit trail
     absl::Status s = jog_ == nullptr ? StartLocked() : CommandLocked();
     if (!s.ok()) {
       if (jog_ != nullptr) jog_->End();
@@ -221,10 +262,7 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
   void OnCancel() override {
     std::lock_guard<std::mutex> lock(mu_);
     if (jog_ != nullptr) jog_->End();
-    if (!finished_) {
-      finished_ = true;
-      Finish(grpc::Status::CANCELLED);
-    }
+    FinishLocked(absl::CancelledError("the client cancelled the jog call"));
   }
 
   void OnDone() override {
@@ -352,12 +390,21 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
   void FinishLocked(const absl::Status& s) {
     if (finished_) return;
     finished_ = true;
+    record_.set_code(s.code());
     Finish(ToGrpcStatus(s));
+    // One line per jog: how it started and how it ended.
+    internal::AuditCall(ctx_, sc_, "Jog", caller_, s, &first_request_,
+                        response_);
   }
 
   const ServiceContext sc_;
   internal::Ticker* const ticker_;
+  grpc::CallbackServerContext* const ctx_;
   v1::JogResponse* const response_;
+  const std::string caller_;
+  StreamBudget::Ticket ticket_;
+  internal::CallRecord record_{sc_, "Jog"};
+  v1::JogRequest first_request_;
   std::mutex mu_;
   v1::JogRequest request_;
   std::shared_ptr<core::JogSession> jog_;
@@ -374,117 +421,127 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
 
 grpc::ServerReadReactor<v1::JogRequest>* MotionServiceImpl::Jog(
     grpc::CallbackServerContext* ctx, v1::JogResponse* response) {
-  if (absl::StatusOr<Caller> caller = internal::Authorize(ctx, sc_, "Jog");
-      !caller.ok()) {
+  absl::StatusOr<internal::OpenedStream> opened =
+      internal::OpenStream(ctx, sc_, "Jog");
+  if (!opened.ok()) {
     return new internal::Refused<grpc::ServerReadReactor<v1::JogRequest>>(
-        caller.status());
+        opened.status());
   }
-  return new JogCall(sc_, ticker_, response);
+  return new JogCall(sc_, ticker_, ctx, response, *std::move(opened));
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::SetSpeedOverride(
     grpc::CallbackServerContext* ctx,
     const v1::SetSpeedOverrideRequest* request,
     v1::SetSpeedOverrideResponse* response) {
-  return internal::Unary(ctx, sc_, "SetSpeedOverride", [&]() -> absl::Status {
-    MotionRuntime& rt = *sc_.motion;
-    const double p = request->speed_override_percent();
-    if (!std::isfinite(p) || p < 0.0 || p > 100.0) {
-      return InvalidField(
-          "speed_override_percent",
-          absl::StrCat("speed_override_percent = ", p, " must be in [0, 100]"));
-    }
-    // Slowing down is always allowed (like a stop); speeding up needs the
-    // live lease, when there is one.
-    const double current = rt.controller().speed_override() * 100.0;
-    if (p > current && rt.leases().Current().has_value()) {
-      if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok()) {
-        return absl::FailedPreconditionError(absl::StrCat(
-            "raising the speed override (", current, " % -> ", p,
-            " %) needs the lease; lowering it does not: ", s.message()));
-      }
-    }
-    if (absl::Status s = rt.controller().SetSpeedOverride(p / 100.0); !s.ok()) {
-      return s;
-    }
-    response->set_speed_override_percent(p);
-    sc_.log->Info("override",
-                  absl::StrCat("percent=", p, " peer=", ctx->peer()));
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc_, "SetSpeedOverride", *request, response, [&]() -> absl::Status {
+        MotionRuntime& rt = *sc_.motion;
+        const double p = request->speed_override_percent();
+        if (!std::isfinite(p) || p < 0.0 || p > 100.0) {
+          return InvalidField("speed_override_percent",
+                              absl::StrCat("speed_override_percent = ", p,
+                                           " must be in [0, 100]"));
+        }
+        // Slowing down is always allowed (like a stop); speeding up needs the
+        // live lease, when there is one.
+        const double current = rt.controller().speed_override() * 100.0;
+        if (p > current && rt.leases().Current().has_value()) {
+          if (absl::Status s = rt.leases().Check(request->lease_id());
+              !s.ok()) {
+            return absl::FailedPreconditionError(absl::StrCat(
+                "raising the speed override (", current, " % -> ", p,
+                " %) needs the lease; lowering it does not: ", s.message()));
+          }
+        }
+        if (absl::Status s = rt.controller().SetSpeedOverride(p / 100.0);
+            !s.ok()) {
+          return s;
+        }
+        response->set_speed_override_percent(p);
+        sc_.log->Info("override",
+                      absl::StrCat("percent=", p, " peer=", ctx->peer()));
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::AcquireLease(
     grpc::CallbackServerContext* ctx, const v1::AcquireLeaseRequest* request,
     v1::AcquireLeaseResponse* response) {
-  return internal::Unary(ctx, sc_, "AcquireLease", [&]() -> absl::Status {
-    MotionRuntime& rt = *sc_.motion;
-    const int64_t ttl = request->has_ttl() ? DurationToNs(request->ttl())
-                                           : rt.settings().lease_ttl_ns;
-    absl::StatusOr<core::LeaseInfo> lease =
-        rt.leases().Acquire(request->holder(), ttl);
-    if (!lease.ok()) return lease.status();
-    *response->mutable_lease() = internal::ToProto(*lease, rt.clock());
-    sc_.log->Info("lease", absl::StrCat("acquired holder=\"", lease->holder,
-                                        "\" peer=", ctx->peer()));
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc_, "AcquireLease", *request, response, [&]() -> absl::Status {
+        MotionRuntime& rt = *sc_.motion;
+        const int64_t ttl = request->has_ttl() ? DurationToNs(request->ttl())
+                                               : rt.settings().lease_ttl_ns;
+        absl::StatusOr<core::LeaseInfo> lease =
+            rt.leases().Acquire(request->holder(), ttl);
+        if (!lease.ok()) return lease.status();
+        *response->mutable_lease() = internal::ToProto(*lease, rt.clock());
+        sc_.log->Info("lease", absl::StrCat("acquired holder=\"", lease->holder,
+                                            "\" peer=", ctx->peer()));
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::RenewLease(
     grpc::CallbackServerContext* ctx, const v1::RenewLeaseRequest* request,
     v1::RenewLeaseResponse* response) {
-  return internal::Unary(ctx, sc_, "RenewLease", [&]() -> absl::Status {
-    MotionRuntime& rt = *sc_.motion;
-    absl::StatusOr<core::LeaseInfo> lease =
-        rt.leases().Renew(request->lease_id());
-    if (!lease.ok()) return lease.status();
-    *response->mutable_lease() = internal::ToProto(*lease, rt.clock());
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc_, "RenewLease", *request, response, [&]() -> absl::Status {
+        MotionRuntime& rt = *sc_.motion;
+        absl::StatusOr<core::LeaseInfo> lease =
+            rt.leases().Renew(request->lease_id());
+        if (!lease.ok()) return lease.status();
+        *response->mutable_lease() = internal::ToProto(*lease, rt.clock());
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::ReleaseLease(
     grpc::CallbackServerContext* ctx, const v1::ReleaseLeaseRequest* request,
-    v1::ReleaseLeaseResponse*) {
-  return internal::Unary(ctx, sc_, "ReleaseLease", [&]() -> absl::Status {
-    return sc_.motion->leases().Release(request->lease_id());
-  });
+    v1::ReleaseLeaseResponse* response) {
+  return internal::Unary(
+      ctx, sc_, "ReleaseLease", *request, response, [&]() -> absl::Status {
+        return sc_.motion->leases().Release(request->lease_id());
+      });
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::Enable(
     grpc::CallbackServerContext* ctx, const v1::EnableRequest* request,
     v1::EnableResponse* response) {
-  return internal::Unary(ctx, sc_, "Enable", [&]() -> absl::Status {
-    MotionRuntime& rt = *sc_.motion;
-    if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
-      return s;
-    if (absl::Status s = rt.Enable(); !s.ok()) return s;
-    *response->mutable_state() = StateNow(sc_);
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc_, "Enable", *request, response, [&]() -> absl::Status {
+        MotionRuntime& rt = *sc_.motion;
+        if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
+          return s;
+        if (absl::Status s = rt.Enable(); !s.ok()) return s;
+        *response->mutable_state() = StateNow(sc_);
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::Disable(
-    grpc::CallbackServerContext* ctx, const v1::DisableRequest*,
-    v1::DisableResponse*) {
-  return internal::Unary(ctx, sc_, "Disable", [&]() -> absl::Status {
-    sc_.motion->controller().Disable();
-    return absl::OkStatus();
-  });
+    grpc::CallbackServerContext* ctx, const v1::DisableRequest* request,
+    v1::DisableResponse* response) {
+  return internal::Unary(ctx, sc_, "Disable", *request, response,
+                         [&]() -> absl::Status {
+                           sc_.motion->controller().Disable();
+                           return absl::OkStatus();
+                         });
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::ResetFaults(
     grpc::CallbackServerContext* ctx, const v1::ResetFaultsRequest* request,
     v1::ResetFaultsResponse* response) {
-  return internal::Unary(ctx, sc_, "ResetFaults", [&]() -> absl::Status {
-    MotionRuntime& rt = *sc_.motion;
-    if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
-      return s;
-    if (absl::Status s = rt.ResetFaults(); !s.ok()) return s;
-    *response->mutable_state() = StateNow(sc_);
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc_, "ResetFaults", *request, response, [&]() -> absl::Status {
+        MotionRuntime& rt = *sc_.motion;
+        if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
+          return s;
+        if (absl::Status s = rt.ResetFaults(); !s.ok()) return s;
+        *response->mutable_state() = StateNow(sc_);
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::MoveJoints(
@@ -528,75 +585,78 @@ grpc::ServerUnaryReactor* MotionServiceImpl::MovePath(
 grpc::ServerUnaryReactor* MotionServiceImpl::PlanMotion(
     grpc::CallbackServerContext* ctx, const v1::PlanMotionRequest* request,
     v1::PlanMotionResponse* response) {
-  return internal::Unary(ctx, sc_, "PlanMotion", [&]() -> absl::Status {
-    MotionRuntime& rt = *sc_.motion;
-    const std::shared_ptr<const core::RobotGeometry> geometry =
-        sc_.geometry->Get();
-    const std::shared_ptr<const CellData> cell = sc_.cell->Snapshot();
-    const internal::CellTargets targets{cell.get(), geometry.get()};
-    absl::StatusOr<MoveSpec> spec = absl::InvalidArgumentError("");
-    switch (request->move_case()) {
-      case v1::PlanMotionRequest::kJoints:
-        spec = internal::FromProto(request->joints(), targets);
-        break;
-      case v1::PlanMotionRequest::kLinear:
-        spec = internal::FromProto(request->linear(), targets);
-        break;
-      case v1::PlanMotionRequest::kArc:
-        spec = internal::FromProto(request->arc(), targets);
-        break;
-      case v1::PlanMotionRequest::kPath:
-        spec = internal::FromProto(request->path(),
-                                   sc_.settings->max_batch_points, targets);
-        break;
-      case v1::PlanMotionRequest::MOVE_NOT_SET:
-        return InvalidField("move",
-                            "one of joints, linear, arc, path is required");
-    }
-    if (!spec.ok()) return spec.status();
-    absl::StatusOr<core::MotionLimits> limits = Limits(request->limits(), rt);
-    if (!limits.ok()) return limits.status();
-    core::PlanOptions options;
-    options.margins = sc_.settings->default_margins;
-    options.period_s = rt.controller().period_s();
-    options.report_interval_s = 0.01;
-    if (request->has_sample_interval()) {
-      const int64_t ns = DurationToNs(request->sample_interval());
-      if (ns < 0) {
-        return InvalidField("sample_interval", "sample_interval must be >= 0");
-      }
-      options.report_interval_s = static_cast<double>(ns) * 1e-9;
-    }
-    const core::JointAngles from = request->has_start()
-                                       ? FromProto(request->start())
-                                       : rt.controller().Snapshot().commanded;
-    core::PlanReport report;
-    absl::StatusOr<std::shared_ptr<const core::Trajectory>> t =
-        rt.Plan(*spec, from, *limits, geometry, options, &report);
-    if (!t.ok()) return t.status();
-    *response->mutable_duration() =
-        internal::SecondsToDuration(report.duration_s);
-    response->set_length(report.length);
-    response->mutable_peak_joint_velocity()->set_theta1_rad_per_s(
-        report.peak_joint_velocity_rad_per_s[0]);
-    response->mutable_peak_joint_velocity()->set_theta4_rad_per_s(
-        report.peak_joint_velocity_rad_per_s[1]);
-    response->mutable_peak_joint_acceleration()->set_theta1_rad_per_s2(
-        report.peak_joint_acceleration_rad_per_s2[0]);
-    response->mutable_peak_joint_acceleration()->set_theta4_rad_per_s2(
-        report.peak_joint_acceleration_rad_per_s2[1]);
-    response->set_peak_tool_speed_mm_per_s(report.peak_tool_speed_mm_per_s);
-    response->set_peak_tool_acceleration_mm_per_s2(
-        report.peak_tool_acceleration_mm_per_s2);
-    response->set_min_type1_margin_rad(report.min_type1_margin_rad);
-    response->set_min_type2_margin_rad(report.min_type2_margin_rad);
-    for (const std::string& b : report.binding_limits)
-      response->add_binding_limits(b);
-    for (const core::TrajectorySample& s : report.samples) {
-      *response->add_samples() = internal::ToProto(s);
-    }
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc_, "PlanMotion", *request, response, [&]() -> absl::Status {
+        MotionRuntime& rt = *sc_.motion;
+        const std::shared_ptr<const core::RobotGeometry> geometry =
+            sc_.geometry->Get();
+        const std::shared_ptr<const CellData> cell = sc_.cell->Snapshot();
+        const internal::CellTargets targets{cell.get(), geometry.get()};
+        absl::StatusOr<MoveSpec> spec = absl::InvalidArgumentError("");
+        switch (request->move_case()) {
+          case v1::PlanMotionRequest::kJoints:
+            spec = internal::FromProto(request->joints(), targets);
+            break;
+          case v1::PlanMotionRequest::kLinear:
+            spec = internal::FromProto(request->linear(), targets);
+            break;
+          case v1::PlanMotionRequest::kArc:
+            spec = internal::FromProto(request->arc(), targets);
+            break;
+          case v1::PlanMotionRequest::kPath:
+            spec = internal::FromProto(request->path(),
+                                       sc_.settings->max_batch_points, targets);
+            break;
+          case v1::PlanMotionRequest::MOVE_NOT_SET:
+            return InvalidField("move",
+                                "one of joints, linear, arc, path is required");
+        }
+        if (!spec.ok()) return spec.status();
+        absl::StatusOr<core::MotionLimits> limits =
+            Limits(request->limits(), rt);
+        if (!limits.ok()) return limits.status();
+        core::PlanOptions options;
+        options.margins = sc_.settings->default_margins;
+        options.period_s = rt.controller().period_s();
+        options.report_interval_s = 0.01;
+        if (request->has_sample_interval()) {
+          const int64_t ns = DurationToNs(request->sample_interval());
+          if (ns < 0) {
+            return InvalidField("sample_interval",
+                                "sample_interval must be >= 0");
+          }
+          options.report_interval_s = static_cast<double>(ns) * 1e-9;
+        }
+        const core::JointAngles from =
+            request->has_start() ? FromProto(request->start())
+                                 : rt.controller().Snapshot().commanded;
+        core::PlanReport report;
+        absl::StatusOr<std::shared_ptr<const core::Trajectory>> t =
+            rt.Plan(*spec, from, *limits, geometry, options, &report);
+        if (!t.ok()) return t.status();
+        *response->mutable_duration() =
+            internal::SecondsToDuration(report.duration_s);
+        response->set_length(report.length);
+        response->mutable_peak_joint_velocity()->set_theta1_rad_per_s(
+            report.peak_joint_velocity_rad_per_s[0]);
+        response->mutable_peak_joint_velocity()->set_theta4_rad_per_s(
+            report.peak_joint_velocity_rad_per_s[1]);
+        response->mutable_peak_joint_acceleration()->set_theta1_rad_per_s2(
+            report.peak_joint_acceleration_rad_per_s2[0]);
+        response->mutable_peak_joint_acceleration()->set_theta4_rad_per_s2(
+            report.peak_joint_acceleration_rad_per_s2[1]);
+        response->set_peak_tool_speed_mm_per_s(report.peak_tool_speed_mm_per_s);
+        response->set_peak_tool_acceleration_mm_per_s2(
+            report.peak_tool_acceleration_mm_per_s2);
+        response->set_min_type1_margin_rad(report.min_type1_margin_rad);
+        response->set_min_type2_margin_rad(report.min_type2_margin_rad);
+        for (const std::string& b : report.binding_limits)
+          response->add_binding_limits(b);
+        for (const core::TrajectorySample& s : report.samples) {
+          *response->add_samples() = internal::ToProto(s);
+        }
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::Stop(
@@ -605,12 +665,16 @@ grpc::ServerUnaryReactor* MotionServiceImpl::Stop(
   // Inline and lock-free: the request is an atomic the loop reads every
   // cycle. No lease: every authenticated caller may stop the robot (the
   // check is a hash lookup, and an unauthenticated stop is still logged).
+  const auto start = std::chrono::steady_clock::now();
   absl::StatusOr<Caller> caller = internal::Authorize(ctx, sc_, "Stop");
   if (!caller.ok()) {
     sc_.log->Warning("stop", absl::StrCat("refused peer=", ctx->peer(), " ",
                                           caller.status().message()));
     grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
     reactor->Finish(ToGrpcStatus(caller.status()));
+    internal::AuditCall(ctx, sc_, "Stop", "", caller.status(), request,
+                        nullptr);
+    internal::CountCall(sc_, "Stop", caller.status().code(), start);
     return reactor;
   }
   core::Controller& c = sc_.motion->controller();
@@ -633,6 +697,10 @@ grpc::ServerUnaryReactor* MotionServiceImpl::Stop(
   sc_.log->Info("stop",
                 absl::StrCat("category=", static_cast<int>(category),
                              " caller=", caller->name, " peer=", ctx->peer()));
+  // After the reply: the trail never delays a stop.
+  internal::AuditCall(ctx, sc_, "Stop", caller->name, absl::OkStatus(), request,
+                      response);
+  internal::CountCall(sc_, "Stop", absl::StatusCode::kOk, start);
   return reactor;
 }
 
@@ -644,68 +712,81 @@ grpc::ServerUnaryReactor* MotionServiceImpl::WaitMotion(
   // Denied calls, unknown motions and finished ones: answered at once.
   if (!internal::Authorize(ctx, sc_, "WaitMotion").ok() || !entry.ok() ||
       core::IsFinal(entry->motion->outcome())) {
-    return internal::Unary(ctx, sc_, "WaitMotion", [&]() -> absl::Status {
-      if (!entry.ok()) return entry.status();
-      *response->mutable_motion() = internal::ToProto(*entry, rt.clock());
-      return absl::OkStatus();
-    });
+    return internal::Unary(
+        ctx, sc_, "WaitMotion", *request, response, [&]() -> absl::Status {
+          if (!entry.ok()) return entry.status();
+          *response->mutable_motion() = internal::ToProto(*entry, rt.clock());
+          return absl::OkStatus();
+        });
   }
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   MotionEntry e = *entry;
-  ticker_->Add(reactor, [ctx, reactor, response, e, &rt](int64_t) {
-    if (core::IsFinal(e.motion->outcome())) {
-      *response->mutable_motion() = internal::ToProto(e, rt.clock());
-      reactor->Finish(grpc::Status::OK);
-      return false;
-    }
-    if (ctx->IsCancelled()) {
-      reactor->Finish(grpc::Status::CANCELLED);
-      return false;
-    }
-    if (std::chrono::system_clock::now() > ctx->deadline()) {
-      reactor->Finish(ToGrpcStatus(absl::DeadlineExceededError(absl::StrCat(
-          "motion ", e.motion->id(), " is still ",
-          core::ToString(e.motion->outcome()), " at the call's deadline"))));
-      return false;
-    }
-    return true;
-  });
+  // A client without a deadline gets the server's (limits.
+  // default_wait_timeout): no call waits forever.
+  const auto deadline =
+      HasDeadline(ctx)
+          ? ctx->deadline()
+          : std::chrono::system_clock::now() +
+                std::chrono::nanoseconds(sc_.settings->default_wait_timeout_ns);
+  const auto start = std::chrono::steady_clock::now();
+  const ServiceContext& sc = sc_;
+  ticker_->Add(
+      reactor, [ctx, reactor, response, e, &rt, deadline, start, &sc](int64_t) {
+        absl::Status end;
+        if (core::IsFinal(e.motion->outcome())) {
+          *response->mutable_motion() = internal::ToProto(e, rt.clock());
+        } else if (ctx->IsCancelled()) {
+          end = absl::CancelledError("the client cancelled the wait");
+        } else if (std::chrono::system_clock::now() > deadline) {
+          end = absl::DeadlineExceededError(absl::StrCat(
+              "motion ", e.motion->id(), " is still ",
+              core::ToString(e.motion->outcome()), " at the call's deadline"));
+        } else {
+          return true;
+        }
+        reactor->Finish(ToGrpcStatus(end));
+        internal::CountCall(sc, "WaitMotion", end.code(), start);
+        return false;
+      });
   return reactor;
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::GetMotion(
     grpc::CallbackServerContext* ctx, const v1::GetMotionRequest* request,
     v1::GetMotionResponse* response) {
-  return internal::Unary(ctx, sc_, "GetMotion", [&]() -> absl::Status {
-    absl::StatusOr<MotionEntry> e =
-        FindMotion(*sc_.motion, request->motion_id());
-    if (!e.ok()) return e.status();
-    *response->mutable_motion() = internal::ToProto(*e, sc_.motion->clock());
-    return absl::OkStatus();
-  });
+  return internal::Unary(ctx, sc_, "GetMotion", *request, response,
+                         [&]() -> absl::Status {
+                           absl::StatusOr<MotionEntry> e =
+                               FindMotion(*sc_.motion, request->motion_id());
+                           if (!e.ok()) return e.status();
+                           *response->mutable_motion() =
+                               internal::ToProto(*e, sc_.motion->clock());
+                           return absl::OkStatus();
+                         });
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::GetExecutionRecord(
     grpc::CallbackServerContext* ctx,
     const v1::GetExecutionRecordRequest* request,
     v1::GetExecutionRecordResponse* response) {
-  return internal::Unary(ctx, sc_, "GetExecutionRecord", [&]() -> absl::Status {
-    MotionRuntime& rt = *sc_.motion;
-    absl::StatusOr<MotionEntry> e = FindMotion(rt, request->motion_id());
-    if (!e.ok()) return e.status();
-    internal::FillRecord(*e, rt.controller().period_s(), rt.clock(), response);
-    return absl::OkStatus();
-  });
+  return internal::Unary(ctx, sc_, "GetExecutionRecord", *request, response,
+                         [&]() -> absl::Status {
+                           MotionRuntime& rt = *sc_.motion;
+                           absl::StatusOr<MotionEntry> e =
+                               FindMotion(rt, request->motion_id());
+                           if (!e.ok()) return e.status();
+                           internal::FillRecord(*e, rt.controller().period_s(),
+                                                rt.clock(), response);
+                           return absl::OkStatus();
+                         });
 }
 
 grpc::ServerWriteReactor<v1::StreamStateResponse>*
 MotionServiceImpl::StreamState(grpc::CallbackServerContext* ctx,
                                const v1::StreamStateRequest* request) {
-  if (absl::StatusOr<Caller> caller =
-          internal::Authorize(ctx, sc_, "StreamState");
-      !caller.ok()) {
-    return new RefusedStream(caller.status());
-  }
+  absl::StatusOr<internal::OpenedStream> opened =
+      internal::OpenStream(ctx, sc_, "StreamState");
+  if (!opened.ok()) return new RefusedStream(opened.status());
   int64_t interval_ns = 10'000'000;
   if (request->has_interval()) interval_ns = DurationToNs(request->interval());
   if (interval_ns < 1'000'000 || interval_ns > 60'000'000'000) {
@@ -714,56 +795,58 @@ MotionServiceImpl::StreamState(grpc::CallbackServerContext* ctx,
         absl::StrCat("interval = ", static_cast<double>(interval_ns) * 1e-9,
                      " s is outside [1 ms (1 kHz), 60 s]")));
   }
-  (void)ctx;
   absl::StatusOr<core::WorkFrame> frame =
       sc_.cell->Snapshot()->Frame("frame", request->frame());
   if (!frame.ok()) return new RefusedStream(frame.status());
-  return new StateStream(sc_, ticker_, interval_ns, request->frame(), *frame);
+  return new StateStream(sc_, ticker_, ctx, interval_ns, request->frame(),
+                         *frame, *std::move(opened));
 }
 
 grpc::ServerUnaryReactor* DebugServiceImpl::InjectFault(
     grpc::CallbackServerContext* ctx, const v1::InjectFaultRequest* request,
-    v1::InjectFaultResponse*) {
-  return internal::Unary(ctx, sc_, "InjectFault", [&]() -> absl::Status {
-    core::SimBackend* sim = sc_.motion->sim();
-    if (sim == nullptr) {
-      return absl::FailedPreconditionError(
-          absl::StrCat("backend \"", sc_.motion->backend_name(),
-                       "\" has no fault injection (only \"sim\")"));
-    }
-    const bool clear = request->clear();
-    switch (request->fault()) {
-      case v1::SIMULATED_FAULT_DRIVE_THETA1:
-      case v1::SIMULATED_FAULT_DRIVE_THETA4:
-      case v1::SIMULATED_FAULT_ENCODER_DROPOUT:
-      case v1::SIMULATED_FAULT_COMM_TIMEOUT: {
-        const core::SimFault f =
-            request->fault() == v1::SIMULATED_FAULT_DRIVE_THETA1
-                ? core::SimFault::kDriveTheta1
-            : request->fault() == v1::SIMULATED_FAULT_DRIVE_THETA4
-                ? core::SimFault::kDriveTheta4
-            : request->fault() == v1::SIMULATED_FAULT_ENCODER_DROPOUT
-                ? core::SimFault::kEncoderDropout
-                : core::SimFault::kCommTimeout;
-        if (clear) {
-          sim->ClearFault(f);
-        } else {
-          sim->InjectFault(f);
+    v1::InjectFaultResponse* response) {
+  return internal::Unary(
+      ctx, sc_, "InjectFault", *request, response, [&]() -> absl::Status {
+        core::SimBackend* sim = sc_.motion->sim();
+        if (sim == nullptr) {
+          return absl::FailedPreconditionError(
+              absl::StrCat("backend \"", sc_.motion->backend_name(),
+                           "\" has no fault injection (only \"sim\")"));
         }
-        break;
-      }
-      case v1::SIMULATED_FAULT_EMERGENCY_STOP:
-        sim->SetEmergencyStop(!clear);
-        break;
-      default:
-        return InvalidField("fault", absl::StrCat("fault = ", request->fault(),
-                                                  " is not a simulated fault"));
-    }
-    sc_.log->Warning("debug",
-                     absl::StrCat("fault=", request->fault(), " clear=", clear,
+        const bool clear = request->clear();
+        switch (request->fault()) {
+          case v1::SIMULATED_FAULT_DRIVE_THETA1:
+          case v1::SIMULATED_FAULT_DRIVE_THETA4:
+          case v1::SIMULATED_FAULT_ENCODER_DROPOUT:
+          case v1::SIMULATED_FAULT_COMM_TIMEOUT: {
+            const core::SimFault f =
+                request->fault() == v1::SIMULATED_FAULT_DRIVE_THETA1
+                    ? core::SimFault::kDriveTheta1
+                : request->fault() == v1::SIMULATED_FAULT_DRIVE_THETA4
+                    ? core::SimFault::kDriveTheta4
+                : request->fault() == v1::SIMULATED_FAULT_ENCODER_DROPOUT
+                    ? core::SimFault::kEncoderDropout
+                    : core::SimFault::kCommTimeout;
+            if (clear) {
+              sim->ClearFault(f);
+            } else {
+              sim->InjectFault(f);
+            }
+            break;
+          }
+          case v1::SIMULATED_FAULT_EMERGENCY_STOP:
+            sim->SetEmergencyStop(!clear);
+            break;
+          default:
+            return InvalidField("fault",
+                                absl::StrCat("fault = ", request->fault(),
+                                             " is not a simulated fault"));
+        }
+        sc_.log->Warning(
+            "debug", absl::StrCat("fault=", request->fault(), " clear=", clear,
                                   " peer=", ctx->peer()));
-    return absl::OkStatus();
-  });
+        return absl::OkStatus();
+      });
 }
 
 }  // namespace d2delta::server

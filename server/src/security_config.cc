@@ -14,6 +14,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "d2delta/core/error_info.h"
+#include "d2delta/server/audit_log.h"
 
 namespace d2delta::server {
 namespace {
@@ -171,6 +172,24 @@ absl::Status ResolveSecuritySettings(const config::v1::ServerConfig& config,
                            "auth out to turn it off)");
     }
     settings->tokens_file = config.auth().tokens_file();
+  }
+  if (config.audit().max_file_bytes() != 0) {
+    settings->audit_max_file_bytes = config.audit().max_file_bytes();
+  }
+  if (config.audit().files_kept() != 0) {
+    settings->audit_files_kept = config.audit().files_kept();
+  }
+  if (config.has_metrics()) {
+    settings->metrics_listen_address = config.metrics().listen_address().empty()
+                                           ? "127.0.0.1:9464"
+                                           : config.metrics().listen_address();
+  }
+  AuditLog::Options audit;
+  audit.path = "audit.log";
+  audit.max_file_bytes = settings->audit_max_file_bytes;
+  audit.files_kept = settings->audit_files_kept;
+  if (std::string why; !audit.IsValid(&why)) {
+    return SecurityError(source, why.substr(0, why.find(' ')), why);
   }
   settings->allow_plaintext_non_loopback =
       config.allow_plaintext_non_loopback();

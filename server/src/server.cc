@@ -4,11 +4,14 @@
 #include <grpcpp/health_check_service_interface.h>
 
 #include <chrono>
+#include <filesystem>
+#include <system_error>
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "d2delta/server/calibration_jobs.h"
 #include "d2delta/server/cell_store.h"
+#include "server_metrics.h"
 #include "ticker.h"
 
 namespace d2delta::server {
@@ -77,6 +80,22 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
     }
   }
   s->context_.access = s->access_.get();
+  s->streams_ = std::make_unique<StreamBudget>(
+      s->settings_.max_streams_per_client, s->settings_.max_streams_total);
+  s->context_.streams = s->streams_.get();
+  // ResolveSettings made the directory; settings built by hand (tests) may
+  // not have.
+  std::error_code ignored;
+  std::filesystem::create_directories(s->settings_.state_dir, ignored);
+  AuditLog::Options audit;
+  audit.path = s->settings_.state_dir + "/audit.log";
+  audit.max_file_bytes = s->settings_.audit_max_file_bytes;
+  audit.files_kept = s->settings_.audit_files_kept;
+  absl::StatusOr<std::unique_ptr<AuditLog>> audit_log = AuditLog::Open(audit);
+  if (!audit_log.ok()) return audit_log.status();
+  s->audit_ = *std::move(audit_log);
+  s->context_.audit = s->audit_.get();
+  s->context_.metrics = &s->rpc_metrics_;
   s->kinematics_service_ = std::make_unique<KinematicsServiceImpl>(s->context_);
   s->workspace_service_ = std::make_unique<WorkspaceServiceImpl>(s->context_);
   // The cell data first: a damaged file stops the start before the drives
@@ -141,6 +160,17 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   const std::string host =
       settings.listen_address.substr(0, settings.listen_address.rfind(':'));
   s->address_ = absl::StrCat(host, ":", s->port_);
+  if (!s->settings_.metrics_listen_address.empty()) {
+    Server* raw = s.get();
+    absl::StatusOr<std::unique_ptr<MetricsEndpoint>> metrics =
+        MetricsEndpoint::Start(s->settings_.metrics_listen_address, [raw] {
+          return internal::RenderMetrics(
+              {&raw->rpc_metrics_, raw->runtime_.get(), raw->streams_.get(),
+               raw->audit_.get()});
+        });
+    if (!metrics.ok()) return metrics.status();
+    s->metrics_ = *std::move(metrics);
+  }
   if (grpc::HealthCheckServiceInterface* health =
           s->server_->GetHealthCheckService()) {
     health->SetServingStatus(true);

@@ -21,10 +21,14 @@
 
 namespace d2delta::server::internal {
 
+/// `request` and `response` are the call's (for the audit trail).
 template <typename Handler>
 grpc::ServerUnaryReactor* Unary(grpc::CallbackServerContext* ctx,
                                 const ServiceContext& sc,
-                                absl::string_view method, Handler&& handler) {
+                                absl::string_view method,
+                                const google::protobuf::Message& request,
+                                const google::protobuf::Message* response,
+                                Handler&& handler) {
   const auto start = std::chrono::steady_clock::now();
   absl::Status status;
   absl::StatusOr<Caller> caller;
@@ -45,8 +49,11 @@ grpc::ServerUnaryReactor* Unary(grpc::CallbackServerContext* ctx,
       status = absl::InternalError(absl::StrCat(method, ": ", e.what()));
     }
   }
+  AuditCall(ctx, sc, method, caller.ok() ? caller->name : "", status, &request,
+            response);
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   reactor->Finish(ToGrpcStatus(status));
+  CountCall(sc, method, status.code(), start);
   if (sc.log->Enabled(LogLevel::kDebug) ||
       status.code() == absl::StatusCode::kInternal) {
     const double us = std::chrono::duration<double, std::micro>(

@@ -60,26 +60,27 @@ grpc::ServerUnaryReactor* WorkspaceServiceImpl::CheckReachability(
     grpc::CallbackServerContext* ctx,
     const v1::CheckReachabilityRequest* request,
     v1::CheckReachabilityResponse* response) {
-  return internal::Unary(ctx, sc_, "CheckReachability", [&]() -> absl::Status {
-    const auto g = sc_.geometry->Get();
-    absl::StatusOr<core::SingularityMargins> margins =
-        RequestMargins(sc_, request->margins());
-    if (!margins.ok()) return margins.status();
-    absl::StatusOr<core::Reachability> r =
-        core::CheckReachability(*g, FromProto(request->tool()), *margins);
-    if (!r.ok()) return WithFieldPrefix(r.status(), "tool");
-    response->set_reachable(r->reachable);
-    response->set_failure(server::ToProto(r->failure));
-    response->set_excess(r->excess);
-    response->set_excess_unit(r->excess_unit);
-    response->set_message(r->message);
-    response->set_has_solution(r->has_solution);
-    if (r->has_solution) {
-      *response->mutable_joints() = server::ToProto(r->joints);
-      *response->mutable_singularity() = server::ToProto(r->singularity);
-    }
-    return absl::OkStatus();
-  });
+  return internal::Unary(
+      ctx, sc_, "CheckReachability", *request, response, [&]() -> absl::Status {
+        const auto g = sc_.geometry->Get();
+        absl::StatusOr<core::SingularityMargins> margins =
+            RequestMargins(sc_, request->margins());
+        if (!margins.ok()) return margins.status();
+        absl::StatusOr<core::Reachability> r =
+            core::CheckReachability(*g, FromProto(request->tool()), *margins);
+        if (!r.ok()) return WithFieldPrefix(r.status(), "tool");
+        response->set_reachable(r->reachable);
+        response->set_failure(server::ToProto(r->failure));
+        response->set_excess(r->excess);
+        response->set_excess_unit(r->excess_unit);
+        response->set_message(r->message);
+        response->set_has_solution(r->has_solution);
+        if (r->has_solution) {
+          *response->mutable_joints() = server::ToProto(r->joints);
+          *response->mutable_singularity() = server::ToProto(r->singularity);
+        }
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* WorkspaceServiceImpl::GetWorkspaceBoundary(
@@ -87,7 +88,8 @@ grpc::ServerUnaryReactor* WorkspaceServiceImpl::GetWorkspaceBoundary(
     const v1::GetWorkspaceBoundaryRequest* request,
     v1::GetWorkspaceBoundaryResponse* response) {
   return internal::Unary(
-      ctx, sc_, "GetWorkspaceBoundary", [&]() -> absl::Status {
+      ctx, sc_, "GetWorkspaceBoundary", *request, response,
+      [&]() -> absl::Status {
         const auto g = sc_.geometry->Get();
         core::BoundaryOptions options;
         absl::StatusOr<double> spacing = SizeOrDefault(
@@ -122,9 +124,9 @@ grpc::ServerUnaryReactor* WorkspaceServiceImpl::GetWorkspaceBoundary(
 
 grpc::ServerUnaryReactor* WorkspaceServiceImpl::GetWorkspaceExtremes(
     grpc::CallbackServerContext* ctx,
-    const v1::GetWorkspaceExtremesRequest* /*request*/,
+    const v1::GetWorkspaceExtremesRequest* request,
     v1::GetWorkspaceExtremesResponse* response) {
-  return internal::Unary(ctx, sc_, "GetWorkspaceExtremes",
+  return internal::Unary(ctx, sc_, "GetWorkspaceExtremes", *request, response,
                          [&]() -> absl::Status {
                            for (const core::CornerExtreme& c :
                                 core::CornerExtremes(*sc_.geometry->Get())) {
@@ -144,7 +146,8 @@ grpc::ServerUnaryReactor* WorkspaceServiceImpl::GetInscribedRectangle(
     const v1::GetInscribedRectangleRequest* request,
     v1::GetInscribedRectangleResponse* response) {
   return internal::Unary(
-      ctx, sc_, "GetInscribedRectangle", [&]() -> absl::Status {
+      ctx, sc_, "GetInscribedRectangle", *request, response,
+      [&]() -> absl::Status {
         const auto g = sc_.geometry->Get();
         absl::StatusOr<double> cell =
             SizeOrDefault(request->cell_mm(), 0.5, "cell_mm");
@@ -171,7 +174,8 @@ grpc::ServerUnaryReactor* WorkspaceServiceImpl::SampleWorkspaceGrid(
     const v1::SampleWorkspaceGridRequest* request,
     v1::SampleWorkspaceGridResponse* response) {
   return internal::Unary(
-      ctx, sc_, "SampleWorkspaceGrid", [&]() -> absl::Status {
+      ctx, sc_, "SampleWorkspaceGrid", *request, response,
+      [&]() -> absl::Status {
         const auto g = sc_.geometry->Get();
         absl::StatusOr<core::SingularityMargins> margins =
             RequestMargins(sc_, request->margins());
@@ -203,30 +207,33 @@ grpc::ServerUnaryReactor* WorkspaceServiceImpl::SampleWorkspaceGrid(
 grpc::ServerUnaryReactor* WorkspaceServiceImpl::CheckSegment(
     grpc::CallbackServerContext* ctx, const v1::CheckSegmentRequest* request,
     v1::CheckSegmentResponse* response) {
-  return internal::Unary(ctx, sc_, "CheckSegment", [&]() -> absl::Status {
-    return RunPathCheck(
-        sc_, request->margins(), response,
-        [&](const core::RobotGeometry& g, const core::PathCheckOptions& o) {
-          return core::CheckSegment(
-              g, {FromProto(request->start()), FromProto(request->end())}, o);
-        });
-  });
+  return internal::Unary(
+      ctx, sc_, "CheckSegment", *request, response, [&]() -> absl::Status {
+        return RunPathCheck(
+            sc_, request->margins(), response,
+            [&](const core::RobotGeometry& g, const core::PathCheckOptions& o) {
+              return core::CheckSegment(
+                  g, {FromProto(request->start()), FromProto(request->end())},
+                  o);
+            });
+      });
 }
 
 grpc::ServerUnaryReactor* WorkspaceServiceImpl::CheckArc(
     grpc::CallbackServerContext* ctx, const v1::CheckArcRequest* request,
     v1::CheckArcResponse* response) {
-  return internal::Unary(ctx, sc_, "CheckArc", [&]() -> absl::Status {
-    return RunPathCheck(
-        sc_, request->margins(), response,
-        [&](const core::RobotGeometry& g, const core::PathCheckOptions& o) {
-          return core::CheckArc(
-              g,
-              {FromProto(request->center()), request->radius_mm(),
-               request->start_angle_rad(), request->sweep_rad()},
-              o);
-        });
-  });
+  return internal::Unary(
+      ctx, sc_, "CheckArc", *request, response, [&]() -> absl::Status {
+        return RunPathCheck(
+            sc_, request->margins(), response,
+            [&](const core::RobotGeometry& g, const core::PathCheckOptions& o) {
+              return core::CheckArc(
+                  g,
+                  {FromProto(request->center()), request->radius_mm(),
+                   request->start_angle_rad(), request->sweep_rad()},
+                  o);
+            });
+      });
 }
 
 }  // namespace d2delta::server

@@ -459,3 +459,48 @@ def test_bad_tls_settings_stop_the_start(pki, tmp_path, case, match):
                           "--state-dir", str(tmp_path / "state")],
                          capture_output=True, text=True, timeout=10)
     assert out.returncode == 2 and match in out.stderr, out.stderr
+
+
+# --- audit trail -------------------------------------------------------------
+
+def test_the_audit_trail_names_who_did_what_and_the_result(auth_server):
+    import json
+    _, operator = TOKENS["cell-plc"]
+    with d2delta.connect(auth_server.target, token=operator) as robot:
+        robot.set_speed_override(100)
+        robot.fk(0.1, 0.1)  # a read: not audited
+        with robot.lease("audit test"):
+            robot.enable()
+            robot.move_line(0, -160)
+    with d2delta.connect(auth_server.target,
+                         token=TOKENS["watcher"][1]) as robot:
+        with pytest.raises(d2delta.D2DeltaError):
+            robot.move_line(0, -150)
+    path = pathlib.Path(auth_server.state_dir) / "audit.log"
+    lines = [json.loads(line) for line in path.read_text().splitlines()]
+    assert lines, "no audit lines"
+    for line in lines:
+        assert set(line) == {"time", "caller", "peer", "method", "code",
+                             "message", "request", "response"}
+        assert not line["method"].endswith("/ForwardKinematics")
+        for _, token in TOKENS.values():
+            assert token not in json.dumps(line)
+
+    def find(method, **fields):
+        return [x for x in lines if x["method"] == method and
+                all(x[k] == v for k, v in fields.items())]
+
+    move = find("d2delta.v1.MotionService/MoveLinear", caller="cell-plc",
+                code="OK")
+    assert move and "y_mm: -160" in move[-1]["request"]
+    assert "motion_id" in move[-1]["response"]
+    assert find("d2delta.v1.MotionService/AcquireLease", caller="cell-plc",
+                code="OK")
+    assert find("d2delta.v1.MotionService/Enable", caller="cell-plc")
+    assert find("d2delta.v1.MotionService/Stop", caller="watcher", code="OK")
+    denied = find("d2delta.v1.MotionService/MoveLinear", caller="(refused)",
+                  code="PERMISSION_DENIED")
+    assert denied and '"watcher" is observer' in denied[-1]["message"]
+    # The role walk's unauthenticated calls are there too.
+    assert find("d2delta.v1.CalibrationService/ApplyCalibration",
+                code="UNAUTHENTICATED")

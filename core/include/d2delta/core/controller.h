@@ -137,6 +137,12 @@ class Controller {
   /// Whether the loop thread runs under SCHED_FIFO (false before Start()).
   bool realtime() const { return realtime_.load(std::memory_order_acquire); }
   LoopTiming loop_timing() const;
+  /// Entries into FAULT since construction with this cause (metrics).
+  /// Any thread.
+  uint64_t fault_count(ControllerFault fault) const {
+    return fault_counts_[static_cast<size_t>(fault)].load(
+        std::memory_order_relaxed);
+  }
 
   /// One cycle now. Tests call it with a SteppedClock instead of Start().
   void RunCycle();
@@ -283,6 +289,8 @@ class Controller {
   std::string realtime_report_ = "not started";
   std::atomic<bool> realtime_{false};
   LatenessHistogram lateness_;
+  // Indexed by ControllerFault; written by the loop only.
+  std::array<std::atomic<uint64_t>, 8> fault_counts_{};
 };
 
 }  // namespace d2delta::core

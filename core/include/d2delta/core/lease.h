@@ -58,6 +58,9 @@ class LeaseManager {
   absl::Status Check(const std::string& lease_id) const;
   /// The live lease, if any.
   std::optional<LeaseInfo> Current() const;
+  /// Acquires plus releases so far (a lapsed lease is no change of its
+  /// own: the next acquire is).
+  uint64_t generation() const;
 
  private:
   bool LiveLocked() const;  // mu_ held

@@ -19,6 +19,7 @@
 #include "absl/status/status.h"
 #include "d2delta/core/backend.h"
 #include "d2delta/core/clock.h"
+#include "d2delta/core/geometry.h"
 
 namespace d2delta::core {
 
@@ -96,6 +97,16 @@ class SimBackend final : public Backend {
   JointAngles TruePosition();
   std::vector<DigitalOutputEvent> DigitalOutputLog() const;
 
+  /// Like a careful drive, every setpoint is checked: finite, velocity
+  /// feed-forward within max_velocity_rad_per_s (+1 %), and position within
+  /// these limits (+1e-6 rad) once set. A setpoint that fails is rejected
+  /// (INVALID_ARGUMENT: the controller faults) and counted; the fuzzer
+  /// asserts the count stays 0. Limits unset: positions are not checked.
+  void SetPositionLimits(const JointLimits& limits);
+  uint64_t setpoint_violations() const;
+  /// The first violation, described ("" if none).
+  std::string first_setpoint_violation() const;
+
  private:
   struct Joint {
     double x = 0.0, v = 0.0;        // state
@@ -106,6 +117,8 @@ class SimBackend final : public Backend {
     JointSetpoint setpoint;
   };
 
+  // Why `sp` breaks the checks above, or "" when it passes. mu_ held.
+  std::string CheckSetpoint(const JointSetpoint& sp) const;
   void AdvanceTo(int64_t t_ns);   // mu_ held
   void Step(double dt);           // mu_ held
   void StepQuickStop(double dt);  // mu_ held
@@ -133,6 +146,10 @@ class SimBackend final : public Backend {
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
   std::vector<bool> outputs_;
+  bool check_positions_ = false;
+  JointLimits position_limits_;
+  uint64_t violations_ = 0;
+  std::string first_violation_;
   std::vector<DigitalOutputEvent> output_log_;
 };
 

@@ -111,6 +111,17 @@ class Authorizer {
       const std::vector<absl::string_view>& authorization,
       absl::string_view peer) const;
 
+  /// The method's least role (kNone: unknown).
+  Role Required(absl::string_view service, absl::string_view method) const {
+    return roles_.Required(service, method);
+  }
+  /// Whether calls of the method go to the audit trail: everything above
+  /// observer (motion, lease, power, cell and calibration changes), and
+  /// Stop.
+  bool Audited(absl::string_view service, absl::string_view method) const {
+    return Required(service, method) >= Role::kOperator || method == "Stop";
+  }
+
  private:
   MethodRoles roles_;
   const Logger* log_;

@@ -78,6 +78,18 @@ struct ServerSettings {
   int max_receive_message_bytes = 8 << 20;
   int max_send_message_bytes = 32 << 20;
   int max_grid_cells = 1000000;
+  /// Streaming calls open at once (docs/security.md, Limits).
+  int max_streams_per_client = 32;
+  int max_streams_total = 256;
+  /// A state stream not read for this long is dropped.
+  int64_t stalled_stream_timeout_ns = 10'000'000'000;
+  /// WaitMotion's deadline when the client set none.
+  int64_t default_wait_timeout_ns = 600'000'000'000;
+  /// The audit trail's rotation (file: state_dir/audit.log).
+  int64_t audit_max_file_bytes = 10 << 20;
+  int audit_files_kept = 5;
+  /// GET /metrics (config `metrics`); empty: off.
+  std::string metrics_listen_address;
   MotionSettings motion;
   /// The simulated robot (backend "sim"). ResolveSettings sets its initial
   /// position to the joints of (0, -155) unless configured; a default-built
@@ -97,6 +109,7 @@ struct ConfigOverrides {
   std::optional<std::string> state_dir;
   std::optional<std::string> log_level;
   std::optional<std::string> backend;
+  std::optional<std::string> metrics_listen_address;
 };
 
 /// Parses YAML text into any config-schema message (YAML -> JSON ->

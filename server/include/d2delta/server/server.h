@@ -14,12 +14,16 @@
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 #include "d2delta/server/access.h"
+#include "d2delta/server/audit_log.h"
 #include "d2delta/server/config.h"
 #include "d2delta/server/geometry_versions.h"
 #include "d2delta/server/log.h"
+#include "d2delta/server/metrics_endpoint.h"
 #include "d2delta/server/motion_runtime.h"
+#include "d2delta/server/rpc_metrics.h"
 #include "d2delta/server/service_context.h"
 #include "d2delta/server/services.h"
+#include "d2delta/server/stream_budget.h"
 
 namespace d2delta::server {
 
@@ -61,6 +65,10 @@ class Server {
   absl::Status ReloadTokens() { return access_->Reload(); }
   /// Whether calls need a token.
   bool auth_enabled() const { return access_->enabled(); }
+  /// host:port of GET /metrics, or "" when off.
+  std::string metrics_address() const {
+    return metrics_ != nullptr ? metrics_->address() : "";
+  }
 
  private:
   Server(const ServerSettings& settings, const Logger* log);
@@ -71,6 +79,10 @@ class Server {
   ServiceContext context_;
   // Decides every call; declared before the services (it outlives them).
   std::unique_ptr<Authorizer> access_;
+  std::unique_ptr<StreamBudget> streams_;
+  std::unique_ptr<AuditLog> audit_;
+  RpcMetrics rpc_metrics_;
+  std::unique_ptr<MetricsEndpoint> metrics_;  // after everything it reads
   std::unique_ptr<RobotServiceImpl> robot_service_;  // after the runtime
   std::unique_ptr<KinematicsServiceImpl> kinematics_service_;
   std::unique_ptr<WorkspaceServiceImpl> workspace_service_;

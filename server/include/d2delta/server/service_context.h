@@ -51,6 +51,9 @@ class GeometryStore {
 class MotionRuntime;
 class CellStore;
 class Authorizer;
+class StreamBudget;
+class AuditLog;
+class RpcMetrics;
 
 struct ServiceContext {
   const ServerSettings* settings = nullptr;
@@ -61,6 +64,12 @@ struct ServiceContext {
   CellStore* cell = nullptr;  ///< Taught points, frames, tool offset.
   /// Decides every call (docs/security.md). Never null in a server.
   const Authorizer* access = nullptr;
+  /// Bounds the streaming calls open at once. Never null in a server.
+  StreamBudget* streams = nullptr;
+  /// The audit trail; null: none (tests that build contexts by hand).
+  AuditLog* audit = nullptr;
+  /// Call counts and latencies; null: not counted.
+  RpcMetrics* metrics = nullptr;
   /// The full name of the service this copy serves ("d2delta.v1.X"), for
   /// the access check.
   const char* service = "";

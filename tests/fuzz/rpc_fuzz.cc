@@ -1,0 +1,501 @@
+// d2fuzz: structure-aware fuzzing of every RPC of d2deltad, in-process.
+//
+//   d2fuzz [--iterations N] [--seed S] [--verbose]
+//
+// Starts a server on the simulated backend (loopback, a temporary state
+// directory), then calls random methods of every service with random
+// requests built from the request descriptors: every field may be set, to
+// ordinary values (angles, millimetres near the workspace, real ids: the
+// live lease, taught points) or to hostile ones (NaN, infinities, 1e300,
+// negative durations, unknown enum numbers, huge repeated fields, long
+// strings). Streaming calls get a few messages and are read a little, then
+// cancelled. It keeps the robot usable (lease, power, fault reset) so that
+// motions really run.
+//
+// Fails (exit 1) when a call ends INTERNAL or UNKNOWN, when the server
+// crashes (the process dies with it), or when the simulated drives receive
+// a setpoint that is not finite, too fast, or outside the joint limits of
+// the geometry in use (SimBackend counts and rejects those). Prints the
+// calls by status code. docs/testing.md has the longer run.
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/dynamic_message.h>
+#include <google/protobuf/message.h>
+#include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/grpcpp.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "CLI/CLI.hpp"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "d2delta/core/sim_backend.h"
+#include "d2delta/server/config.h"
+#include "d2delta/server/server.h"
+#include "d2delta/v1/calibration_service.grpc.pb.h"
+#include "d2delta/v1/cell_service.grpc.pb.h"
+#include "d2delta/v1/kinematics_service.grpc.pb.h"
+#include "d2delta/v1/motion_service.grpc.pb.h"
+#include "d2delta/v1/robot_service.grpc.pb.h"
+#include "d2delta/v1/workspace_service.grpc.pb.h"
+
+namespace {
+
+using google::protobuf::Descriptor;
+using google::protobuf::FieldDescriptor;
+using google::protobuf::Message;
+using google::protobuf::Reflection;
+namespace v1 = d2delta::v1;
+
+struct Method {
+  std::string path;  // "/d2delta.v1.X/Y"
+  const Descriptor* input = nullptr;
+  bool client_streaming = false;
+  bool server_streaming = false;
+};
+
+// Ids the fuzzer knows, so that some requests get past the first checks.
+struct Known {
+  std::string lease_id;
+  std::vector<std::string> strings = {"home", "tray", "calibrationJobs/1",
+                                      "taughtPoints/home", "workFrames/tray"};
+};
+
+class Generator {
+ public:
+  explicit Generator(uint64_t seed) : rng_(seed) {}
+
+  void Fill(Message* m, const Known& known, int depth) {
+    const Descriptor* d = m->GetDescriptor();
+    const Reflection* r = m->GetReflection();
+    for (int i = 0; i < d->field_count(); ++i) {
+      const FieldDescriptor* f = d->field(i);
+      // The lease is always sent (mostly the live one): otherwise nearly
+      // every motion call stops at the lease check.
+      // Sub-messages (the move, its target) more often than scalars.
+      const double p =
+          f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE ? 0.85 : 0.6;
+      if (f->name() != "lease_id" && !Chance(p)) continue;
+      if (f->is_repeated()) {
+        const int n = Chance(0.03) ? Uniform(100, 3000) : Uniform(0, 4);
+        for (int k = 0; k < n; ++k) Add(m, r, f, known, depth);
+      } else {
+        Set(m, r, f, known, depth);
+      }
+    }
+  }
+
+  bool Chance(double p) { return std::bernoulli_distribution(p)(rng_); }
+  int Uniform(int lo, int hi) {
+    return std::uniform_int_distribution<int>(lo, hi)(rng_);
+  }
+  double Real(double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng_);
+  }
+
+ private:
+  double Double(const FieldDescriptor* f) {
+    if (Chance(0.15)) {
+      static constexpr double kHostile[] = {
+          std::numeric_limits<double>::quiet_NaN(),
+          std::numeric_limits<double>::infinity(),
+          -std::numeric_limits<double>::infinity(),
+          1e300,
+          -1e300,
+          std::numeric_limits<double>::denorm_min(),
+          -0.0,
+          std::numeric_limits<double>::max()};
+      return kHostile[Uniform(0, 7)];
+    }
+    const std::string& n = f->name();
+    if (absl::EndsWith(n, "_rad")) return Real(-2.0, 2.0);
+    if (absl::StrContains(n, "x_mm")) return Real(-60.0, 60.0);
+    if (absl::StrContains(n, "y_mm")) return Real(-220.0, -90.0);
+    if (absl::StrContains(n, "_per_s")) return Real(-5.0, 300.0);
+    if (absl::EndsWith(n, "_mm")) return Real(-5.0, 200.0);
+    if (absl::StrContains(n, "percent")) return Real(-10.0, 120.0);
+    return Real(-3.0, 3.0);
+  }
+  int64_t Integer() {
+    static constexpr int64_t kValues[] = {0,
+                                          1,
+                                          -1,
+                                          2,
+                                          7,
+                                          100000,
+                                          std::numeric_limits<int32_t>::max(),
+                                          std::numeric_limits<int32_t>::min()};
+    return Chance(0.7) ? kValues[Uniform(0, 7)] : Uniform(-1000, 1000);
+  }
+  std::string String(const FieldDescriptor* f, const Known& known) {
+    if (absl::StrContains(f->name(), "lease_id") && Chance(0.9)) {
+      return known.lease_id;
+    }
+    // Mostly no frame or point: the robot frame, a plain target.
+    if ((absl::StrContains(f->name(), "frame") ||
+         absl::StrContains(f->name(), "point")) &&
+        Chance(0.7)) {
+      return "";
+    }
+    if (Chance(0.4)) {
+      return known.strings[static_cast<size_t>(
+          Uniform(0, static_cast<int>(known.strings.size()) - 1))];
+    }
+    if (Chance(0.05)) return std::string(Uniform(1000, 20000), 'x');
+    std::string s;
+    const int n = Uniform(0, 12);
+    for (int i = 0; i < n; ++i) {
+      s.push_back(Chance(0.9) ? static_cast<char>(Uniform('a', 'z'))
+                              : static_cast<char>(Uniform(1, 255)));
+    }
+    return s;
+  }
+  int Enum(const FieldDescriptor* f) {
+    const auto* e = f->enum_type();
+    if (Chance(0.15)) return Uniform(-3, 40);  // unknown numbers too
+    return e->value(Uniform(0, e->value_count() - 1))->number();
+  }
+
+  void Set(Message* m, const Reflection* r, const FieldDescriptor* f,
+           const Known& known, int depth) {
+    switch (f->cpp_type()) {
+      case FieldDescriptor::CPPTYPE_DOUBLE:
+        r->SetDouble(m, f, Double(f));
+        break;
+      case FieldDescriptor::CPPTYPE_FLOAT:
+        r->SetFloat(m, f, static_cast<float>(Double(f)));
+        break;
+      case FieldDescriptor::CPPTYPE_INT32:
+        r->SetInt32(m, f, static_cast<int32_t>(Integer()));
+        break;
+      case FieldDescriptor::CPPTYPE_INT64:
+        r->SetInt64(m, f, Integer());
+        break;
+      case FieldDescriptor::CPPTYPE_UINT32:
+        r->SetUInt32(m, f, static_cast<uint32_t>(Integer()));
+        break;
+      case FieldDescriptor::CPPTYPE_UINT64:
+        r->SetUInt64(m, f, static_cast<uint64_t>(Integer()));
+        break;
+      case FieldDescriptor::CPPTYPE_BOOL:
+        r->SetBool(m, f, Chance(0.5));
+        break;
+      case FieldDescriptor::CPPTYPE_ENUM:
+        r->SetEnumValue(m, f, Enum(f));
+        break;
+      case FieldDescriptor::CPPTYPE_STRING:
+        r->SetString(m, f, String(f, known));
+        break;
+      case FieldDescriptor::CPPTYPE_MESSAGE:
+        if (depth < 5) Fill(r->MutableMessage(m, f), known, depth + 1);
+        break;
+    }
+  }
+  void Add(Message* m, const Reflection* r, const FieldDescriptor* f,
+           const Known& known, int depth) {
+    switch (f->cpp_type()) {
+      case FieldDescriptor::CPPTYPE_DOUBLE:
+        r->AddDouble(m, f, Double(f));
+        break;
+      case FieldDescriptor::CPPTYPE_FLOAT:
+        r->AddFloat(m, f, static_cast<float>(Double(f)));
+        break;
+      case FieldDescriptor::CPPTYPE_INT32:
+        r->AddInt32(m, f, static_cast<int32_t>(Integer()));
+        break;
+      case FieldDescriptor::CPPTYPE_INT64:
+        r->AddInt64(m, f, Integer());
+        break;
+      case FieldDescriptor::CPPTYPE_UINT32:
+        r->AddUInt32(m, f, static_cast<uint32_t>(Integer()));
+        break;
+      case FieldDescriptor::CPPTYPE_UINT64:
+        r->AddUInt64(m, f, static_cast<uint64_t>(Integer()));
+        break;
+      case FieldDescriptor::CPPTYPE_BOOL:
+        r->AddBool(m, f, Chance(0.5));
+        break;
+      case FieldDescriptor::CPPTYPE_ENUM:
+        r->AddEnumValue(m, f, Enum(f));
+        break;
+      case FieldDescriptor::CPPTYPE_STRING:
+        r->AddString(m, f, String(f, known));
+        break;
+      case FieldDescriptor::CPPTYPE_MESSAGE:
+        if (depth < 5) Fill(r->AddMessage(m, f), known, depth + 1);
+        break;
+    }
+  }
+
+  std::mt19937_64 rng_;
+};
+
+grpc::ByteBuffer ToBuffer(const Message& m) {
+  const std::string bytes = m.SerializeAsString();
+  grpc::Slice slice(bytes);
+  return grpc::ByteBuffer(&slice, 1);
+}
+
+// One call of any kind through the generic stub (every call type is a
+// stream on the wire): writes `requests`, half-closes, reads the response
+// (a server stream: at most `max_reads` messages, then cancels).
+grpc::Status Call(grpc::GenericStub* stub, const std::string& path,
+                  const std::vector<grpc::ByteBuffer>& requests,
+                  bool server_streaming, int max_reads) {
+  grpc::CompletionQueue cq;
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(1));
+  std::unique_ptr<grpc::GenericClientAsyncReaderWriter> call =
+      stub->PrepareCall(&ctx, path, &cq);
+  auto wait = [&cq]() {
+    void* tag = nullptr;
+    bool ok = false;
+    cq.Next(&tag, &ok);
+    return ok;
+  };
+  call->StartCall(reinterpret_cast<void*>(1));
+  bool ok = wait();
+  for (const grpc::ByteBuffer& b : requests) {
+    if (!ok) break;
+    call->Write(b, reinterpret_cast<void*>(2));
+    ok = wait();
+  }
+  if (ok) {
+    call->WritesDone(reinterpret_cast<void*>(3));
+    ok = wait();
+  }
+  int reads = 0;
+  grpc::ByteBuffer response;
+  while (ok) {
+    call->Read(&response, reinterpret_cast<void*>(4));
+    if (!wait()) break;
+    if (server_streaming && ++reads >= max_reads) {
+      ctx.TryCancel();
+      break;
+    }
+  }
+  grpc::Status status;
+  call->Finish(&status, reinterpret_cast<void*>(5));
+  wait();
+  cq.Shutdown();
+  void* tag = nullptr;
+  while (cq.Next(&tag, &ok)) {
+  }
+  return status;
+}
+
+std::vector<Method> AllMethods() {
+  const Descriptor* files[] = {v1::GetRobotInfoRequest::descriptor(),
+                               v1::ForwardKinematicsRequest::descriptor(),
+                               v1::CheckReachabilityRequest::descriptor(),
+                               v1::MoveLinearRequest::descriptor(),
+                               v1::CreateCalibrationJobRequest::descriptor(),
+                               v1::CreateTaughtPointRequest::descriptor()};
+  std::vector<Method> out;
+  for (const Descriptor* d : files) {
+    const google::protobuf::FileDescriptor* file = d->file();
+    for (int s = 0; s < file->service_count(); ++s) {
+      const google::protobuf::ServiceDescriptor* service = file->service(s);
+      for (int i = 0; i < service->method_count(); ++i) {
+        const google::protobuf::MethodDescriptor* m = service->method(i);
+        out.push_back({absl::StrCat("/", service->full_name(), "/", m->name()),
+                       m->input_type(), m->client_streaming(),
+                       m->server_streaming()});
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "d2fuzz: random requests to every RPC of an in-process d2deltad"};
+  int iterations = 2000;
+  uint64_t seed = 1;
+  bool verbose = false;
+  app.add_option("--iterations", iterations, "calls to make");
+  app.add_option("--seed", seed, "random seed (a run is reproducible)");
+  app.add_flag("--verbose", verbose, "print every failing call's request");
+  bool by_method_report = false;
+  std::string show_code;
+  app.add_option("--show", show_code,
+                 "print the message of every call ending with this code "
+                 "(e.g. FAILED_PRECONDITION)");
+  app.add_flag("--by-method", by_method_report, "print the codes per method");
+  CLI11_PARSE(app, argc, argv);
+
+  namespace server = d2delta::server;
+  const std::string state_dir = (std::filesystem::temp_directory_path() /
+                                 absl::StrCat("d2fuzz-", seed, "-", ::getpid()))
+                                    .string();
+  server::ConfigOverrides overrides;
+  overrides.listen_address = "127.0.0.1:0";
+  overrides.state_dir = state_dir;
+  overrides.log_level = "error";
+  absl::StatusOr<d2delta::config::v1::ServerConfig> config =
+      server::ParseConfigYaml("", "(fuzz)");
+  absl::StatusOr<server::ServerSettings> settings =
+      server::ResolveSettings(*config, overrides, "(fuzz)");
+  if (!settings.ok()) {
+    std::fprintf(stderr, "d2fuzz: %s\n", settings.status().ToString().c_str());
+    return 2;
+  }
+  server::Logger log(server::LogLevel::kError);
+  absl::StatusOr<std::unique_ptr<server::Server>> srv =
+      server::Server::Start(*settings, &log);
+  if (!srv.ok()) {
+    std::fprintf(stderr, "d2fuzz: %s\n", srv.status().ToString().c_str());
+    return 2;
+  }
+  d2delta::core::SimBackend* sim = (*srv)->motion().sim();
+  auto channel = grpc::CreateChannel((*srv)->address(),
+                                     grpc::InsecureChannelCredentials());
+  grpc::GenericStub stub(channel);
+  auto motion = v1::MotionService::NewStub(channel);
+  auto robot = v1::RobotService::NewStub(channel);
+  auto debug = v1::DebugService::NewStub(channel);
+
+  Known known;
+  double limits_key = std::numeric_limits<double>::quiet_NaN();
+  // Keeps the robot usable: a live lease, powered, no latched fault, and
+  // the drives' position check on the limits of the geometry in use.
+  auto keep_usable = [&]() {
+    grpc::ClientContext c1;
+    v1::GetRobotInfoResponse info;
+    if (robot->GetRobotInfo(&c1, v1::GetRobotInfoRequest(), &info).ok()) {
+      const v1::JointLimits& l = info.geometry().limits();
+      const double key = l.theta1_min_rad() + 3 * l.theta1_max_rad() +
+                         5 * l.theta4_min_rad() + 7 * l.theta4_max_rad();
+      if (!(key == limits_key)) {
+        limits_key = key;
+        sim->SetPositionLimits({l.theta1_min_rad(), l.theta1_max_rad(),
+                                l.theta4_min_rad(), l.theta4_max_rad()});
+      }
+    }
+    grpc::ClientContext c2;
+    v1::RenewLeaseRequest renew;
+    renew.set_lease_id(known.lease_id);
+    v1::RenewLeaseResponse renewed;
+    if (known.lease_id.empty() ||
+        !motion->RenewLease(&c2, renew, &renewed).ok()) {
+      grpc::ClientContext c3;
+      v1::AcquireLeaseRequest acquire;
+      acquire.set_holder("d2fuzz");
+      acquire.mutable_ttl()->set_seconds(30);
+      v1::AcquireLeaseResponse lease;
+      if (motion->AcquireLease(&c3, acquire, &lease).ok()) {
+        known.lease_id = lease.lease().lease_id();
+      }
+    }
+    for (const v1::SimulatedFault f :
+         {v1::SIMULATED_FAULT_DRIVE_THETA1, v1::SIMULATED_FAULT_DRIVE_THETA4,
+          v1::SIMULATED_FAULT_ENCODER_DROPOUT, v1::SIMULATED_FAULT_COMM_TIMEOUT,
+          v1::SIMULATED_FAULT_EMERGENCY_STOP}) {
+      grpc::ClientContext c;
+      v1::InjectFaultRequest clear;
+      clear.set_fault(f);
+      clear.set_clear(true);
+      v1::InjectFaultResponse r;
+      (void)debug->InjectFault(&c, clear, &r);
+    }
+    grpc::ClientContext c4;
+    v1::ResetFaultsRequest reset;
+    reset.set_lease_id(known.lease_id);
+    v1::ResetFaultsResponse reset_r;
+    (void)motion->ResetFaults(&c4, reset, &reset_r);
+    grpc::ClientContext c5;
+    v1::EnableRequest enable;
+    enable.set_lease_id(known.lease_id);
+    v1::EnableResponse enabled;
+    (void)motion->Enable(&c5, enable, &enabled);
+    grpc::ClientContext c6;
+    v1::SetSpeedOverrideRequest full;
+    full.set_speed_override_percent(100);
+    v1::SetSpeedOverrideResponse o;
+    (void)motion->SetSpeedOverride(&c6, full, &o);
+  };
+  keep_usable();
+
+  const std::vector<Method> methods = AllMethods();
+  Generator gen(seed);
+  google::protobuf::DynamicMessageFactory factory;
+  std::map<std::string, int> by_code;
+  std::map<std::string, std::map<std::string, int>> by_method;
+  int failures = 0;
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < iterations; ++i) {
+    if (i % 4 == 0) keep_usable();
+    const Method& m = methods[static_cast<size_t>(
+        gen.Uniform(0, static_cast<int>(methods.size()) - 1))];
+    std::vector<grpc::ByteBuffer> requests;
+    std::vector<std::string> texts;
+    const int n = m.client_streaming ? gen.Uniform(0, 4) : 1;
+    for (int k = 0; k < n; ++k) {
+      std::unique_ptr<Message> request(factory.GetPrototype(m.input)->New());
+      gen.Fill(request.get(), known, 0);
+      requests.push_back(ToBuffer(*request));
+      if (verbose) texts.push_back(request->ShortDebugString());
+    }
+    const grpc::Status status =
+        Call(&stub, m.path, requests, m.server_streaming, 2);
+    const auto code = static_cast<absl::StatusCode>(status.error_code());
+    ++by_code[absl::StatusCodeToString(code)];
+    ++by_method[m.path][absl::StatusCodeToString(code)];
+    if (!show_code.empty() && absl::StatusCodeToString(code) == show_code) {
+      std::printf("%s: %s\n", m.path.c_str(), status.error_message().c_str());
+    }
+    if (code == absl::StatusCode::kInternal ||
+        code == absl::StatusCode::kUnknown) {
+      ++failures;
+      std::fprintf(stderr, "d2fuzz: %s -> %s: %s\n", m.path.c_str(),
+                   absl::StatusCodeToString(code).c_str(),
+                   status.error_message().c_str());
+      for (const std::string& t : texts) {
+        std::fprintf(stderr, "  request: %.500s\n", t.c_str());
+      }
+    }
+    if (sim->setpoint_violations() != 0) {
+      std::fprintf(stderr,
+                   "d2fuzz: a bad setpoint reached the drives after %s "
+                   "(call %d): %s\n",
+                   m.path.c_str(), i, sim->first_setpoint_violation().c_str());
+      return 1;
+    }
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  std::printf(
+      "d2fuzz: %d calls over %zu methods in %.1f s (seed %llu):", iterations,
+      methods.size(), seconds, static_cast<unsigned long long>(seed));
+  for (const auto& [code, count] : by_code) {
+    std::printf(" %s=%d", code.c_str(), count);
+  }
+  std::printf("\nd2fuzz: setpoint violations 0, INTERNAL/UNKNOWN %d\n",
+              failures);
+  if (by_method_report) {
+    for (const auto& [path, codes] : by_method) {
+      std::printf("  %-60s", path.c_str());
+      for (const auto& [code, count] : codes) {
+        std::printf(" %s=%d", code.c_str(), count);
+      }
+      std::printf("\n");
+    }
+  }
+  (*srv)->Shutdown(absl::Seconds(1));
+  srv->reset();
+  std::filesystem::remove_all(state_dir);
+  return failures == 0 ? 0 : 1;
+}
