@@ -187,6 +187,24 @@ absl::Status PlanOptions::Validate() const {
 // ---------------------------------------------------------------------------
 // Planning.
 
+namespace {
+
+// A plan longer than this is not a motion anyone meant (limits far too small
+// for the distance, e.g. a denormal velocity), and sampling it per cycle
+// would not fit in memory. Found by the fuzzer (d2fuzz).
+constexpr double kMaxMotionDurationS = 24.0 * 3600.0;
+
+absl::Status CheckDuration(double duration_s) {
+  if (duration_s <= kMaxMotionDurationS) return absl::OkStatus();
+  return WithErrorInfo(
+      absl::OutOfRangeError(absl::StrCat(
+          "the motion would take ", Num(duration_s), " s, more than ",
+          Num(kMaxMotionDurationS), " s: the limits are too small for it")),
+      kReasonInvalidValue, "limits");
+}
+
+}  // namespace
+
 absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanJointMove(
     std::shared_ptr<const RobotGeometry> geometry, JointAngles from,
     JointAngles to, const MotionLimits& limits, const PlanOptions& options,
@@ -249,6 +267,7 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanJointMove(
   section.binding = "joint limits";
   t->sections_.push_back(section);
   if (absl::Status s = t->TimeSections(limits, options); !s.ok()) return s;
+  if (absl::Status s = CheckDuration(t->duration_s_); !s.ok()) return s;
   if (report != nullptr) {
     std::vector<int> over;
     if (absl::Status s = t->Verify(limits, options, report, &over); !s.ok()) {
@@ -361,6 +380,7 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanToolPath(
     }
   }
   if (absl::Status s = t->TimeSections(limits, options); !s.ok()) return s;
+  if (absl::Status s = CheckDuration(t->duration_s_); !s.ok()) return s;
   if (report != nullptr) {
     std::vector<int> over;
     if (absl::Status s = t->Verify(limits, options, report, &over); !s.ok()) {

@@ -39,6 +39,31 @@ absl::Status CheckNotMoving(MotionRuntime& rt) {
   return absl::OkStatus();
 }
 
+// The robot must be inside the new geometry's joint limits: otherwise the
+// very next setpoint (the hold at the measured pose) would be outside them,
+// and no motion could start from there. Found by the fuzzer (d2fuzz).
+absl::Status CheckPoseInside(MotionRuntime& rt,
+                             const core::GeometrySpec& spec) {
+  const core::ControllerSnapshot s = rt.controller().Snapshot();
+  if (!s.feedback_valid) return absl::OkStatus();  // nothing measured yet
+  const struct {
+    const char* name;
+    double q, lo, hi;
+  } joints[] = {{"theta1", s.measured.theta1_rad, spec.limits.theta1_min_rad,
+                 spec.limits.theta1_max_rad},
+                {"theta4", s.measured.theta4_rad, spec.limits.theta4_min_rad,
+                 spec.limits.theta4_max_rad}};
+  for (const auto& j : joints) {
+    if (j.q < j.lo || j.q > j.hi) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("the robot's ", j.name, " = ", j.q,
+                       " rad is outside the new geometry's limits [", j.lo,
+                       ", ", j.hi, "] rad: move it inside them first"));
+    }
+  }
+  return absl::OkStatus();
+}
+
 // The calibrated geometry of a succeeded job whose verdict is OK, and the
 // source text of the version it becomes.
 absl::StatusOr<std::pair<core::GeometrySpec, std::string>> FittedGeometry(
@@ -94,6 +119,7 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::ApplyCalibration(
                             sc_.settings->nominal_geometry.spec(), "geometry");
         }
         if (!spec.ok()) return spec.status();
+        if (absl::Status s = CheckPoseInside(rt, *spec); !s.ok()) return s;
         absl::StatusOr<GeometryVersion> v = versions_->Apply(
             *spec, source.empty() ? "ApplyCalibration" : source);
         if (!v.ok()) return WithFieldPrefix(v.status(), "geometry");
@@ -116,6 +142,12 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::RollbackCalibration(
         if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
           return s;
         if (absl::Status s = CheckNotMoving(rt); !s.ok()) return s;
+        for (const GeometryVersion& old : versions_->List()) {
+          if (old.version != request->version()) continue;
+          if (absl::Status s = CheckPoseInside(rt, old.spec); !s.ok()) {
+            return s;
+          }
+        }
         absl::StatusOr<GeometryVersion> v =
             versions_->Rollback(request->version());
         if (!v.ok()) return v.status();

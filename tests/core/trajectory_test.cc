@@ -291,6 +291,27 @@ TEST(TrajectoryTest, AToolPathFromAnotherWorkingModeIsRefused) {
   EXPECT_THAT(std::string(t.status().message()), HasSubstr("working mode"));
 }
 
+TEST(TrajectoryTest, LimitsTooSmallForTheDistanceAreOutOfRange) {
+  // Found by the fuzzer: a denormal joint velocity is positive and finite,
+  // but the plan would last ~1e323 s and its per-cycle samples overflow.
+  MotionLimits l;
+  l.joint_velocity_rad_per_s = 4.94065645841247e-324;
+  l.joint_acceleration_rad_per_s2 = 4.94065645841247e-324;
+  PlanReport report;
+  auto t = Trajectory::PlanJointMove(Geometry(), {0, 0}, {-0.5, 0.5}, l,
+                                     PlanOptions(), &report);
+  ASSERT_EQ(t.status().code(), absl::StatusCode::kOutOfRange);
+  EXPECT_THAT(std::string(t.status().message()),
+              HasSubstr("the limits are too small for it"));
+  // A slow but meant motion (a minute) still plans.
+  l.joint_velocity_rad_per_s = 0.5 / 60.0;
+  l.joint_acceleration_rad_per_s2 = 1.0;
+  auto slow = Trajectory::PlanJointMove(Geometry(), {0, 0}, {-0.5, 0.5}, l,
+                                        PlanOptions());
+  ASSERT_TRUE(slow.ok()) << slow.status();
+  EXPECT_NEAR((*slow)->duration_s(), 60.0, 1.0);
+}
+
 TEST(TrajectoryTest, JointTargetBeyondALimitIsOutOfRange) {
   auto t = Trajectory::PlanJointMove(Geometry(), {0, 0}, {1.0, 0},
                                      MotionLimits(), PlanOptions());

@@ -31,3 +31,25 @@ def test_apply_and_rollback_change_fk(robot):
     with pytest.raises(d2delta.D2DeltaError) as e:
         robot.apply_calibration({"l2_mm": nominal_l2})
     assert e.value.code == grpc.StatusCode.FAILED_PRECONDITION
+
+
+def test_a_geometry_whose_limits_exclude_the_robot_is_refused(robot):
+    """Found by the fuzzer: applying limits that leave the robot outside
+    them would make its very next setpoint (the hold) out of limits."""
+    import d2delta
+    from d2delta.v1 import calibration_service_pb2 as c
+    from d2delta.v1 import types_pb2 as types
+    theta1 = robot.state().measured_joints.theta1_rad
+    with robot.lease("pytest-cal-limits"):
+        before = robot.info().geometry
+        request = c.ApplyCalibrationRequest(
+            lease_id=robot._lease_id, source="limits below the robot",
+            geometry=types.Geometry(limits=types.JointLimits(
+                theta1_min_rad=-1.5, theta1_max_rad=theta1 - 0.1)))
+        with pytest.raises(d2delta.D2DeltaError) as e:
+            robot._call(robot._calibration.ApplyCalibration, request)
+        assert e.value.code == grpc.StatusCode.FAILED_PRECONDITION
+        assert "theta1" in e.value.message
+        assert "outside the new geometry's limits" in e.value.message
+        # Nothing changed.
+        assert robot.info().geometry == before
