@@ -55,13 +55,19 @@ if [ "$quick" -eq 0 ]; then
   "$PYTHON" -m venv --system-site-packages "$BUILD_DIR/venv"
   "$BUILD_DIR/venv/bin/python" -m pip install --quiet --no-deps \
     --no-index "$BUILD_DIR"/wheel/d2delta-*.whl
+  # What exercises the package's own code (every client method, TLS and
+  # tokens); the server-side tests ran against build/python above.
   (cd "$ROOT/tests/python" && D2DELTA_PYTHON_INSTALLED=1 \
     D2DELTA_BUILD_DIR="$BUILD_DIR" "$BUILD_DIR/venv/bin/python" -m pytest -q \
-    -p no:cacheprovider .)
+    -p no:cacheprovider test_client.py test_motion.py test_jog.py test_cell.py \
+    test_calibration_apply.py test_calibration_job.py test_security.py)
 
   step "C++ tests under AddressSanitizer + UBSan (build-asan)"
+  # Every C++ test but the calibration fit's (the heaviest to compile; they
+  # run in the normal build): the CI budget (docs/testing.md).
   configure_and_build "$ROOT/build-asan" -DCMAKE_BUILD_TYPE=Debug \
-    -DD2DELTA_SANITIZE=ON -DD2DELTA_BUILD_BENCHMARKS=OFF
+    -DD2DELTA_SANITIZE=ON -DD2DELTA_BUILD_BENCHMARKS=OFF \
+    -DD2DELTA_BUILD_CALIBRATION_TESTS=OFF
   (cd "$ROOT/build-asan" && ctest --output-on-failure -j"$JOBS")
 
   step "C++ threaded core tests under ThreadSanitizer (build-tsan)"
