@@ -51,6 +51,7 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/str_cat.h"
+#include "bare_loop.h"
 #include "d2delta/client/client.h"
 #include "d2delta/core/loop_timing.h"
 
@@ -297,43 +298,6 @@ void Mover(const std::string& target, const std::atomic<bool>* running,
   }
 }
 
-// The controller's loop minus its work, at its priority, under the load.
-struct BareLoop {
-  d2delta::core::LatenessHistogram histogram;
-  std::atomic<bool> running{true};
-  std::string scheduler;
-  std::thread thread;
-
-  void Start() {
-    thread = std::thread([this] {
-      const int64_t period = 1'000'000;
-      int64_t next = SteadyNs() + period;
-      while (running.load(std::memory_order_acquire)) {
-        timespec ts{static_cast<time_t>(next / 1'000'000'000),
-                    static_cast<long>(next % 1'000'000'000)};  // NOLINT
-        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) ==
-               EINTR) {
-        }
-        histogram.Record(std::max<int64_t>(0, SteadyNs() - next), period);
-        next += period;
-        const int64_t now = SteadyNs();
-        if (now > next + period) next += ((now - next) / period) * period;
-      }
-    });
-    sched_param p{};
-    p.sched_priority = 50;  // the controller's default
-    const int err =
-        pthread_setschedparam(thread.native_handle(), SCHED_FIFO, &p);
-    scheduler =
-        err == 0 ? "SCHED_FIFO priority 50"
-                 : absl::StrCat("default scheduler (", std::strerror(err), ")");
-  }
-  void Stop() {
-    running.store(false);
-    thread.join();
-  }
-};
-
 double Percentile(std::vector<double>* v, double p) {
   if (v->empty()) return 0.0;
   std::sort(v->begin(), v->end());
@@ -382,7 +346,8 @@ int main(int argc, char** argv) {
   std::vector<std::thread> threads;
   std::vector<WatchResult> watched(static_cast<size_t>(watchers));
   MoverResult moved;
-  BareLoop bare;
+  // The controller's loop minus its work, at its priority, under the load.
+  d2delta::bench::BareLoop bare(1'000'000, 50);
   bare.Start();
   const int64_t t0 = SteadyNs();
   for (int i = 0; i < clients; ++i) {
@@ -443,7 +408,7 @@ int main(int argc, char** argv) {
       std::printf("watcher dropped: %s\n", w.why.c_str());
     }
   }
-  const d2delta::core::LoopTiming b = bare.histogram.Summary();
+  const d2delta::core::LoopTiming b = bare.Summary();
   const double server_p99_us =
       Metric(page, "d2delta_control_loop_lateness_seconds{quantile=\"0.99\"}") *
       1e6;
@@ -480,7 +445,7 @@ int main(int argc, char** argv) {
       static_cast<double>(rss_last) / 1024.0,
       static_cast<double>(rss_last - rss_base) / 1024.0, max_growth_mb,
       server_p99_us, server_max_us, server_late, server_cycles,
-      bare.scheduler.c_str(), b.p99_lateness_us, b.max_lateness_us,
+      bare.scheduler().c_str(), b.p99_lateness_us, b.max_lateness_us,
       static_cast<unsigned long long>(b.late_cycles),
       static_cast<unsigned long long>(b.cycles), ratio);
   bool ok = true;

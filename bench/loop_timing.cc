@@ -48,6 +48,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "bare_loop.h"
 #include "d2delta/core/controller.h"
 #include "d2delta/server/server.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
@@ -90,48 +91,19 @@ struct PhaseResult {
 PhaseResult RunBareLoop(double seconds) {
   PhaseResult r;
   r.name = "bare SCHED_FIFO loop";
-  auto histogram = std::make_unique<core::LatenessHistogram>();
-  std::atomic<bool> running{true};
-  std::atomic<bool> measuring{false};
   const int64_t period_ns = static_cast<int64_t>(std::llround(1e9 / kCycleHz));
-  // The controller's ThreadMain minus RunCycle.
-  std::thread thread([&] {
-    int64_t next = SteadyNowNs() + period_ns;
-    while (running.load(std::memory_order_acquire)) {
-      timespec ts{static_cast<time_t>(next / 1'000'000'000),
-                  static_cast<long>(next % 1'000'000'000)};  // NOLINT
-      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) ==
-             EINTR) {
-      }
-      const int64_t late = std::max<int64_t>(0, SteadyNowNs() - next);
-      if (measuring.load(std::memory_order_relaxed)) {
-        histogram->Record(late, period_ns);
-      }
-      next += period_ns;
-      const int64_t now = SteadyNowNs();
-      if (now > next + period_ns) {
-        next += ((now - next) / period_ns) * period_ns;
-      }
-    }
-  });
-  // As Controller::Start: the scheduler is set from outside the thread.
-  sched_param param{};
-  param.sched_priority = kRealtimePriority;
-  const int err =
-      pthread_setschedparam(thread.native_handle(), SCHED_FIFO, &param);
-  r.scheduler = err == 0
-                    ? absl::StrCat("SCHED_FIFO priority ", kRealtimePriority)
-                    : absl::StrCat("default scheduler: SCHED_FIFO refused (",
-                                   std::strerror(err), ")");
+  bench::BareLoop loop(period_ns, kRealtimePriority);
+  loop.set_measuring(false);
+  loop.Start();
+  r.scheduler = loop.scheduler();
   SleepSeconds(1.0);  // warm-up, not counted
-  measuring.store(true);
+  loop.set_measuring(true);
   const int64_t t0 = SteadyNowNs();
   SleepSeconds(seconds);
-  measuring.store(false);
+  loop.set_measuring(false);
   r.seconds = static_cast<double>(SteadyNowNs() - t0) * 1e-9;
-  running.store(false);
-  thread.join();
-  r.timing = histogram->Summary();
+  loop.Stop();
+  r.timing = loop.Summary();
   r.note = "1 s warm-up excluded";
   return r;
 }

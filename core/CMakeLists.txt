@@ -27,6 +27,7 @@ add_library(d2delta_core
   src/loop_timing.cc
   src/lease.cc
   src/frames.cc
+  src/json_text.cc
 )
 add_library(d2delta::core ALIAS d2delta_core)
 set_target_properties(d2delta_core PROPERTIES EXPORT_NAME core OUTPUT_NAME d2delta_core)

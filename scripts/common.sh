@@ -20,11 +20,29 @@ ensure_deps() {
   fi
 }
 
+# ccache, when installed, for every build: a rebuild of an unchanged file is
+# a cache hit, and the container's build stage (deploy/Containerfile) mounts
+# the same cache, so the image's compile reuses the host build's objects.
+# Hits across the two trees need paths relative to the source root
+# (BASEDIR), the working directory left out of the key (NOHASHDIR; only the
+# debug info's compilation directory differs), the compiler compared by
+# content (the container's g++ is the same Debian package) and the locale
+# left out (LANG is hashed by default, and the container sets none).
+CCACHE_DIR="${D2DELTA_CCACHE_DIR:-/var/tmp/d2delta-ccache}"
+export CCACHE_DIR CCACHE_BASEDIR="$ROOT" CCACHE_NOHASHDIR=true \
+  CCACHE_COMPILERCHECK=content CCACHE_SLOPPINESS=locale CCACHE_MAXSIZE=4G
+ccache_args() {
+  if command -v ccache >/dev/null 2>&1; then
+    echo "-DCMAKE_CXX_COMPILER_LAUNCHER=ccache"
+  fi
+}
+
 # configure_and_build DIR [cmake args...]
 configure_and_build() {
   local dir="$1"
   shift
-  cmake -S "$ROOT" -B "$dir" "$@" >/dev/null
+  # shellcheck disable=SC2046  # ccache_args prints zero or one word
+  cmake -S "$ROOT" -B "$dir" $(ccache_args) "$@" >/dev/null
   cmake --build "$dir" -j"$JOBS"
 }
 

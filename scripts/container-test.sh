@@ -119,7 +119,10 @@ pm tag localhost/bookworm-base docker.io/library/debian:bookworm-slim
 # --- build ---------------------------------------------------------------------
 step "image build (deploy/Containerfile; the apt layer is cached)"
 build_start=$SECONDS
-pm build --pull=never --format docker --layers \
+# The host build's compiler cache (scripts/common.sh): the build stage's
+# compile reuses its objects. The mount is not part of any layer.
+mkdir -p "$CCACHE_DIR"
+pm build --pull=never --format docker --layers -v "$CCACHE_DIR:/ccache" \
   --build-arg D2DELTA_GIT_COMMIT="$(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo unknown)" \
   -f "$ROOT/deploy/Containerfile" -t "$IMAGE" "$ROOT"
 echo "image built in $((SECONDS - build_start)) s"

@@ -7,6 +7,9 @@ set -euo pipefail
 packages=(
   # Build
   build-essential cmake pkg-config git
+  # Compiler cache: the container's build stage reuses the host build's
+  # objects (scripts/common.sh, docs/testing.md)
+  ccache
   # Core and server libraries
   libabsl-dev libeigen3-dev libceres-dev
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc grpc-proto

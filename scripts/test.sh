@@ -77,7 +77,8 @@ if [ "$quick" -eq 0 ]; then
   # simulator, the lease, the loop timing.
   tsan_tests=(controller_test controller_allocation_test sim_backend_test
               lease_test loop_timing_test)
-  cmake -S "$ROOT" -B "$ROOT/build-tsan" -DD2DELTA_TSAN=ON \
+  # shellcheck disable=SC2046  # ccache_args prints zero or one word
+  cmake -S "$ROOT" -B "$ROOT/build-tsan" $(ccache_args) -DD2DELTA_TSAN=ON \
     -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
   cmake --build "$ROOT/build-tsan" -j"$JOBS" --target "${tsan_tests[@]}"
   # Only those are built; the others show up as *_NOT_BUILT.

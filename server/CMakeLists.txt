@@ -26,7 +26,6 @@ add_library(d2delta_server
   src/rpc_metrics.cc
   src/metrics_endpoint.cc
   src/server_metrics.cc
-  src/json_text.cc
   src/status_mapping.cc
   src/convert.cc
   src/config.cc

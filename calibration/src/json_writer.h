@@ -47,9 +47,6 @@ class JsonWriter {
   bool after_key_ = false;
 };
 
-/// `s` as a quoted JSON string.
-std::string JsonQuote(absl::string_view s);
-
 }  // namespace d2delta::calibration::internal
 
 #endif  // D2DELTA_CALIBRATION_SRC_JSON_WRITER_H_

@@ -330,6 +330,16 @@ uint64_t SimBackend::setpoint_violations() const {
   return violations_;
 }
 
+uint64_t SimBackend::setpoints_checked() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return checked_;
+}
+
+uint64_t SimBackend::moving_setpoints_checked() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return checked_moving_;
+}
+
 std::string SimBackend::first_setpoint_violation() const {
   std::lock_guard<std::mutex> lock(mu_);
   return first_violation_;
@@ -337,6 +347,11 @@ std::string SimBackend::first_setpoint_violation() const {
 
 absl::StatusCode SimBackend::WriteSetpoint(const JointSetpoint& sp) {
   std::lock_guard<std::mutex> lock(mu_);
+  ++checked_;
+  if (sp.velocity_feedforward.theta1_rad_per_s != 0.0 ||
+      sp.velocity_feedforward.theta4_rad_per_s != 0.0) {
+    ++checked_moving_;
+  }
   if (std::string why = CheckSetpoint(sp); !why.empty()) {
     if (violations_++ == 0) first_violation_ = std::move(why);
     return absl::StatusCode::kInvalidArgument;

@@ -10,11 +10,11 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "json_text.h"
+#include "d2delta/core/json_text.h"
 
 namespace d2delta::server {
 
-using internal::JsonQuote;
+using core::JsonQuote;
 
 bool AuditLog::Options::IsValid(std::string* why) const {
   std::string reason;

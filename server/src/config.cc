@@ -15,8 +15,8 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "d2delta/core/error_info.h"
+#include "d2delta/core/json_text.h"
 #include "d2delta/server/convert.h"
-#include "json_text.h"
 #include "modbus_config.h"
 #include "motion_config.h"
 #include "security_config.h"
@@ -24,7 +24,7 @@
 namespace d2delta::server {
 namespace {
 
-using internal::JsonQuote;
+using core::JsonQuote;
 
 // A plain (unquoted) YAML scalar as JSON: numbers and booleans bare, the rest
 // as strings. Quoted scalars stay strings.

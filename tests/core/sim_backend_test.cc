@@ -288,6 +288,32 @@ TEST_F(SimTest, BadSetpointsAndOutputsAreRejected) {
             absl::StatusCode::kInvalidArgument);
 }
 
+// The check the fuzzer relies on: each rule rejects, is counted, and the
+// first violation is the one described.
+TEST_F(SimTest, EverySetpointIsCheckedAndViolationsAreCounted) {
+  SimOptions o = Quiet();
+  o.max_velocity_rad_per_s = 2.0;
+  Make(o);
+  EXPECT_TRUE(Write(To(0.5, 2.9)).ok());  // no position limits set yet
+  EXPECT_EQ(sim_->setpoint_violations(), 0u);
+  JointSetpoint fast = To(0.0, 0.0);
+  fast.velocity_feedforward.theta4_rad_per_s = -2.03;  // beyond 2.0 + 1 %
+  EXPECT_EQ(Write(fast).code(), absl::StatusCode::kInvalidArgument);
+  fast.velocity_feedforward.theta4_rad_per_s = -2.01;  // within the 1 %
+  EXPECT_TRUE(Write(fast).ok());
+  sim_->SetPositionLimits({-1.0, 1.0, 0.5, 3.0});
+  EXPECT_EQ(Write(To(1.01, 1.0)).code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(Write(To(0.0, 0.4)).code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_TRUE(Write(To(1.0, 0.5)).ok());  // on the limits
+  EXPECT_EQ(Write(To(0.0, INFINITY)).code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(sim_->setpoints_checked(), 7u);
+  EXPECT_EQ(sim_->moving_setpoints_checked(), 2u);  // the two fast ones
+  EXPECT_EQ(sim_->setpoint_violations(), 4u);
+  EXPECT_THAT(sim_->first_setpoint_violation(),
+              HasSubstr("theta4 velocity feed-forward -2.03 rad/s"));
+}
+
 TEST_F(SimTest, DigitalOutputsAreLoggedWithTheirTime) {
   Make(Quiet());
   clock_.AdvanceNs(2'000'000);

@@ -10,7 +10,9 @@
 // negative durations, unknown enum numbers, huge repeated fields, long
 // strings). Streaming calls get a few messages and are read a little, then
 // cancelled. It keeps the robot usable (lease, power, fault reset) so that
-// motions really run.
+// motions really run. A share of the calls (--seeded, default 0.4) are
+// instead valid motion requests with a few fields mutated
+// (motion_seeds.h), so that many moves get past validation and execute.
 //
 // Fails (exit 1) when a call ends INTERNAL or UNKNOWN, when the server
 // crashes (the process dies with it), or when the simulated drives receive
@@ -48,13 +50,15 @@
 #include "d2delta/v1/motion_service.grpc.pb.h"
 #include "d2delta/v1/robot_service.grpc.pb.h"
 #include "d2delta/v1/workspace_service.grpc.pb.h"
+#include "generator.h"
+#include "motion_seeds.h"
 
 namespace {
 
+using d2delta::fuzz::Generator;
+using d2delta::fuzz::Known;
 using google::protobuf::Descriptor;
-using google::protobuf::FieldDescriptor;
 using google::protobuf::Message;
-using google::protobuf::Reflection;
 namespace v1 = d2delta::v1;
 
 struct Method {
@@ -62,182 +66,6 @@ struct Method {
   const Descriptor* input = nullptr;
   bool client_streaming = false;
   bool server_streaming = false;
-};
-
-// Ids the fuzzer knows, so that some requests get past the first checks.
-struct Known {
-  std::string lease_id;
-  std::vector<std::string> strings = {"home", "tray", "calibrationJobs/1",
-                                      "taughtPoints/home", "workFrames/tray"};
-};
-
-class Generator {
- public:
-  explicit Generator(uint64_t seed) : rng_(seed) {}
-
-  void Fill(Message* m, const Known& known, int depth) {
-    const Descriptor* d = m->GetDescriptor();
-    const Reflection* r = m->GetReflection();
-    for (int i = 0; i < d->field_count(); ++i) {
-      const FieldDescriptor* f = d->field(i);
-      // The lease is always sent (mostly the live one): otherwise nearly
-      // every motion call stops at the lease check.
-      // Sub-messages (the move, its target) more often than scalars.
-      const double p =
-          f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE ? 0.85 : 0.6;
-      if (f->name() != "lease_id" && !Chance(p)) continue;
-      if (f->is_repeated()) {
-        const int n = Chance(0.03) ? Uniform(100, 3000) : Uniform(0, 4);
-        for (int k = 0; k < n; ++k) Add(m, r, f, known, depth);
-      } else {
-        Set(m, r, f, known, depth);
-      }
-    }
-  }
-
-  bool Chance(double p) { return std::bernoulli_distribution(p)(rng_); }
-  int Uniform(int lo, int hi) {
-    return std::uniform_int_distribution<int>(lo, hi)(rng_);
-  }
-  double Real(double lo, double hi) {
-    return std::uniform_real_distribution<double>(lo, hi)(rng_);
-  }
-
- private:
-  double Double(const FieldDescriptor* f) {
-    if (Chance(0.15)) {
-      static constexpr double kHostile[] = {
-          std::numeric_limits<double>::quiet_NaN(),
-          std::numeric_limits<double>::infinity(),
-          -std::numeric_limits<double>::infinity(),
-          1e300,
-          -1e300,
-          std::numeric_limits<double>::denorm_min(),
-          -0.0,
-          std::numeric_limits<double>::max()};
-      return kHostile[Uniform(0, 7)];
-    }
-    const std::string& n = f->name();
-    if (absl::EndsWith(n, "_rad")) return Real(-2.0, 2.0);
-    if (absl::StrContains(n, "x_mm")) return Real(-60.0, 60.0);
-    if (absl::StrContains(n, "y_mm")) return Real(-220.0, -90.0);
-    if (absl::StrContains(n, "_per_s")) return Real(-5.0, 300.0);
-    if (absl::EndsWith(n, "_mm")) return Real(-5.0, 200.0);
-    if (absl::StrContains(n, "percent")) return Real(-10.0, 120.0);
-    return Real(-3.0, 3.0);
-  }
-  int64_t Integer() {
-    static constexpr int64_t kValues[] = {0,
-                                          1,
-                                          -1,
-                                          2,
-                                          7,
-                                          100000,
-                                          std::numeric_limits<int32_t>::max(),
-                                          std::numeric_limits<int32_t>::min()};
-    return Chance(0.7) ? kValues[Uniform(0, 7)] : Uniform(-1000, 1000);
-  }
-  std::string String(const FieldDescriptor* f, const Known& known) {
-    if (absl::StrContains(f->name(), "lease_id") && Chance(0.9)) {
-      return known.lease_id;
-    }
-    // Mostly no frame or point: the robot frame, a plain target.
-    if ((absl::StrContains(f->name(), "frame") ||
-         absl::StrContains(f->name(), "point")) &&
-        Chance(0.7)) {
-      return "";
-    }
-    if (Chance(0.4)) {
-      return known.strings[static_cast<size_t>(
-          Uniform(0, static_cast<int>(known.strings.size()) - 1))];
-    }
-    if (Chance(0.05)) return std::string(Uniform(1000, 20000), 'x');
-    std::string s;
-    const int n = Uniform(0, 12);
-    for (int i = 0; i < n; ++i) {
-      s.push_back(Chance(0.9) ? static_cast<char>(Uniform('a', 'z'))
-                              : static_cast<char>(Uniform(1, 255)));
-    }
-    return s;
-  }
-  int Enum(const FieldDescriptor* f) {
-    const auto* e = f->enum_type();
-    if (Chance(0.15)) return Uniform(-3, 40);  // unknown numbers too
-    return e->value(Uniform(0, e->value_count() - 1))->number();
-  }
-
-  void Set(Message* m, const Reflection* r, const FieldDescriptor* f,
-           const Known& known, int depth) {
-    switch (f->cpp_type()) {
-      case FieldDescriptor::CPPTYPE_DOUBLE:
-        r->SetDouble(m, f, Double(f));
-        break;
-      case FieldDescriptor::CPPTYPE_FLOAT:
-        r->SetFloat(m, f, static_cast<float>(Double(f)));
-        break;
-      case FieldDescriptor::CPPTYPE_INT32:
-        r->SetInt32(m, f, static_cast<int32_t>(Integer()));
-        break;
-      case FieldDescriptor::CPPTYPE_INT64:
-        r->SetInt64(m, f, Integer());
-        break;
-      case FieldDescriptor::CPPTYPE_UINT32:
-        r->SetUInt32(m, f, static_cast<uint32_t>(Integer()));
-        break;
-      case FieldDescriptor::CPPTYPE_UINT64:
-        r->SetUInt64(m, f, static_cast<uint64_t>(Integer()));
-        break;
-      case FieldDescriptor::CPPTYPE_BOOL:
-        r->SetBool(m, f, Chance(0.5));
-        break;
-      case FieldDescriptor::CPPTYPE_ENUM:
-        r->SetEnumValue(m, f, Enum(f));
-        break;
-      case FieldDescriptor::CPPTYPE_STRING:
-        r->SetString(m, f, String(f, known));
-        break;
-      case FieldDescriptor::CPPTYPE_MESSAGE:
-        if (depth < 5) Fill(r->MutableMessage(m, f), known, depth + 1);
-        break;
-    }
-  }
-  void Add(Message* m, const Reflection* r, const FieldDescriptor* f,
-           const Known& known, int depth) {
-    switch (f->cpp_type()) {
-      case FieldDescriptor::CPPTYPE_DOUBLE:
-        r->AddDouble(m, f, Double(f));
-        break;
-      case FieldDescriptor::CPPTYPE_FLOAT:
-        r->AddFloat(m, f, static_cast<float>(Double(f)));
-        break;
-      case FieldDescriptor::CPPTYPE_INT32:
-        r->AddInt32(m, f, static_cast<int32_t>(Integer()));
-        break;
-      case FieldDescriptor::CPPTYPE_INT64:
-        r->AddInt64(m, f, Integer());
-        break;
-      case FieldDescriptor::CPPTYPE_UINT32:
-        r->AddUInt32(m, f, static_cast<uint32_t>(Integer()));
-        break;
-      case FieldDescriptor::CPPTYPE_UINT64:
-        r->AddUInt64(m, f, static_cast<uint64_t>(Integer()));
-        break;
-      case FieldDescriptor::CPPTYPE_BOOL:
-        r->AddBool(m, f, Chance(0.5));
-        break;
-      case FieldDescriptor::CPPTYPE_ENUM:
-        r->AddEnumValue(m, f, Enum(f));
-        break;
-      case FieldDescriptor::CPPTYPE_STRING:
-        r->AddString(m, f, String(f, known));
-        break;
-      case FieldDescriptor::CPPTYPE_MESSAGE:
-        if (depth < 5) Fill(r->AddMessage(m, f), known, depth + 1);
-        break;
-    }
-  }
-
-  std::mt19937_64 rng_;
 };
 
 grpc::ByteBuffer ToBuffer(const Message& m) {
@@ -334,6 +162,10 @@ int main(int argc, char** argv) {
                  "print the message of every call ending with this code "
                  "(e.g. FAILED_PRECONDITION)");
   app.add_flag("--by-method", by_method_report, "print the codes per method");
+  double seeded = 0.4;
+  app.add_option("--seeded", seeded,
+                 "share of calls that are mutated valid motion requests")
+      ->check(CLI::Range(0.0, 1.0));
   CLI11_PARSE(app, argc, argv);
 
   namespace server = d2delta::server;
@@ -366,6 +198,19 @@ int main(int argc, char** argv) {
   auto motion = v1::MotionService::NewStub(channel);
   auto robot = v1::RobotService::NewStub(channel);
   auto debug = v1::DebugService::NewStub(channel);
+  auto kinematics = v1::KinematicsService::NewStub(channel);
+  const d2delta::fuzz::InverseKinematicsFn ik =
+      [&](const v1::ToolPoint& p) -> std::optional<v1::JointAngles> {
+    grpc::ClientContext c;
+    v1::InverseKinematicsRequest request;
+    *request.mutable_tool() = p;
+    v1::InverseKinematicsResponse response;
+    if (!kinematics->InverseKinematics(&c, request, &response).ok() ||
+        response.solutions_size() == 0) {
+      return std::nullopt;
+    }
+    return response.solutions(0).joints();
+  };
 
   Known known;
   double limits_key = std::numeric_limits<double>::quiet_NaN();
@@ -429,6 +274,13 @@ int main(int argc, char** argv) {
   keep_usable();
 
   const std::vector<Method> methods = AllMethods();
+  std::vector<const Method*> seeded_methods;
+  for (const std::string& path : d2delta::fuzz::SeededMethods()) {
+    for (const Method& m : methods) {
+      if (m.path == path) seeded_methods.push_back(&m);
+    }
+  }
+  int moves_started = 0;
   Generator gen(seed);
   google::protobuf::DynamicMessageFactory factory;
   std::map<std::string, int> by_code;
@@ -437,14 +289,25 @@ int main(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
   for (int i = 0; i < iterations; ++i) {
     if (i % 4 == 0) keep_usable();
-    const Method& m = methods[static_cast<size_t>(
-        gen.Uniform(0, static_cast<int>(methods.size()) - 1))];
+    const bool from_seed = gen.Chance(seeded);
+    const Method& m =
+        from_seed ? *seeded_methods[static_cast<size_t>(gen.Uniform(
+                        0, static_cast<int>(seeded_methods.size()) - 1))]
+                  : methods[static_cast<size_t>(
+                        gen.Uniform(0, static_cast<int>(methods.size()) - 1))];
     std::vector<grpc::ByteBuffer> requests;
     std::vector<std::string> texts;
     const int n = m.client_streaming ? gen.Uniform(0, 4) : 1;
     for (int k = 0; k < n; ++k) {
-      std::unique_ptr<Message> request(factory.GetPrototype(m.input)->New());
-      gen.Fill(request.get(), known, 0);
+      std::unique_ptr<Message> request;
+      if (from_seed) {
+        request = d2delta::fuzz::ValidMotionRequest(m.path, &gen, known, ik);
+        // Most stay valid; the others have one or two values made wrong.
+        if (gen.Chance(0.5)) gen.Mutate(request.get(), known, 0.15);
+      } else {
+        request.reset(factory.GetPrototype(m.input)->New());
+        gen.Fill(request.get(), known, 0);
+      }
       requests.push_back(ToBuffer(*request));
       if (verbose) texts.push_back(request->ShortDebugString());
     }
@@ -453,6 +316,10 @@ int main(int argc, char** argv) {
     const auto code = static_cast<absl::StatusCode>(status.error_code());
     ++by_code[absl::StatusCodeToString(code)];
     ++by_method[m.path][absl::StatusCodeToString(code)];
+    if (code == absl::StatusCode::kOk &&
+        absl::StartsWith(m.path, "/d2delta.v1.MotionService/Move")) {
+      ++moves_started;
+    }
     if (!show_code.empty() && absl::StatusCodeToString(code) == show_code) {
       std::printf("%s: %s\n", m.path.c_str(), status.error_message().c_str());
     }
@@ -483,8 +350,12 @@ int main(int argc, char** argv) {
   for (const auto& [code, count] : by_code) {
     std::printf(" %s=%d", code.c_str(), count);
   }
-  std::printf("\nd2fuzz: setpoint violations 0, INTERNAL/UNKNOWN %d\n",
-              failures);
+  std::printf(
+      "\nd2fuzz: moves started %d; setpoints checked %llu (%llu moving), "
+      "violations 0; INTERNAL/UNKNOWN %d\n",
+      moves_started, static_cast<unsigned long long>(sim->setpoints_checked()),
+      static_cast<unsigned long long>(sim->moving_setpoints_checked()),
+      failures);
   if (by_method_report) {
     for (const auto& [path, codes] : by_method) {
       std::printf("  %-60s", path.c_str());

@@ -96,17 +96,26 @@ def test_the_circle_on_fake_drives_follows_the_plan(rig):
                                        tool_speed_mm_per_s=60.0)
             assert status.outcome == motion_pb2.MOTION_OUTCOME_SUCCEEDED
             record = robot.record(status.motion_id)
-    worst = 0.0
+    errors_mm = []
     for s in record.samples:
         p, m = s.planned_tool.position, s.measured_tool.position
-        worst = max(worst, ((p.x_mm - m.x_mm) ** 2 +
-                            (p.y_mm - m.y_mm) ** 2) ** 0.5)
-        # On the circle, within the drives' lag (30 Hz servo, 250 Hz bus).
+        errors_mm.append(((p.x_mm - m.x_mm) ** 2 + (p.y_mm - m.y_mm) ** 2)
+                         ** 0.5)
+        # On the circle, within the drives' lag (30 Hz servo, 250 Hz bus):
+        # lagging along the path keeps a point on the circle.
         r = ((m.x_mm ** 2) + (m.y_mm + 155.0) ** 2) ** 0.5
         assert abs(r - 20.0) < 1.0
-    assert len(record.samples) > 500
-    print(f"worst tracking {worst:.3f} mm")
-    assert worst < 2.0, worst
+    assert len(errors_mm) > 500
+    errors_mm.sort()
+    p95, worst = errors_mm[int(0.95 * len(errors_mm))], errors_mm[-1]
+    print(f"tracking p95 {p95:.3f} mm, worst {worst:.3f} mm")
+    # Behind the plan by the drives' lag: about 0.3 mm at 60 mm/s (p95 0.4 to
+    # 0.6 mm measured, idle or with every core busy). The worst sample is
+    # bounded loosely: the fake drives are an ordinary process, and a VM's
+    # stall of a few tens of ms puts one sample 2 mm behind (seen in CI),
+    # without anything being wrong with the path.
+    assert p95 < 1.0, p95
+    assert worst < 4.0, worst
 
 
 def test_a_dead_drive_is_a_fault_and_a_dead_server_trips_the_watchdog(rig):

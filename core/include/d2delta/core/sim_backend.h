@@ -104,6 +104,10 @@ class SimBackend final : public Backend {
   /// asserts the count stays 0. Limits unset: positions are not checked.
   void SetPositionLimits(const JointLimits& limits);
   uint64_t setpoint_violations() const;
+  /// Setpoints received (and so checked), violations included; of them,
+  /// those with a velocity feed-forward (the arm moving, not holding).
+  uint64_t setpoints_checked() const;
+  uint64_t moving_setpoints_checked() const;
   /// The first violation, described ("" if none).
   std::string first_setpoint_violation() const;
 
@@ -149,6 +153,8 @@ class SimBackend final : public Backend {
   bool check_positions_ = false;
   JointLimits position_limits_;
   uint64_t violations_ = 0;
+  uint64_t checked_ = 0;
+  uint64_t checked_moving_ = 0;
   std::string first_violation_;
   std::vector<DigitalOutputEvent> output_log_;
 };
