@@ -20,7 +20,8 @@ ensure_deps() {
   fi
 }
 
-# ccache, when installed, for every build: a rebuild of an unchanged file is
+# ccache, when installed, for the builds of build/ (the sanitizer builds
+# turn it off: scripts/test.sh): a rebuild of an unchanged file is
 # a cache hit, and the container's build stage (deploy/Containerfile) mounts
 # the same cache, so the image's compile reuses the host build's objects.
 # Hits across the two trees need paths relative to the source root
@@ -31,18 +32,22 @@ ensure_deps() {
 CCACHE_DIR="${D2DELTA_CCACHE_DIR:-/var/tmp/d2delta-ccache}"
 export CCACHE_DIR CCACHE_BASEDIR="$ROOT" CCACHE_NOHASHDIR=true \
   CCACHE_COMPILERCHECK=content CCACHE_SLOPPINESS=locale CCACHE_MAXSIZE=4G
+# ccache_args [on|off]: the cmake argument that turns the cache on or off
+# (off also clears a launcher an earlier configure of the tree set).
 ccache_args() {
-  if command -v ccache >/dev/null 2>&1; then
+  if [ "${1:-on}" = on ] && command -v ccache >/dev/null 2>&1; then
     echo "-DCMAKE_CXX_COMPILER_LAUNCHER=ccache"
+  else
+    echo "-DCMAKE_CXX_COMPILER_LAUNCHER="
   fi
 }
 
-# configure_and_build DIR [cmake args...]
+# configure_and_build DIR [cmake args...]   (D2DELTA_CCACHE=off: no cache)
 configure_and_build() {
   local dir="$1"
   shift
-  # shellcheck disable=SC2046  # ccache_args prints zero or one word
-  cmake -S "$ROOT" -B "$dir" $(ccache_args) "$@" >/dev/null
+  cmake -S "$ROOT" -B "$dir" "$(ccache_args "${D2DELTA_CCACHE:-on}")" "$@" \
+    >/dev/null
   cmake --build "$dir" -j"$JOBS"
 }
 

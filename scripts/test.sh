@@ -65,7 +65,11 @@ if [ "$quick" -eq 0 ]; then
   step "C++ tests under AddressSanitizer + UBSan (build-asan)"
   # Every C++ test but the calibration fit's (the heaviest to compile; they
   # run in the normal build): the CI budget (docs/testing.md).
-  configure_and_build "$ROOT/build-asan" -DCMAKE_BUILD_TYPE=Debug \
+  # Without ccache: nothing reuses these objects, and on a miss its
+  # preprocessing pass costs about a fifth of an -O0 compile (2.5 min of
+  # CI; docs/testing.md).
+  D2DELTA_CCACHE=off configure_and_build "$ROOT/build-asan" \
+    -DCMAKE_BUILD_TYPE=Debug \
     -DD2DELTA_SANITIZE=ON -DD2DELTA_BUILD_BENCHMARKS=OFF \
     -DD2DELTA_BUILD_CALIBRATION_TESTS=OFF
   (cd "$ROOT/build-asan" && ctest --output-on-failure -j"$JOBS")
@@ -77,8 +81,7 @@ if [ "$quick" -eq 0 ]; then
   # simulator, the lease, the loop timing.
   tsan_tests=(controller_test controller_allocation_test sim_backend_test
               lease_test loop_timing_test)
-  # shellcheck disable=SC2046  # ccache_args prints zero or one word
-  cmake -S "$ROOT" -B "$ROOT/build-tsan" $(ccache_args) -DD2DELTA_TSAN=ON \
+  cmake -S "$ROOT" -B "$ROOT/build-tsan" "$(ccache_args off)" -DD2DELTA_TSAN=ON \
     -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
   cmake --build "$ROOT/build-tsan" -j"$JOBS" --target "${tsan_tests[@]}"
   # Only those are built; the others show up as *_NOT_BUILT.
