@@ -364,10 +364,14 @@ def test_tls_refuses_plaintext_and_an_untrusted_server(tls_server, pki, how):
 
 
 def s_client(target, *args):
+    # errors="replace": after a handshake s_client prints what the server
+    # sent, and the server's HTTP/2 SETTINGS frame is binary (it arrives
+    # before s_client exits, or not, by timing).
     host, port = target.rsplit(":", 1)
     return subprocess.run(
         ["openssl", "s_client", "-connect", f"{host}:{port}", "-alpn", "h2",
-         *args], input="", capture_output=True, text=True, timeout=10)
+         *args], input="", capture_output=True, text=True, errors="replace",
+        timeout=10)
 
 
 def test_tls_is_1_2_or_newer(tls_server):
