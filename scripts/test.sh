@@ -65,9 +65,8 @@ if [ "$quick" -eq 0 ]; then
   step "C++ tests under AddressSanitizer + UBSan (build-asan)"
   # Every C++ test but the calibration fit's (the heaviest to compile; they
   # run in the normal build): the CI budget (docs/testing.md).
-  # Without ccache: nothing reuses these objects, and on a miss its
-  # preprocessing pass costs about a fifth of an -O0 compile (2.5 min of
-  # CI; docs/testing.md).
+  # Without ccache: nothing reuses these objects, so they are not stored
+  # (the build takes the same time either way; docs/testing.md).
   D2DELTA_CCACHE=off configure_and_build "$ROOT/build-asan" \
     -DCMAKE_BUILD_TYPE=Debug \
     -DD2DELTA_SANITIZE=ON -DD2DELTA_BUILD_BENCHMARKS=OFF \
