@@ -85,8 +85,8 @@ std::vector<std::string> SeededMethods() {
 std::unique_ptr<google::protobuf::Message> ValidMotionRequest(
     const std::string& method, Generator* gen, const Known& known,
     const InverseKinematicsFn& ik) {
-  const std::string name = method.substr(sizeof(kService) - 1);
   if (method.rfind(kService, 0) != 0) return nullptr;
+  const std::string name = method.substr(sizeof(kService) - 1);
   if (name == "MoveJoints") {
     auto r = Start<v1::MoveJointsRequest>(gen, known);
     if (std::optional<v1::JointAngles> q = ik(Point(gen))) {
