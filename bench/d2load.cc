@@ -182,7 +182,8 @@ void Timed(std::map<std::string, OpStats>* stats, const char* name, F call) {
 
 void ClientThread(const std::string& target, uint64_t seed,
                   const std::atomic<bool>* running,
-                  std::atomic<int64_t>* budget, Totals* totals) {
+                  std::atomic<int64_t>* budget, std::atomic<int64_t>* done,
+                  Totals* totals) {
   ClientOptions options;
   options.target = target;
   options.timeout = absl::Seconds(10);
@@ -235,12 +236,13 @@ void ClientThread(const std::string& target, uint64_t seed,
         return got ? absl::OkStatus() : end;
       });
     }
+    done->fetch_add(1, std::memory_order_relaxed);
   }
   totals->Merge(stats);
 }
 
 struct WatchResult {
-  uint64_t messages = 0;
+  std::atomic<uint64_t> messages{0};  // read by main() while it runs
   bool dropped = false;
   std::string why;
 };
@@ -260,14 +262,14 @@ void Watcher(const std::string& target, const std::atomic<bool>* running,
       out->why = s->Finish().ToString();
       return;
     }
-    ++out->messages;
+    out->messages.fetch_add(1, std::memory_order_relaxed);
   }
   s->Cancel();
   (void)s->Finish();
 }
 
 struct MoverResult {
-  uint64_t motions = 0;
+  std::atomic<uint64_t> motions{0};  // read by main() while it runs
   uint64_t failures = 0;
   std::string first_failure;
 };
@@ -293,7 +295,7 @@ void Mover(const std::string& target, const std::atomic<bool>* running,
       fail(m.status());
       break;
     }
-    ++out->motions;
+    out->motions.fetch_add(1, std::memory_order_relaxed);
     there = !there;
   }
 }
@@ -345,6 +347,7 @@ int main(int argc, char** argv) {
   Totals totals;
   std::vector<std::thread> threads;
   std::vector<WatchResult> watched(static_cast<size_t>(watchers));
+  std::vector<std::atomic<int64_t>> client_calls(static_cast<size_t>(clients));
   MoverResult moved;
   // The controller's loop minus its work, at its priority, under the load.
   d2delta::bench::BareLoop bare(1'000'000, 50);
@@ -352,7 +355,8 @@ int main(int argc, char** argv) {
   const int64_t t0 = SteadyNs();
   for (int i = 0; i < clients; ++i) {
     threads.emplace_back(ClientThread, server.target, 1000 + i, &running,
-                         &budget, &totals);
+                         &budget, &client_calls[static_cast<size_t>(i)],
+                         &totals);
   }
   for (int i = 0; i < watchers; ++i) {
     threads.emplace_back(Watcher, server.target, &running,
@@ -360,15 +364,34 @@ int main(int argc, char** argv) {
   }
   threads.emplace_back(Mover, server.target, &running, &moved);
 
-  // Memory: the first sample after 1 s of load (connections, caches and
-  // pools set up) is the baseline; "flat" is measured from there.
+  // Memory: the baseline is the first sample once every part of the load
+  // has done some work (connections, caches, pools and streams set up),
+  // counted in work, not in seconds, so that a loaded machine's slower
+  // warm-up does not look like growth: each client 200 calls (less with a
+  // small --max-calls: half its share), each watcher 20 messages, the mover
+  // both ways twice. "Flat" is measured from there.
+  const int64_t warm_calls =
+      std::min<int64_t>(200, max_calls / std::max(1, clients) / 2);
+  auto warmed_up = [&] {
+    for (const std::atomic<int64_t>& n : client_calls) {
+      if (n.load(std::memory_order_relaxed) < warm_calls) return false;
+    }
+    for (const WatchResult& w : watched) {
+      if (w.messages.load(std::memory_order_relaxed) < 20) return false;
+    }
+    return moved.motions.load(std::memory_order_relaxed) >= 4;
+  };
   long rss_base = -1, rss_peak = 0, rss_last = 0;
+  double warm_s = -1.0;
   while (running.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     const double t = static_cast<double>(SteadyNs() - t0) * 1e-9;
     rss_last = RssKb(server.pid);
     rss_peak = std::max(rss_peak, rss_last);
-    if (rss_base < 0 && t >= 1.0) rss_base = rss_last;
+    if (rss_base < 0 && warmed_up()) {
+      rss_base = rss_last;
+      warm_s = t;
+    }
     if (t >= seconds || budget.load() <= 0) running.store(false);
   }
   const double elapsed = static_cast<double>(SteadyNs() - t0) * 1e-9;
@@ -402,7 +425,7 @@ int main(int argc, char** argv) {
   }
   uint64_t messages = 0, dropped = 0;
   for (const WatchResult& w : watched) {
-    messages += w.messages;
+    messages += w.messages.load();
     if (w.dropped) {
       ++dropped;
       std::printf("watcher dropped: %s\n", w.why.c_str());
@@ -420,12 +443,21 @@ int main(int argc, char** argv) {
   const double server_cycles =
       Metric(page, "d2delta_control_loop_cycles_total");
   const double ratio = server_p99_us / std::max(b.p99_lateness_us, 1.0);
+  char base_text[64] = "never warmed up (the run ended first)";
+  char growth_text[32] = "growth unknown";
+  if (rss_base >= 0) {
+    std::snprintf(base_text, sizeof(base_text),
+                  "%.1f MB after warm-up (%.1f s)",
+                  static_cast<double>(rss_base) / 1024.0, warm_s);
+    std::snprintf(growth_text, sizeof(growth_text), "growth %.1f MB",
+                  static_cast<double>(rss_last - rss_base) / 1024.0);
+  }
   std::printf(
       "\ncalls: %llu in %.1f s = %.0f /s, errors %llu\n"
       "state streams: %d at 100 Hz, %llu messages (%.0f /s), dropped %llu\n"
       "motions: %llu, failed %llu%s%s\n"
-      "server memory (RSS): %.1f MB after 1 s, peak %.1f MB, end %.1f MB "
-      "(growth %.1f MB, limit %.0f MB)\n"
+      "server memory (RSS): %s, peak %.1f MB, end %.1f MB (%s, limit %.0f "
+      "MB)\n"
       "control loop: p99 lateness %.1f us, max %.1f us, late cycles %.0f of "
       "%.0f\n"
       "bare loop (%s, same load): p99 %.1f us, max %.1f us, late %llu of "
@@ -437,13 +469,11 @@ int main(int argc, char** argv) {
       static_cast<unsigned long long>(messages),
       static_cast<double>(messages) / elapsed,
       static_cast<unsigned long long>(dropped),
-      static_cast<unsigned long long>(moved.motions),
+      static_cast<unsigned long long>(moved.motions.load()),
       static_cast<unsigned long long>(moved.failures),
-      moved.failures ? ": " : "", moved.first_failure.c_str(),
-      static_cast<double>(rss_base) / 1024.0,
+      moved.failures ? ": " : "", moved.first_failure.c_str(), base_text,
       static_cast<double>(rss_peak) / 1024.0,
-      static_cast<double>(rss_last) / 1024.0,
-      static_cast<double>(rss_last - rss_base) / 1024.0, max_growth_mb,
+      static_cast<double>(rss_last) / 1024.0, growth_text, max_growth_mb,
       server_p99_us, server_max_us, server_late, server_cycles,
       bare.scheduler().c_str(), b.p99_lateness_us, b.max_lateness_us,
       static_cast<unsigned long long>(b.late_cycles),
@@ -455,9 +485,15 @@ int main(int argc, char** argv) {
   };
   check(errors == 0, "no call failed");
   check(dropped == 0, "no state stream was dropped");
-  check(moved.failures == 0 && moved.motions > 0, "every motion succeeded");
-  check(static_cast<double>(rss_last - rss_base) / 1024.0 <= max_growth_mb,
-        "server memory flat after warm-up");
+  check(moved.failures == 0 && moved.motions.load() > 0,
+        "every motion succeeded");
+  // Without a baseline there is nothing to compare: the run ended before
+  // the warm-up's work was done (too short for this machine).
+  check(rss_base >= 0 &&
+            static_cast<double>(rss_last - rss_base) / 1024.0 <= max_growth_mb,
+        rss_base >= 0 ? "server memory flat after warm-up"
+                      : "server memory flat after warm-up (never warmed up: "
+                        "run longer)");
   check(WIFEXITED(status) && WEXITSTATUS(status) == 0,
         "the server exited cleanly on SIGTERM");
   const bool lateness_ok = server_p99_us <= 1.5 * b.p99_lateness_us + 20.0;

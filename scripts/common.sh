@@ -6,8 +6,28 @@ JOBS="${D2DELTA_JOBS:-2}"
 PYTHON=/usr/bin/python3  # Debian's, which has grpcio/protobuf/numpy/pytest
 
 # A step's header, with the time since the script started (the CI budget is
-# per step in docs/testing.md).
-step() { printf '\n==> [%dm%02ds] %s\n' $((SECONDS / 60)) $((SECONDS % 60)) "$*"; }
+# per step in docs/testing.md). Each step's name and start are kept for
+# step_table.
+STEP_NAMES=()
+STEP_STARTS=()
+step() {
+  printf '\n==> [%dm%02ds] %s\n' $((SECONDS / 60)) $((SECONDS % 60)) "$*"
+  STEP_NAMES+=("$*")
+  STEP_STARTS+=("$SECONDS")
+}
+# step_table: how long each step took (up to now), as a table; the last row
+# is the total. scripts/test.sh prints it at the end, failed or not.
+step_table() {
+  local n=${#STEP_NAMES[@]} i end took
+  [ "$n" -gt 0 ] || return 0
+  printf '\n%-72s %9s\n' "step" "time"
+  for ((i = 0; i < n; i++)); do
+    if ((i + 1 < n)); then end=${STEP_STARTS[i + 1]}; else end=$SECONDS; fi
+    took=$((end - STEP_STARTS[i]))
+    printf '%-72.72s %5dm%02ds\n' "${STEP_NAMES[i]}" $((took / 60)) $((took % 60))
+  done
+  printf '%-72s %5dm%02ds\n' "total" $((SECONDS / 60)) $((SECONDS % 60))
+}
 
 ensure_deps() {
   if [ "$(id -u)" -eq 0 ]; then
@@ -42,12 +62,24 @@ ccache_args() {
   fi
 }
 
+# linker_args: the cmake arguments that link with mold when it is installed
+# (scripts/install-deps.sh installs it): it links our test binaries, each
+# of which carries the server's debug information, several times faster than
+# GNU ld (docs/testing.md). Printed one per line, for unquoted use.
+linker_args() {
+  if command -v mold >/dev/null 2>&1; then
+    echo "-DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=mold"
+    echo "-DCMAKE_SHARED_LINKER_FLAGS=-fuse-ld=mold"
+  fi
+}
+
 # configure_and_build DIR [cmake args...]   (D2DELTA_CCACHE=off: no cache)
 configure_and_build() {
   local dir="$1"
   shift
-  cmake -S "$ROOT" -B "$dir" "$(ccache_args "${D2DELTA_CCACHE:-on}")" "$@" \
-    >/dev/null
+  # shellcheck disable=SC2046  # linker_args: one argument per line
+  cmake -S "$ROOT" -B "$dir" "$(ccache_args "${D2DELTA_CCACHE:-on}")" \
+    $(linker_args) "$@" >/dev/null
   cmake --build "$dir" -j"$JOBS"
 }
 

@@ -13,11 +13,22 @@
 # /etc/containers. docs/deploy.md.
 #
 #   ./scripts/container-test.sh            needs root (debootstrap, podman)
+#   ./scripts/container-test.sh --prepare  only what needs the network and not
+#                                          our build: the tools, the base image,
+#                                          the build stage's package layer
+#                                          (scripts/test.sh runs it beside the
+#                                          host's compile)
 #   D2DELTA_CONTAINER_CACHE=DIR            where the base tarball and podman's
 #                                          storage live (default
 #                                          /var/tmp/d2delta-container)
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
+prepare=0
+case "${1:-}" in
+  --prepare) prepare=1 ;;
+  "") ;;
+  *) echo "usage: $0 [--prepare]" >&2; exit 2 ;;
+esac
 
 CACHE=${D2DELTA_CONTAINER_CACHE:-/var/tmp/d2delta-container}
 IMAGE=localhost/d2delta:test
@@ -116,6 +127,15 @@ fi
 pm tag localhost/bookworm-base docker.io/library/debian:bookworm
 pm tag localhost/bookworm-base docker.io/library/debian:bookworm-slim
 
+if [ "$prepare" -eq 1 ]; then
+  step "image build: the build stage's package layer (deploy/Containerfile)"
+  pm build --pull=never --format docker --layers --target build-deps \
+    -f "$ROOT/deploy/Containerfile" -t localhost/d2delta-build-deps:test "$ROOT"
+  trap - EXIT
+  step "container prepared in $((SECONDS - start)) s"
+  exit 0
+fi
+
 # --- build ---------------------------------------------------------------------
 step "image build (deploy/Containerfile; the apt layer is cached)"
 build_start=$SECONDS
@@ -206,9 +226,11 @@ wait_healthy
   echo "note: the control loop did not get real-time priority here"
 
 step "TLS and tokens: refused without them, metrics served"
-env -u D2DELTA_TLS_CA "$D2CTL" --target "$TARGET" --timeout 2 info >/dev/null 2>&1 &&
+# (10 s: a TLS handshake on a loaded machine must not turn the refusal into
+# a deadline.)
+env -u D2DELTA_TLS_CA "$D2CTL" --target "$TARGET" --timeout 10 info >/dev/null 2>&1 &&
   { echo "a plaintext client was served by the TLS container" >&2; exit 1; }
-out=$(env -u D2DELTA_TOKEN "$D2CTL" --target "$TARGET" --timeout 2 info 2>&1) &&
+out=$(env -u D2DELTA_TOKEN "$D2CTL" --target "$TARGET" --timeout 10 info 2>&1) &&
   { echo "a client without a token was served" >&2; exit 1; }
 echo "$out" | grep -q UNAUTHENTICATED ||
   { echo "no token: expected UNAUTHENTICATED, got: $out" >&2; exit 1; }
@@ -252,10 +274,22 @@ pm kill --signal TERM "$NAME" >/dev/null
 code=$(pm wait "$NAME")
 t1=$(date +%s.%N)
 took=$("$PYTHON" -c "print(f'{$t1 - $t0:.2f}')")
-echo "exit code $code after ${took} s"
 [ "$code" = 0 ] || { pm logs "$NAME" | tail -20 >&2; exit 1; }
-"$PYTHON" -c "import sys; sys.exit(0 if $t1 - $t0 < 3.0 else 1)" ||
+# The 3 s budget by the server's own log, from the signal to its last line
+# (log lines start with a UTC timestamp): the time podman takes to report
+# the exit on a loaded machine does not count, and is only printed.
+pm logs "$NAME" 2>&1 | "$PYTHON" -c '
+import datetime, re, sys
+def at(line):
+    return datetime.datetime.fromisoformat(line.split()[0].rstrip("Z")).timestamp()
+lines = sys.stdin.read().splitlines()
+signal = next(l for l in lines if re.search(r"stop signal=15", l))
+stopped = next(l for l in lines if re.search(r"\bstopped$", l))
+took = at(stopped) - at(signal)
+print(f"server: signal to exit {took:.2f} s (limit 3 s)")
+sys.exit(0 if 0 <= took < 3.0 else 1)' ||
   { echo "the exit took longer than 3 s" >&2; exit 1; }
+echo "exit code $code; podman saw it after ${took} s"
 pm logs "$NAME" 2>&1 | tail -2
 
 step "deploy/compose.yaml under podman-compose"

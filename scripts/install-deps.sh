@@ -5,8 +5,9 @@
 set -euo pipefail
 
 packages=(
-  # Build
-  build-essential cmake pkg-config git
+  # Build (mold: a linker several times faster than GNU ld for our test
+  # binaries; scripts/common.sh uses it when present)
+  build-essential cmake pkg-config git mold
   # Compiler cache: the container's build stage reuses the host build's
   # objects (scripts/common.sh, docs/testing.md)
   ccache

@@ -1,15 +1,21 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds, and runs the whole test suite.
 #   ./scripts/test.sh          everything CI runs: format, proto lint, C++ tests,
-#                              Python tests, the JS example, the Python wheel in
-#                              a fresh venv, the sanitizer build and its tests,
-#                              the threaded core tests under TSan, a benchmark
-#                              smoke run with the ratio report, and the
-#                              container image built and run offline (the RPC
-#                              fuzzer runs in ctest, in both C++ builds)
-#   ./scripts/test.sh --quick  inner loop: skips the wheel, sanitizers, benchmarks,
-#                              the container
-# Budget (docs/testing.md): well inside the 45 minutes CI allows on 2 cores.
+#                              the JS example, the Python suite against the
+#                              wheel installed in a fresh venv, the sanitizer
+#                              build and its tests, the threaded core tests
+#                              under TSan, a load smoke run, a benchmark smoke
+#                              run with the ratio report, and the container
+#                              image built and run offline (the RPC fuzzer runs
+#                              in ctest, in both C++ builds)
+#   ./scripts/test.sh --quick  inner loop: the Python suite against build/python
+#                              instead of the wheel; skips sanitizers, load and
+#                              benchmark runs, the container
+# With CI=true (.ci/run sets it) a test that would skip because a tool is
+# missing or did not start fails instead, and so does a machine that refuses
+# SCHED_FIFO (docs/testing.md).
+# Budget (docs/testing.md): at most 35 minutes from a cold cache on 2 cores
+# (CI allows 45); the table at the end gives each step's time.
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
 quick=0
@@ -24,7 +30,30 @@ start=$SECONDS
 step "dependencies"
 ensure_deps
 ensure_npm
-trap stop_server EXIT
+prepare_pid=""
+asan_pid=""
+stop_prepare() {
+  if [ -n "$prepare_pid" ]; then kill -TERM -- "-$prepare_pid" 2>/dev/null || true; fi
+}
+stop_asan() {
+  if [ -n "$asan_pid" ]; then kill -TERM -- "-$asan_pid" 2>/dev/null || true; fi
+}
+trap 'stop_server; stop_prepare; stop_asan; step_table' EXIT
+# The real-time tests' bounds assume a control loop the rest of the load
+# cannot preempt (docs/testing.md); with CI=true this fails without it.
+"$ROOT/scripts/realtime-check.sh"
+
+if [ "$quick" -eq 0 ]; then
+  # What the container test needs from the network (its tools, the base
+  # image, the build stage's packages) downloads while the host compiles:
+  # waiting on the mirror costs no CPU. In its own process group, so that
+  # a failure here can stop it.
+  mkdir -p "$BUILD_DIR"
+  setsid "$ROOT/scripts/container-test.sh" --prepare \
+    >"$BUILD_DIR/container-prepare.log" 2>&1 &
+  prepare_pid=$!
+  echo "container: preparing in the background ($BUILD_DIR/container-prepare.log)"
+fi
 
 step "format (clang-format, Google style)"
 "$ROOT/scripts/check-format.sh"
@@ -36,11 +65,28 @@ echo "buf lint: clean"
 step "build ($BUILD_DIR)"
 configure_and_build "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo
 
-step "C++ tests"
-(cd "$BUILD_DIR" && ctest --output-on-failure -j"$JOBS")
+if [ "$quick" -eq 0 ]; then
+  # The sanitizer build compiles beside the tests that follow, at nice 10:
+  # those spend most of their time waiting on real-time motions and servers
+  # (about one core busy of two), and must pass under such load anyway
+  # (docs/testing.md, "Proof under load"). Every C++ test but the
+  # calibration fit's (the heaviest to compile; they run in the normal
+  # build): the CI budget. Without ccache: nothing reuses these objects
+  # (docs/testing.md). -g1: line tables are what the sanitizers' reports
+  # need (about 10 % less compile time than -g).
+  # (Its own process group, like the container's preparation.)
+  D2DELTA_CCACHE=off setsid nice -n 10 bash -c "source '$ROOT/scripts/common.sh' &&
+    configure_and_build '$ROOT/build-asan' -DCMAKE_BUILD_TYPE=Debug \
+      -DCMAKE_CXX_FLAGS_DEBUG=-g1 -DD2DELTA_SANITIZE=ON \
+      -DD2DELTA_BUILD_BENCHMARKS=OFF -DD2DELTA_BUILD_CALIBRATION_TESTS=OFF" \
+    >"$BUILD_DIR/asan-build.log" 2>&1 &
+  asan_pid=$!
+  echo "build-asan: compiling in the background at nice 10 ($BUILD_DIR/asan-build.log)"
+fi
 
-step "Python tests (build/python)"
-(cd "$ROOT" && D2DELTA_BUILD_DIR="$BUILD_DIR" "$PYTHON" -m pytest -q tests/python)
+step "C++ tests"
+# Skipped tests are listed at the end (SKIP_REGULAR_EXPRESSION: tests/).
+(cd "$BUILD_DIR" && ctest --output-on-failure -j"$JOBS")
 
 step "JavaScript example (Node, @grpc/grpc-js)"
 start_server
@@ -48,29 +94,30 @@ node "$ROOT/client/js/example.js" "$SERVER_TARGET"
 stop_server
 
 if [ "$quick" -eq 0 ]; then
-  step "Python wheel, installed into a fresh venv"
+  # The whole Python suite once, against the package as users install it:
+  # the wheel, in a fresh venv (--quick: build/python, below). The examples
+  # it runs import the same package (they run with the venv's python).
+  step "Python wheel, installed into a fresh venv, and the Python suite"
   rm -rf "$BUILD_DIR/wheel" "$BUILD_DIR/venv"
   "$PYTHON" -m pip wheel --quiet --no-build-isolation --no-deps \
     -w "$BUILD_DIR/wheel" "$BUILD_DIR/python"
   "$PYTHON" -m venv --system-site-packages "$BUILD_DIR/venv"
   "$BUILD_DIR/venv/bin/python" -m pip install --quiet --no-deps \
     --no-index "$BUILD_DIR"/wheel/d2delta-*.whl
-  # What exercises the package's own code (every client method, TLS and
-  # tokens); the server-side tests ran against build/python above.
   (cd "$ROOT/tests/python" && D2DELTA_PYTHON_INSTALLED=1 \
     D2DELTA_BUILD_DIR="$BUILD_DIR" "$BUILD_DIR/venv/bin/python" -m pytest -q \
-    -p no:cacheprovider test_client.py test_motion.py test_jog.py test_cell.py \
-    test_calibration_apply.py test_calibration_job.py test_security.py)
+    -rs -p no:cacheprovider .)
+else
+  step "Python tests (build/python)"
+  (cd "$ROOT" && D2DELTA_BUILD_DIR="$BUILD_DIR" "$PYTHON" -m pytest -q -rs \
+    tests/python)
+fi
 
-  step "C++ tests under AddressSanitizer + UBSan (build-asan)"
-  # Every C++ test but the calibration fit's (the heaviest to compile; they
-  # run in the normal build): the CI budget (docs/testing.md).
-  # Without ccache: nothing reuses these objects, so they are not stored
-  # (the build takes the same time either way; docs/testing.md).
-  D2DELTA_CCACHE=off configure_and_build "$ROOT/build-asan" \
-    -DCMAKE_BUILD_TYPE=Debug \
-    -DD2DELTA_SANITIZE=ON -DD2DELTA_BUILD_BENCHMARKS=OFF \
-    -DD2DELTA_BUILD_CALIBRATION_TESTS=OFF
+if [ "$quick" -eq 0 ]; then
+
+  step "C++ tests under AddressSanitizer + UBSan (build-asan: the rest of its build)"
+  wait "$asan_pid" || { tail -40 "$BUILD_DIR/asan-build.log" >&2; exit 1; }
+  asan_pid=""
   (cd "$ROOT/build-asan" && ctest --output-on-failure -j"$JOBS")
 
   step "C++ threaded core tests under ThreadSanitizer (build-tsan)"
@@ -80,8 +127,10 @@ if [ "$quick" -eq 0 ]; then
   # simulator, the lease, the loop timing.
   tsan_tests=(controller_test controller_allocation_test sim_backend_test
               lease_test loop_timing_test)
-  cmake -S "$ROOT" -B "$ROOT/build-tsan" "$(ccache_args off)" -DD2DELTA_TSAN=ON \
-    -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+  # shellcheck disable=SC2046  # linker_args: one argument per line
+  cmake -S "$ROOT" -B "$ROOT/build-tsan" "$(ccache_args off)" $(linker_args) \
+    -DD2DELTA_TSAN=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" >/dev/null
   cmake --build "$ROOT/build-tsan" -j"$JOBS" --target "${tsan_tests[@]}"
   # Only those are built; the others show up as *_NOT_BUILT.
   (cd "$ROOT/build-tsan" &&
@@ -96,6 +145,13 @@ if [ "$quick" -eq 0 ]; then
   "$ROOT/scripts/bench.sh" --short
 
   step "container image, built and run offline (docs/deploy.md)"
+  if ! wait "$prepare_pid"; then
+    # The test below does the same again and fails properly if it must.
+    echo "container: the background preparation failed:" >&2
+    tail -20 "$BUILD_DIR/container-prepare.log" >&2
+  fi
+  prepare_pid=""
+  grep "^==>" "$BUILD_DIR/container-prepare.log" || true
   "$ROOT/scripts/container-test.sh"
 fi
 

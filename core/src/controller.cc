@@ -30,6 +30,16 @@ constexpr int64_t kEnableTimeoutNs = 500'000'000;
 // moving with the last velocity feed-forward, is where the plan is), longer
 // ones slow the motion rather than jump the setpoint.
 constexpr int64_t kMaxTrajectoryStepPeriods = 5;
+// A cycle that starts this much after the previous one is late: the drives
+// ran on at the last velocity feed-forward meanwhile (a stalled computer,
+// not a drive that cannot follow).
+constexpr int64_t kLateGapNs = 1'500'000;
+// How long the run-on of a late cycle is allowed for in the following-error
+// check: the drives take a few servo time constants to settle back onto the
+// setpoints and, after a long stall (they came to rest ahead of the stale
+// setpoint), the time to accelerate to speed again, lagging meanwhile (the
+// default simulator: about 40 ms at 4 rad/s). docs/motion.md.
+constexpr int64_t kRunOnSettleNs = 100'000'000;
 
 int64_t SteadyNowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -40,6 +50,14 @@ int64_t SteadyNowNs() {
 double MaxAbsDiff(JointAngles a, JointAngles b) {
   return std::max(std::fabs(a.theta1_rad - b.theta1_rad),
                   std::fabs(a.theta4_rad - b.theta4_rad));
+}
+
+// max over the joints of |a - b| less that joint's allowance (>= 0).
+double MaxExcess(JointAngles a, JointAngles b, JointAngles allowance) {
+  return std::max(std::max(0.0, std::fabs(a.theta1_rad - b.theta1_rad) -
+                                    allowance.theta1_rad),
+                  std::max(0.0, std::fabs(a.theta4_rad - b.theta4_rad) -
+                                    allowance.theta4_rad));
 }
 
 }  // namespace
@@ -220,6 +238,7 @@ ControllerSnapshot Controller::Snapshot() const {
 void Controller::RunCycle() {
   const int64_t now = clock_->NowNs();
   ++cycle_;
+  started_cycle_.store(cycle_, std::memory_order_release);
   // Trajectory time follows the wall clock, but a late cycle advances it by
   // at most kMaxTrajectoryStepPeriods: a long-stalled loop slows the motion
   // instead of jumping the setpoint (which would trip the following error
@@ -229,6 +248,9 @@ void Controller::RunCycle() {
       last_cycle_ns_ == 0
           ? period_ns_
           : std::clamp<int64_t>(now - last_cycle_ns_, 0, max_step_ns);
+  if (last_cycle_ns_ != 0 && now - last_cycle_ns_ > kLateGapNs) {
+    NoteLateCycle(now, now - last_cycle_ns_);
+  }
   last_cycle_ns_ = now;
   const double override_target =
       speed_override_.load(std::memory_order_acquire);
@@ -370,8 +392,13 @@ void Controller::RunCycle() {
     JointSetpoint sp;
     const bool done = ComputeSetpoint(now, &sp);
     if (state_ != ControllerState::kFault) {
+      // After a late cycle: less what the drives ran on meanwhile
+      // (NoteLateCycle).
       following_error_rad_ =
-          have_js ? MaxAbsDiff(js.position, last_setpoint_.position) : 0.0;
+          !have_js ? 0.0
+          : now < run_on_until_ns_
+              ? MaxExcess(js.position, last_setpoint_.position, run_on_rad_)
+              : MaxAbsDiff(js.position, last_setpoint_.position);
       if (active_ != nullptr) active_->NoteFollowingError(following_error_rad_);
       if (!(following_error_rad_ <= options_.following_error_rad)) {
         EnterFault(ControllerFault::kFollowingError, js, have_js, now);
@@ -693,6 +720,21 @@ void Controller::Shutdown() {
 }
 
 std::string Controller::realtime_report() const { return realtime_report_; }
+
+void Controller::NoteLateCycle(int64_t now_ns, int64_t gap_ns) {
+  // The drives kept moving at the last velocity feed-forward for the time
+  // beyond one period; the following-error checks of the next
+  // kRunOnSettleNs allow for that travel (the largest of overlapping
+  // stalls).
+  const double late_s = static_cast<double>(gap_ns - period_ns_) * 1e-9;
+  const JointRates& v = last_setpoint_.velocity_feedforward;
+  const bool active = now_ns < run_on_until_ns_;
+  run_on_rad_.theta1_rad = std::max(active ? run_on_rad_.theta1_rad : 0.0,
+                                    std::fabs(v.theta1_rad_per_s) * late_s);
+  run_on_rad_.theta4_rad = std::max(active ? run_on_rad_.theta4_rad : 0.0,
+                                    std::fabs(v.theta4_rad_per_s) * late_s);
+  run_on_until_ns_ = now_ns + kRunOnSettleNs;
+}
 
 void Controller::ThreadMain() {
   if (options_.on_loop_thread_start) options_.on_loop_thread_start();

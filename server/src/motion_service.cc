@@ -678,7 +678,6 @@ grpc::ServerUnaryReactor* MotionServiceImpl::Stop(
     return reactor;
   }
   core::Controller& c = sc_.motion->controller();
-  const uint64_t cycle = c.Snapshot().cycle;
   core::StopCategory category = core::StopCategory::kCategory2;
   switch (request->category()) {
     case v1::STOP_CATEGORY_0:
@@ -691,7 +690,10 @@ grpc::ServerUnaryReactor* MotionServiceImpl::Stop(
       break;  // unspecified, 2, and unknown values: the mildest stop
   }
   c.RequestStop(category);
-  response->set_request_cycle(cycle);
+  // Read after the request: the cycle that takes it is this one or the
+  // next (Controller::started_cycle), however long this thread was
+  // preempted before.
+  response->set_request_cycle(c.started_cycle());
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   reactor->Finish(grpc::Status::OK);
   sc_.log->Info("stop",

@@ -194,6 +194,17 @@ class CaptureTest : public ::testing::Test {
     args.insert(args.begin(), {D2CTL_PATH, "--target", server_->address()});
     return args;
   }
+  // Waits (up to 30 s: a hang fails, a slow machine does not) until the
+  // server's state satisfies `done`.
+  template <typename F>
+  bool WaitForState(F done) const {
+    for (int i = 0; i < 3000; ++i) {
+      const absl::StatusOr<v1::RobotState> s = client_->State();
+      if (s.ok() && done(*s)) return true;
+      absl::SleepFor(absl::Milliseconds(10));
+    }
+    return false;
+  }
   // Waits (up to 30 s) until `path` has `rows` data rows.
   bool WaitForRows(const std::string& path, size_t rows) const {
     for (int i = 0; i < 3000; ++i) {
@@ -335,15 +346,23 @@ TEST_F(CaptureTest, CapturePosesAveragesNoisyMeasurementsWithinTolerance) {
     EXPECT_EQ(p.index, i + 1);
     EXPECT_NEAR(p.theta1_rad, kPoses[i][0], kTolRad);
     EXPECT_NEAR(p.theta4_rad, kPoses[i][1], kTolRad);
-    // 100 ms of 10 ms states (about 11; fewer when a loaded machine makes
-    // the stream skip); the noise shows in the spread, and the mean of
-    // even 4 states of sigma 2e-5 is within 4e-5 (4 of its sigmas).
-    EXPECT_GE(p.states, 4);
+    // 100 ms of 10 ms states: about 11, fewer when a loaded machine makes
+    // the stream skip, and at least 2 (the window spans 100 ms of the
+    // states' own time stamps). The noise shows in the spread, and the mean
+    // of n states of sigma 2e-5 is within 6 of its sigmas (2e-5 / sqrt(n)),
+    // whatever n the machine's speed gave: a false alarm once in 5e8.
+    EXPECT_GE(p.states, 2);
+    RecordProperty(absl::StrCat("pose", i + 1, "_states"), p.states);
     EXPECT_GT(p.spread_rad, 0.0);
     EXPECT_NE(p.theta1_rad, kPoses[i][0]);  // measured, not commanded
-    EXPECT_LT(std::fabs(p.theta1_rad - kPoses[i][0]), 4e-5);
+    EXPECT_LT(std::fabs(p.theta1_rad - kPoses[i][0]),
+              6.0 * 2e-5 / std::sqrt(static_cast<double>(p.states)));
+    // The windows are the server's time stamps, this clock the same
+    // machine's: it takes at least their length, less the age of the
+    // first state's snapshot when the stream started (a cycle; a VM pause
+    // of up to ~30 ms at worst; stalls here only make it longer).
     EXPECT_GE(p.settle_time, settings.settle_window + settings.average_window -
-                                 absl::Milliseconds(5));
+                                 absl::Milliseconds(35));
     if (i > 0) {
       EXPECT_GT(p.time - captured[i - 1].time, settings.settle_window);
     }
@@ -361,9 +380,11 @@ TEST_F(CaptureTest, CtrlCStopsTheRobotAndKeepsThePartialFile) {
               Path("capture"));
   ASSERT_TRUE(child.spawned());
   ASSERT_TRUE(WaitForRows(capture + ".partial", 1)) << child.err();
-  absl::SleepFor(absl::Milliseconds(800));  // moving to the second pose
-  const v1::RobotState moving = client_->State().value();
-  EXPECT_EQ(moving.controller_state(), v1::CONTROLLER_STATE_MOVING);
+  // Moving to the second pose (seconds at 0.3 rad/s; the first row is
+  // written once the first motion has ended): interrupted then.
+  EXPECT_TRUE(WaitForState([](const v1::RobotState& s) {
+    return s.controller_state() == v1::CONTROLLER_STATE_MOVING;
+  })) << child.err();
   child.Interrupt();
   EXPECT_EQ(child.Wait(), 130) << child.err();
   EXPECT_THAT(child.err(),
@@ -380,7 +401,10 @@ TEST_F(CaptureTest, CtrlCStopsTheRobotAndKeepsThePartialFile) {
 
   // The server stopped the motion short of the second pose, and nobody
   // holds the lease.
-  absl::SleepFor(absl::Milliseconds(300));
+  EXPECT_TRUE(WaitForState([](const v1::RobotState& s) {
+    return s.controller_state() == v1::CONTROLLER_STATE_IDLE &&
+           s.lease_holder().empty();
+  }));
   const v1::RobotState state = client_->State().value();
   EXPECT_EQ(state.controller_state(), v1::CONTROLLER_STATE_IDLE);
   EXPECT_EQ(state.lease_holder(), "");

@@ -6,6 +6,8 @@
 // columns and number format written out literally.
 
 #include <gmock/gmock.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/support/client_interceptor.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -15,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -236,35 +239,83 @@ TEST_F(ClientMotionTest, PlanStateAndStopNeedNoLease) {
   EXPECT_TRUE(stream->Finish().ok());
 }
 
+// Polls `done` every 2 ms until it holds or 30 s passed (generous: it fails
+// a hang, not a slow machine).
+template <typename F>
+bool PollUntil(F done) {
+  const auto give_up =
+      std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < give_up) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return done();
+}
+
 // The C++ JogStream: a fed jog moves theta1 at the jog speed (10 % of
-// 4 rad/s) and ends OK after the half-close; a jog left unfed ends ABORTED
-// by the deadman; the override shows in the state.
+// 4 rad/s) for as long as the server ran it, and ends OK after the
+// half-close; a jog left unfed ends ABORTED by the deadman; the override
+// shows in the state.
 TEST_F(ClientMotionTest, JogStreamAndSpeedOverride) {
   Client& c = *client_;
   std::unique_ptr<Lease> lease = c.TakeLease("client_jog_test").value();
   ASSERT_TRUE(c.Enable().ok());
   const double q0 = c.State().value().commanded_joints().theta1_rad();
-  const auto t0 = std::chrono::steady_clock::now();
+  // A command every 20 ms against the 200 ms deadman: a stall of this
+  // thread would have to last nine feeds to end the jog early.
+  constexpr int kFeeds = 50;  // about 1 s
   std::unique_ptr<JogStream> jog = c.Jog(v1::JOG_MODE_JOINT, "", 1.0, 0.0);
-  for (int i = 0; i < 10; ++i) {  // 0.5 s
+  for (int i = 0; i < kFeeds; ++i) {
     ASSERT_TRUE(jog->Send(1.0, 0.0));
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  const double fed_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
-          .count();
   const absl::StatusOr<v1::JogResponse> done = jog->Finish();
   ASSERT_TRUE(done.ok()) << done.status();
   EXPECT_EQ(done->end_reason(), "client ended the jog");
-  EXPECT_EQ(done->commands(), 11);
-  // 0.4 rad/s while fed (the braking travel and the ramp-up's shortfall
-  // cancel: the ramps are symmetric), less the call latencies.
-  EXPECT_NEAR(done->final_joints().theta1_rad() - q0, 0.4 * fed_s, 0.03);
+  EXPECT_EQ(done->commands(), kFeeds + 1);
+  // Against the server's own account of the jog, not this thread's clock:
+  // `duration` runs from the call's start to rest. The jog moves at v while
+  // fed; its jerk-limited ramp up falls short of v t by exactly what the
+  // brake (the same ramp mirrored) travels, so the travel is v times the
+  // time from its start to the half-close, which is the duration less the
+  // brake's T and less the latencies at either end (the call's first
+  // message reaching the loop, the server noticing the rest).
+  const server::MotionSettings settings;  // what the test's server runs
+  const double v =
+      settings.jog_speed_fraction * settings.limits.joint_velocity_rad_per_s;
+  const double a = settings.jog_speed_fraction *
+                   settings.limits.joint_acceleration_rad_per_s2;
+  const double j =
+      settings.jog_speed_fraction * settings.limits.joint_jerk_rad_per_s3;
+  ASSERT_GT(v, a * a / j);  // the ramp reaches its acceleration limit
+  const double brake_s = v / a + a / j;
+  const double duration_s = static_cast<double>(done->duration().seconds()) +
+                            done->duration().nanos() * 1e-9;
+  const double travel = done->final_joints().theta1_rad() - q0;
+  // The loop advances a jog by one period per cycle and never runs faster
+  // than its period (late cycles are skipped, not caught up): no more than
+  // v (duration - brake), give or take a cycle at each end.
+  EXPECT_LE(travel, v * (duration_s - brake_s) + 0.002);
+  // The latencies are milliseconds; skipped cycles (VM pauses of up to
+  // ~30 ms: the loop runs under SCHED_FIFO) lose travel too. 0.1 s of them
+  // holds by construction; a jog much slower than v, or cut short, fails.
+  EXPECT_GE(travel, v * (duration_s - brake_s - 0.1));
+  RecordProperty("jog_duration_s", std::to_string(duration_s));
+  RecordProperty("jog_travel_rad", std::to_string(travel));
   EXPECT_NEAR(c.State().value().commanded_joints().theta1_rad(),
               done->final_joints().theta1_rad(), 1e-12);
 
+  // Unfed: nothing is sent (which would re-arm the deadman) and the stream
+  // is not half-closed (which would end the jog) until the server has run
+  // the jog and ended it by itself; no sleep decides that.
+  const double q1 = done->final_joints().theta1_rad();
   std::unique_ptr<JogStream> unfed = c.Jog(v1::JOG_MODE_JOINT, "", -1.0, 0.0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  ASSERT_TRUE(PollUntil([&] {
+    const absl::StatusOr<v1::RobotState> s = c.State();
+    return s.ok() && s->active_jog_id() == 0 &&
+           s->controller_state() == v1::CONTROLLER_STATE_IDLE &&
+           s->commanded_joints().theta1_rad() < q1 - 1e-3;  // it did move
+  }));
   const absl::StatusOr<v1::JogResponse> lapsed = unfed->Finish();
   EXPECT_EQ(lapsed.status().code(), absl::StatusCode::kAborted);
   EXPECT_THAT(lapsed.status().message(), HasSubstr("deadman"));
@@ -273,6 +324,181 @@ TEST_F(ClientMotionTest, JogStreamAndSpeedOverride) {
   EXPECT_DOUBLE_EQ(c.State().value().speed_override_percent(), 40.0);
   EXPECT_EQ(c.SetSpeedOverride(101).code(), absl::StatusCode::kInvalidArgument);
   EXPECT_TRUE(c.SetSpeedOverride(100).ok());
+  EXPECT_TRUE(lease->heartbeat_status().ok()) << lease->heartbeat_status();
+}
+
+// The lease heartbeat against renewals made to fail on the client's side
+// (an interceptor on its channel answers them itself, without the server):
+// which failures it retries, for how long, and which end it. Deterministic:
+// the failures are chosen, not provoked by load.
+class RenewalFaults {
+ public:
+  // The next renewals fail with these codes, in order; then, with
+  // `fail_all`, every one fails with UNAVAILABLE.
+  void FailNext(std::vector<grpc::StatusCode> codes) {
+    std::lock_guard<std::mutex> lock(mu_);
+    next_.insert(next_.end(), codes.begin(), codes.end());
+  }
+  void FailAll() {
+    std::lock_guard<std::mutex> lock(mu_);
+    fail_all_ = true;
+  }
+  // The code for the renewal being sent, or OK to let it through.
+  grpc::StatusCode Take() {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++renewals_;
+    if (!next_.empty()) {
+      const grpc::StatusCode code = next_.front();
+      next_.erase(next_.begin());
+      return code;
+    }
+    return fail_all_ ? grpc::StatusCode::UNAVAILABLE : grpc::StatusCode::OK;
+  }
+  void NoteAnswered(bool ok) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (ok) ++renewed_;
+  }
+  int pending() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return static_cast<int>(next_.size());
+  }
+  int renewed() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return renewed_;
+  }
+
+ private:
+  mutable std::mutex mu_;
+  std::vector<grpc::StatusCode> next_;
+  bool fail_all_ = false;
+  int renewals_ = 0, renewed_ = 0;
+};
+
+class FailingRenewal final : public grpc::experimental::Interceptor {
+ public:
+  explicit FailingRenewal(std::shared_ptr<RenewalFaults> faults)
+      : faults_(std::move(faults)) {}
+  void Intercept(grpc::experimental::InterceptorBatchMethods* m) override {
+    using Hook = grpc::experimental::InterceptionHookPoints;
+    if (m->QueryInterceptionHookPoint(Hook::PRE_SEND_INITIAL_METADATA)) {
+      code_ = faults_->Take();
+      if (code_ != grpc::StatusCode::OK) {
+        m->Hijack();  // answered here, below; the server never sees it
+        return;
+      }
+    }
+    if (code_ != grpc::StatusCode::OK) {
+      if (m->QueryInterceptionHookPoint(Hook::PRE_RECV_MESSAGE)) {
+        m->FailHijackedRecvMessage();
+      }
+      if (m->QueryInterceptionHookPoint(Hook::PRE_RECV_STATUS)) {
+        *m->GetRecvStatus() = grpc::Status(code_, "injected by the test");
+      }
+    } else if (m->QueryInterceptionHookPoint(Hook::POST_RECV_STATUS)) {
+      faults_->NoteAnswered(m->GetRecvStatus()->ok());
+    }
+    m->Proceed();
+  }
+
+ private:
+  std::shared_ptr<RenewalFaults> faults_;
+  grpc::StatusCode code_ = grpc::StatusCode::OK;
+};
+
+class FailingRenewals final
+    : public grpc::experimental::ClientInterceptorFactoryInterface {
+ public:
+  explicit FailingRenewals(std::shared_ptr<RenewalFaults> faults)
+      : faults_(std::move(faults)) {}
+  grpc::experimental::Interceptor* CreateClientInterceptor(
+      grpc::experimental::ClientRpcInfo* info) override {
+    if (std::string(info->method()) != "/d2delta.v1.MotionService/RenewLease")
+      return nullptr;
+    return new FailingRenewal(faults_);
+  }
+
+ private:
+  std::shared_ptr<RenewalFaults> faults_;
+};
+
+class LeaseHeartbeatTest : public ClientMotionTest {
+ protected:
+  void SetUp() override {
+    ClientMotionTest::SetUp();
+    std::vector<
+        std::unique_ptr<grpc::experimental::ClientInterceptorFactoryInterface>>
+        interceptors;
+    interceptors.push_back(std::make_unique<FailingRenewals>(faults_));
+    faulty_ = std::make_unique<Client>(
+        grpc::experimental::CreateCustomChannelWithInterceptors(
+            server_->address(), grpc::InsecureChannelCredentials(),
+            grpc::ChannelArguments(), std::move(interceptors)),
+        absl::Seconds(10));
+  }
+  void TearDown() override {
+    faulty_.reset();
+    ClientMotionTest::TearDown();
+  }
+  // Who holds the lease, as the server sees it ("" when it lapsed).
+  std::string Holder() { return client_->State().value().lease_holder(); }
+
+  std::shared_ptr<RenewalFaults> faults_ = std::make_shared<RenewalFaults>();
+  std::unique_ptr<Client> faulty_;
+};
+
+// Renewals that do not get through are retried: the lease survives them.
+// The old heartbeat gave up after the first.
+TEST_F(LeaseHeartbeatTest, RenewalsThatDoNotGetThroughAreRetried) {
+  faults_->FailNext({grpc::StatusCode::DEADLINE_EXCEEDED,
+                     grpc::StatusCode::UNAVAILABLE,
+                     grpc::StatusCode::DEADLINE_EXCEEDED});
+  // A 1 s ttl: the first renewal is due at 1/3 s, and the three failures
+  // (answered at once, 10 ms apart) leave most of the other 2/3 s.
+  std::unique_ptr<Lease> lease =
+      faulty_->TakeLease("flaky", absl::Seconds(1)).value();
+  // Counted, not timed: the failures were used up, and three renewals got
+  // through after them (each one the server's answer to a live lease).
+  ASSERT_TRUE(PollUntil([&] {
+    return (faults_->pending() == 0 && faults_->renewed() >= 3) ||
+           !lease->heartbeat_status().ok();
+  }));
+  EXPECT_TRUE(lease->heartbeat_status().ok()) << lease->heartbeat_status();
+  EXPECT_EQ(lease->renewal_retries(), 3);
+  EXPECT_EQ(Holder(), "flaky");
+  lease->Release();
+  EXPECT_EQ(Holder(), "");
+}
+
+// An answer about the lease itself ends the heartbeat at once.
+TEST_F(LeaseHeartbeatTest, ADefinitiveAnswerEndsTheHeartbeatAtOnce) {
+  faults_->FailNext({grpc::StatusCode::FAILED_PRECONDITION});
+  std::unique_ptr<Lease> lease =
+      faulty_->TakeLease("refused", absl::Seconds(1)).value();
+  ASSERT_TRUE(PollUntil([&] { return !lease->heartbeat_status().ok(); }));
+  EXPECT_EQ(lease->heartbeat_status().code(),
+            absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(lease->renewal_retries(), 0);
+  // Not renewed, the lease lapses on the server.
+  EXPECT_TRUE(PollUntil([&] { return Holder().empty(); }));
+}
+
+// Failing for good: it keeps trying until the lease would have lapsed (by
+// its own conservative count, from when the acquire was sent), then gives
+// up with the last failure, and the server's lease lapses.
+TEST_F(LeaseHeartbeatTest, RetriesGiveUpOnlyWhenTheLeaseWouldHaveLapsed) {
+  faults_->FailAll();
+  const auto before = std::chrono::steady_clock::now();
+  std::unique_ptr<Lease> lease =
+      faulty_->TakeLease("cut-off", absl::Seconds(1)).value();
+  ASSERT_TRUE(PollUntil([&] { return !lease->heartbeat_status().ok(); }));
+  // Seen after it gave up, which it did not do before acquire + ttl.
+  EXPECT_GE(std::chrono::steady_clock::now() - before, std::chrono::seconds(1));
+  EXPECT_EQ(lease->heartbeat_status().code(), absl::StatusCode::kUnavailable);
+  EXPECT_THAT(std::string(lease->heartbeat_status().message()),
+              HasSubstr("no renewal got through within the lease's ttl"));
+  EXPECT_GE(lease->renewal_retries(), 1);
+  RecordProperty("renewal_retries", std::to_string(lease->renewal_retries()));
+  EXPECT_TRUE(PollUntil([&] { return Holder().empty(); }));
 }
 
 TEST(RecordCsvTest, NumbersAreWrittenAsPythonsRepr) {

@@ -38,9 +38,13 @@ namespace {
 
 using testing::PaperGeometry;
 
+// Polls `pred` every millisecond for up to 30 s: generous, so that it fails
+// a hang, not a slow machine (this loop runs without SCHED_FIFO).
 template <typename Pred>
-bool WaitFor(Pred pred, int ms = 5000) {
-  for (int i = 0; i < ms; ++i) {
+bool WaitFor(Pred pred) {
+  const auto give_up =
+      std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < give_up) {
     if (pred()) return true;
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
@@ -66,46 +70,77 @@ TEST(ControllerAllocationTest, TheLoopNeverAllocatesAfterStart) {
     g_on_loop = true;
     marked = true;
   };
+  // Counted from here: the test below adds one on purpose, and
+  // --gtest_repeat runs both again.
+  const long allocations_before = g_loop_allocations.load();
   Controller c(co, &sim, &clock);
   c.Start();
   ASSERT_TRUE(WaitFor([&] { return marked.load(); }));
   auto geometry = std::make_shared<const RobotGeometry>(PaperGeometry());
-  auto motion = [&](double turns) {
+  // Planned from the held position, so only once the loop has published
+  // the end of the previous motion (IsFinal is set before the snapshot
+  // that shows the robot at rest).
+  auto held = [&] {
+    EXPECT_TRUE(WaitFor([&] {
+      const ControllerSnapshot s = c.Snapshot();
+      return s.state == ControllerState::kIdle && s.active_motion_id == 0;
+    }));
+    return c.Snapshot().commanded;
+  };
+  auto motion = [&](uint64_t id, double turns, const MotionLimits& limits) {
     auto t = Trajectory::PlanToolPath(
-                 geometry, c.Snapshot().commanded,
-                 ToolPath::Circle({0, -155}, 20.0, 0.0, turns).value(),
-                 MotionLimits(), PlanOptions())
+                 geometry, held(),
+                 ToolPath::Circle({0, -155}, 20.0, 0.0, turns).value(), limits,
+                 PlanOptions())
                  .value();
-    return std::make_shared<Motion>(1, t, clock.NowNs() + 1'000'000'000, 5000,
+    return std::make_shared<Motion>(id, t, clock.NowNs() + 1'000'000'000, 5000,
                                     1, c.stop_epoch());
   };
-  auto joint_move = [&](JointAngles to) {
-    auto t = Trajectory::PlanJointMove(geometry, c.Snapshot().commanded, to,
-                                       MotionLimits(), PlanOptions())
-                 .value();
-    return std::make_shared<Motion>(2, t, clock.NowNs() + 1'000'000'000, 5000,
+  auto joint_move = [&](uint64_t id, JointAngles to,
+                        const MotionLimits& limits) {
+    auto t =
+        Trajectory::PlanJointMove(geometry, held(), to, limits, PlanOptions())
+            .value();
+    return std::make_shared<Motion>(id, t, clock.NowNs() + 1'000'000'000, 5000,
                                     1, c.stop_epoch());
+  };
+  // Until the loop runs it (a stop or a fault before that would only
+  // reject it, and the braking path would not be exercised).
+  auto running = [&](const Motion& m) {
+    return WaitFor([&] {
+      return m.outcome() == MotionOutcome::kRunning &&
+             c.Snapshot().active_motion_id == m.id();
+    });
   };
   ASSERT_TRUE(c.Enable().ok());
   ASSERT_TRUE(
       WaitFor([&] { return c.Snapshot().state == ControllerState::kIdle; }));
-  // A full motion, a stopped one, a preempted one.
-  auto m1 = motion(1.0);
+  // A full motion, then a stopped one.
+  auto m1 = motion(1, 1.0, MotionLimits());
   ASSERT_TRUE(c.Submit(m1).ok());
   ASSERT_TRUE(WaitFor([&] { return IsFinal(m1->outcome()); }));
   EXPECT_EQ(m1->outcome(), MotionOutcome::kSucceeded)
       << ToString(c.Snapshot().fault);
-  auto m2 = motion(1.0);
+  // Slow (125 mm at 50 mm/s: 2.5 s): this thread sees it start within
+  // milliseconds, so the stop comes while it runs.
+  MotionLimits slow;
+  slow.tool_speed_mm_per_s = 50.0;
+  auto m2 = motion(2, 1.0, slow);
   ASSERT_TRUE(c.Submit(m2).ok());
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(running(*m2));
   c.RequestStop(StopCategory::kCategory2);
   ASSERT_TRUE(WaitFor([&] { return IsFinal(m2->outcome()); }));
   EXPECT_EQ(m2->outcome(), MotionOutcome::kStopped)
       << ToString(c.Snapshot().fault);
-  // Faults: drive fault, reset, e-stop.
-  auto m3 = joint_move(so.initial_position);
+  // Faults: drive fault, reset, e-stop. A fixed far target, whatever point
+  // of the circle the stop left the arm at (a joint travel of 0.49 rad or
+  // more), slowly (0.25 rad/s: 2 s or more): the fault comes while it runs.
+  MotionLimits slow_joints;
+  slow_joints.joint_velocity_rad_per_s = 0.25;
+  auto m3 = joint_move(3, InverseKinematics(PaperGeometry(), {0, -200}).value(),
+                       slow_joints);
   ASSERT_TRUE(c.Submit(m3).ok());
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(running(*m3));
   sim.InjectFault(SimFault::kDriveTheta1);
   ASSERT_TRUE(
       WaitFor([&] { return c.Snapshot().state == ControllerState::kFault; }));
@@ -117,10 +152,17 @@ TEST(ControllerAllocationTest, TheLoopNeverAllocatesAfterStart) {
   ASSERT_TRUE(
       WaitFor([&] { return c.Snapshot().state == ControllerState::kFault; }));
   sim.SetEmergencyStop(false);
-  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  // Counted cycles, not time: the loop runs on with the input released,
+  // and at least 200 cycles in all.
+  const uint64_t released = c.Snapshot().cycle;
+  ASSERT_TRUE(WaitFor([&] {
+    const uint64_t cycle = c.Snapshot().cycle;
+    return cycle >= released + 20 && cycle >= 200;
+  }));
   c.Shutdown();
-  EXPECT_GT(c.loop_timing().cycles, 200u);
-  EXPECT_EQ(g_loop_allocations.load(), 0) << "allocations on the loop thread";
+  EXPECT_GE(c.loop_timing().cycles, 200u);
+  EXPECT_EQ(g_loop_allocations.load() - allocations_before, 0)
+      << "allocations on the loop thread";
 }
 
 // The counter works (so the test above can fail).

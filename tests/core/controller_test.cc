@@ -322,6 +322,78 @@ TEST_F(ControllerTest, ALateCycleSlowsTheMotionInsteadOfJumpingTheSetpoint) {
   EXPECT_NEAR(end.y_mm, b.y_mm, 1e-9);
 }
 
+// A stalled loop (a loaded machine, a VM's host taking the CPU) lets the
+// drives run on at the commanded velocity, ahead of the last setpoint; that
+// is the computer's lateness, not a drive that cannot follow, and must not
+// fault a move at the joint speed limit, however long the stall. Truth: the
+// outcome, and the joint speed at the stall (the limit, 4 rad/s).
+TEST_F(ControllerTest, AStallAtTheJointSpeedLimitIsNoFollowingError) {
+  for (const int stall_ms : {3, 6, 10, 15, 20, 30, 50, 100, 300}) {
+    SCOPED_TRACE(::testing::Message() << "stall " << stall_ms << " ms");
+    Make(SimOptions());
+    EnableNow();
+    auto m = Joints(IkOf({0, -200}));  // 0.88 rad per joint
+    ASSERT_TRUE(controller_->Submit(m).ok());
+    int n = 0;
+    while (
+        std::abs(rec_->setpoints.back().velocity_feedforward.theta1_rad_per_s) <
+            0.99 * MotionLimits().joint_velocity_rad_per_s &&
+        n++ < 1000) {
+      Cycle();
+    }
+    ASSERT_LT(n, 1000) << "never at the joint speed limit";
+    clock_.AdvanceNs(stall_ms * kPeriodNs);
+    RunToEnd(*m);
+    EXPECT_STREQ(ToString(m->outcome()), ToString(MotionOutcome::kSucceeded))
+        << ToString(controller_->Snapshot().fault);
+  }
+}
+
+// The same for stalls of random length (2 to 50 ms) at random moments
+// throughout fast moves (joint moves at the joint speed limit, lines at the
+// tool speed limit), as a loaded virtual machine produces them. Seeded.
+TEST_F(ControllerTest, RandomStallsDuringFastMovesAreNoFollowingError) {
+  std::mt19937_64 rng(20261221);
+  std::uniform_int_distribution<int> gap_ms(2, 50);
+  std::uniform_int_distribution<int> on_time_cycles(1, 60);
+  for (int trial = 0; trial < 20; ++trial) {
+    SCOPED_TRACE(::testing::Message() << "trial " << trial);
+    Make(SimOptions());
+    EnableNow();
+    auto m = trial % 2 == 0 ? Joints(IkOf({0, -200})) : Line({40, -190});
+    ASSERT_TRUE(controller_->Submit(m).ok());
+    int stalls = 0;
+    for (int i = 0; i < 100000 && !IsFinal(m->outcome()); ++i) {
+      Cycle(on_time_cycles(rng));
+      clock_.AdvanceNs(gap_ms(rng) * kPeriodNs);
+      ++stalls;
+    }
+    RunToEnd(*m);
+    EXPECT_GT(stalls, 3);
+    EXPECT_STREQ(ToString(m->outcome()), ToString(MotionOutcome::kSucceeded))
+        << ToString(controller_->Snapshot().fault);
+  }
+}
+
+// ... while a drive that does not follow still faults, stall or not: the
+// allowance for the run-on lasts only while the drives settle after the
+// stall (20 ms).
+TEST_F(ControllerTest, ADriveThatCannotFollowFaultsAfterAStallToo) {
+  SimOptions slow;
+  slow.natural_frequency_hz = 0.5;  // a drive that cannot keep up
+  ControllerOptions co;
+  co.following_error_rad = 0.005;
+  Make(slow, co);
+  EnableNow();
+  auto m = Joints({0.5, 0.5});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(20);
+  clock_.AdvanceNs(30 * kPeriodNs);
+  RunToEnd(*m);
+  EXPECT_EQ(m->outcome(), MotionOutcome::kAborted);
+  EXPECT_EQ(controller_->Snapshot().fault, ControllerFault::kFollowingError);
+}
+
 // docs/motion.md's tracking bound, on a clock no machine load can disturb:
 // the paper's circle at 100 mm/s, the default simulated drives (servo lag,
 // latency, limits; no noise or quantisation), measured tool within 0.2 mm of
@@ -363,6 +435,67 @@ TEST_F(ControllerTest, TheCircleTracksThePlanWithinTwoTenthsOfAMillimetre) {
   EXPECT_EQ(circle->outcome(), MotionOutcome::kSucceeded);
   EXPECT_GT(cycles, 1200);  // 125.7 mm at 100 mm/s, plus the ramps
   EXPECT_LT(worst_mm, 0.2);
+}
+
+// The same circle through a stalled loop (d2delta.tracking, OnTimeSamples:
+// the real-time tests judge the samples of a late cycle's next 20 ms apart):
+// whatever the stall, the drives run on along the path at most 2 mm, and
+// 20 ms after it the tool tracks within 0.2 mm again (it takes them 3 ms;
+// the worst, 0.46 mm, is the run-on of 9.5 ms less the 5 ms the plan moves
+// on: docs/motion.md). Truth: the plan.
+TEST_F(ControllerTest, AfterAStallTheCircleTracksWithinTwoTenthsAgainIn20Ms) {
+  for (const int stall_ms : {2, 4, 7, 10, 15, 20, 30, 50, 100, 300}) {
+    SCOPED_TRACE(::testing::Message() << "stall " << stall_ms << " ms");
+    Make(SimOptions());
+    EnableNow();
+    const ToolPoint centre{0, -155};
+    auto to_start = Line({20, -155});
+    ASSERT_TRUE(controller_->Submit(to_start).ok());
+    RunToEnd(*to_start);
+    Cycle(200);  // settle
+    MotionLimits limits;
+    limits.tool_speed_mm_per_s = 100;
+    auto t = Trajectory::PlanToolPath(
+        geometry_, controller_->Snapshot().commanded,
+        ToolPath::Circle(centre, 20, 0, 1).value(), limits, PlanOptions());
+    ASSERT_TRUE(t.ok()) << t.status();
+    auto circle =
+        std::make_shared<Motion>(++id_, *t, clock_.NowNs() + 1'000'000'000,
+                                 100000, 1, controller_->stop_epoch());
+    ASSERT_TRUE(controller_->Submit(circle).ok());
+    double worst_mm = 0, worst_settled_mm = 0, settle_ms = 0;
+    int64_t stall_end_ns = 0;
+    for (int cycles = 0; cycles < 5000 && !IsFinal(circle->outcome());
+         ++cycles) {
+      if (cycles == 600) {  // at cruise, on the far side of the circle
+        clock_.AdvanceNs(stall_ms * kPeriodNs);
+        stall_end_ns = clock_.NowNs() + kPeriodNs;
+      }
+      Cycle();
+      const ControllerSnapshot s = controller_->Snapshot();
+      const ToolPoint planned =
+          ForwardKinematics(PaperGeometry(), s.commanded).value().tool;
+      const ToolPoint measured =
+          ForwardKinematics(PaperGeometry(), s.measured).value().tool;
+      const double e = std::hypot(planned.x_mm - measured.x_mm,
+                                  planned.y_mm - measured.y_mm);
+      worst_mm = std::max(worst_mm, e);
+      const double since_ms =
+          static_cast<double>(clock_.NowNs() - stall_end_ns) * 1e-6;
+      if (stall_end_ns == 0 || since_ms > 20.0) {
+        worst_settled_mm = std::max(worst_settled_mm, e);
+      }
+      if (stall_end_ns != 0 && e > 0.2) settle_ms = since_ms;
+    }
+    EXPECT_STREQ(ToString(circle->outcome()),
+                 ToString(MotionOutcome::kSucceeded));
+    EXPECT_LT(worst_mm, 2.0);
+    EXPECT_LT(worst_settled_mm, 0.2);
+    RecordProperty("stall_" + std::to_string(stall_ms) + "ms_worst_mm",
+                   std::to_string(worst_mm));
+    RecordProperty("stall_" + std::to_string(stall_ms) + "ms_settle_ms",
+                   std::to_string(settle_ms));
+  }
 }
 
 TEST_F(ControllerTest, SpeedOverrideSlowsHoldsAndResumesTheRunningMotion) {

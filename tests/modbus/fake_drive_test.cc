@@ -26,6 +26,8 @@
 
 #include "d2delta/modbus/cia402.h"
 #include "d2delta/modbus/register_map.h"
+#include "tests/modbus/pty_pair.h"
+#include "tests/skip_or_fail.h"
 
 namespace d2delta::modbus {
 namespace {
@@ -35,9 +37,10 @@ using cia402::State;
 using ::testing::HasSubstr;
 using Clock = std::chrono::steady_clock;
 
-// Polls `done` every 2 ms for up to `timeout_ms`.
+// Polls `done` every 2 ms for up to `timeout_ms`: generous by default, so
+// that it fails a hang, not a slow machine (it returns as soon as `done`).
 template <typename F>
-bool WaitUntil(F done, int timeout_ms = 2000) {
+bool WaitUntil(F done, int timeout_ms = 10000) {
   const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms);
   while (Clock::now() < deadline) {
     if (done()) return true;
@@ -243,17 +246,31 @@ TEST_F(FakeDriveTcpTest, WatchdogFaultsWhenRequestsStop) {
   client_->WriteOk(map_.watchdog_ms, 150);
   EXPECT_EQ(drive_->watchdog_ms(), 150);
   EnableOperation(*client_, map_);
-  // Requests every few ms keep it alive.
+  // Requests every few ms keep it alive: a request every 5 ms against a
+  // 150 ms watchdog, so only a stall of this thread (or the fake's) of 30
+  // feed periods could trip it; under two CPU burners the scheduler wakes
+  // a sleeper within milliseconds, and a VM pause (up to ~30 ms) stops the
+  // fake's clock checks too.
   const auto until = Clock::now() + std::chrono::milliseconds(300);
-  while (Clock::now() < until) {
+  Clock::time_point last_sent;
+  while (true) {
+    // Before the request: the fake stamps it when it handles it, later.
+    last_sent = Clock::now();
     ASSERT_EQ(client_->StateOk(map_), State::kOperationEnabled);
+    if (last_sent >= until) break;
     SleepMs(5);
   }
-  // Silence: after ~150 ms it faults by itself.
-  const auto silent_since = Clock::now();
+  // Silence: it faults by itself, and not before 150 ms after the last
+  // request (counted from before it was sent, so exact whatever the
+  // scheduling: the fake's own stamp of it is later).
   ASSERT_TRUE(WaitUntil(
-      [&] { return Decode(drive_->statusword()) == State::kFault; }, 1000));
-  EXPECT_GE(Clock::now() - silent_since, std::chrono::milliseconds(140));
+      [&] { return Decode(drive_->statusword()) == State::kFault; }, 10000));
+  const auto silent_for = Clock::now() - last_sent;
+  EXPECT_GT(silent_for, std::chrono::milliseconds(150));
+  RecordProperty(
+      "silent_ms",
+      std::to_string(
+          std::chrono::duration<double, std::milli>(silent_for).count()));
   EXPECT_EQ(drive_->error_code(), 0x8130);
   EXPECT_EQ(client_->StateOk(map_), State::kFault);
   EXPECT_EQ(client_->ReadOk(map_.error_code), 0x8130);
@@ -261,14 +278,26 @@ TEST_F(FakeDriveTcpTest, WatchdogFaultsWhenRequestsStop) {
 
 TEST_F(FakeDriveTcpTest, WatchdogOffByDefault) {
   EnableOperation(*client_, map_);
+  EXPECT_EQ(drive_->watchdog_ms(), 0);
+  // And silence does not fault it: twice the 150 ms above without a
+  // request (a stalled fake could only let a wrong default pass, never
+  // fail this).
   SleepMs(300);
   EXPECT_EQ(Decode(drive_->statusword()), State::kOperationEnabled);
 }
 
 TEST_F(FakeDriveTcpTest, LeavesNotReadyToSwitchOnByItself) {
-  // At start it may still be "not ready"; within a step it is not.
+  // At start it may still be "not ready"; it leaves on its own (on a step
+  // of its dynamics thread). A generous deadline fails a fake that never
+  // does; how long it took is reported.
+  const auto start = Clock::now();
   EXPECT_TRUE(WaitUntil(
-      [&] { return client_->StateOk(map_) == State::kSwitchOnDisabled; }, 100));
+      [&] { return client_->StateOk(map_) == State::kSwitchOnDisabled; },
+      10000));
+  RecordProperty("left_after_ms",
+                 std::to_string(std::chrono::duration<double, std::milli>(
+                                    Clock::now() - start)
+                                    .count()));
 }
 
 TEST_F(FakeDriveTcpTest, ExceptionResponsesAreServerFailures) {
@@ -293,9 +322,13 @@ TEST_F(FakeDriveTcpTest, NoResponseTimesOut) {
   const auto start = Clock::now();
   EXPECT_EQ(client_->Read(map_.statusword, 1, &v), -1);
   EXPECT_EQ(errno, ETIMEDOUT);
+  // libmodbus waits out the whole timeout (a lower bound: stalls only add).
   EXPECT_GE(Clock::now() - start, std::chrono::milliseconds(45));
   EXPECT_EQ(drive_->requests(), before + 1);  // It got there.
   drive_->ClearFault();
+  // Answering again. The generous timeout back: how fast this answer comes
+  // is not what is tested.
+  client_->SetResponseTimeoutMs(500);
   EXPECT_EQ(client_->Read(map_.statusword, 1, &v), 1);
 }
 
@@ -413,7 +446,16 @@ TEST(FakeDriveShutdownTest, DestructorReturnsPromptlyWithAClientConnected) {
   client->ReadOk(0x6041);
   const auto start = Clock::now();
   drive.reset();
-  EXPECT_LT(Clock::now() - start, std::chrono::milliseconds(500));
+  const auto took = Clock::now() - start;
+  // The serving thread waits in poll() on a wake pipe too, and the
+  // destructor writes it: no timed wait on this path, so it takes a thread
+  // wake-up and two joins (milliseconds; two CPU burners and a VM pause add
+  // tens at most). A serving thread blocked on the connected client would
+  // never return: 500 ms tells the two apart by construction.
+  EXPECT_LT(took, std::chrono::milliseconds(500));
+  RecordProperty(
+      "destructor_ms",
+      std::to_string(std::chrono::duration<double, std::milli>(took).count()));
   client->SetResponseTimeoutMs(100);
   uint16_t v;
   EXPECT_EQ(client->Read(0x6041, 1, &v), -1);
@@ -444,7 +486,9 @@ TEST_P(FakeDriveCspTest, TracksTheTargetInTheMapsWordOrder) {
   SleepMs(20);
   EXPECT_EQ(drive->position_counts(), 1000);
 
-  const int32_t target = 1000 + 150'000;
+  // Far enough for about 1 s at the velocity limit: the samples below (every
+  // 2 ms, from this thread) cannot all miss the cruise.
+  const int32_t target = 1000 + 1'000'000;
   c->Write32Ok(m.target_position, static_cast<uint32_t>(target), GetParam());
   EXPECT_EQ(drive->target_counts(), target);
   // It moves, no faster than the velocity limit.
@@ -456,7 +500,7 @@ TEST_P(FakeDriveCspTest, TracksTheTargetInTheMapsWordOrder) {
         return std::abs(drive->position_counts() - target) <= 1 &&
                std::abs(drive->velocity_counts_per_s()) < 50;
       },
-      3000));
+      30000));
   EXPECT_LE(peak, o.max_velocity_counts_per_s);
   EXPECT_GT(peak, 0.5 * o.max_velocity_counts_per_s);
   SleepMs(50);  // settled: stays
@@ -468,12 +512,12 @@ TEST_P(FakeDriveCspTest, TracksTheTargetInTheMapsWordOrder) {
                 c->Read32Ok(m.velocity_actual, GetParam()))),
             50);
 
-  // The registers really are in the map's order: the high word of 151000
-  // (0x00024DD8) is 2.
+  // The registers really are in the map's order: the high word of 1001000
+  // (0x000F4628) is 0xF.
   uint16_t words[2];
   ASSERT_EQ(c->Read(m.position_actual, 2, words), 2);
   const int high = GetParam() == WordOrder::kHighWordFirst ? 0 : 1;
-  EXPECT_EQ(words[high], 0x0002);
+  EXPECT_EQ(words[high], 0x000F);
 }
 
 TEST_P(FakeDriveCspTest, PositionWrapsLikeA32BitCounter) {
@@ -511,71 +555,15 @@ INSTANTIATE_TEST_SUITE_P(WordOrders, FakeDriveCspTest,
                            return std::string(ToString(param_info.param));
                          });
 
-// RTU over a socat pty pair: the fake on one end, a libmodbus RTU client on
-// the other.
-class SocatPair {
- public:
-  /// Empty if socat is missing or did not come up.
-  static std::unique_ptr<SocatPair> Start() {
-    if (std::system("command -v socat >/dev/null 2>&1") != 0) return nullptr;
-    auto pair = std::unique_ptr<SocatPair>(new SocatPair());
-    pair->log_ = ::testing::TempDir() + "socat_" + std::to_string(getpid()) +
-                 "_" + std::to_string(counter_++) + ".log";
-    pair->pid_ = fork();
-    if (pair->pid_ == 0) {
-      const int fd =
-          open(pair->log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
-      if (fd >= 0) dup2(fd, 2);
-      execlp("socat", "socat", "-d", "-d", "pty,raw,echo=0", "pty,raw,echo=0",
-             static_cast<char*>(nullptr));
-      _exit(127);
-    }
-    if (pair->pid_ < 0) return nullptr;
-    // "... N PTY is /dev/pts/5" twice, then "starting data transfer loop".
-    const bool up = WaitUntil(
-        [&] {
-          std::ifstream in(pair->log_);
-          std::string line;
-          std::vector<std::string> ptys;
-          bool started = false;
-          while (std::getline(in, line)) {
-            const size_t at = line.find("PTY is ");
-            if (at != std::string::npos) ptys.push_back(line.substr(at + 7));
-            if (line.find("starting data transfer loop") != std::string::npos)
-              started = true;
-          }
-          if (ptys.size() < 2 || !started) return false;
-          pair->a_ = ptys[0];
-          pair->b_ = ptys[1];
-          return true;
-        },
-        5000);
-    if (!up) return nullptr;
-    return pair;
-  }
-  ~SocatPair() {
-    if (pid_ > 0) {
-      kill(pid_, SIGTERM);
-      waitpid(pid_, nullptr, 0);
-    }
-    std::remove(log_.c_str());
-  }
-  const std::string& a() const { return a_; }
-  const std::string& b() const { return b_; }
-
- private:
-  SocatPair() = default;
-  static inline int counter_ = 0;
-  pid_t pid_ = -1;
-  std::string log_;
-  std::string a_, b_;
-};
+// RTU over a socat pty pair (tests/modbus/pty_pair.h): the fake on one end,
+// a libmodbus RTU client on the other.
 
 TEST(FakeDriveRtuTest, TwoDrivesOnOneLineAnswerTheirUnitIds) {
-  auto socat = SocatPair::Start();
-  if (socat == nullptr) GTEST_SKIP() << "socat missing or did not start";
+  std::string why;
+  auto socat = test_util::PtyPair::Start(&why);
+  if (socat == nullptr) D2DELTA_SKIP_OR_FAIL(why);
   FakeDriveOptions o1;
-  o1.serial_device = socat->a();
+  o1.serial_device = socat->first();
   o1.unit_id = 1;
   o1.initial_position_counts = 111;
   FakeDriveOptions o2 = o1;
@@ -587,7 +575,7 @@ TEST(FakeDriveRtuTest, TwoDrivesOnOneLineAnswerTheirUnitIds) {
   FakeDrive& d2 = *(*line)[1];
   EXPECT_EQ(d1.port(), 0);
 
-  auto c = Client::Rtu(socat->b(), 1);
+  auto c = Client::Rtu(socat->second(), 1);
   ASSERT_NE(c, nullptr) << modbus_strerror(errno);
   const RegisterMap& m = o1.registers;
   const WordOrder order = m.word_order;
@@ -626,14 +614,15 @@ TEST(FakeDriveRtuTest, TwoDrivesOnOneLineAnswerTheirUnitIds) {
 }
 
 TEST(FakeDriveRtuTest, SingleDriveViaStartAndNoResponse) {
-  auto socat = SocatPair::Start();
-  if (socat == nullptr) GTEST_SKIP() << "socat missing or did not start";
+  std::string why;
+  auto socat = test_util::PtyPair::Start(&why);
+  if (socat == nullptr) D2DELTA_SKIP_OR_FAIL(why);
   FakeDriveOptions o;
-  o.serial_device = socat->a();
+  o.serial_device = socat->first();
   o.unit_id = 7;
   auto drive = StartOrDie(o);
   ASSERT_NE(drive, nullptr);
-  auto c = Client::Rtu(socat->b(), 7);
+  auto c = Client::Rtu(socat->second(), 7);
   ASSERT_NE(c, nullptr);
   EnableOperation(*c, o.registers);
   c->SetResponseTimeoutMs(50);
@@ -642,6 +631,9 @@ TEST(FakeDriveRtuTest, SingleDriveViaStartAndNoResponse) {
   EXPECT_EQ(c->Read(o.registers.statusword, 1, &v), -1);
   EXPECT_EQ(errno, ETIMEDOUT);
   drive->ClearFault();
+  // Answering again, through socat: the generous timeout back (how fast
+  // the answer comes is not what is tested).
+  c->SetResponseTimeoutMs(500);
   EXPECT_EQ(c->Read(o.registers.statusword, 1, &v), 1);
   EXPECT_EQ(Decode(v), State::kOperationEnabled);
 }

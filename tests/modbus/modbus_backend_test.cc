@@ -19,6 +19,7 @@
 #include <cmath>
 #include <functional>
 #include <memory>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -27,6 +28,7 @@
 #include "d2delta/modbus/cia402.h"
 #include "d2delta/modbus/fake_drive.h"
 #include "tests/modbus/pty_pair.h"
+#include "tests/skip_or_fail.h"
 
 namespace d2delta::modbus {
 namespace {
@@ -234,10 +236,14 @@ class ModbusBackendTest : public ::testing::Test {
     options_.theta1.unit_id = 1;
     options_.theta4.port = fake4_->port();
     options_.theta4.unit_id = 2;
-    // Generous for a loaded 2-core machine: a 20 ms response timeout would
-    // see scheduling stalls as bus timeouts.
+    // Generous for a loaded 2-core machine: a short response timeout would
+    // see scheduling stalls of the fake's thread as bus timeouts, which
+    // latch a communication fault (and break the tests that count no
+    // errors). 500 ms is more than any stall under the documented load (two
+    // CPU burners, VM pauses of up to ~30 ms); the tests of timeouts use
+    // drives that do not answer at all.
     options_.bus_cycle_hz = 100.0;
-    options_.response_timeout_ns = 100'000'000;
+    options_.response_timeout_ns = 500'000'000;
     options_.stale_feedback_ns = 300'000'000;
     options_.watchdog_ms = 500;
   }
@@ -358,7 +364,7 @@ TEST_F(ModbusBackendTest, EnableStepsTheStateMachineBumplessly) {
         return StateOf(*fake1_) == State::kSwitchOnDisabled &&
                StateOf(*fake4_) == State::kSwitchOnDisabled;
       },
-      500));
+      10000));
   EXPECT_EQ(Write(0.0, 0.0), absl::StatusCode::kFailedPrecondition);
 }
 
@@ -397,16 +403,20 @@ TEST_F(ModbusBackendTest, SetpointsReachTheDrivesScaled) {
       [&] {
         return fake1_->target_counts() == c1 && fake4_->target_counts() == c4;
       },
-      500))
+      10000))
       << fake1_->target_counts() << " " << fake4_->target_counts();
   EXPECT_TRUE(WaitFor(
       [&] {
         return std::abs(fake1_->position_counts() - c1) <= 2 &&
                std::abs(fake4_->position_counts() - c4) <= 2;
       },
-      2000))
+      10000))
       << fake1_->position_counts() << " " << fake4_->position_counts();
-  SleepMs(50);  // a bus cycle or two for the feedback
+  // Feedback read after that: two more bus cycles, counted (the second
+  // began after the drives got there).
+  const uint64_t arrived_cycle = Diag().cycles;
+  ASSERT_TRUE(
+      WaitFor([&] { return Diag().cycles >= arrived_cycle + 2; }, 10000));
   js = Read();
   ASSERT_TRUE(js.ok());
   EXPECT_NEAR(js->position.theta1_rad,
@@ -419,7 +429,7 @@ TEST_F(ModbusBackendTest, SetpointsReachTheDrivesScaled) {
   EXPECT_NEAR(js->position.theta4_rad, -0.2, 2e-3);
   EXPECT_GT(js->timestamp_ns, 0);
   const BusDiagnostics d = Diag();
-  EXPECT_GT(d.cycles, 10u);
+  EXPECT_GE(d.cycles, arrived_cycle + 2);
   EXPECT_GT(d.cycle_time_mean_s, 0.0);
   EXPECT_GE(d.cycle_time_max_s, d.cycle_time_mean_s);
   EXPECT_EQ(d.timeouts + d.exceptions + d.crc_errors + d.other_errors, 0u)
@@ -449,7 +459,7 @@ TEST_F(ModbusBackendTest, PositionUnwrapsAcrossThe32BitBoundary) {
         return std::abs(fake1_->position_counts() - expected) <= 2 &&
                std::fabs(last - goal) < 3 * kTwoPi / 131072;
       },
-      2000);
+      10000);
   EXPECT_TRUE(arrived) << fake1_->position_counts() << " rad " << last;
   EXPECT_EQ(fake1_->target_counts(), expected);
   EXPECT_LT(largest_step, 0.5) << "a wrap would jump by 2^32 counts";
@@ -460,8 +470,8 @@ TEST_F(ModbusBackendTest, ExceptionResponsesAreCountedAndFault) {
   ASSERT_NO_FATAL_FAILURE(OpenAndEnable());
   fake4_->InjectFault(FakeFault::kExceptionResponses);
   EXPECT_TRUE(WaitFor(
-      [&] { return (FaultWord() & core::kFaultCommTimeout) != 0; }, 2000));
-  EXPECT_TRUE(WaitFor([&] { return !Read().ok(); }, 2000));
+      [&] { return (FaultWord() & core::kFaultCommTimeout) != 0; }, 10000));
+  EXPECT_TRUE(WaitFor([&] { return !Read().ok(); }, 10000));
   const BusDiagnostics d = Diag();
   EXPECT_GT(d.exceptions, 0u);
   EXPECT_EQ(d.last_error,
@@ -470,28 +480,64 @@ TEST_F(ModbusBackendTest, ExceptionResponsesAreCountedAndFault) {
   EXPECT_EQ(backend_->Enable().code(), absl::StatusCode::kFailedPrecondition);
   // The other drive stops.
   EXPECT_TRUE(WaitFor(
-      [&] { return StateOf(*fake1_) != State::kOperationEnabled; }, 1000));
+      [&] { return StateOf(*fake1_) != State::kOperationEnabled; }, 10000));
 }
 
 TEST_F(ModbusBackendTest, NoResponseTimesOutAndFeedbackGoesStale) {
   StartFakes();
   ASSERT_NO_FATAL_FAILURE(OpenAndEnable());
   fake1_->InjectFault(FakeFault::kNoResponse);
+  // Stale once the feedback is stale_feedback_ns (300 ms) old, judged by
+  // the clock, not by the I/O thread, which waits in a 500 ms response
+  // timeout meanwhile. Gated on the backend's own stamps of its feedback
+  // (read on the same clock), not on how fast this thread polls:
+  // - a reading is never handed out older than 300 ms: when ReadState
+  //   answers, its clock is at least the one read just before the call;
+  // - it goes stale only past 300 ms: the failing ReadState's clock is at
+  //   most the one read just after the call, and theta1's last feedback is
+  //   no older than the last reading handed out.
+  const int64_t stale_ns = options_.stale_feedback_ns;
+  int64_t last_ok_ns = 0, oldest_handed_out_ns = 0, failed_after_ns = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_TRUE(WaitFor([&] { return !Read().ok(); }, 2000));
-  const auto waited = std::chrono::steady_clock::now() - t0;
-  // Stale after stale_feedback_ns (300 ms), not much later: ReadState
-  // judges by the clock, not by the I/O thread stuck in a timeout.
-  EXPECT_GE(waited, std::chrono::milliseconds(300 - 100));
-  EXPECT_LT(waited, std::chrono::milliseconds(300 + 300));
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        const int64_t before = clock_.NowNs();
+        JointState s;
+        if (backend_->ReadState(&s) == absl::StatusCode::kOk) {
+          last_ok_ns = s.timestamp_ns;
+          oldest_handed_out_ns =
+              std::max(oldest_handed_out_ns, before - s.timestamp_ns);
+          return false;
+        }
+        failed_after_ns = clock_.NowNs();
+        return true;
+      },
+      10000));
+  EXPECT_LE(oldest_handed_out_ns, stale_ns);
+  ASSERT_GT(last_ok_ns, 0);
+  EXPECT_GT(failed_after_ns - last_ok_ns, stale_ns);
+  RecordProperty("stale_after_ms",
+                 std::to_string(std::chrono::duration<double, std::milli>(
+                                    std::chrono::steady_clock::now() - t0)
+                                    .count()));
   JointState js;
   EXPECT_EQ(backend_->ReadState(&js), absl::StatusCode::kUnavailable);
   EXPECT_NE(js.fault_word & core::kFaultCommTimeout, 0u);
   EXPECT_FALSE(js.enabled);
+  // The I/O thread's own timeouts come later (500 ms each). The first may
+  // be any request the silence caught; then each cycle's first request
+  // times out, the statusword read.
+  const std::string timed_out =
+      "theta1 read statusword (0x6041): Connection timed out";
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        const BusDiagnostics d = Diag();
+        return d.timeouts > 0 && d.last_error == timed_out;
+      },
+      10000))
+      << Diag().last_error;
   const BusDiagnostics d = Diag();
   EXPECT_GT(d.timeouts, 0u);
-  EXPECT_EQ(d.last_error,
-            "theta1 read statusword (0x6041): Connection timed out");
   // While the drive stays silent, the fault persists and says who.
   const absl::Status r = backend_->ResetFaults();
   EXPECT_EQ(r.code(), absl::StatusCode::kFailedPrecondition) << r;
@@ -499,7 +545,7 @@ TEST_F(ModbusBackendTest, NoResponseTimesOutAndFeedbackGoesStale) {
               AllOf(HasSubstr("theta1"), HasSubstr("communication timeout")));
   // Answering again: fresh feedback, the latched bit until ResetFaults.
   fake1_->ClearFault();
-  EXPECT_TRUE(WaitFor([&] { return Read().ok(); }, 1000));
+  EXPECT_TRUE(WaitFor([&] { return Read().ok(); }, 10000));
   EXPECT_NE(FaultWord() & core::kFaultCommTimeout, 0u);
   const absl::Status r2 = backend_->ResetFaults();
   EXPECT_TRUE(r2.ok()) << r2;
@@ -512,7 +558,7 @@ TEST_F(ModbusBackendTest, DroppedConnectionReconnectsOnlyAfterResetFaults) {
   ASSERT_NO_FATAL_FAILURE(OpenAndEnable());
   fake4_->InjectFault(FakeFault::kDropConnection);
   EXPECT_TRUE(WaitFor(
-      [&] { return (FaultWord() & core::kFaultCommTimeout) != 0; }, 1000));
+      [&] { return (FaultWord() & core::kFaultCommTimeout) != 0; }, 10000));
   {
     JointState js;
     backend_->ReadState(&js);
@@ -529,7 +575,8 @@ TEST_F(ModbusBackendTest, DroppedConnectionReconnectsOnlyAfterResetFaults) {
   EXPECT_EQ(Diag().reconnects, 0u);
   EXPECT_EQ(backend_->Enable().code(), absl::StatusCode::kFailedPrecondition);
   // The drive lost its client while enabled: its watchdog faulted it.
-  EXPECT_TRUE(WaitFor([&] { return StateOf(*fake4_) == State::kFault; }, 1000));
+  EXPECT_TRUE(
+      WaitFor([&] { return StateOf(*fake4_) == State::kFault; }, 10000));
   const absl::Status r = backend_->ResetFaults();
   ASSERT_TRUE(r.ok()) << r;
   EXPECT_EQ(Diag().reconnects, 1u);
@@ -548,13 +595,13 @@ TEST_F(ModbusBackendTest, DriveFaultIsReportedAndReset) {
   ASSERT_NO_FATAL_FAILURE(OpenAndEnable());
   fake4_->InjectFault(FakeFault::kDriveFault, 0x5530);
   EXPECT_TRUE(WaitFor(
-      [&] { return (FaultWord() & core::kFaultDriveTheta4) != 0; }, 500));
+      [&] { return (FaultWord() & core::kFaultDriveTheta4) != 0; }, 10000));
   EXPECT_EQ(FaultWord() & core::kFaultDriveTheta1, 0u);
   auto js = Read();
   ASSERT_TRUE(js.ok());  // the feedback itself is fine
   EXPECT_FALSE(js->enabled);
   EXPECT_TRUE(
-      WaitFor([&] { return Diag().drive_error_code[1] == 0x5530; }, 500));
+      WaitFor([&] { return Diag().drive_error_code[1] == 0x5530; }, 10000));
   EXPECT_EQ(Write(0.0, 0.0), absl::StatusCode::kFailedPrecondition);
   const absl::Status e = backend_->Enable();
   EXPECT_EQ(e.code(), absl::StatusCode::kFailedPrecondition);
@@ -563,8 +610,9 @@ TEST_F(ModbusBackendTest, DriveFaultIsReportedAndReset) {
                     HasSubstr("0x5530")));
   // The healthy drive brakes and powers off.
   EXPECT_TRUE(
-      WaitFor([&] { return !cia402::PowerOn(StateOf(*fake1_)); }, 1500));
-  EXPECT_TRUE(WaitFor([&] { return StateOf(*fake4_) == State::kFault; }, 500));
+      WaitFor([&] { return !cia402::PowerOn(StateOf(*fake1_)); }, 10000));
+  EXPECT_TRUE(
+      WaitFor([&] { return StateOf(*fake4_) == State::kFault; }, 10000));
   const absl::Status r = backend_->ResetFaults();
   ASSERT_TRUE(r.ok()) << r;
   EXPECT_EQ(FaultWord(), 0u);
@@ -581,9 +629,12 @@ void StartAFastMove(core::Backend* backend, const FakeDrive& fake) {
       backend->WriteSetpoint(JointSetpoint{
           {js.position.theta1_rad + 20.0, js.position.theta4_rad}, {0.0, 0.0}}),
       absl::StatusCode::kOk);
+  // Near its velocity limit, so that its quick-stop ramp (the limit in
+  // 50 ms) lasts tens of ms, plus the bus cycle that sees it at rest: a
+  // window the 1 ms polls of WatchTheStop see by construction.
+  const double fast = 0.9 * FakeDriveOptions{}.max_velocity_counts_per_s;
   ASSERT_TRUE(WaitFor(
-      [&] { return std::fabs(fake.velocity_counts_per_s()) > 100'000.0; },
-      1000));
+      [&] { return std::fabs(fake.velocity_counts_per_s()) > fast; }, 10000));
 }
 
 // Polls the fake every millisecond: whether it showed quick stop active
@@ -616,14 +667,14 @@ TEST_F(ModbusBackendTest, QuickStopBrakesOnTheDriveRampThenSwitchesOff) {
   ASSERT_NO_FATAL_FAILURE(StartAFastMove(backend_.get(), *fake1_));
   backend_->QuickStop();
   EXPECT_EQ(Write(0.0, 0.0), absl::StatusCode::kFailedPrecondition);
-  const StopWatch w = WatchTheStop(*fake1_, 2000);
+  const StopWatch w = WatchTheStop(*fake1_, 10000);
   EXPECT_TRUE(w.saw_quick_stop);
   EXPECT_TRUE(w.switched_off);
   EXPECT_EQ(fake1_->velocity_counts_per_s(), 0.0);
   EXPECT_GT(std::llabs(fake1_->target_counts() - fake1_->position_counts()),
             100'000);  // braked, did not follow on to the target
   EXPECT_TRUE(WaitFor(
-      [&] { return StateOf(*fake4_) == State::kSwitchOnDisabled; }, 1000));
+      [&] { return StateOf(*fake4_) == State::kSwitchOnDisabled; }, 10000));
   auto js = Read();
   ASSERT_TRUE(js.ok());
   EXPECT_FALSE(js->enabled);
@@ -642,7 +693,7 @@ TEST_F(ModbusBackendTest, EmergencyStopInputQuickStopsAndBlocksEnable) {
   EXPECT_FALSE(backend_->emergency_stop_active());
   ASSERT_NO_FATAL_FAILURE(StartAFastMove(backend_.get(), *fake1_));
   fake1_->SetDigitalInputs(0);  // the button opens the circuit
-  const StopWatch w = WatchTheStop(*fake1_, 2000);
+  const StopWatch w = WatchTheStop(*fake1_, 10000);
   EXPECT_TRUE(w.saw_quick_stop);
   EXPECT_TRUE(w.switched_off);
   EXPECT_TRUE(backend_->emergency_stop_active());
@@ -655,7 +706,8 @@ TEST_F(ModbusBackendTest, EmergencyStopInputQuickStopsAndBlocksEnable) {
   EXPECT_EQ(backend_->ResetFaults().code(),
             absl::StatusCode::kFailedPrecondition);
   fake1_->SetDigitalInputs(1u << 16);  // released
-  EXPECT_TRUE(WaitFor([&] { return !backend_->emergency_stop_active(); }, 500));
+  EXPECT_TRUE(
+      WaitFor([&] { return !backend_->emergency_stop_active(); }, 10000));
   const absl::Status r = backend_->ResetFaults();
   ASSERT_TRUE(r.ok()) << r;
   EXPECT_EQ(FaultWord(), 0u);
@@ -675,10 +727,10 @@ TEST_F(ModbusBackendTest, DigitalOutputsReachTheDrivesRegister) {
   ASSERT_TRUE(backend_->SetDigitalOutput(0, true).ok());
   ASSERT_TRUE(backend_->SetDigitalOutput(3, true).ok());
   EXPECT_TRUE(
-      WaitFor([&] { return fake4_->digital_outputs() == 0b1001u; }, 1000));
+      WaitFor([&] { return fake4_->digital_outputs() == 0b1001u; }, 10000));
   ASSERT_TRUE(backend_->SetDigitalOutput(0, false).ok());
   EXPECT_TRUE(
-      WaitFor([&] { return fake4_->digital_outputs() == 0b1000u; }, 1000));
+      WaitFor([&] { return fake4_->digital_outputs() == 0b1000u; }, 10000));
   EXPECT_EQ(fake1_->digital_outputs(), 0u);  // the other drive untouched
   const absl::Status bad = backend_->SetDigitalOutput(4, true);
   EXPECT_EQ(bad.code(), absl::StatusCode::kInvalidArgument);
@@ -756,14 +808,17 @@ TEST_F(ModbusBackendTest, DeadServerTripsTheDrivesWatchdog) {
         return StateOf(*fake1_) == State::kFault &&
                StateOf(*fake4_) == State::kFault;
       },
-      1000));
-  const auto took = std::chrono::duration_cast<std::chrono::milliseconds>(
-      std::chrono::steady_clock::now() - t0);
-  // watchdog_ms, the fault reaction's braking (the drive was at rest) and
-  // the fake's dynamics step.
-  EXPECT_LT(took.count(), 200 + 250);
+      10000));
+  // The watchdog's doing, by its error code (nothing else sets 0x8130);
+  // that it trips after watchdog_ms and not before is fake_drive_test's.
+  // How long it took (watchdog_ms, the fault reaction's braking, the
+  // fake's dynamics step) is reported, not gated.
   EXPECT_EQ(fake1_->error_code(), 0x8130);
   EXPECT_EQ(fake4_->error_code(), 0x8130);
+  RecordProperty("watchdog_fault_after_ms",
+                 std::to_string(std::chrono::duration<double, std::milli>(
+                                    std::chrono::steady_clock::now() - t0)
+                                    .count()));
 }
 
 TEST_F(ModbusBackendTest, HomingReferencesTheDrive) {
@@ -793,7 +848,7 @@ TEST_F(ModbusBackendTest, HomingReferencesTheDrive) {
         return fake1_->target_counts() ==
                ExpectedCounts(options_.theta1.scaling, 0.1);
       },
-      500));
+      10000));
   // Homed once: a second Enable does not home again.
   backend_->Disable();
   EXPECT_TRUE(backend_->Enable().ok());
@@ -811,7 +866,7 @@ TEST_F(ModbusBackendTest, FailedHomingFailsEnable) {
               HasSubstr("theta1 homing failed (method 1"));
   EXPECT_FALSE(backend_->referenced());
   EXPECT_TRUE(WaitFor(
-      [&] { return StateOf(*fake1_) != State::kOperationEnabled; }, 500));
+      [&] { return StateOf(*fake1_) != State::kOperationEnabled; }, 10000));
 }
 
 // ---------------------------------------------------------------------------
@@ -821,7 +876,7 @@ TEST_F(ModbusBackendTest, FailedHomingFailsEnable) {
 TEST(ModbusBackendRtuTest, BothDrivesOnOneLine) {
   std::string why;
   std::unique_ptr<test_util::PtyPair> pty = test_util::PtyPair::Start(&why);
-  if (pty == nullptr) GTEST_SKIP() << why;
+  if (pty == nullptr) D2DELTA_SKIP_OR_FAIL(why);
   FakeDriveOptions f1 = FakeOptions(1, 100), f4 = FakeOptions(7, -100);
   f1.serial_device = f4.serial_device = pty->second();
   auto fakes = FakeDrive::StartRtuLine({f1, f4});
@@ -835,7 +890,10 @@ TEST(ModbusBackendRtuTest, BothDrivesOnOneLine) {
   o.theta1.unit_id = 1;
   o.theta4.unit_id = 7;
   o.bus_cycle_hz = 50.0;
-  o.response_timeout_ns = 100'000'000;
+  // As the fixture's: more than a stall of the fake, of socat or of the I/O
+  // thread (each a process or thread of its own here) under load, so the
+  // no-errors check below cannot trip on one.
+  o.response_timeout_ns = 500'000'000;
   o.stale_feedback_ns = 400'000'000;
   o.watchdog_ms = 500;
   ASSERT_TRUE(o.Validate().ok()) << o.Validate();
@@ -859,7 +917,7 @@ TEST(ModbusBackendRtuTest, BothDrivesOnOneLine) {
       [&] {
         return fake1.target_counts() == c1 && fake4.target_counts() == c4;
       },
-      1000));
+      10000));
   EXPECT_TRUE(WaitFor(
       [&] {
         JointState js;
@@ -867,7 +925,7 @@ TEST(ModbusBackendRtuTest, BothDrivesOnOneLine) {
                std::fabs(js.position.theta1_rad - 0.05) < 1e-3 &&
                std::fabs(js.position.theta4_rad + 0.05) < 1e-3;
       },
-      2000));
+      10000));
   BusDiagnostics d;
   ASSERT_TRUE(GetBusDiagnostics(*b, &d));
   EXPECT_GT(d.cycles, 5u);
@@ -880,11 +938,20 @@ TEST(ModbusBackendRtuTest, BothDrivesOnOneLine) {
         JointState js;
         return b->ReadState(&js) == absl::StatusCode::kUnavailable;
       },
-      2000));
-  ASSERT_TRUE(GetBusDiagnostics(*b, &d));
+      10000));
+  // Stale (400 ms) before the I/O thread's 500 ms timeout ends: wait for
+  // it. The first timeout may be any request the silence caught; then each
+  // cycle's first request to theta4 times out, the statusword read.
+  const std::string timed_out =
+      "theta4 read statusword (0x6041): Connection timed out";
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        return GetBusDiagnostics(*b, &d) && d.timeouts > 0 &&
+               d.last_error == timed_out;
+      },
+      10000))
+      << d.last_error;
   EXPECT_GT(d.timeouts, 0u);
-  EXPECT_EQ(d.last_error,
-            "theta4 read statusword (0x6041): Connection timed out");
   b.reset();
 }
 

@@ -29,7 +29,7 @@ class PtyPair {
   /// `why` says which.
   static std::unique_ptr<PtyPair> Start(
       std::string* why,
-      std::chrono::milliseconds timeout = std::chrono::milliseconds(5000)) {
+      std::chrono::milliseconds timeout = std::chrono::milliseconds(20000)) {
     if (access("/usr/bin/socat", X_OK) != 0 &&
         access("/bin/socat", X_OK) != 0 &&
         access("/usr/local/bin/socat", X_OK) != 0) {

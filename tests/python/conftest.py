@@ -4,8 +4,10 @@ The package under test is build/python (the staged package) unless
 D2DELTA_PYTHON_INSTALLED=1, in which case the installed wheel is imported.
 """
 
+import datetime
 import os
 import pathlib
+import re
 import signal
 import subprocess
 import sys
@@ -18,6 +20,32 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 BUILD = pathlib.Path(os.environ.get("D2DELTA_BUILD_DIR", ROOT / "build"))
 if os.environ.get("D2DELTA_PYTHON_INSTALLED") != "1":
     sys.path.insert(0, str(BUILD / "python"))
+
+
+def log_time_s(log, pattern):
+    """The time (s since the epoch) of the first d2deltad log line matching
+    `pattern`; the lines start with an ISO 8601 UTC time in milliseconds."""
+    for line in log.splitlines():
+        if re.search(pattern, line):
+            stamp = line.split()[0].rstrip("Z")
+            return datetime.datetime.fromisoformat(stamp).replace(
+                tzinfo=datetime.timezone.utc).timestamp()
+    raise AssertionError(f"no log line matches {pattern!r}")
+
+
+def shutdown_seconds(log):
+    """From SIGTERM to the server's last line, by the server's own log (so
+    the time the test process takes to see the exit does not count)."""
+    return log_time_s(log, r"\bstopped$") - log_time_s(log, r"stop signal=15")
+
+
+def skip_or_fail(reason):
+    """For a test that cannot run because a tool is missing or did not
+    start: skips, except with CI=true (.ci/run), where it fails, so that CI
+    is never green without the coverage it claims (docs/testing.md)."""
+    if os.environ.get("CI") == "true":
+        pytest.fail(f"{reason} (CI=true: a missing tool is a failure)")
+    pytest.skip(reason)
 
 
 class ServerProcess:
@@ -54,8 +82,10 @@ class ServerProcess:
             return pathlib.Path(self.log_path).read_text()
         return self.proc.stderr.read() if self.proc.poll() is not None else ""
 
-    def stop(self, sig=signal.SIGTERM, timeout=3.0):
-        """Sends `sig`; returns (exit code, seconds it took)."""
+    def stop(self, sig=signal.SIGTERM, timeout=10.0):
+        """Sends `sig`; returns (exit code, seconds it took). The timeout
+        only catches a hang: the 3 s shutdown budget is judged by the
+        server's own log (shutdown_seconds), not by this wall clock."""
         start = time.monotonic()
         self.proc.send_signal(sig)
         code = self.proc.wait(timeout=timeout)

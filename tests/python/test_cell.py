@@ -542,9 +542,12 @@ def test_pick_and_place_example_passes(server):
     points and path-synchronised gripper outputs on the simulated robot.
     The script checks its own results against the targets it commands."""
     import subprocess
+    import sys
     from conftest import ROOT
+    # The interpreter running the tests: with the wheel installed in a venv
+    # the example imports that package, else build/python.
     out = subprocess.run(
-        ["/usr/bin/python3",
+        [sys.executable,
          str(ROOT / "client/python/examples/pick_and_place.py"),
          "--target", server.target],
         capture_output=True, text=True, timeout=120)

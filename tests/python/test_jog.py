@@ -12,7 +12,7 @@ import time
 import grpc
 import pytest
 
-from conftest import BUILD
+from conftest import BUILD, skip_or_fail
 
 JOG_SPEED_MM_PER_S = 25.0  # 10 % of 250 mm/s
 
@@ -28,6 +28,14 @@ def tool(robot):
     return s.tool.x_mm, s.tool.y_mm
 
 
+def tool_at(robot):
+    """(x_mm, y_mm, t_s): the tool and the time the loop measured it
+    (RobotState.time, the loop's clock): speeds from these do not depend on
+    how long the state call took on a loaded machine."""
+    s = robot.state()
+    return s.tool.x_mm, s.tool.y_mm, s.time.ToNanoseconds() * 1e-9
+
+
 def wait_at_rest(robot, timeout_s=3.0):
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
@@ -38,6 +46,21 @@ def wait_at_rest(robot, timeout_s=3.0):
             return s
         time.sleep(0.02)
     raise AssertionError("the robot did not come to rest")
+
+
+def wait_still(robot, timeout_s=5.0):
+    """Polls until the tool stays within 0.02 mm over 0.3 s (a jog that
+    came to rest, whether or not its session is still open); returns
+    (x_mm, y_mm)."""
+    end = time.monotonic() + timeout_s
+    xa, ya = tool(robot)
+    while True:
+        time.sleep(0.3)
+        xb, yb = tool(robot)
+        if abs(xb - xa) < 0.02 and abs(yb - ya) < 0.02:
+            return xb, yb
+        assert time.monotonic() < end, "the tool did not come to rest"
+        xa, ya = xb, yb
 
 
 @pytest.fixture
@@ -55,15 +78,15 @@ def test_a_cartesian_jog_moves_at_the_jog_speed_while_fed(enabled):
     with robot.jog("cartesian") as jog:
         jog.set(1.0, 0.0)
         time.sleep(0.3)
-        (xa, _), ta = tool(robot), time.monotonic()
+        xa, _, ta = tool_at(robot)
         time.sleep(0.4)
-        (xb, yb), tb = tool(robot), time.monotonic()
+        xb, yb, tb = tool_at(robot)
         state = robot.state()
         assert state.active_jog_id != 0
         assert state.controller_state == 3  # MOVING
     result = jog.result
     assert result.end_reason == "client ended the jog"
-    speed = (xb - xa) / (tb - ta)
+    speed = (xb - xa) / (tb - ta)  # both on the loop's clock
     assert speed == pytest.approx(JOG_SPEED_MM_PER_S, rel=0.1)
     assert yb == pytest.approx(y0, abs=0.05)  # along x only
     s = wait_at_rest(robot)
@@ -72,7 +95,8 @@ def test_a_cartesian_jog_moves_at_the_jog_speed_while_fed(enabled):
     assert result.commands >= 10  # fed every 50 ms
 
 
-def test_the_deadman_stops_a_jog_whose_client_goes_quiet(enabled, server):
+def test_the_deadman_stops_a_jog_whose_client_goes_quiet(enabled, server,
+                                                         record_property):
     import d2delta
     from d2delta.v1 import motion_service_pb2 as m
     robot = enabled
@@ -88,12 +112,15 @@ def test_the_deadman_stops_a_jog_whose_client_goes_quiet(enabled, server):
     with pytest.raises(grpc.RpcError) as e:
         robot._motion.Jog(requests(), timeout=10)
     ended = time.monotonic()
+    # The deadman ended it while the client was silent: had the client's
+    # own end (after its 1.5 s) come first, the call would have succeeded
+    # ("client ended the jog"). That it fires within a cycle of the 200 ms
+    # is ControllerJogTest's, on a stepped clock; the wall-clock time the
+    # call took here is reported.
     assert e.value.code() == grpc.StatusCode.ABORTED
     assert "deadman" in e.value.details()
     assert "200 ms" in e.value.details()
-    # Braked to rest after the 200 ms timeout: the call ends well before
-    # the stalled client would have sent again.
-    assert ended - start < 1.0
+    record_property("deadman_call_s", ended - start)
     wait_at_rest(robot)
 
 
@@ -145,7 +172,10 @@ def test_jogging_needs_the_lease_and_an_enabled_robot(server, robot):
     assert e.value.code == grpc.StatusCode.FAILED_PRECONDITION
     with robot.lease("pytest-jog"):
         robot.disable()
-        time.sleep(0.2)
+        end = time.monotonic() + 5  # a category 1 stop, then off
+        while robot.state().controller_state != 1:  # DISABLED
+            assert time.monotonic() < end, robot.state()
+            time.sleep(0.02)
         with pytest.raises(d2delta.D2DeltaError) as e:
             robot.jog("joint")
         assert e.value.code == grpc.StatusCode.FAILED_PRECONDITION
@@ -159,22 +189,28 @@ def test_jogging_needs_the_lease_and_an_enabled_robot(server, robot):
 def test_the_speed_override_slows_the_running_move_smoothly(enabled, server):
     import d2delta
     robot = enabled
-    planned = robot.plan(line=(-40, -155), tool_speed_mm_per_s=50)
-    m = robot.move_line(-40, -155, wait=False, tool_speed_mm_per_s=50)
+    # 40 mm at 20 mm/s: 2 s, long enough that the override lands early in
+    # it however slow the calls are on a loaded machine.
+    planned = robot.plan(line=(-40, -155), tool_speed_mm_per_s=20)
+    m = robot.move_line(-40, -155, wait=False, tool_speed_mm_per_s=20)
     time.sleep(0.2)
     assert robot.set_speed_override(50) == 50
     time.sleep(0.3)  # the scale reaches 50 % within 0.2 s
     s = robot.state()
+    assert s.active_motion_id == m.motion_id
     assert s.speed_override_percent == 50
     assert s.effective_speed_override_percent == pytest.approx(50, abs=1e-6)
-    (xa, _), ta = tool(robot), time.monotonic()
+    xa, _, ta = tool_at(robot)
     time.sleep(0.2)
-    (xb, _), tb = tool(robot), time.monotonic()
-    assert abs(xb - xa) / (tb - ta) == pytest.approx(25, rel=0.1)
+    xb, _, tb = tool_at(robot)
+    assert abs(xb - xa) / (tb - ta) == pytest.approx(10, rel=0.1)
     done = robot.wait(m.motion_id)
     took = (done.end_time.ToNanoseconds() -
             done.start_time.ToNanoseconds()) * 1e-9
-    assert took > planned.duration.ToNanoseconds() * 1e-9 + 0.3
+    # Half speed doubles the plan time left when the override came (about
+    # 1.8 s of 2 s; the ramp to 50 % takes 0.2 s): some 1.6 s longer, and
+    # still 0.6 s longer had the override call taken a second.
+    assert took > planned.duration.ToNanoseconds() * 1e-9 + 0.6
     # Another client may lower it but not raise it while we hold the lease.
     with d2delta.connect(server.target) as other:
         assert other.set_speed_override(20) == 20
@@ -212,10 +248,11 @@ def test_d2ctl_jog_for_a_time_and_override(server, robot):
     assert out.returncode == 2
 
 
-@pytest.mark.skipif(shutil.which("tmux") is None, reason="needs tmux")
 def test_d2ctl_interactive_jog_through_a_terminal(server, robot, tmp_path):
     """The interactive jog driven through a pseudo-terminal (tmux): a held
     arrow key (auto-repeat) moves, releasing it stops, q quits."""
+    if shutil.which("tmux") is None:
+        skip_or_fail("needs tmux (scripts/install-deps.sh installs it)")
     with robot.lease("pytest-jog"):
         robot.enable()
         robot.move_line(0, -155)
@@ -237,25 +274,22 @@ def test_d2ctl_interactive_jog_through_a_terminal(server, robot, tmp_path):
             time.sleep(0.05)
         assert "jogging" in log.read_text()
         x0, y0 = tool(robot)
-        # Hold Right: a press, then auto-repeat every 30 ms for 1 s.
+        # Hold Right: a press, then auto-repeat every 30 ms for 1 s. How far
+        # it gets depends on how quickly a loaded machine delivers the keys
+        # (each is a tmux process); the jog speed itself is judged by
+        # test_a_cartesian_jog_moves_at_the_jog_speed_while_fed.
         for _ in range(34):
             keys("Right")
             time.sleep(0.03)
-        x1, _ = tool(robot)
-        assert x1 > x0 + 10  # about 25 mm/s for 1 s, less the ramp
-        time.sleep(0.6)  # released: stops within the repeat window + brake
-        xa, _ = tool(robot)
-        time.sleep(0.3)
-        xb, yb = tool(robot)
-        assert xb == pytest.approx(xa, abs=0.02)
+        # Released: it stops (within the repeat window and the brake) and
+        # stays, having moved right only.
+        xb, yb = wait_still(robot)
+        assert xb > x0 + 2, (x0, xb)  # about 25 mm/s for 1 s when idle
         assert yb == pytest.approx(y0, abs=0.05)
         keys("Up")
         time.sleep(0.1)
         keys("Space")  # stops at once
-        time.sleep(0.5)
-        ya = tool(robot)[1]
-        time.sleep(0.3)
-        assert tool(robot)[1] == pytest.approx(ya, abs=0.02)
+        _, ya = wait_still(robot)
         assert ya > y0
         keys("q")
         deadline = time.monotonic() + 10

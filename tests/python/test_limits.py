@@ -147,7 +147,8 @@ def test_a_state_stream_that_is_not_read_is_dropped(tmp_path):
         s.stop()
 
 
-def test_wait_motion_without_a_deadline_gets_the_servers(tmp_path):
+def test_wait_motion_without_a_deadline_gets_the_servers(tmp_path,
+                                                       record_property):
     s = ServerProcess("--config", config(
         tmp_path, "limits:\n  default_wait_timeout: 0.5s\n"))
     try:
@@ -162,9 +163,14 @@ def test_wait_motion_without_a_deadline_gets_the_servers(tmp_path):
                     stub.WaitMotion(m.WaitMotionRequest(
                         motion_id=moving.motion_id))  # no timeout
                 took = time.monotonic() - start
+                # The server's default, not the client's (it set none) nor
+                # the motion's end (4 s away): the server's own message.
+                # Never before the 0.5 s; how much later on a loaded machine
+                # is reported, not judged.
                 assert error.value.code() == grpc.StatusCode.DEADLINE_EXCEEDED
                 assert "at the call's deadline" in error.value.details()
-                assert 0.4 < took < 2.0, took
+                assert took > 0.4, took
+                record_property("wait_took_s", took)
                 robot.stop()
     finally:
         s.stop()

@@ -79,9 +79,13 @@ def test_calls_are_counted_by_method_and_code(metered):
 
 
 def test_the_control_loop_faults_leases_and_streams(metered):
-    first, _ = scrape(metered)
-    time.sleep(0.2)
     with d2delta.connect(metered.target) as robot:
+        # Each scrape between two state reads: the loop's own cycle
+        # counter (RobotState.cycle) brackets what the metric may say.
+        before_first = robot.state().cycle
+        first, _ = scrape(metered)
+        after_first = robot.state().cycle
+        time.sleep(0.2)
         with robot.lease("metrics"):
             robot.enable()
             robot.inject_fault("drive_theta1")
@@ -93,12 +97,18 @@ def test_the_control_loop_faults_leases_and_streams(metered):
             robot.reset_faults()
         watch = robot.watch(interval_s=0.01)
         next(watch)  # one stream open
+        before_second = robot.state().cycle
         second, _ = scrape(metered)
+        after_second = robot.state().cycle
         watch.close()
-    # The loop runs at 1 kHz: about 200 cycles in 0.2 s, at least.
+    # The cycle counter counts the loop's cycles: between the brackets
+    # (a published state may be a cycle or two old), whatever the load.
     cycles = second["d2delta_control_loop_cycles_total"] - \
         first["d2delta_control_loop_cycles_total"]
-    assert cycles > 150
+    assert before_second - after_first - 2 <= cycles <= \
+        after_second - before_first + 2, (cycles, before_first, after_first,
+                                          before_second, after_second)
+    assert before_second > after_first  # the loop ran meanwhile
     assert value(second, "d2delta_control_loop_lateness_seconds",
                  quantile="0.99") >= 0
     assert "d2delta_control_loop_late_cycles_total" in second

@@ -82,7 +82,7 @@ def _wait_for(predicate, timeout_s=3.0):
     return predicate()
 
 
-def test_the_circle_on_fake_drives_follows_the_plan(rig):
+def test_the_circle_on_fake_drives_follows_the_plan(rig, record_property):
     import d2delta
     _, server, _ = rig
     with d2delta.connect(server.target) as robot:
@@ -96,19 +96,27 @@ def test_the_circle_on_fake_drives_follows_the_plan(rig):
                                        tool_speed_mm_per_s=60.0)
             assert status.outcome == motion_pb2.MOTION_OUTCOME_SUCCEEDED
             record = robot.record(status.motion_id)
-    errors_mm = []
-    for s in record.samples:
-        p, m = s.planned_tool.position, s.measured_tool.position
-        errors_mm.append(((p.x_mm - m.x_mm) ** 2 + (p.y_mm - m.y_mm) ** 2)
-                         ** 0.5)
-        # On the circle, within the drives' lag (30 Hz servo, 250 Hz bus):
-        # lagging along the path keeps a point on the circle.
+    t = d2delta.tracking(record)
+    worst_radial_mm = 0.0
+    for s, on_time in zip(record.samples, t.on_time):
+        m = s.measured_tool.position
         r = ((m.x_mm ** 2) + (m.y_mm + 155.0) ** 2) ** 0.5
-        assert abs(r - 20.0) < 1.0
-    assert len(errors_mm) > 500
-    errors_mm.sort()
+        # On the circle, within the drives' lag (30 Hz servo, 250 Hz bus):
+        # lagging along the path keeps a point on the circle. Not after a
+        # late cycle (d2delta.tracking): a stalled machine reads the two
+        # drives at different moments, so their pair is off the path.
+        if on_time:
+            assert abs(r - 20.0) < 1.0, (s.time_s, r)
+        worst_radial_mm = max(worst_radial_mm, abs(r - 20.0))
+    assert len(t.errors_mm) > 500
+    assert t.on_time_samples > 0.25 * t.samples
+    errors_mm = sorted(t.errors_mm)
     p95, worst = errors_mm[int(0.95 * len(errors_mm))], errors_mm[-1]
-    print(f"tracking p95 {p95:.3f} mm, worst {worst:.3f} mm")
+    print(f"tracking p95 {p95:.3f} mm, worst {worst:.3f} mm, "
+          f"worst off the circle {worst_radial_mm:.3f} mm")
+    record_property("p95_tracking_error_mm", p95)
+    record_property("max_tracking_error_mm", worst)
+    record_property("max_radial_error_mm", worst_radial_mm)
     # Behind the plan by the drives' lag: about 0.3 mm at 60 mm/s (p95 0.4 to
     # 0.6 mm measured, idle or with every core busy). The worst sample is
     # bounded loosely: the fake drives are an ordinary process, and a VM's
@@ -116,6 +124,7 @@ def test_the_circle_on_fake_drives_follows_the_plan(rig):
     # without anything being wrong with the path.
     assert p95 < 1.0, p95
     assert worst < 4.0, worst
+    assert worst_radial_mm < 4.0, worst_radial_mm
 
 
 def test_a_dead_drive_is_a_fault_and_a_dead_server_trips_the_watchdog(rig):

@@ -17,7 +17,7 @@ import time
 import grpc
 import pytest
 
-from conftest import BUILD, ROOT, ServerProcess
+from conftest import BUILD, ROOT, ServerProcess, skip_or_fail
 
 import d2delta  # noqa: E402  (conftest puts the package on sys.path)
 from d2delta.v1 import calibration_service_pb2
@@ -428,7 +428,7 @@ def test_tls_and_tokens_together_with_the_js_example(pki, tmp_path):
                                s.target], capture_output=True, text=True,
                               timeout=60, env=env, cwd=ROOT / "client/js")
         if node.returncode != 0 and "Cannot find module" in node.stderr:
-            pytest.skip("node modules not installed (scripts/test.sh does)")
+            skip_or_fail("node modules not installed (scripts/test.sh does)")
         assert node.returncode == 0, node.stdout + node.stderr
         del env["D2DELTA_TOKEN"]
         node = subprocess.run(["node", str(ROOT / "client/js/example.js"),

@@ -202,7 +202,9 @@ TEST_F(CalibrationServiceTest, RefusedWithoutLeaseWhileMovingOrWhenInvalid) {
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(s.error_message(), HasSubstr("l2_mm"));
   EXPECT_FALSE(fs::exists(dir_ + "/calibrations/v0001.json"));
-  // While moving.
+  // While moving: a slow move (30 mm at 10 mm/s, 3 s), seen running before
+  // the Apply and still running after it, so the Apply certainly came
+  // while it ran (not decided by how fast this machine is).
   {
     grpc::ClientContext ctx;
     v1::EnableRequest req;
@@ -210,17 +212,32 @@ TEST_F(CalibrationServiceTest, RefusedWithoutLeaseWhileMovingOrWhenInvalid) {
     v1::EnableResponse resp;
     ASSERT_TRUE(motion_->Enable(&ctx, req, &resp).ok());
   }
+  uint64_t motion_id = 0;
   {
     grpc::ClientContext ctx;
     v1::MoveLinearRequest req;
     req.set_lease_id(lease);
     req.mutable_move()->mutable_target()->set_x_mm(30);
     req.mutable_move()->mutable_target()->set_y_mm(-155);
-    req.mutable_limits()->set_tool_speed_mm_per_s(20);
+    req.mutable_limits()->set_tool_speed_mm_per_s(10);
     v1::MoveLinearResponse resp;
     ASSERT_TRUE(motion_->MoveLinear(&ctx, req, &resp).ok());
+    motion_id = resp.motion().motion_id();
   }
+  auto running = [&] {
+    const core::ControllerSnapshot snap =
+        server_->motion().controller().Snapshot();
+    return snap.state == core::ControllerState::kMoving &&
+           snap.active_motion_id == motion_id;
+  };
+  // The move returns once the loop has taken it; the snapshot that shows
+  // it may come a cycle later (30 s: a hang fails, a slow machine not).
+  for (int i = 0; i < 30000 && !running(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ASSERT_TRUE(running());
   s = Apply(lease, 152.0, &r);
+  ASSERT_TRUE(running()) << "the motion ended before the Apply's answer";
   EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_THAT(s.error_message(), HasSubstr("not moving"));
   grpc::ClientContext ctx;
@@ -228,7 +245,6 @@ TEST_F(CalibrationServiceTest, RefusedWithoutLeaseWhileMovingOrWhenInvalid) {
   rb.set_lease_id(lease);
   rb.set_version(7);
   v1::RollbackCalibrationResponse rr;
-  std::this_thread::sleep_for(std::chrono::milliseconds(10));
   const grpc::Status unknown = cal_->RollbackCalibration(&ctx, rb, &rr);
   EXPECT_NE(unknown.error_code(), grpc::StatusCode::OK);
 }

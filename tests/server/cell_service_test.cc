@@ -12,6 +12,7 @@
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <thread>
 
 #include "d2delta/core/kinematics.h"
 #include "d2delta/server/server.h"
@@ -312,6 +313,21 @@ TEST_F(CellServiceTest, BadReferencesAndChangesUnderMotionAreRefused) {
   slow.mutable_limits()->set_tool_speed_mm_per_s(10);
   ASSERT_TRUE(
       Call(motion_.get(), &MotionService::Stub::MoveLinear, slow, &resp).ok());
+  // Running from here to the check before the Stop below: the refusals
+  // between came while it ran, whatever this machine's speed (3 s of
+  // motion for a few calls). The move returns once the loop has taken it;
+  // the snapshot that shows it may come a cycle later (30 s: a hang
+  // fails, a slow machine not).
+  auto running = [&] {
+    const core::ControllerSnapshot snap =
+        server_->motion().controller().Snapshot();
+    return snap.state == core::ControllerState::kMoving &&
+           snap.active_motion_id == resp.motion().motion_id();
+  };
+  for (int i = 0; i < 30000 && !running(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ASSERT_TRUE(running());
   s = SetTool(1, 1);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_THAT(s.error_message(), HasSubstr("while a motion runs"));
@@ -327,6 +343,7 @@ TEST_F(CellServiceTest, BadReferencesAndChangesUnderMotionAreRefused) {
   EXPECT_EQ(Call(cell_.get(), &CellService::Stub::DeleteWorkFrame, del, &dr)
                 .error_code(),
             grpc::StatusCode::FAILED_PRECONDITION);
+  ASSERT_TRUE(running()) << "the motion ended before the refusals";
   v1::StopRequest stop;
   v1::StopResponse sr;
   ASSERT_TRUE(Call(motion_.get(), &MotionService::Stub::Stop, stop, &sr).ok());

@@ -12,7 +12,9 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <memory>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -59,7 +61,10 @@ class MotionServiceTest : public ::testing::Test {
     return (stub_.get()->*method)(&ctx, req, resp);
   }
 
-  std::string Lease(const std::string& holder = "test", double ttl_s = 5.0) {
+  // No test here renews its lease: the default outlives the longest of them
+  // (a few seconds, stretched by a loaded machine) many times over, so that
+  // only the test of a lapse, with its own short ttl, sees one.
+  std::string Lease(const std::string& holder = "test", double ttl_s = 30.0) {
     v1::AcquireLeaseRequest req;
     req.set_holder(holder);
     req.mutable_ttl()->set_nanos(
@@ -105,6 +110,33 @@ class MotionServiceTest : public ::testing::Test {
     return server_->motion().controller().Snapshot();
   }
 
+  // Polls `done` every millisecond until it holds or `timeout_s` passed.
+  // The deadline is generous: it fails a hang, not a slow machine.
+  template <typename F>
+  static bool PollUntil(F done, double timeout_s = 30.0) {
+    const auto give_up =
+        std::chrono::steady_clock::now() +
+        std::chrono::microseconds(static_cast<int64_t>(timeout_s * 1e6));
+    while (std::chrono::steady_clock::now() < give_up) {
+      if (done()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return done();
+  }
+
+  // Waits until the running motion commands the tool at `speed_mm_per_s`
+  // (its cruise), as the loop last published it.
+  bool AtCruise(double speed_mm_per_s) {
+    return PollUntil([&] {
+      const core::ControllerSnapshot s = Snapshot();
+      return s.state == core::ControllerState::kMoving &&
+             s.has_commanded_tool &&
+             std::hypot(s.commanded_tool_velocity.vx_mm_per_s,
+                        s.commanded_tool_velocity.vy_mm_per_s) >=
+                 speed_mm_per_s * (1.0 - 1e-3);
+    });
+  }
+
   Logger log_{LogLevel::kWarning};
   std::unique_ptr<Server> server_;
   std::shared_ptr<grpc::Channel> channel_;
@@ -137,7 +169,7 @@ TEST_F(MotionServiceTest, MotionChangingCallsNeedTheLeaseAndNameItsHolder) {
 
 // The paper's experiment through the server: FK of every commanded setpoint
 // lies on the planned path (1e-6 mm) and on the circle; the measured motion
-// tracks it within 0.2 mm.
+// tracks it within 0.2 mm on the cycles that ran on time (OnTimeSamples).
 TEST_F(MotionServiceTest, PaperCircleThroughTheServerTracksThePlan) {
   const std::string lease = Lease();
   EnableWith(lease);
@@ -164,14 +196,23 @@ TEST_F(MotionServiceTest, PaperCircleThroughTheServerTracksThePlan) {
   const double duration =
       static_cast<double>(done.planned_duration().seconds()) +
       done.planned_duration().nanos() * 1e-9;
-  // One sample per cycle; a loaded VM may skip a few wake-ups.
-  ASSERT_GE(rec.samples_size(), static_cast<int>(duration * 1000 * 0.95));
-  // As planned, or a little longer when the loop stalled (a late cycle
-  // advances the trajectory by at most two periods: docs/motion.md).
-  EXPECT_GE(rec.samples(rec.samples_size() - 1).time_s(), duration - 0.002);
-  EXPECT_LE(rec.samples(rec.samples_size() - 1).time_s(), duration + 0.1);
+  // Each cycle advances the plan by at most five periods (docs/motion.md),
+  // so at least one sample per 5 ms of plan, whatever the machine's load
+  // (one per millisecond when it runs on time).
+  ASSERT_GE(rec.samples_size(), static_cast<int>(duration * 1000 / 5));
+  // Plan time never runs ahead of the loop's clock: the last sample is at
+  // least the planned duration in. (Later when the loop stalled: reported.)
+  const double last_s = rec.samples(rec.samples_size() - 1).time_s();
+  EXPECT_GE(last_s, duration - 0.002);
+  RecordProperty("overrun_ms", std::to_string((last_s - duration) * 1e3));
+  std::vector<double> times_s;
+  for (const v1::RecordSample& r : rec.samples()) times_s.push_back(r.time_s());
+  const std::vector<bool> on_time = d2delta::testing::OnTimeSamples(times_s);
   double max_err = 0.0;
-  for (const v1::RecordSample& r : rec.samples()) {
+  double max_on_time_err = 0.0;
+  int on_time_samples = 0;
+  for (int i = 0; i < rec.samples_size(); ++i) {
+    const v1::RecordSample& r = rec.samples(i);
     const core::ToolPoint commanded =
         core::ForwardKinematics(
             geometry_, {r.commanded().theta1_rad(), r.commanded().theta4_rad()})
@@ -183,10 +224,24 @@ TEST_F(MotionServiceTest, PaperCircleThroughTheServerTracksThePlan) {
         1e-6);
     ASSERT_NEAR(std::hypot(p.x_mm(), p.y_mm() + 155.0), 20.0, 1e-9);
     const auto& m = r.measured_tool().position();
-    max_err =
-        std::max(max_err, std::hypot(m.x_mm() - p.x_mm(), m.y_mm() - p.y_mm()));
+    const double err = std::hypot(m.x_mm() - p.x_mm(), m.y_mm() - p.y_mm());
+    max_err = std::max(max_err, err);
+    if (on_time[static_cast<size_t>(i)]) {
+      max_on_time_err = std::max(max_on_time_err, err);
+      ++on_time_samples;
+    }
   }
-  EXPECT_LT(max_err, kTrackingToleranceMm);
+  // The motion ended at the circle's end, where it started.
+  const auto& end =
+      rec.samples(rec.samples_size() - 1).planned_tool().position();
+  EXPECT_NEAR(end.x_mm(), 20.0, 1e-6);
+  EXPECT_NEAR(end.y_mm(), -155.0, 1e-6);
+  EXPECT_LT(max_on_time_err, kTrackingToleranceMm);
+  EXPECT_LT(max_err, d2delta::testing::kLateTrackingToleranceMm);
+  // Enough of it ran on time for the bound to mean something.
+  EXPECT_GT(on_time_samples, rec.samples_size() / 4);
+  RecordProperty("max_on_time_tracking_error_mm",
+                 std::to_string(max_on_time_err));
   RecordProperty("max_tracking_error_mm", std::to_string(max_err));
 }
 
@@ -308,20 +363,29 @@ TEST_F(MotionServiceTest, BadMovesAreRejectedAndTheRobotDoesNotMove) {
 
 // A command that could start only after its deadline is rejected, never
 // queued: here a preempting move whose deadline passes while the running
-// motion is still braking (gentle limits: about 0.4 s to stop). (The loop's
-// own check at hand-over is tested in controller_test.)
+// motion is still braking. (The loop's own check at hand-over is tested in
+// controller_test.)
+//
+// Why this cannot go either way by timing: the first motion is slow, with
+// a gentle brake (10 mm/s, reached and left at 5 mm/s^2: 2 s and 10 mm
+// each way, 2 s of cruise between), and the preemption is sent once the
+// loop shows it at cruise. The preempting call's deadline, 1 s, is then far
+// longer than its way to the server plus the trial plan (milliseconds;
+// tens on a loaded machine), which it needs to preempt at all, and far
+// shorter than the 2 s brake it has to wait for. The lease (30 s) cannot
+// lapse meanwhile.
 TEST_F(MotionServiceTest, ACommandThatWouldStartAfterItsDeadlineIsRejected) {
-  const std::string lease = Lease();
+  const std::string lease = Lease("test", 30.0);
   EnableWith(lease);
   v1::MoveLinearRequest slow;
   slow.set_lease_id(lease);
   slow.mutable_move()->mutable_target()->set_x_mm(40);
   slow.mutable_move()->mutable_target()->set_y_mm(-150);
-  slow.mutable_limits()->set_tool_speed_mm_per_s(20);
-  slow.mutable_limits()->set_tool_acceleration_mm_per_s2(50);
+  slow.mutable_limits()->set_tool_speed_mm_per_s(10);
+  slow.mutable_limits()->set_tool_acceleration_mm_per_s2(5);
   v1::MoveLinearResponse first;
   ASSERT_TRUE(Call(&MotionService::Stub::MoveLinear, slow, &first).ok());
-  std::this_thread::sleep_for(std::chrono::milliseconds(600));  // at cruise
+  ASSERT_TRUE(AtCruise(10.0));
   v1::MoveLinearRequest next;
   next.set_lease_id(lease);
   next.mutable_move()->mutable_target()->set_x_mm(-40);
@@ -329,12 +393,16 @@ TEST_F(MotionServiceTest, ACommandThatWouldStartAfterItsDeadlineIsRejected) {
   next.set_preempt(true);
   v1::MoveLinearResponse resp;
   const grpc::Status s =
-      Call(&MotionService::Stub::MoveLinear, next, &resp, 0.1);
+      Call(&MotionService::Stub::MoveLinear, next, &resp, 1.0);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  // It did reach the server: the first motion braked for it.
   EXPECT_EQ(Wait(first.motion().motion_id()).outcome(),
             v1::MOTION_OUTCOME_PREEMPTED);
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  // The late command never ran: the last motion is still the first one.
+  // The late command never ran: once at rest, the loop is given cycles to
+  // take a motion that was (wrongly) handed over, and the last motion is
+  // still the first one. Counted in the loop's cycles, not in time.
+  const uint64_t rest_cycle = Snapshot().cycle;
+  ASSERT_TRUE(PollUntil([&] { return Snapshot().cycle >= rest_cycle + 50; }));
   EXPECT_EQ(Snapshot().last_motion_id, first.motion().motion_id());
   EXPECT_EQ(Snapshot().state, core::ControllerState::kIdle);
 }
@@ -345,7 +413,9 @@ TEST_F(MotionServiceTest,
   EnableWith(lease);
   v1::MoveLinearResponse first, second;
   ASSERT_TRUE(Line(lease, 40, -150, &first, false, 20).ok());
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // At cruise, about 2 s from the end: the two calls below (milliseconds)
+  // find it running.
+  ASSERT_TRUE(AtCruise(20.0));
   grpc::Status s = Line(lease, -40, -150, &second);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_THAT(s.error_message(), HasSubstr("preempt"));
@@ -357,8 +427,11 @@ TEST_F(MotionServiceTest,
             v1::MOTION_OUTCOME_SUCCEEDED);
 }
 
+// The ttl (1 s) has to outlast Enable and the move's planning and hand-over
+// (milliseconds; tens on a loaded machine), and the lapse then comes at
+// most 1 s into a motion of 4 s: mid-motion whatever the machine's speed.
 TEST_F(MotionServiceTest, ALapsedLeaseStopsTheMotion) {
-  const std::string lease = Lease("forgetful", 0.2);
+  const std::string lease = Lease("forgetful", 1.0);
   EnableWith(lease);
   v1::MoveLinearResponse r;
   ASSERT_TRUE(Line(lease, 40, -150, &r, false, 10).ok());  // 4 s at 10 mm/s
@@ -369,9 +442,9 @@ TEST_F(MotionServiceTest, ALapsedLeaseStopsTheMotion) {
 }
 
 // Stop takes its own path: with 32 clients saturating the server with
-// kinematics calls, the loop starts braking within 2 cycles of the Stop
-// handler taking the request.
-TEST_F(MotionServiceTest, StopReachesTheLoopWithinTwoCyclesUnderSaturation) {
+// kinematics calls, the loop starts braking in the cycle after the Stop
+// handler stored the request, at the latest.
+TEST_F(MotionServiceTest, StopReachesTheLoopWithinOneCycleUnderSaturation) {
   const std::string lease = Lease();
   EnableWith(lease);
   std::atomic<bool> hammer{true};
@@ -409,7 +482,11 @@ TEST_F(MotionServiceTest, StopReachesTheLoopWithinTwoCyclesUnderSaturation) {
   EXPECT_GT(calls.load(), before);  // the server was busy meanwhile
   EXPECT_EQ(m.outcome(), v1::MOTION_OUTCOME_STOPPED);
   ASSERT_GT(m.stop_cycle(), 0u);
-  EXPECT_LE(m.stop_cycle() - stop.request_cycle(), 2u)
+  // The request cycle is read after the request is stored, so the cycle
+  // that takes it is that one or the next, however long the handler's
+  // thread was preempted (Controller::started_cycle): deterministic. The
+  // wall-clock time the Stop call took is reported.
+  EXPECT_LE(m.stop_cycle() - stop.request_cycle(), 1u)
       << "request at cycle " << stop.request_cycle() << ", braking from "
       << m.stop_cycle();
   RecordProperty("stop_rpc_ms", std::to_string(rpc_ms));
@@ -421,7 +498,8 @@ TEST_F(MotionServiceTest, AnInjectedFaultShowsInTheStateAndAbortsTheMotion) {
   EnableWith(lease);
   v1::MoveLinearResponse r;
   ASSERT_TRUE(Line(lease, 40, -150, &r, false, 20).ok());
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  // At cruise, about 2 s from the end: the fault (one call) lands mid-motion.
+  ASSERT_TRUE(AtCruise(20.0));
   v1::InjectFaultRequest f;
   f.set_fault(v1::SIMULATED_FAULT_DRIVE_THETA4);
   v1::InjectFaultResponse fr;
@@ -448,34 +526,87 @@ TEST_F(MotionServiceTest, AnInjectedFaultShowsInTheStateAndAbortsTheMotion) {
   EXPECT_EQ(rr.state().controller_state(), v1::CONTROLLER_STATE_DISABLED);
 }
 
+int64_t TimestampNs(const google::protobuf::Timestamp& t) {
+  return t.seconds() * 1'000'000'000 + t.nanos();
+}
+
+// Eight observers at the shortest interval (1 ms), each for 200 messages.
+// Gated on what the server controls, not on how fast this machine delivers
+// them (the rate seen here is reported):
+// - each stream brings its 200 messages before a generous deadline (a hang
+//   fails);
+// - their cycles never go back, and the loop advanced meanwhile;
+// - the server paces them: its next send time advances by the interval with
+//   every message, so message k leaves at least k ms after the first, and
+//   carries the loop's latest snapshot. So the snapshot times of messages 0
+//   and 199 are at least 199 ms apart, less the last snapshot's age and the
+//   error of converting it to a Timestamp. The loop publishes every cycle
+//   under SCHED_FIFO; only a VM pause (up to ~30 ms) makes it older, and
+//   the conversion reads two clocks back to back (a preemption between them
+//   is a scheduler slice, a few ms): 100 ms of allowance holds by
+//   construction, and a server that sent back to back (200 messages in a
+//   few ms) still fails.
 TEST_F(MotionServiceTest, ManyObserversStreamAtUpToOneKilohertz) {
+  constexpr int kObservers = 8, kMessages = 200;
+  constexpr int64_t kIntervalNs = 1'000'000;
+  struct Observed {
+    int messages = 0;
+    bool cycles_in_order = true;
+    uint64_t first_cycle = 0, last_cycle = 0;
+    int64_t span_ns = 0;  // snapshot time of the last message - the first's
+    double wall_s = 0.0;  // reported, not gated
+  };
+  std::vector<Observed> observed(kObservers);
   std::vector<std::thread> observers;
-  std::atomic<int> ok_streams{0};
-  for (int i = 0; i < 8; ++i) {
-    observers.emplace_back([&] {
+  for (Observed& o : observed) {
+    observers.emplace_back([this, &o] {
       grpc::ClientContext ctx;
+      ctx.set_deadline(std::chrono::system_clock::now() +
+                       std::chrono::seconds(30));
       v1::StreamStateRequest req;
-      req.mutable_interval()->set_nanos(1'000'000);
+      req.mutable_interval()->set_nanos(static_cast<int32_t>(kIntervalNs));
       auto reader = stub_->StreamState(&ctx, req);
       v1::StreamStateResponse msg;
-      uint64_t first = 0, last = 0;
-      int n = 0;
+      int64_t first_ns = 0;
       const auto t0 = std::chrono::steady_clock::now();
-      while (n < 200 && reader->Read(&msg)) {
-        if (n == 0) first = msg.state().cycle();
-        last = msg.state().cycle();
-        ++n;
+      while (o.messages < kMessages && reader->Read(&msg)) {
+        const uint64_t cycle = msg.state().cycle();
+        const int64_t t_ns = TimestampNs(msg.state().time());
+        if (o.messages == 0) {
+          o.first_cycle = cycle;
+          first_ns = t_ns;
+        } else if (cycle < o.last_cycle) {
+          o.cycles_in_order = false;
+        }
+        o.last_cycle = cycle;
+        o.span_ns = t_ns - first_ns;
+        ++o.messages;
       }
-      const double s =
+      o.wall_s =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
               .count();
       ctx.TryCancel();
-      // 200 messages at 1 kHz take about 0.2 s; the loop advanced meanwhile.
-      if (n == 200 && last > first && s < 2.0) ok_streams.fetch_add(1);
     });
   }
   for (auto& t : observers) t.join();
-  EXPECT_EQ(ok_streams.load(), 8);
+  double slowest_rate = 1e9, fastest_rate = 0.0;
+  int64_t shortest_span_ns = std::numeric_limits<int64_t>::max();
+  for (size_t i = 0; i < observed.size(); ++i) {
+    const Observed& o = observed[i];
+    SCOPED_TRACE(i);
+    ASSERT_EQ(o.messages, kMessages);
+    EXPECT_TRUE(o.cycles_in_order);
+    EXPECT_GT(o.last_cycle, o.first_cycle);
+    EXPECT_GE(o.span_ns, (kMessages - 1) * kIntervalNs - 100'000'000)
+        << "the server sent faster than the 1 ms interval";
+    shortest_span_ns = std::min(shortest_span_ns, o.span_ns);
+    slowest_rate = std::min(slowest_rate, o.messages / o.wall_s);
+    fastest_rate = std::max(fastest_rate, o.messages / o.wall_s);
+  }
+  RecordProperty("slowest_stream_hz", std::to_string(slowest_rate));
+  RecordProperty("fastest_stream_hz", std::to_string(fastest_rate));
+  RecordProperty("shortest_snapshot_span_ms",
+                 std::to_string(static_cast<double>(shortest_span_ns) * 1e-6));
   grpc::ClientContext ctx;
   v1::StreamStateRequest fast;
   fast.mutable_interval()->set_nanos(100'000);

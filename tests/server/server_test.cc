@@ -449,7 +449,14 @@ TEST(ServerLifecycleTest, ShutdownEndsOpenStreamsWithinTheGrace) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count();
+  // By construction, not by the machine's speed: after the 500 ms grace
+  // gRPC cancels the open stream, and what is left (stopping a loop whose
+  // robot is disabled, closing the simulated backend, joining threads) has
+  // no timed wait: milliseconds, tens under two CPU burners or a VM pause.
+  // A stream that held the shutdown would hold it for good; 3 s tells the
+  // two apart with seconds to spare.
   EXPECT_LT(seconds, 3.0);
+  RecordProperty("shutdown_s", std::to_string(seconds));
   EXPECT_FALSE(stream->Finish().ok());  // cancelled by the shutdown
 }
 

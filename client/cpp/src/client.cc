@@ -391,11 +391,11 @@ absl::Status OutcomeStatus(const v1::MotionStatus& motion) {
 
 // --- Lease -------------------------------------------------------------------
 
-Lease::Lease(Client* client, v1::Lease info)
+Lease::Lease(Client* client, v1::Lease info, SteadyTime requested_at)
     : client_(client), info_(std::move(info)) {
-  const absl::Duration period =
-      std::max(FromProto(info_.ttl()) / 3, absl::Milliseconds(1));
-  thread_ = std::thread([this, period] { Beat(period); });
+  const std::chrono::nanoseconds ttl =
+      absl::ToChronoNanoseconds(FromProto(info_.ttl()));
+  thread_ = std::thread([this, ttl, requested_at] { Beat(ttl, requested_at); });
 }
 
 Lease::~Lease() { Release(); }
@@ -405,18 +405,80 @@ absl::Status Lease::heartbeat_status() const {
   return heartbeat_status_;
 }
 
-void Lease::Beat(absl::Duration period) {
-  const absl::Duration call_timeout = std::max(period, absl::Milliseconds(50));
+int Lease::renewal_retries() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return renewal_retries_;
+}
+
+namespace {
+
+// Failures that say nothing about the lease: the call did not get through
+// (or not in time). Anything else is the server's answer about it.
+bool RetryableRenewal(absl::StatusCode code) {
+  return code == absl::StatusCode::kDeadlineExceeded ||
+         code == absl::StatusCode::kUnavailable;
+}
+
+// Between retries: a refused connection fails at once, and gRPC's own
+// reconnection backoff decides when it may work again.
+constexpr std::chrono::milliseconds kRenewalRetryPause(10);
+// The deadline of a renewal sent when, by this side's count, the lease has
+// already lapsed (this thread woke late): the server's count runs a little
+// longer, so it is still worth one try, and its answer is definitive.
+constexpr std::chrono::milliseconds kLateRenewalTimeout(50);
+
+}  // namespace
+
+// `renewed`: when the last renewal that got through was sent (the acquire,
+// first). The server extended the lease by the ttl when it handled that
+// call, later than it was sent, so the lease is live until renewed + ttl at
+// least: that is the budget of the next renewal and its retries.
+void Lease::Beat(std::chrono::nanoseconds ttl, SteadyTime renewed) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::duration period =
+      std::max<Clock::duration>(ttl / 3, std::chrono::milliseconds(1));
   std::unique_lock<std::mutex> lock(mu_);
-  while (!cv_.wait_for(lock, absl::ToChronoNanoseconds(period),
-                       [this] { return stopping_; })) {
-    lock.unlock();
-    absl::Status s = client_->Renew(lease_id(), call_timeout);
-    lock.lock();
-    if (!s.ok()) {  // lapsed or the server is gone: stop beating
-      heartbeat_status_ = s;
-      return;
+  while (
+      !cv_.wait_until(lock, renewed + period, [this] { return stopping_; })) {
+    const SteadyTime lapses = renewed + ttl;
+    absl::Status last;
+    int attempts = 0;
+    while (true) {
+      const SteadyTime sent = Clock::now();
+      grpc::ClientContext context;
+      context.set_deadline(
+          std::chrono::system_clock::now() +
+          std::max<Clock::duration>(lapses - sent, kLateRenewalTimeout));
+      renewal_ = &context;
+      lock.unlock();
+      last = client_->Renew(lease_id(), &context);
+      lock.lock();
+      renewal_ = nullptr;
+      ++attempts;
+      if (stopping_) return;  // Release() cancelled it
+      if (last.ok()) {
+        renewed = sent;
+        break;
+      }
+      if (!RetryableRenewal(last.code()) || Clock::now() >= lapses) break;
+      ++renewal_retries_;
+      if (cv_.wait_until(lock,
+                         std::min(lapses, Clock::now() + kRenewalRetryPause),
+                         [this] { return stopping_; })) {
+        return;
+      }
     }
+    if (last.ok()) continue;
+    if (RetryableRenewal(last.code())) {
+      heartbeat_status_ = absl::Status(
+          last.code(),
+          absl::StrCat("lease heartbeat: no renewal got through within the "
+                       "lease's ttl (",
+                       attempts, " attempts); the last: ", last.message()));
+    } else {  // the server's answer: lapsed, or not ours
+      heartbeat_status_ = last;
+    }
+    return;
   }
 }
 
@@ -426,6 +488,8 @@ void Lease::Release() {
     if (released_) return;
     released_ = true;
     stopping_ = true;
+    // A renewal may have all the lease's time left as its deadline.
+    if (renewal_ != nullptr) renewal_->TryCancel();
   }
   cv_.notify_all();
   if (thread_.joinable()) thread_.join();
@@ -565,11 +629,11 @@ std::unique_ptr<StateStream> Client::StreamState(
 }
 
 absl::Status Client::Renew(const std::string& lease_id,
-                           absl::Duration timeout) {
+                           grpc::ClientContext* context) {
   v1::RenewLeaseRequest request;
   request.set_lease_id(lease_id);
-  return Call(*motion_, &v1::MotionService::Stub::RenewLease, request, timeout)
-      .status();
+  v1::RenewLeaseResponse response;
+  return FromGrpcStatus(motion_->RenewLease(context, request, &response));
 }
 
 void Client::ForgetLease(const std::string& lease_id) {
@@ -587,9 +651,11 @@ absl::StatusOr<std::unique_ptr<Lease>> Client::TakeLease(
   v1::AcquireLeaseRequest request;
   request.set_holder(holder);
   if (ttl) *request.mutable_ttl() = ToProto(*ttl);
+  const std::chrono::steady_clock::time_point sent =
+      std::chrono::steady_clock::now();
   absl::StatusOr<v1::AcquireLeaseResponse> r = AcquireLease(request);
   if (!r.ok()) return r.status();
-  std::unique_ptr<Lease> lease(new Lease(this, r->lease()));
+  std::unique_ptr<Lease> lease(new Lease(this, r->lease(), sent));
   std::lock_guard<std::mutex> lock(*lease_mu_);
   lease_id_ = lease->lease_id();
   return lease;

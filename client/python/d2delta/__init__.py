@@ -13,7 +13,9 @@ which carries the gRPC status code, the message, and the server's ErrorInfo
 
 Motion: `with robot.lease("me"): robot.enable(); robot.move_line(10, -150)`
 (see _motion.py for the whole set: move_joints/line/arc/circle/path, plan,
-stop, wait, watch, record, record_csv).
+stop, wait, watch, record, record_csv). `d2delta.tracking(record)` gives
+the tracking error of a record, on the cycles that ran on time and over all
+(see _tracking.py).
 
 Operating: `with robot.jog("cartesian") as jog: jog.set(0.5, 0)` moves by
 hand (deadman: the stream must stay alive), `robot.set_speed_override(25)`
@@ -30,7 +32,8 @@ Cell: taught points, work frames and the tool offset (see _cell.py):
 from ._client import D2DeltaError, Robot, connect
 from ._jog import Jog
 from ._motion import RECORD_CSV_COLUMNS, Lease
+from ._tracking import TrackingReport, tracking
 
 __all__ = ["D2DeltaError", "Jog", "Lease", "RECORD_CSV_COLUMNS", "Robot",
-           "connect"]
+           "TrackingReport", "connect", "tracking"]
 __version__ = "0.1.0"

@@ -21,6 +21,7 @@ point (teach): its joints, or the point o of that pose along a line.
 
 import csv
 import threading
+import time
 
 import grpc
 from google.protobuf import duration_pb2
@@ -117,23 +118,47 @@ class Lease:
             request.ttl.CopyFrom(_duration(ttl_s))
         self.info = robot._call(robot._motion.AcquireLease, request).lease
         self.lease_id = self.info.lease_id
-        period = self.info.ttl.ToNanoseconds() * 1e-9 / 3.0
+        self._ttl_s = self.info.ttl.ToNanoseconds() * 1e-9
         self._stop = threading.Event()
         self.error = None
-        self._thread = threading.Thread(target=self._beat, args=(period,),
+        # Renewals that timed out or found the server unavailable and were
+        # tried again (a stalled machine, a restarting proxy).
+        self.renewal_retries = 0
+        self._thread = threading.Thread(target=self._beat,
+                                        args=(time.monotonic(),),
                                         daemon=True)
         self._thread.start()
         robot._lease_id = self.lease_id
 
-    def _beat(self, period):
+    def _beat(self, renewed_at):
+        """Renews every ttl/3. A renewal that times out or finds the server
+        unavailable is tried again, each try with all the time the lease has
+        left, until the lease would have lapsed (counted from when the last
+        successful renewal was sent: never later than the server's own
+        count): one slow call on a loaded machine must not lose the lease.
+        Any other error (the lease is gone) ends the heartbeat at once."""
+        period = self._ttl_s / 3.0
         while not self._stop.wait(period):
-            try:
-                self._robot._motion.RenewLease(
-                    _m.RenewLeaseRequest(lease_id=self.lease_id),
-                    timeout=max(period, 0.05))
-            except grpc.RpcError as e:  # lapsed or server gone: stop beating
-                self.error = e
-                return
+            sent = time.monotonic()
+            while True:
+                left = renewed_at + self._ttl_s - time.monotonic()
+                try:
+                    self._robot._motion.RenewLease(
+                        _m.RenewLeaseRequest(lease_id=self.lease_id),
+                        timeout=max(left, 0.05))
+                    renewed_at = sent
+                    break
+                except grpc.RpcError as e:
+                    retry = e.code() in (grpc.StatusCode.DEADLINE_EXCEEDED,
+                                         grpc.StatusCode.UNAVAILABLE)
+                    if not retry or self._stop.is_set() or \
+                            time.monotonic() >= renewed_at + self._ttl_s:
+                        self.error = e  # lapsed, or the server is gone
+                        return
+                    self.renewal_retries += 1
+                    if self._stop.wait(0.01):
+                        return
+                sent = time.monotonic()
 
     def release(self):
         self._stop.set()

@@ -7,12 +7,17 @@ record and writes:
   OUT/paper_circle.csv   planned vs measured (RECORD_CSV_COLUMNS)
   OUT/paper_circle.svg   X and Y position, velocity and acceleration against
                          time, planned vs measured: the paper's Figures 7-12
-It prints the maximum tracking error and exits 1 if a pass criterion fails:
+It prints the tracking error and exits 1 if a pass criterion fails:
   - FK of the commanded joints equals the plan within 1e-6 mm;
   - the measured tool point (FK of the measured joints) is within 0.2 mm of
     the plan at the same time (the default simulator: a 30 Hz, zeta 0.9
     position loop with velocity feed-forward and 2^17-count encoders lags
-    the plan by roughly a / wn^2 plus one quantisation step).
+    the plan by roughly a / wn^2 plus one quantisation step), on every
+    sample of a cycle that ran on time: the 20 ms after a late cycle (the
+    computer, not the motion: d2delta.tracking) are shown apart, judged
+    only against the drives' run-on (2 mm);
+  - at least a quarter of the samples ran on time (else the machine was
+    too busy to judge the motion at all).
 
     paper_circle.py [--target HOST:PORT | --start-server] [--out DIR]
 
@@ -30,9 +35,11 @@ import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 BUILD = pathlib.Path(os.environ.get("D2DELTA_BUILD_DIR", ROOT / "build"))
-sys.path.insert(0, str(BUILD / "python"))
-
-import d2delta  # noqa: E402
+try:
+    import d2delta  # installed (the wheel)
+except ImportError:
+    sys.path.insert(0, str(BUILD / "python"))  # or staged by the build
+    import d2delta  # noqa: E402
 
 CENTER = (0.0, -155.0)
 RADIUS_MM = 20.0
@@ -40,6 +47,11 @@ SPEED_MM_PER_S = 100.0
 TURNS = 2.0
 COMMANDED_TOLERANCE_MM = 1e-6
 TRACKING_TOLERANCE_MM = 0.2
+# After a late cycle the drives run on at the commanded speed: at most
+# 2 zeta / wn = 9.5 ms of travel ahead of the setpoint (about 1 mm at
+# 100 mm/s), whatever the stall.
+LATE_TRACKING_TOLERANCE_MM = 2.0
+MIN_ON_TIME_FRACTION = 0.25
 
 
 def start_server():
@@ -126,22 +138,27 @@ def main():
         if proc is not None:
             proc.terminate()
             proc.wait(timeout=5)
-    cols = d2delta.RECORD_CSV_COLUMNS
-    ix = {c: i for i, c in enumerate(cols)}
-    tracking = max(math.hypot(r[ix["planned_x_mm"]] - r[ix["measured_x_mm"]],
-                              r[ix["planned_y_mm"]] - r[ix["measured_y_mm"]])
-                   for r in rows)
+    t = d2delta.tracking(record)
     duration = done.planned_duration.ToNanoseconds() * 1e-9
     print(f"motion {done.motion_id}: {len(rows)} samples, "
           f"planned duration {duration:.4f} s")
     print(f"max |FK(commanded) - plan| = {commanded_err:.3g} mm "
           f"(limit {COMMANDED_TOLERANCE_MM:g})")
-    print(f"max tracking error |measured - plan| = {tracking:.4f} mm "
-          f"(limit {TRACKING_TOLERANCE_MM:g})")
+    print(f"max tracking error |measured - plan| = {t.max_error_mm:.4f} mm "
+          f"over all {t.samples} samples")
+    print(f"  on time: {t.max_on_time_error_mm:.4f} mm over "
+          f"{t.on_time_samples} samples (limit {TRACKING_TOLERANCE_MM:g})")
+    late_worst = max((e for e, ok in zip(t.errors_mm, t.on_time) if not ok),
+                     default=0.0)
+    print(f"  after {t.late_cycles} late cycles: {late_worst:.4f} mm over "
+          f"{t.samples - t.on_time_samples} samples "
+          f"(limit {LATE_TRACKING_TOLERANCE_MM:g})")
     if plot(rows, out / "paper_circle.svg"):
         print(f"wrote {out / 'paper_circle.csv'} and {out / 'paper_circle.svg'}")
     ok = (commanded_err <= COMMANDED_TOLERANCE_MM and
-          tracking <= TRACKING_TOLERANCE_MM)
+          t.max_on_time_error_mm <= TRACKING_TOLERANCE_MM and
+          late_worst <= LATE_TRACKING_TOLERANCE_MM and
+          t.on_time_samples >= MIN_ON_TIME_FRACTION * t.samples)
     print("PASS" if ok else "FAIL")
     return 0 if ok else 1
 

@@ -31,9 +31,11 @@ import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 BUILD = pathlib.Path(os.environ.get("D2DELTA_BUILD_DIR", ROOT / "build"))
-sys.path.insert(0, str(BUILD / "python"))
-
-import d2delta  # noqa: E402
+try:
+    import d2delta  # installed (the wheel)
+except ImportError:
+    sys.path.insert(0, str(BUILD / "python"))  # or staged by the build
+    import d2delta  # noqa: E402
 
 GRIPPER = 0  # digital output of the gripper valve
 CONVEYOR_SIGNAL = 1  # "part coming" to the conveyor's PLC

@@ -72,7 +72,11 @@ const char* ToString(ControllerFault fault);
 
 struct ControllerOptions {
   double cycle_hz = 1000.0;
-  /// Largest |measured - commanded| per joint before FAULT.
+  /// Largest |measured - commanded| per joint before FAULT. After a late
+  /// cycle (one starting 1.5 periods or more after the previous), what the
+  /// drives ran on at the last velocity feed-forward meanwhile is allowed on
+  /// top for the next 100 ms: a stalled computer is not a drive that cannot
+  /// follow (docs/motion.md).
   double following_error_rad = 0.02;
   /// Ask for SCHED_FIFO at this priority for the loop thread (1..99); 0
   /// keeps the default scheduler.
@@ -166,6 +170,12 @@ class Controller {
   uint64_t RequestStop(
       StopCategory category,
       MotionEndReason reason = MotionEndReason::kStopRequested);
+  /// The number of the loop's latest cycle to start (lock-free). Read right
+  /// after RequestStop, the stop is taken by this cycle or the next one:
+  /// MotionStatus.stop_cycle is at most one more (the Stop RPC reports it).
+  uint64_t started_cycle() const {
+    return started_cycle_.load(std::memory_order_acquire);
+  }
   /// The current stop epoch: give it to a Motion planned now.
   uint64_t stop_epoch() const {
     return stop_epoch_.load(std::memory_order_acquire);
@@ -230,6 +240,9 @@ class Controller {
   // The running motion's path state with the speed override applied.
   PathState ExecutedState(const Trajectory& traj) const;
   void Publish(int64_t now_ns, const JointState& js, bool have_js);
+  // A cycle `gap_ns` after the previous one (late): sets the run-on
+  // allowance of the following-error check.
+  void NoteLateCycle(int64_t now_ns, int64_t gap_ns);
   void ThreadMain();
 
   const ControllerOptions options_;
@@ -258,6 +271,10 @@ class Controller {
   JogEndReason jog_end_ = JogEndReason::kNone;  // kNone: still commanded
   bool jog_disable_after_ = false;
   double following_error_rad_ = 0.0;
+  // What the drives may have run on during the latest late cycles, allowed
+  // in the following-error check until run_on_until_ns_.
+  JointAngles run_on_rad_;
+  int64_t run_on_until_ns_ = 0;
   uint64_t cycle_ = 0;
   uint64_t motion_cycle_ = 0;
   uint64_t last_motion_id_ = 0;
@@ -267,6 +284,7 @@ class Controller {
   std::atomic<int> stop_request_{-1};  // category | reason << 8, -1 none
   std::atomic<int64_t> enable_request_ns_{0};  // when Enable powered them
   std::atomic<uint64_t> stop_epoch_{0};
+  std::atomic<uint64_t> started_cycle_{0};  // cycle_, at each cycle's start
   std::atomic<uint64_t> lease_generation_{0};
   std::atomic<bool> reset_request_{false};
   std::atomic<Motion*> mailbox_{nullptr};

@@ -35,6 +35,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
@@ -153,15 +154,28 @@ class Lease {
   const std::string& lease_id() const { return info_.lease_id(); }
   /// OK while the heartbeat runs; its error once it gave up (the lease
   /// lapsed or the server went away).
+  ///
+  /// The heartbeat renews every ttl/3. A renewal that fails with
+  /// DEADLINE_EXCEEDED or UNAVAILABLE (a slow or restarting server, a
+  /// stalled machine) is retried until the lease would lapse, and each
+  /// attempt may take all the time the lease has left: one slow call does
+  /// not lose a lease that is still live. Any other error (FAILED_PRECONDITION:
+  /// the lease lapsed or is someone else's) ends it at once.
   absl::Status heartbeat_status() const;
-  /// Stops the heartbeat and gives the lease up (a running motion stops).
-  /// Idempotent; a lease that already lapsed is not an error.
+  /// Renewal attempts that failed and were retried (diagnostics).
+  int renewal_retries() const;
+  /// Stops the heartbeat (cancelling a renewal in flight) and gives the
+  /// lease up (a running motion stops). Idempotent; a lease that already
+  /// lapsed is not an error.
   void Release();
 
  private:
   friend class Client;
-  Lease(Client* client, v1::Lease info);
-  void Beat(absl::Duration period);
+  using SteadyTime = std::chrono::steady_clock::time_point;
+  /// `requested_at`: when the AcquireLease call was sent (the server's ttl
+  /// runs from later than that).
+  Lease(Client* client, v1::Lease info, SteadyTime requested_at);
+  void Beat(std::chrono::nanoseconds ttl, SteadyTime renewed);
 
   Client* const client_;
   const v1::Lease info_;
@@ -170,6 +184,9 @@ class Lease {
   bool stopping_ = false;
   bool released_ = false;
   absl::Status heartbeat_status_;
+  int renewal_retries_ = 0;
+  /// The renewal in flight, for Release() to cancel; guarded by mu_.
+  grpc::ClientContext* renewal_ = nullptr;
   std::thread thread_;
 };
 
@@ -443,8 +460,9 @@ class Client {
   template <typename Response>
   absl::StatusOr<v1::MotionStatus> Started(
       const absl::StatusOr<Response>& started, const MoveOptions& options);
-  /// The heartbeat's call, with its own short deadline.
-  absl::Status Renew(const std::string& lease_id, absl::Duration timeout);
+  /// The heartbeat's call, on the caller's context (its deadline, and
+  /// TryCancel from Release()).
+  absl::Status Renew(const std::string& lease_id, grpc::ClientContext* context);
   /// Clears lease_id() if it is `lease_id`.
   void ForgetLease(const std::string& lease_id);
 
