@@ -6,8 +6,9 @@
 Prints the tests that failed (with how many runs of how many), the tests
 that were skipped, and for every reported figure (GoogleTest's
 RecordProperty, pytest's record_property with a numeric value) the worst
-value over all runs: the largest, or the smallest for names that end in
-"_min" or start with "min_". Exit status 1 if any test failed.
+value over all runs: the largest, or the smallest for rates (names ending in
+"_hz") and minima ("_min", "min_", "slowest", "shortest"). Exit status 1 if
+any test failed.
 """
 
 import collections
@@ -40,7 +41,9 @@ def cases(path):
 
 
 def smaller_is_worse(prop):
-    return prop.endswith("_min") or prop.startswith("min_")
+    """Rates, and the minima tests report, are worst when smallest."""
+    return (prop.endswith(("_min", "_hz")) or prop.startswith("min_") or
+            "slowest" in prop or "shortest" in prop)
 
 
 def main():

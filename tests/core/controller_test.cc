@@ -114,6 +114,37 @@ class ControllerTest : public ::testing::Test {
                                     100000, 1, controller_->stop_epoch());
   }
 
+  // The paper's circle (docs/motion.md): a line to its start (20, -155),
+  // 200 ms to settle, then one turn of radius 20 mm about (0, -155) at
+  // 100 mm/s, handed over. @pre enabled. nullptr (a failure recorded) if
+  // any step fails.
+  static constexpr ToolPoint kPaperCircleCentre{0, -155};
+  std::shared_ptr<Motion> StartPaperCircle() {
+    auto to_start = Line({20, -155});
+    if (!controller_->Submit(to_start).ok()) return nullptr;
+    RunToEnd(*to_start);
+    if (to_start->outcome() != MotionOutcome::kSucceeded) {
+      ADD_FAILURE() << "the line to the circle's start did not succeed";
+      return nullptr;
+    }
+    Cycle(200);  // settle
+    MotionLimits limits;
+    limits.tool_speed_mm_per_s = 100;
+    auto t = Trajectory::PlanToolPath(
+        geometry_, controller_->Snapshot().commanded,
+        ToolPath::Circle(kPaperCircleCentre, 20, 0, 1).value(), limits,
+        PlanOptions());
+    if (!t.ok()) {
+      ADD_FAILURE() << t.status();
+      return nullptr;
+    }
+    auto circle =
+        std::make_shared<Motion>(++id_, *t, clock_.NowNs() + 1'000'000'000,
+                                 100000, 1, controller_->stop_epoch());
+    if (!controller_->Submit(circle).ok()) return nullptr;
+    return circle;
+  }
+
   // Runs until the motion is final (bounded).
   void RunToEnd(const Motion& m, int max_cycles = 200000) {
     for (int i = 0; i < max_cycles && !IsFinal(m.outcome()); ++i) Cycle();
@@ -401,22 +432,9 @@ TEST_F(ControllerTest, ADriveThatCannotFollowFaultsAfterAStallToo) {
 // through the real-time server, where late cycles get a looser bound.
 TEST_F(ControllerTest, TheCircleTracksThePlanWithinTwoTenthsOfAMillimetre) {
   EnableNow();
-  const ToolPoint centre{0, -155};
-  auto to_start = Line({20, -155});
-  ASSERT_TRUE(controller_->Submit(to_start).ok());
-  RunToEnd(*to_start);
-  ASSERT_EQ(to_start->outcome(), MotionOutcome::kSucceeded);
-  Cycle(200);  // settle
-  MotionLimits limits;
-  limits.tool_speed_mm_per_s = 100;
-  auto t = Trajectory::PlanToolPath(
-      geometry_, controller_->Snapshot().commanded,
-      ToolPath::Circle(centre, 20, 0, 1).value(), limits, PlanOptions());
-  ASSERT_TRUE(t.ok()) << t.status();
-  auto circle =
-      std::make_shared<Motion>(++id_, *t, clock_.NowNs() + 1'000'000'000,
-                               100000, 1, controller_->stop_epoch());
-  ASSERT_TRUE(controller_->Submit(circle).ok());
+  const std::shared_ptr<Motion> circle = StartPaperCircle();
+  ASSERT_NE(circle, nullptr);
+  const ToolPoint centre = kPaperCircleCentre;
   double worst_mm = 0;
   int cycles = 0;
   for (; cycles < 5000 && !IsFinal(circle->outcome()); ++cycles) {
@@ -448,21 +466,8 @@ TEST_F(ControllerTest, AfterAStallTheCircleTracksWithinTwoTenthsAgainIn20Ms) {
     SCOPED_TRACE(::testing::Message() << "stall " << stall_ms << " ms");
     Make(SimOptions());
     EnableNow();
-    const ToolPoint centre{0, -155};
-    auto to_start = Line({20, -155});
-    ASSERT_TRUE(controller_->Submit(to_start).ok());
-    RunToEnd(*to_start);
-    Cycle(200);  // settle
-    MotionLimits limits;
-    limits.tool_speed_mm_per_s = 100;
-    auto t = Trajectory::PlanToolPath(
-        geometry_, controller_->Snapshot().commanded,
-        ToolPath::Circle(centre, 20, 0, 1).value(), limits, PlanOptions());
-    ASSERT_TRUE(t.ok()) << t.status();
-    auto circle =
-        std::make_shared<Motion>(++id_, *t, clock_.NowNs() + 1'000'000'000,
-                                 100000, 1, controller_->stop_epoch());
-    ASSERT_TRUE(controller_->Submit(circle).ok());
+    const std::shared_ptr<Motion> circle = StartPaperCircle();
+    ASSERT_NE(circle, nullptr);
     double worst_mm = 0, worst_settled_mm = 0, settle_ms = 0;
     int64_t stall_end_ns = 0;
     for (int cycles = 0; cycles < 5000 && !IsFinal(circle->outcome());

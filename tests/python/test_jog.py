@@ -97,7 +97,6 @@ def test_a_cartesian_jog_moves_at_the_jog_speed_while_fed(enabled):
 
 def test_the_deadman_stops_a_jog_whose_client_goes_quiet(enabled, server,
                                                          record_property):
-    import d2delta
     from d2delta.v1 import motion_service_pb2 as m
     robot = enabled
     sent = []
@@ -248,11 +247,30 @@ def test_d2ctl_jog_for_a_time_and_override(server, robot):
     assert out.returncode == 2
 
 
-def test_d2ctl_interactive_jog_through_a_terminal(server, robot, tmp_path):
+@pytest.fixture
+def patient_server(tmp_path):
+    """A server whose jog deadman waits 1 s (motion.jog.timeout; default
+    200 ms): for the terminal test, whose jog commands come from d2ctl
+    behind tmux and a shell, ordinary processes on a loaded machine. The
+    deadman itself is test_the_deadman_stops_a_jog_whose_client_goes_quiet's
+    (and ControllerJogTest's, on a stepped clock)."""
+    from conftest import ServerProcess
+    config = tmp_path / "jog.yaml"
+    config.write_text("motion:\n  jog:\n    timeout: 1s\n")
+    s = ServerProcess("--config", str(config))
+    yield s
+    if s.proc.poll() is None:
+        s.stop()
+
+
+def test_d2ctl_interactive_jog_through_a_terminal(patient_server, tmp_path):
     """The interactive jog driven through a pseudo-terminal (tmux): a held
     arrow key (auto-repeat) moves, releasing it stops, q quits."""
+    import d2delta
     if shutil.which("tmux") is None:
         skip_or_fail("needs tmux (scripts/install-deps.sh installs it)")
+    server = patient_server
+    robot = d2delta.connect(server.target)
     with robot.lease("pytest-jog"):
         robot.enable()
         robot.move_line(0, -155)
@@ -300,3 +318,4 @@ def test_d2ctl_interactive_jog_through_a_terminal(server, robot, tmp_path):
         assert "jog ended: client ended the jog" in out
     finally:
         subprocess.run(["tmux", "-L", session, "kill-server"], env=env)
+        robot.close()

@@ -8,7 +8,6 @@ import pathlib
 import re
 import subprocess
 import sys
-import threading
 import time
 
 import grpc
@@ -155,10 +154,60 @@ def test_paper_circle_script_passes(server, tmp_path, record_property):
     record_property("max_on_time_tracking_error_mm", float(on_time.group(1)))
 
 
+class _TimedOut(grpc.RpcError, grpc.Call, grpc.Future):
+    """A call that ended in DEADLINE_EXCEEDED, as the client sees one that
+    took too long on a stalled machine (made up: a real call with a tiny
+    deadline sometimes completes first)."""
+
+    def code(self):
+        return grpc.StatusCode.DEADLINE_EXCEEDED
+
+    def details(self):
+        return "injected by the test"
+
+    def initial_metadata(self):
+        return ()
+
+    def trailing_metadata(self):
+        return ()
+
+    def is_active(self):
+        return False
+
+    def time_remaining(self):
+        return None
+
+    def cancel(self):
+        return False
+
+    def add_callback(self, callback):
+        return False
+
+    def cancelled(self):
+        return False
+
+    def running(self):
+        return False
+
+    def done(self):
+        return True
+
+    def result(self, timeout=None):
+        raise self
+
+    def exception(self, timeout=None):
+        return self
+
+    def traceback(self, timeout=None):
+        return None
+
+    def add_done_callback(self, fn):
+        fn(self)
+
+
 class _SlowRenewals(grpc.UnaryUnaryClientInterceptor):
-    """Makes the first `n` RenewLease calls time out (a deadline already
-    past: the real DEADLINE_EXCEEDED of a call that took too long on a
-    stalled machine), then lets them through."""
+    """The first `n` RenewLease calls time out (without reaching the
+    server), the rest go through."""
 
     def __init__(self, n):
         self.left = n
@@ -166,7 +215,7 @@ class _SlowRenewals(grpc.UnaryUnaryClientInterceptor):
     def intercept_unary_unary(self, continuation, details, request):
         if details.method.endswith("/RenewLease") and self.left > 0:
             self.left -= 1
-            details = details._replace(timeout=1e-6)
+            return _TimedOut()
         return continuation(details, request)
 
 
