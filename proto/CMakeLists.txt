@@ -72,6 +72,9 @@ endforeach()
 
 add_library(d2delta_proto ${D2DELTA_PROTOS} ${_external_sources})
 add_library(d2delta::proto ALIAS d2delta_proto)
+# Generated files each define the same file-level statics (schemas,
+# file_default_instances): never merged into one unity source.
+set_target_properties(d2delta_proto PROPERTIES UNITY_BUILD OFF)
 set_target_properties(d2delta_proto PROPERTIES EXPORT_NAME proto)
 target_link_libraries(d2delta_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 target_include_directories(d2delta_proto SYSTEM PUBLIC

@@ -5,17 +5,12 @@
 
 #include "absl/strings/str_cat.h"
 #include "d2delta/core/error_info.h"
+#include "invalid_value.h"
 
 namespace d2delta::calibration {
 namespace {
 
-absl::Status Invalid(const std::string& field, double value,
-                     absl::string_view rule) {
-  return core::WithErrorInfo(
-      absl::InvalidArgumentError(absl::StrCat(field, " = ", value, " ", rule)),
-      std::isfinite(value) ? core::kReasonInvalidValue : core::kReasonNotFinite,
-      field);
-}
+using internal::InvalidValue;
 
 }  // namespace
 
@@ -60,37 +55,37 @@ absl::Status CalibrationOptions::Validate() const {
                {"nominal_frame.rotation_rad", nominal_frame.rotation_rad}};
   for (const auto& f : frame) {
     if (!std::isfinite(f.value))
-      return Invalid(f.field, f.value, "must be finite");
+      return InvalidValue(f.field, f.value, "must be finite");
   }
   if (absl::Status s = parameters.Validate(); !s.ok()) return s;
   if (!(std::isfinite(default_sigma_mm) && default_sigma_mm > 0.0)) {
-    return Invalid("default_sigma_mm", default_sigma_mm,
-                   "must be finite and > 0");
+    return InvalidValue("default_sigma_mm", default_sigma_mm,
+                        "must be finite and > 0");
   }
   if (!(std::isfinite(loss_scale) && loss_scale > 0.0)) {
-    return Invalid("loss_scale", loss_scale, "must be finite and > 0");
+    return InvalidValue("loss_scale", loss_scale, "must be finite and > 0");
   }
   if (!(std::isfinite(outlier_threshold) && outlier_threshold > 0.0)) {
-    return Invalid("outlier_threshold", outlier_threshold,
-                   "must be finite and > 0");
+    return InvalidValue("outlier_threshold", outlier_threshold,
+                        "must be finite and > 0");
   }
   if (holdout_folds < 0 || holdout_folds == 1) {
-    return Invalid("holdout_folds", holdout_folds,
-                   "must be 0 (no holdout) or >= 2");
+    return InvalidValue("holdout_folds", holdout_folds,
+                        "must be 0 (no holdout) or >= 2");
   }
   if (max_iterations < 1) {
-    return Invalid("max_iterations", max_iterations, "must be >= 1");
+    return InvalidValue("max_iterations", max_iterations, "must be >= 1");
   }
   if (!(solver_tolerance > 0.0 && solver_tolerance < 1e-3)) {
-    return Invalid("solver_tolerance", solver_tolerance,
-                   "must be in (0, 1e-3)");
+    return InvalidValue("solver_tolerance", solver_tolerance,
+                        "must be in (0, 1e-3)");
   }
   if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0)) {
-    return Invalid("rank_tolerance", rank_tolerance, "must be in (0, 1)");
+    return InvalidValue("rank_tolerance", rank_tolerance, "must be in (0, 1)");
   }
   if (!(std::isfinite(weak_condition_number) && weak_condition_number >= 1.0)) {
-    return Invalid("weak_condition_number", weak_condition_number,
-                   "must be finite and >= 1");
+    return InvalidValue("weak_condition_number", weak_condition_number,
+                        "must be finite and >= 1");
   }
   return absl::OkStatus();
 }

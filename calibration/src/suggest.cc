@@ -17,6 +17,7 @@
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/singularity.h"
 #include "identifiability.h"
+#include "invalid_value.h"
 #include "residuals.h"
 
 namespace d2delta::calibration {
@@ -27,12 +28,7 @@ namespace {
 // first picks be chosen for the directions they add.
 constexpr double kStartInformation = 1e-9;
 
-absl::Status Invalid(const std::string& field, double value,
-                     absl::string_view rule) {
-  return core::WithErrorInfo(
-      absl::InvalidArgumentError(absl::StrCat(field, " = ", value, " ", rule)),
-      core::kReasonInvalidValue, field);
-}
+using internal::InvalidValue;
 
 double LogDet(const Eigen::MatrixXd& m) {
   Eigen::LLT<Eigen::MatrixXd> llt(m);
@@ -51,17 +47,18 @@ double LogDet(const Eigen::MatrixXd& m) {
 }  // namespace
 
 absl::Status SuggestOptions::Validate() const {
-  if (grid_steps < 2) return Invalid("grid_steps", grid_steps, "must be >= 2");
+  if (grid_steps < 2)
+    return InvalidValue("grid_steps", grid_steps, "must be >= 2");
   if (!(std::isfinite(limit_margin_rad) && limit_margin_rad >= 0.0)) {
-    return Invalid("limit_margin_rad", limit_margin_rad,
-                   "must be finite and >= 0");
+    return InvalidValue("limit_margin_rad", limit_margin_rad,
+                        "must be finite and >= 0");
   }
   if (!(std::isfinite(min_spacing_rad) && min_spacing_rad >= 0.0)) {
-    return Invalid("min_spacing_rad", min_spacing_rad,
-                   "must be finite and >= 0");
+    return InvalidValue("min_spacing_rad", min_spacing_rad,
+                        "must be finite and >= 0");
   }
   if (!(std::isfinite(sigma_mm) && sigma_mm > 0.0)) {
-    return Invalid("sigma_mm", sigma_mm, "must be finite and > 0");
+    return InvalidValue("sigma_mm", sigma_mm, "must be finite and > 0");
   }
   return margins.Validate();
 }
@@ -75,8 +72,8 @@ absl::StatusOr<std::vector<core::JointAngles>> CandidatePoses(
   const double m = options.limit_margin_rad;
   if (2.0 * m >= lim.theta1_max_rad - lim.theta1_min_rad ||
       2.0 * m >= lim.theta4_max_rad - lim.theta4_min_rad) {
-    return Invalid("limit_margin_rad", m,
-                   "must be less than half of each joint's range");
+    return InvalidValue("limit_margin_rad", m,
+                        "must be less than half of each joint's range");
   }
   std::vector<core::JointAngles> out;
   const int n = options.grid_steps;
@@ -105,7 +102,7 @@ absl::StatusOr<PoseSuggestion> SuggestPoses(const core::GeometrySpec& spec,
                                             const ParameterSettings& settings,
                                             int count,
                                             const SuggestOptions& options) {
-  if (count < 1) return Invalid("count", count, "must be >= 1");
+  if (count < 1) return InvalidValue("count", count, "must be >= 1");
   if (absl::Status s = settings.Validate(); !s.ok()) return s;
   absl::StatusOr<std::vector<core::JointAngles>> candidates =
       CandidatePoses(spec, options);

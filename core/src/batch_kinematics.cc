@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "angles.h"
 #include "arm_math.h"
 #include "circle_math.h"
 #include "fast_atan2.h"
@@ -15,7 +16,7 @@
 namespace d2delta::core {
 namespace {
 
-constexpr double kTwoPi = 6.283185307179586;
+using internal::kTwoPi;
 constexpr double kInvTwoPi = 0.15915494309189535;
 // Adding and subtracting 1.5 * 2^52 rounds to the nearest integer without a
 // call (valid for |x| < 2^51; angles here are a few turns at most).

@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "angles.h"
 #include "d2delta/core/types.h"
 
 namespace d2delta::core::internal {
@@ -70,7 +71,6 @@ inline CircleIntersection IntersectCircles(Point2Mm c0, double r0, Point2Mm c1,
 
 /// Wraps `angle` into [mid - pi, mid + pi).
 inline double WrapAround(double angle, double mid) {
-  constexpr double kTwoPi = 6.283185307179586;
   if (angle >= mid - M_PI && angle < mid + M_PI) return angle;  // usual case
   double t = angle - mid + M_PI;
   t -= kTwoPi * std::floor(t / kTwoPi);

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
+#include "angles.h"
 #include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
 #include "format.h"
@@ -13,7 +14,7 @@ namespace {
 
 using internal::Num;
 
-constexpr double kTwoPi = 6.283185307179586;
+using internal::kTwoPi;
 
 absl::Status CheckLength(const char* field, double value_mm) {
   if (absl::Status s = CheckFinite(field, value_mm); !s.ok()) return s;

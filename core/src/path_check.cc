@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "angles.h"
 #include "constraint_model.h"
 #include "d2delta/core/kinematics.h"
 #include "format.h"
@@ -145,9 +146,9 @@ class Certifier {
     // certified if it cannot have wrapped a whole turn away from the range.
     const double rise1 = lipschitz[internal::kTheta1Min] * len;
     const double rise4 = lipschitz[internal::kTheta4Min] * len;
-    constexpr double kTwoPi = 6.283185307179586;
     *blocking = internal::kTheta1Min;
-    return rise1 < kTwoPi - span1_ && rise4 < kTwoPi - span4_;
+    return rise1 < internal::kTwoPi - span1_ &&
+           rise4 < internal::kTwoPi - span4_;
   }
 
   // A stretch that can be neither certified nor refuted at min_step: the

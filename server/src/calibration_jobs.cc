@@ -166,9 +166,8 @@ void CalibrationJobs::Run() {
     job->info.start_unix_ns = Now();
     ++job->info.revision;
     lock.unlock();
-    Execute(job);  // the job stays in jobs_: only finished ones are dropped
+    Execute(job);  // the job stays in jobs_ until Finish drops old ones
     lock.lock();
-    DropOldFinished();
   }
 }
 
@@ -210,6 +209,9 @@ void CalibrationJobs::Finish(
   ++job->info.revision;
   job->samples.clear();
   job->samples.shrink_to_fit();
+  // In the same critical section: whoever sees this job final also sees
+  // the oldest finished ones gone. (`job` itself is the newest finished.)
+  DropOldFinished();
 }
 
 void CalibrationJobs::DropOldFinished() {

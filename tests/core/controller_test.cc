@@ -94,6 +94,17 @@ class ControllerTest : public ::testing::Test {
     ASSERT_EQ(State(), ControllerState::kIdle);
   }
 
+  /// Enabled, on drives too slow (0.5 Hz) to follow a 0.5 rad move within
+  /// a following-error tolerance of 0.005 rad.
+  void MakeDriveThatCannotFollow() {
+    SimOptions slow;
+    slow.natural_frequency_hz = 0.5;
+    ControllerOptions co;
+    co.following_error_rad = 0.005;
+    Make(slow, co);
+    EnableNow();
+  }
+
   std::shared_ptr<Motion> Line(ToolPoint to, MotionLimits l = MotionLimits()) {
     const JointAngles from = controller_->Snapshot().commanded;
     const ToolPoint start =
@@ -410,12 +421,7 @@ TEST_F(ControllerTest, RandomStallsDuringFastMovesAreNoFollowingError) {
 // allowance for the run-on lasts only while the drives settle after the
 // stall (20 ms).
 TEST_F(ControllerTest, ADriveThatCannotFollowFaultsAfterAStallToo) {
-  SimOptions slow;
-  slow.natural_frequency_hz = 0.5;  // a drive that cannot keep up
-  ControllerOptions co;
-  co.following_error_rad = 0.005;
-  Make(slow, co);
-  EnableNow();
+  MakeDriveThatCannotFollow();
   auto m = Joints({0.5, 0.5});
   ASSERT_TRUE(controller_->Submit(m).ok());
   Cycle(20);
@@ -793,12 +799,7 @@ TEST_F(ControllerTest, ResetAfterAFaultReturnsToDisabled) {
 }
 
 TEST_F(ControllerTest, FollowingErrorBeyondToleranceFaults) {
-  SimOptions slow;
-  slow.natural_frequency_hz = 0.5;  // a drive that cannot keep up
-  ControllerOptions co;
-  co.following_error_rad = 0.005;
-  Make(slow, co);
-  EnableNow();
+  MakeDriveThatCannotFollow();
   auto m = Joints({0.5, 0.5});
   ASSERT_TRUE(controller_->Submit(m).ok());
   RunToEnd(*m);

@@ -51,16 +51,16 @@ CaptureCommand& Command() {
 std::atomic<bool> g_interrupted{false};
 static_assert(std::atomic<bool>::is_always_lock_free);
 
-extern "C" void OnInterrupt(int) {
+extern "C" void OnCaptureInterrupt(int) {
   if (g_interrupted.exchange(true)) _exit(kExitInterrupted);
 }
 
-// Installs OnInterrupt for SIGINT while alive.
+// Installs OnCaptureInterrupt for SIGINT while alive.
 class InterruptHandler {
  public:
   InterruptHandler() {
     struct sigaction action {};
-    action.sa_handler = OnInterrupt;
+    action.sa_handler = OnCaptureInterrupt;
     sigemptyset(&action.sa_mask);
     action.sa_flags = SA_RESTART;
     sigaction(SIGINT, &action, &previous_);
