@@ -20,13 +20,13 @@ step() {
 step_table() {
   local n=${#STEP_NAMES[@]} i end took
   [ "$n" -gt 0 ] || return 0
-  printf '\n%-72s %9s\n' "step" "time"
+  printf '\n%-78s %9s\n' "step" "time"
   for ((i = 0; i < n; i++)); do
     if ((i + 1 < n)); then end=${STEP_STARTS[i + 1]}; else end=$SECONDS; fi
     took=$((end - STEP_STARTS[i]))
-    printf '%-72.72s %5dm%02ds\n' "${STEP_NAMES[i]}" $((took / 60)) $((took % 60))
+    printf '%-78.78s %5dm%02ds\n' "${STEP_NAMES[i]}" $((took / 60)) $((took % 60))
   done
-  printf '%-72s %5dm%02ds\n' "total" $((SECONDS / 60)) $((SECONDS % 60))
+  printf '%-78s %5dm%02ds\n' "total" $((SECONDS / 60)) $((SECONDS % 60))
 }
 
 ensure_deps() {

@@ -161,4 +161,6 @@ if [ "$quick" -eq 0 ]; then
   "$ROOT/scripts/container-test.sh"
 fi
 
-step "all tests passed in $((SECONDS - start)) s"
+# Not a step: it takes no time (the table ends with the total).
+printf '\n==> [%dm%02ds] all tests passed in %d s\n' \
+  $((SECONDS / 60)) $((SECONDS % 60)) $((SECONDS - start))
