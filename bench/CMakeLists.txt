@@ -7,6 +7,12 @@ target_link_libraries(bench_rpc PRIVATE d2delta::server d2delta::client
                       benchmark::benchmark)
 d2delta_target_warnings(bench_rpc)
 
+# FK and Stop while hand-overs pile up (issue 16; docs/performance.md).
+add_executable(bench_hand_over hand_over_bench.cc)
+target_link_libraries(bench_hand_over PRIVATE d2delta::server
+                      benchmark::benchmark)
+d2delta_target_warnings(bench_hand_over)
+
 add_executable(bench_rpc_memory rpc_memory.cc)
 target_link_libraries(bench_rpc_memory PRIVATE d2delta::client)
 d2delta_target_warnings(bench_rpc_memory)

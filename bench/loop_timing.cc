@@ -41,6 +41,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -223,7 +224,10 @@ PhaseResult RunServer(double seconds, bool loaded) {
   r.scheduler = controller.realtime_report();
   // Enabled and holding: the loop reads the backend, computes and writes a
   // setpoint and publishes a snapshot every cycle.
-  if (absl::Status s = srv->motion().Enable(); !s.ok()) {
+  std::promise<absl::Status> enabled;
+  srv->motion().Enable(nullptr,
+                       [&enabled](absl::Status s) { enabled.set_value(s); });
+  if (absl::Status s = enabled.get_future().get(); !s.ok()) {
     std::fprintf(stderr, "enable: %s\n", s.ToString().c_str());
     std::exit(1);
   }

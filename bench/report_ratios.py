@@ -24,6 +24,12 @@ TARGETS = [
      "BM_InProcessBatchIk", "BM_StreamIkRpc", 0.2, "min"),
     ("unary batch IK RPC / in-process batch IK (throughput)",
      "BM_InProcessBatchIk", "BM_BatchIkRpc", 0.2, "min"),
+    # Issue 16: 24 preempting movers and 8 enablers in flight (each waiting
+    # for the loop) against an idle server; reported, not gated.
+    ("FK RPC under waiting hand-overs / idle", "BM_FkRpcUnderHandOvers",
+     "BM_FkRpcIdle", None, None),
+    ("Stop RPC under waiting hand-overs / idle", "BM_StopRpcUnderHandOvers",
+     "BM_StopRpcIdle", None, None),
     ("checked IK / bare closed-form IK", "BM_InverseKinematics",
      "BM_BareClosedFormIk", 1.5, "max"),
     ("Newton-Raphson IK / checked IK", "BM_NewtonIk", "BM_InverseKinematics",

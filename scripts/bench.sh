@@ -26,8 +26,8 @@ for arg in "$@"; do
     *) echo "unknown option $arg" >&2; exit 2 ;;
   esac
 done
-benches=(bench_kinematics bench_rpc bench_planning bench_calibration
-         bench_modbus_bus)
+benches=(bench_kinematics bench_rpc bench_hand_over bench_planning
+         bench_calibration bench_modbus_bus)
 calib_fit="$BUILD_DIR/calibration_fit.json"
 for bench in "${benches[@]}" bench_rpc_memory; do
   [ -x "$BUILD_DIR/bin/$bench" ] || { configure_and_build "$BUILD_DIR"; break; }

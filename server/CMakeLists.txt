@@ -34,7 +34,9 @@ add_library(d2delta_server
   src/robot_service.cc
   src/kinematics_service.cc
   src/workspace_service.cc
+  src/hand_overs.cc
   src/motion_runtime.cc
+  src/motion_starts.cc
   src/motion_convert.cc
   src/motion_service.cc
   src/geometry_versions.cc

@@ -7,6 +7,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 
 #include "absl/strings/str_cat.h"
 #include "d2delta/server/cell_store.h"
@@ -57,31 +58,42 @@ grpc::ServerUnaryReactor* Move(grpc::CallbackServerContext* ctx,
                                const ServiceContext& sc, const char* method,
                                const Request* request, Response* response,
                                ToSpec to_spec) {
-  return internal::Unary(
-      ctx, sc, method, *request, response, [&]() -> absl::Status {
+  return internal::DeferredUnary(
+      ctx, sc, method, *request, response,
+      [&](const Caller&, internal::DeferredUnaryReactor* reactor)
+          -> std::optional<absl::Status> {
         MotionRuntime& rt = *sc.motion;
         if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok()) {
           return s;
         }
         if (!request->has_move())
           return InvalidField("move", "move is required");
+        StartRequest start;
         // One snapshot of the geometry and the cell data for the whole call.
-        const std::shared_ptr<const core::RobotGeometry> geometry =
-            sc.geometry->Get();
+        start.geometry = sc.geometry->Get();
         const std::shared_ptr<const CellData> cell = sc.cell->Snapshot();
-        absl::StatusOr<MoveSpec> spec = to_spec(
-            request->move(), internal::CellTargets{cell.get(), geometry.get()});
+        absl::StatusOr<MoveSpec> spec =
+            to_spec(request->move(),
+                    internal::CellTargets{cell.get(), start.geometry.get()});
         if (!spec.ok()) return spec.status();
         absl::StatusOr<core::MotionLimits> limits =
             Limits(request->limits(), rt);
         if (!limits.ok()) return limits.status();
-        absl::StatusOr<MotionEntry> entry = rt.StartMotion(
-            *spec, *limits, geometry, sc.settings->default_margins,
-            request->preempt(), StartDeadlineNs(ctx, rt.clock()),
-            request->lease_id());
-        if (!entry.ok()) return entry.status();
-        *response->mutable_motion() = internal::ToProto(*entry, rt.clock());
-        return absl::OkStatus();
+        start.spec = *std::move(spec);
+        start.limits = *limits;
+        start.margins = sc.settings->default_margins;
+        start.preempt = request->preempt();
+        start.start_deadline_ns = StartDeadlineNs(ctx, rt.clock());
+        start.lease_id = request->lease_id();
+        rt.StartMotion(std::move(start), reactor->handover(),
+                       [reactor, response, &rt](absl::StatusOr<MotionEntry> e) {
+                         if (e.ok()) {
+                           *response->mutable_motion() =
+                               internal::ToProto(*e, rt.clock());
+                         }
+                         reactor->Answer(e.status());
+                       });
+        return std::nullopt;
       });
 }
 
@@ -111,6 +123,17 @@ v1::RobotState StateNow(const ServiceContext& sc,
   // right after SetSpeedOverride shows the new value.
   state.set_speed_override_percent(rt.controller().speed_override() * 100.0);
   return state;
+}
+
+// Answers a state change (Enable, ResetFaults) with the state it led to.
+template <typename Response>
+StatusAnswer AnswerWithState(const ServiceContext& sc,
+                             internal::DeferredUnaryReactor* reactor,
+                             Response* response) {
+  return [&sc, reactor, response](absl::Status s) {
+    if (s.ok()) *response->mutable_state() = StateNow(sc);
+    reactor->Answer(s);
+  };
 }
 
 // One StreamState call: the ticker writes a state message whenever the
@@ -244,8 +267,14 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
       WatchLocked();
       return;
     }
-    if (jog_ == nullptr) first_request_ = request_;  // for the audit trail
-    absl::Status s = jog_ == nullptr ? StartLocked() : CommandLocked();
+    absl::Status s;
+    if (jog_ == nullptr) {
+      first_request_ = request_;  // for the audit trail
+      s = StartLocked();
+      if (s.ok()) return;  // OnJogStarted reads on once the loop has it
+    } else {
+      s = CommandLocked();
+    }
     if (!s.ok()) {
       if (jog_ != nullptr) jog_->End();
       if (jog_ == nullptr || jog_->finished()) {
@@ -261,6 +290,10 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
 
   void OnCancel() override {
     std::lock_guard<std::mutex> lock(mu_);
+    // A start still waiting answers CANCELLED (OnJogStarted finishes then):
+    // the call must outlive the hand-over.
+    handover_->Cancel();
+    if (starting_) return;
     if (jog_ != nullptr) jog_->End();
     FinishLocked(absl::CancelledError("the client cancelled the jog call"));
   }
@@ -300,15 +333,42 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
     lease_id_ = request_.lease_id();
     double f[2] = {0.0, 0.0};
     if (absl::Status s = Fractions(f); !s.ok()) return s;
-    absl::StatusOr<std::shared_ptr<core::JogSession>> jog =
-        rt.StartJog(mode_, f[0], f[1], sc_.geometry->Get(),
-                    sc_.settings->default_margins, lease_id_);
-    if (!jog.ok()) return jog.status();
+    JogRequest start;
+    start.mode = mode_;
+    start.fraction1 = f[0];
+    start.fraction2 = f[1];
+    start.geometry = sc_.geometry->Get();
+    start.margins = sc_.settings->default_margins;
+    start.lease_id = lease_id_;
+    starting_ = true;
+    rt.StartJog(std::move(start), handover_,
+                [this](absl::StatusOr<std::shared_ptr<core::JogSession>> jog) {
+                  OnJogStarted(std::move(jog));
+                });
+    return absl::OkStatus();
+  }
+
+  // The hand-over's answer (on the runtime's thread).
+  void OnJogStarted(absl::StatusOr<std::shared_ptr<core::JogSession>> jog) {
+    std::lock_guard<std::mutex> lock(mu_);
+    starting_ = false;
+    if (!jog.ok()) {
+      FinishLocked(
+          jog.status().code() == absl::StatusCode::kCancelled
+              ? absl::CancelledError("the client cancelled the jog call")
+              : jog.status());
+      return;
+    }
     jog_ = *std::move(jog);
     commands_ = 1;
+    if (handover_->cancelled()) {  // cancelled as it started
+      jog_->End();
+      FinishLocked(absl::CancelledError("the client cancelled the jog call"));
+      return;
+    }
     // Ends the call when the loop ends the jog (deadman, stop, fault).
     WatchLocked();
-    return absl::OkStatus();
+    StartRead(&request_);
   }
 
   absl::Status CommandLocked() {
@@ -412,8 +472,10 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
   core::WorkFrame frame_;
   std::string lease_id_;
   absl::Status pending_error_;
+  const std::shared_ptr<HandOver> handover_ = std::make_shared<HandOver>();
   int64_t start_ns_ = 0;
   int64_t commands_ = 0;
+  bool starting_ = false;  // a hand-over is pending: do not finish
   bool client_ended_ = false, watching_ = false, finished_ = false;
 };
 
@@ -509,14 +571,15 @@ grpc::ServerUnaryReactor* MotionServiceImpl::ReleaseLease(
 grpc::ServerUnaryReactor* MotionServiceImpl::Enable(
     grpc::CallbackServerContext* ctx, const v1::EnableRequest* request,
     v1::EnableResponse* response) {
-  return internal::Unary(
-      ctx, sc_, "Enable", *request, response, [&]() -> absl::Status {
+  return internal::DeferredUnary(
+      ctx, sc_, "Enable", *request, response,
+      [&](const Caller&, internal::DeferredUnaryReactor* reactor)
+          -> std::optional<absl::Status> {
         MotionRuntime& rt = *sc_.motion;
         if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
           return s;
-        if (absl::Status s = rt.Enable(); !s.ok()) return s;
-        *response->mutable_state() = StateNow(sc_);
-        return absl::OkStatus();
+        rt.Enable(reactor->handover(), AnswerWithState(sc_, reactor, response));
+        return std::nullopt;
       });
 }
 
@@ -533,14 +596,16 @@ grpc::ServerUnaryReactor* MotionServiceImpl::Disable(
 grpc::ServerUnaryReactor* MotionServiceImpl::ResetFaults(
     grpc::CallbackServerContext* ctx, const v1::ResetFaultsRequest* request,
     v1::ResetFaultsResponse* response) {
-  return internal::Unary(
-      ctx, sc_, "ResetFaults", *request, response, [&]() -> absl::Status {
+  return internal::DeferredUnary(
+      ctx, sc_, "ResetFaults", *request, response,
+      [&](const Caller&, internal::DeferredUnaryReactor* reactor)
+          -> std::optional<absl::Status> {
         MotionRuntime& rt = *sc_.motion;
         if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
           return s;
-        if (absl::Status s = rt.ResetFaults(); !s.ok()) return s;
-        *response->mutable_state() = StateNow(sc_);
-        return absl::OkStatus();
+        rt.ResetFaults(reactor->handover(),
+                       AnswerWithState(sc_, reactor, response));
+        return std::nullopt;
       });
 }
 

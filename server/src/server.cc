@@ -106,7 +106,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   s->cell_ = *std::move(cell);
   s->context_.cell = s->cell_.get();
   absl::StatusOr<std::unique_ptr<MotionRuntime>> runtime =
-      MotionRuntime::Create(s->settings_, log);
+      MotionRuntime::Create(s->settings_, log, hooks.more_backends);
   if (!runtime.ok()) return runtime.status();
   s->runtime_ = std::move(*runtime);
   s->context_.motion = s->runtime_.get();

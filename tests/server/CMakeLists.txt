@@ -7,3 +7,5 @@ d2delta_add_test(calibration_service_test calibration_service_test.cc d2delta::s
 d2delta_add_test(calibration_jobs_test calibration_jobs_test.cc d2delta::server)
 d2delta_add_test(cell_store_test cell_store_test.cc d2delta::server)
 d2delta_add_realtime_test(cell_service_test cell_service_test.cc d2delta::server)
+d2delta_add_test(motion_runtime_test motion_runtime_test.cc d2delta::server)
+d2delta_add_test(hand_over_test hand_over_test.cc d2delta::server)

@@ -34,6 +34,9 @@ struct ServerHooks {
   bool default_health_service = true;
   /// Further services on the same server. Not owned; must outlive it.
   std::vector<grpc::Service*> extra_services;
+  /// Further backends that `backend:` may name (a test's instrumented
+  /// backend).
+  BackendRegistration more_backends;
 };
 
 class Server {
