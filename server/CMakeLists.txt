@@ -38,7 +38,11 @@ add_library(d2delta_server
   src/motion_runtime.cc
   src/motion_starts.cc
   src/motion_convert.cc
+  src/motion_calls.cc
   src/motion_service.cc
+  src/state_stream.cc
+  src/jog_call.cc
+  src/debug_service.cc
   src/geometry_versions.cc
   src/atomic_file.cc
   src/cell_store.cc

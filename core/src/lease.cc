@@ -53,7 +53,8 @@ absl::StatusOr<LeaseInfo> LeaseManager::Acquire(const std::string& holder,
         static_cast<double>(lease_->expires_ns - clock_->NowNs()) * 1e-9,
         " s (unless renewed)"));
   }
-  // Unguessable enough for a cell network; authentication is issue 9's.
+  // Unguessable enough for a cell network: the id proves holding; who may
+  // acquire at all is the caller's token's role (docs/security.md).
   std::random_device rd;
   LeaseInfo info;
   info.lease_id = absl::StrFormat("%016x%08x", (uint64_t{rd()} << 32) | rd(),

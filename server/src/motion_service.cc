@@ -1,12 +1,13 @@
 // The motion service adapter: converts messages, checks the lease and the
-// request's shape, and calls MotionRuntime; no motion logic here.
+// request's shape, and calls MotionRuntime; no motion logic here. The
+// state stream and the jog call have files of their own (state_stream.cc,
+// jog_call.cc).
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <mutex>
 #include <optional>
 
 #include "absl/strings/str_cat.h"
@@ -15,6 +16,7 @@
 #include "d2delta/server/motion_runtime.h"
 #include "d2delta/server/services.h"
 #include "d2delta/server/status_mapping.h"
+#include "motion_calls.h"
 #include "motion_config.h"
 #include "motion_convert.h"
 #include "reactors.h"
@@ -25,25 +27,10 @@ namespace d2delta::server {
 namespace {
 
 using internal::DurationToNs;
-
-// Whether the client set a deadline (gRPC reports none as the far future).
-bool HasDeadline(const grpc::CallbackServerContext* ctx) {
-  return ctx->deadline() < std::chrono::system_clock::time_point::max() -
-                               std::chrono::hours(24 * 365);
-}
-
-// The call's gRPC deadline on the controller's clock: a motion that cannot
-// start before it is rejected by the loop.
-int64_t StartDeadlineNs(const grpc::CallbackServerContext* ctx,
-                        const core::Clock& clock) {
-  const auto deadline = ctx->deadline();
-  if (!HasDeadline(ctx)) return std::numeric_limits<int64_t>::max();
-  const int64_t remaining_ns =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(
-          deadline - std::chrono::system_clock::now())
-          .count();
-  return clock.NowNs() + remaining_ns;
-}
+using internal::FindMotion;
+using internal::HasDeadline;
+using internal::StartDeadlineNs;
+using internal::StateNow;
 
 absl::StatusOr<core::MotionLimits> Limits(const v1::MotionLimits& request,
                                           const MotionRuntime& runtime) {
@@ -97,34 +84,6 @@ grpc::ServerUnaryReactor* Move(grpc::CallbackServerContext* ctx,
       });
 }
 
-absl::StatusOr<MotionEntry> FindMotion(const MotionRuntime& rt, uint64_t id) {
-  std::optional<MotionEntry> e = rt.Find(id);
-  if (!e) {
-    return absl::NotFoundError(absl::StrCat(
-        "motion_id ", id, " is not known (the server keeps the last ",
-        rt.settings().records_kept, " motions)"));
-  }
-  return *e;
-}
-
-// The robot state now: the controller's snapshot, the tool by FK, the TCP
-// in `frame` (named `frame_id`; default: the robot frame), the lease and
-// the backend's bus counters.
-v1::RobotState StateNow(const ServiceContext& sc,
-                        const std::string& frame_id = "",
-                        const core::WorkFrame& frame = core::WorkFrame{}) {
-  MotionRuntime& rt = *sc.motion;
-  v1::RobotState state = internal::ToProto(
-      rt.controller().Snapshot(), *sc.geometry->Get(), rt.leases(), rt.clock(),
-      *sc.cell->Snapshot(), frame_id, frame);
-  internal::FillBusDiagnostics(rt.backend(), &state);
-  state.set_realtime(rt.controller().realtime());
-  // The override as set, not as the loop last published it: a state read
-  // right after SetSpeedOverride shows the new value.
-  state.set_speed_override_percent(rt.controller().speed_override() * 100.0);
-  return state;
-}
-
 // Answers a state change (Enable, ResetFaults) with the state it led to.
 template <typename Response>
 StatusAnswer AnswerWithState(const ServiceContext& sc,
@@ -136,361 +95,7 @@ StatusAnswer AnswerWithState(const ServiceContext& sc,
   };
 }
 
-// One StreamState call: the ticker writes a state message whenever the
-// interval has passed and no write is in flight.
-class StateStream final
-    : public grpc::ServerWriteReactor<v1::StreamStateResponse> {
- public:
-  // `frame`: the placement of `frame_id` when the call started, kept for
-  // the whole stream (a later change or deletion of the frame does not
-  // silently change what the coordinates mean).
-  StateStream(const ServiceContext& sc, internal::Ticker* ticker,
-              grpc::CallbackServerContext* ctx, int64_t interval_ns,
-              std::string frame_id, const core::WorkFrame& frame,
-              internal::OpenedStream opened)
-      : sc_(sc),
-        ticker_(ticker),
-        ctx_(ctx),
-        interval_ns_(interval_ns),
-        frame_id_(std::move(frame_id)),
-        frame_(frame),
-        caller_(std::move(opened.caller.name)),
-        ticket_(std::move(opened.ticket)) {
-    ticker_->Add(this, [this](int64_t now_ns) { return Tick(now_ns); });
-  }
-  void OnWriteDone(bool ok) override {
-    std::lock_guard<std::mutex> lock(mu_);
-    in_flight_ = false;
-    if (!ok) finishing_ = true;
-    if (finishing_ && !finished_) {
-      finished_ = true;
-      if (!ok) record_.set_code(absl::StatusCode::kCancelled);
-      Finish(grpc::Status::OK);
-    }
-  }
-  void OnCancel() override {
-    std::lock_guard<std::mutex> lock(mu_);
-    finishing_ = true;
-    record_.set_code(absl::StatusCode::kCancelled);
-    if (!in_flight_ && !finished_) {
-      finished_ = true;
-      Finish(grpc::Status::CANCELLED);
-    }
-  }
-  void OnDone() override {
-    ticker_->Remove(this);
-    delete this;
-  }
-
- private:
-  bool Tick(int64_t now_ns) {
-    std::lock_guard<std::mutex> lock(mu_);
-    if (finishing_ || finished_) return false;
-    // A client that stopped reading: its write has waited for flow-control
-    // room too long. Drop it rather than keep its stream (and a place in
-    // the stream budget) forever; the server never queues for it.
-    if (in_flight_ &&
-        now_ns - write_started_ns_ > sc_.settings->stalled_stream_timeout_ns) {
-      sc_.log->Warning(
-          "stream", absl::StrCat("dropped StreamState caller=", caller_,
-                                 " peer=", ctx_->peer(), ": not read for ",
-                                 static_cast<double>(
-                                     sc_.settings->stalled_stream_timeout_ns) /
-                                     1e9,
-                                 " s (limits.stalled_stream_timeout)"));
-      finishing_ = true;
-      ctx_->TryCancel();  // the write then completes, failed: OnWriteDone
-      return false;
-    }
-    if (in_flight_ || (next_ns_ != 0 && now_ns < next_ns_)) return true;
-    // Keep the requested rate without drift; after a stall, resume from now
-    // rather than sending the missed messages back to back.
-    next_ns_ = (next_ns_ == 0 ? now_ns : next_ns_) + interval_ns_;
-    if (next_ns_ < now_ns) next_ns_ = now_ns + interval_ns_;
-    *message_.mutable_state() = StateNow(sc_, frame_id_, frame_);
-    in_flight_ = true;
-    write_started_ns_ = now_ns;
-    StartWrite(&message_);
-    return true;
-  }
-
-  const ServiceContext sc_;
-  internal::Ticker* const ticker_;
-  grpc::CallbackServerContext* const ctx_;
-  const int64_t interval_ns_;
-  const std::string frame_id_;
-  const core::WorkFrame frame_;
-  const std::string caller_;
-  StreamBudget::Ticket ticket_;
-  internal::CallRecord record_{sc_, "StreamState"};
-  int64_t write_started_ns_ = 0;
-  std::mutex mu_;
-  int64_t next_ns_ = 0;
-  bool in_flight_ = false, finishing_ = false, finished_ = false;
-  v1::StreamStateResponse message_;
-};
-
-// A StreamState call refused before it starts (denied, bad request).
-using RefusedStream =
-    internal::Refused<grpc::ServerWriteReactor<v1::StreamStateResponse>>;
-
-// One Jog call. The first message starts the jog; each one re-arms the
-// deadman (and renews the lease, so a jogging client needs no separate
-// heartbeat). The call finishes when the jog has ended: OK after the
-// client's half-close, ABORTED when something else ended it. A cancelled
-// call (the client went away) brakes the jog to rest like a half-close.
-class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
- public:
-  JogCall(const ServiceContext& sc, internal::Ticker* ticker,
-          grpc::CallbackServerContext* ctx, v1::JogResponse* response,
-          internal::OpenedStream opened)
-      : sc_(sc),
-        ticker_(ticker),
-        ctx_(ctx),
-        response_(response),
-        caller_(std::move(opened.caller.name)),
-        ticket_(std::move(opened.ticket)) {
-    start_ns_ = sc_.motion->clock().NowNs();
-    StartRead(&request_);
-  }
-
-  void OnReadDone(bool ok) override {
-    std::lock_guard<std::mutex> lock(mu_);
-    if (finished_) return;
-    if (!ok) {  // half-close (or a broken call)
-      if (jog_ == nullptr) {
-        FinishLocked(InvalidField("mode", "the jog call sent no message"));
-        return;
-      }
-      client_ended_ = true;
-      jog_->End();
-      WatchLocked();
-      return;
-    }
-    absl::Status s;
-    if (jog_ == nullptr) {
-      first_request_ = request_;  // for the audit trail
-      s = StartLocked();
-      if (s.ok()) return;  // OnJogStarted reads on once the loop has it
-    } else {
-      s = CommandLocked();
-    }
-    if (!s.ok()) {
-      if (jog_ != nullptr) jog_->End();
-      if (jog_ == nullptr || jog_->finished()) {
-        FinishLocked(s);
-      } else {
-        pending_error_ = s;  // finish once the jog is at rest
-        WatchLocked();
-      }
-      return;
-    }
-    StartRead(&request_);
-  }
-
-  void OnCancel() override {
-    std::lock_guard<std::mutex> lock(mu_);
-    // A start still waiting answers CANCELLED (OnJogStarted finishes then):
-    // the call must outlive the hand-over.
-    handover_->Cancel();
-    if (starting_) return;
-    if (jog_ != nullptr) jog_->End();
-    FinishLocked(absl::CancelledError("the client cancelled the jog call"));
-  }
-
-  void OnDone() override {
-    ticker_->Remove(this);
-    delete this;
-  }
-
- private:
-  absl::Status StartLocked() {
-    MotionRuntime& rt = *sc_.motion;
-    if (absl::Status s = rt.leases().Check(request_.lease_id()); !s.ok()) {
-      return s;
-    }
-    switch (request_.mode()) {
-      case v1::JOG_MODE_JOINT:
-        mode_ = core::JogMode::kJoint;
-        break;
-      case v1::JOG_MODE_CARTESIAN:
-        mode_ = core::JogMode::kCartesian;
-        break;
-      default:
-        return InvalidField(
-            "mode",
-            absl::StrCat("mode = ", request_.mode(),
-                         " must be JOG_MODE_JOINT or JOG_MODE_CARTESIAN"));
-    }
-    if (mode_ == core::JogMode::kCartesian) {
-      absl::StatusOr<core::WorkFrame> frame =
-          sc_.cell->Snapshot()->Frame("frame", request_.frame());
-      if (!frame.ok()) return frame.status();
-      frame_ = *frame;
-    } else if (!request_.frame().empty()) {
-      return InvalidField("frame", "a joint jog has no frame");
-    }
-    lease_id_ = request_.lease_id();
-    double f[2] = {0.0, 0.0};
-    if (absl::Status s = Fractions(f); !s.ok()) return s;
-    JogRequest start;
-    start.mode = mode_;
-    start.fraction1 = f[0];
-    start.fraction2 = f[1];
-    start.geometry = sc_.geometry->Get();
-    start.margins = sc_.settings->default_margins;
-    start.lease_id = lease_id_;
-    starting_ = true;
-    rt.StartJog(std::move(start), handover_,
-                [this](absl::StatusOr<std::shared_ptr<core::JogSession>> jog) {
-                  OnJogStarted(std::move(jog));
-                });
-    return absl::OkStatus();
-  }
-
-  // The hand-over's answer (on the runtime's thread).
-  void OnJogStarted(absl::StatusOr<std::shared_ptr<core::JogSession>> jog) {
-    std::lock_guard<std::mutex> lock(mu_);
-    starting_ = false;
-    if (!jog.ok()) {
-      FinishLocked(
-          jog.status().code() == absl::StatusCode::kCancelled
-              ? absl::CancelledError("the client cancelled the jog call")
-              : jog.status());
-      return;
-    }
-    jog_ = *std::move(jog);
-    commands_ = 1;
-    if (handover_->cancelled()) {  // cancelled as it started
-      jog_->End();
-      FinishLocked(absl::CancelledError("the client cancelled the jog call"));
-      return;
-    }
-    // Ends the call when the loop ends the jog (deadman, stop, fault).
-    WatchLocked();
-    StartRead(&request_);
-  }
-
-  absl::Status CommandLocked() {
-    double f[2] = {0.0, 0.0};
-    if (absl::Status s = Fractions(f); !s.ok()) return s;
-    MotionRuntime& rt = *sc_.motion;
-    (void)rt.leases().Renew(lease_id_);  // a lapsed lease ends the jog
-    jog_->Command(f[0], f[1], rt.clock().NowNs());
-    ++commands_;
-    return absl::OkStatus();
-  }
-
-  // The request's fractions, checked, as robot-frame axes.
-  absl::Status Fractions(double* f) const {
-    const double a = request_.axis1_fraction(), b = request_.axis2_fraction();
-    const char* names[2] = {"axis1_fraction", "axis2_fraction"};
-    const double v[2] = {a, b};
-    for (int i = 0; i < 2; ++i) {
-      if (!std::isfinite(v[i]) || v[i] < -1.0 || v[i] > 1.0) {
-        return InvalidField(names[i], absl::StrCat(names[i], " = ", v[i],
-                                                   " must be in [-1, 1]"));
-      }
-    }
-    if (mode_ == core::JogMode::kCartesian) {
-      const core::Point2Mm r = frame_.VectorToRobot({a, b});
-      f[0] = r.x_mm;
-      f[1] = r.y_mm;
-    } else {
-      f[0] = a;
-      f[1] = b;
-    }
-    return absl::OkStatus();
-  }
-
-  void WatchLocked() {
-    if (watching_) return;
-    watching_ = true;
-    ticker_->Add(this, [this](int64_t) {
-      std::lock_guard<std::mutex> lock(mu_);
-      if (finished_) return false;
-      if (!jog_->finished()) return true;
-      FinishLocked(EndStatus());
-      return false;
-    });
-  }
-
-  absl::Status EndStatus() {
-    if (!pending_error_.ok()) return pending_error_;
-    const core::JogEndReason reason = jog_->end_reason();
-    MotionRuntime& rt = *sc_.motion;
-    const core::ControllerSnapshot snap = rt.controller().Snapshot();
-    response_->set_end_reason(core::ToString(reason));
-    response_->set_limit_holds(jog_->hold_count());
-    response_->set_last_limit(jog_->last_hold());
-    *response_->mutable_final_joints() = ToProto(snap.commanded);
-    if (absl::StatusOr<core::Configuration> c =
-            core::ForwardKinematics(*sc_.geometry->Get(), snap.commanded);
-        c.ok()) {
-      *response_->mutable_final_tool() = ToProto(c->tool);
-    }
-    response_->set_commands(commands_);
-    *response_->mutable_duration() = internal::SecondsToDuration(
-        static_cast<double>(rt.clock().NowNs() - start_ns_) * 1e-9);
-    if (reason == core::JogEndReason::kClientEnded && client_ended_) {
-      return absl::OkStatus();
-    }
-    std::string why = core::ToString(reason);
-    if (reason == core::JogEndReason::kDeadman) {
-      why = absl::StrCat(
-          why, " (", static_cast<double>(rt.settings().jog_timeout_ns) * 1e-6,
-          " ms)");
-    } else if (reason == core::JogEndReason::kFault) {
-      why = absl::StrCat(why, ": ", core::ToString(snap.fault));
-    }
-    return absl::AbortedError(
-        absl::StrCat("jog ", jog_->id(), " ended: ", why));
-  }
-
-  void FinishLocked(const absl::Status& s) {
-    if (finished_) return;
-    finished_ = true;
-    record_.set_code(s.code());
-    Finish(ToGrpcStatus(s));
-    // One line per jog: how it started and how it ended.
-    internal::AuditCall(ctx_, sc_, "Jog", caller_, s, &first_request_,
-                        response_);
-  }
-
-  const ServiceContext sc_;
-  internal::Ticker* const ticker_;
-  grpc::CallbackServerContext* const ctx_;
-  v1::JogResponse* const response_;
-  const std::string caller_;
-  StreamBudget::Ticket ticket_;
-  internal::CallRecord record_{sc_, "Jog"};
-  v1::JogRequest first_request_;
-  std::mutex mu_;
-  v1::JogRequest request_;
-  std::shared_ptr<core::JogSession> jog_;
-  core::JogMode mode_ = core::JogMode::kJoint;
-  core::WorkFrame frame_;
-  std::string lease_id_;
-  absl::Status pending_error_;
-  const std::shared_ptr<HandOver> handover_ = std::make_shared<HandOver>();
-  int64_t start_ns_ = 0;
-  int64_t commands_ = 0;
-  bool starting_ = false;  // a hand-over is pending: do not finish
-  bool client_ended_ = false, watching_ = false, finished_ = false;
-};
-
 }  // namespace
-
-grpc::ServerReadReactor<v1::JogRequest>* MotionServiceImpl::Jog(
-    grpc::CallbackServerContext* ctx, v1::JogResponse* response) {
-  absl::StatusOr<internal::OpenedStream> opened =
-      internal::OpenStream(ctx, sc_, "Jog");
-  if (!opened.ok()) {
-    return new internal::Refused<grpc::ServerReadReactor<v1::JogRequest>>(
-        opened.status());
-  }
-  return new JogCall(sc_, ticker_, ctx, response, *std::move(opened));
-}
 
 grpc::ServerUnaryReactor* MotionServiceImpl::SetSpeedOverride(
     grpc::CallbackServerContext* ctx,
@@ -846,74 +451,6 @@ grpc::ServerUnaryReactor* MotionServiceImpl::GetExecutionRecord(
                                                 rt.clock(), response);
                            return absl::OkStatus();
                          });
-}
-
-grpc::ServerWriteReactor<v1::StreamStateResponse>*
-MotionServiceImpl::StreamState(grpc::CallbackServerContext* ctx,
-                               const v1::StreamStateRequest* request) {
-  absl::StatusOr<internal::OpenedStream> opened =
-      internal::OpenStream(ctx, sc_, "StreamState");
-  if (!opened.ok()) return new RefusedStream(opened.status());
-  int64_t interval_ns = 10'000'000;
-  if (request->has_interval()) interval_ns = DurationToNs(request->interval());
-  if (interval_ns < 1'000'000 || interval_ns > 60'000'000'000) {
-    return new RefusedStream(InvalidField(
-        "interval",
-        absl::StrCat("interval = ", static_cast<double>(interval_ns) * 1e-9,
-                     " s is outside [1 ms (1 kHz), 60 s]")));
-  }
-  absl::StatusOr<core::WorkFrame> frame =
-      sc_.cell->Snapshot()->Frame("frame", request->frame());
-  if (!frame.ok()) return new RefusedStream(frame.status());
-  return new StateStream(sc_, ticker_, ctx, interval_ns, request->frame(),
-                         *frame, *std::move(opened));
-}
-
-grpc::ServerUnaryReactor* DebugServiceImpl::InjectFault(
-    grpc::CallbackServerContext* ctx, const v1::InjectFaultRequest* request,
-    v1::InjectFaultResponse* response) {
-  return internal::Unary(
-      ctx, sc_, "InjectFault", *request, response, [&]() -> absl::Status {
-        core::SimBackend* sim = sc_.motion->sim();
-        if (sim == nullptr) {
-          return absl::FailedPreconditionError(
-              absl::StrCat("backend \"", sc_.motion->backend_name(),
-                           "\" has no fault injection (only \"sim\")"));
-        }
-        const bool clear = request->clear();
-        switch (request->fault()) {
-          case v1::SIMULATED_FAULT_DRIVE_THETA1:
-          case v1::SIMULATED_FAULT_DRIVE_THETA4:
-          case v1::SIMULATED_FAULT_ENCODER_DROPOUT:
-          case v1::SIMULATED_FAULT_COMM_TIMEOUT: {
-            const core::SimFault f =
-                request->fault() == v1::SIMULATED_FAULT_DRIVE_THETA1
-                    ? core::SimFault::kDriveTheta1
-                : request->fault() == v1::SIMULATED_FAULT_DRIVE_THETA4
-                    ? core::SimFault::kDriveTheta4
-                : request->fault() == v1::SIMULATED_FAULT_ENCODER_DROPOUT
-                    ? core::SimFault::kEncoderDropout
-                    : core::SimFault::kCommTimeout;
-            if (clear) {
-              sim->ClearFault(f);
-            } else {
-              sim->InjectFault(f);
-            }
-            break;
-          }
-          case v1::SIMULATED_FAULT_EMERGENCY_STOP:
-            sim->SetEmergencyStop(!clear);
-            break;
-          default:
-            return InvalidField("fault",
-                                absl::StrCat("fault = ", request->fault(),
-                                             " is not a simulated fault"));
-        }
-        sc_.log->Warning(
-            "debug", absl::StrCat("fault=", request->fault(), " clear=", clear,
-                                  " peer=", ctx->peer()));
-        return absl::OkStatus();
-      });
 }
 
 }  // namespace d2delta::server

@@ -1,0 +1,283 @@
+// The motion service's Jog call (client streaming): the first message
+// starts a jog through a hand-over, each one re-arms the deadman.
+
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "d2delta/server/cell_store.h"
+#include "d2delta/server/convert.h"
+#include "d2delta/server/motion_runtime.h"
+#include "d2delta/server/services.h"
+#include "d2delta/server/status_mapping.h"
+#include "motion_calls.h"
+#include "motion_config.h"
+#include "motion_convert.h"
+#include "reactors.h"
+#include "ticker.h"
+#include "unary.h"
+
+namespace d2delta::server {
+namespace {
+
+// One Jog call. The first message starts the jog; each one re-arms the
+// deadman (and renews the lease, so a jogging client needs no separate
+// heartbeat). The call finishes when the jog has ended: OK after the
+// client's half-close, ABORTED when something else ended it. A cancelled
+// call (the client went away) brakes the jog to rest like a half-close.
+class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
+ public:
+  JogCall(const ServiceContext& sc, internal::Ticker* ticker,
+          grpc::CallbackServerContext* ctx, v1::JogResponse* response,
+          internal::OpenedStream opened)
+      : sc_(sc),
+        ticker_(ticker),
+        ctx_(ctx),
+        response_(response),
+        caller_(std::move(opened.caller.name)),
+        ticket_(std::move(opened.ticket)) {
+    start_ns_ = sc_.motion->clock().NowNs();
+    StartRead(&request_);
+  }
+
+  void OnReadDone(bool ok) override {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (finished_) return;
+    if (!ok) {  // half-close (or a broken call)
+      if (jog_ == nullptr) {
+        FinishLocked(InvalidField("mode", "the jog call sent no message"));
+        return;
+      }
+      client_ended_ = true;
+      jog_->End();
+      WatchLocked();
+      return;
+    }
+    absl::Status s;
+    if (jog_ == nullptr) {
+      first_request_ = request_;  // for the audit trail
+      s = StartLocked();
+      if (s.ok()) return;  // OnJogStarted reads on once the loop has it
+    } else {
+      s = CommandLocked();
+    }
+    if (!s.ok()) {
+      if (jog_ != nullptr) jog_->End();
+      if (jog_ == nullptr || jog_->finished()) {
+        FinishLocked(s);
+      } else {
+        pending_error_ = s;  // finish once the jog is at rest
+        WatchLocked();
+      }
+      return;
+    }
+    StartRead(&request_);
+  }
+
+  void OnCancel() override {
+    std::lock_guard<std::mutex> lock(mu_);
+    // A start still waiting answers CANCELLED (OnJogStarted finishes then):
+    // the call must outlive the hand-over.
+    handover_->Cancel();
+    if (starting_) return;
+    if (jog_ != nullptr) jog_->End();
+    FinishLocked(absl::CancelledError("the client cancelled the jog call"));
+  }
+
+  void OnDone() override {
+    ticker_->Remove(this);
+    delete this;
+  }
+
+ private:
+  absl::Status StartLocked() {
+    MotionRuntime& rt = *sc_.motion;
+    if (absl::Status s = rt.leases().Check(request_.lease_id()); !s.ok()) {
+      return s;
+    }
+    switch (request_.mode()) {
+      case v1::JOG_MODE_JOINT:
+        mode_ = core::JogMode::kJoint;
+        break;
+      case v1::JOG_MODE_CARTESIAN:
+        mode_ = core::JogMode::kCartesian;
+        break;
+      default:
+        return InvalidField(
+            "mode",
+            absl::StrCat("mode = ", request_.mode(),
+                         " must be JOG_MODE_JOINT or JOG_MODE_CARTESIAN"));
+    }
+    if (mode_ == core::JogMode::kCartesian) {
+      absl::StatusOr<core::WorkFrame> frame =
+          sc_.cell->Snapshot()->Frame("frame", request_.frame());
+      if (!frame.ok()) return frame.status();
+      frame_ = *frame;
+    } else if (!request_.frame().empty()) {
+      return InvalidField("frame", "a joint jog has no frame");
+    }
+    lease_id_ = request_.lease_id();
+    double f[2] = {0.0, 0.0};
+    if (absl::Status s = Fractions(f); !s.ok()) return s;
+    JogRequest start;
+    start.mode = mode_;
+    start.fraction1 = f[0];
+    start.fraction2 = f[1];
+    start.geometry = sc_.geometry->Get();
+    start.margins = sc_.settings->default_margins;
+    start.lease_id = lease_id_;
+    starting_ = true;
+    rt.StartJog(std::move(start), handover_,
+                [this](absl::StatusOr<std::shared_ptr<core::JogSession>> jog) {
+                  OnJogStarted(std::move(jog));
+                });
+    return absl::OkStatus();
+  }
+
+  // The hand-over's answer (on the runtime's thread).
+  void OnJogStarted(absl::StatusOr<std::shared_ptr<core::JogSession>> jog) {
+    std::lock_guard<std::mutex> lock(mu_);
+    starting_ = false;
+    if (!jog.ok()) {
+      FinishLocked(
+          jog.status().code() == absl::StatusCode::kCancelled
+              ? absl::CancelledError("the client cancelled the jog call")
+              : jog.status());
+      return;
+    }
+    jog_ = *std::move(jog);
+    commands_ = 1;
+    if (handover_->cancelled()) {  // cancelled as it started
+      jog_->End();
+      FinishLocked(absl::CancelledError("the client cancelled the jog call"));
+      return;
+    }
+    // Ends the call when the loop ends the jog (deadman, stop, fault).
+    WatchLocked();
+    StartRead(&request_);
+  }
+
+  absl::Status CommandLocked() {
+    double f[2] = {0.0, 0.0};
+    if (absl::Status s = Fractions(f); !s.ok()) return s;
+    MotionRuntime& rt = *sc_.motion;
+    (void)rt.leases().Renew(lease_id_);  // a lapsed lease ends the jog
+    jog_->Command(f[0], f[1], rt.clock().NowNs());
+    ++commands_;
+    return absl::OkStatus();
+  }
+
+  // The request's fractions, checked, as robot-frame axes.
+  absl::Status Fractions(double* f) const {
+    const double a = request_.axis1_fraction(), b = request_.axis2_fraction();
+    const char* names[2] = {"axis1_fraction", "axis2_fraction"};
+    const double v[2] = {a, b};
+    for (int i = 0; i < 2; ++i) {
+      if (!std::isfinite(v[i]) || v[i] < -1.0 || v[i] > 1.0) {
+        return InvalidField(names[i], absl::StrCat(names[i], " = ", v[i],
+                                                   " must be in [-1, 1]"));
+      }
+    }
+    if (mode_ == core::JogMode::kCartesian) {
+      const core::Point2Mm r = frame_.VectorToRobot({a, b});
+      f[0] = r.x_mm;
+      f[1] = r.y_mm;
+    } else {
+      f[0] = a;
+      f[1] = b;
+    }
+    return absl::OkStatus();
+  }
+
+  void WatchLocked() {
+    if (watching_) return;
+    watching_ = true;
+    ticker_->Add(this, [this](int64_t) {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (finished_) return false;
+      if (!jog_->finished()) return true;
+      FinishLocked(EndStatus());
+      return false;
+    });
+  }
+
+  absl::Status EndStatus() {
+    if (!pending_error_.ok()) return pending_error_;
+    const core::JogEndReason reason = jog_->end_reason();
+    MotionRuntime& rt = *sc_.motion;
+    const core::ControllerSnapshot snap = rt.controller().Snapshot();
+    response_->set_end_reason(core::ToString(reason));
+    response_->set_limit_holds(jog_->hold_count());
+    response_->set_last_limit(jog_->last_hold());
+    *response_->mutable_final_joints() = ToProto(snap.commanded);
+    if (absl::StatusOr<core::Configuration> c =
+            core::ForwardKinematics(*sc_.geometry->Get(), snap.commanded);
+        c.ok()) {
+      *response_->mutable_final_tool() = ToProto(c->tool);
+    }
+    response_->set_commands(commands_);
+    *response_->mutable_duration() = internal::SecondsToDuration(
+        static_cast<double>(rt.clock().NowNs() - start_ns_) * 1e-9);
+    if (reason == core::JogEndReason::kClientEnded && client_ended_) {
+      return absl::OkStatus();
+    }
+    std::string why = core::ToString(reason);
+    if (reason == core::JogEndReason::kDeadman) {
+      why = absl::StrCat(
+          why, " (", static_cast<double>(rt.settings().jog_timeout_ns) * 1e-6,
+          " ms)");
+    } else if (reason == core::JogEndReason::kFault) {
+      why = absl::StrCat(why, ": ", core::ToString(snap.fault));
+    }
+    return absl::AbortedError(
+        absl::StrCat("jog ", jog_->id(), " ended: ", why));
+  }
+
+  void FinishLocked(const absl::Status& s) {
+    if (finished_) return;
+    finished_ = true;
+    record_.set_code(s.code());
+    Finish(ToGrpcStatus(s));
+    // One line per jog: how it started and how it ended.
+    internal::AuditCall(ctx_, sc_, "Jog", caller_, s, &first_request_,
+                        response_);
+  }
+
+  const ServiceContext sc_;
+  internal::Ticker* const ticker_;
+  grpc::CallbackServerContext* const ctx_;
+  v1::JogResponse* const response_;
+  const std::string caller_;
+  StreamBudget::Ticket ticket_;
+  internal::CallRecord record_{sc_, "Jog"};
+  v1::JogRequest first_request_;
+  std::mutex mu_;
+  v1::JogRequest request_;
+  std::shared_ptr<core::JogSession> jog_;
+  core::JogMode mode_ = core::JogMode::kJoint;
+  core::WorkFrame frame_;
+  std::string lease_id_;
+  absl::Status pending_error_;
+  const std::shared_ptr<HandOver> handover_ = std::make_shared<HandOver>();
+  int64_t start_ns_ = 0;
+  int64_t commands_ = 0;
+  bool starting_ = false;  // a hand-over is pending: do not finish
+  bool client_ended_ = false, watching_ = false, finished_ = false;
+};
+
+}  // namespace
+
+grpc::ServerReadReactor<v1::JogRequest>* MotionServiceImpl::Jog(
+    grpc::CallbackServerContext* ctx, v1::JogResponse* response) {
+  absl::StatusOr<internal::OpenedStream> opened =
+      internal::OpenStream(ctx, sc_, "Jog");
+  if (!opened.ok()) {
+    return new internal::Refused<grpc::ServerReadReactor<v1::JogRequest>>(
+        opened.status());
+  }
+  return new JogCall(sc_, ticker_, ctx, response, *std::move(opened));
+}
+
+}  // namespace d2delta::server
