@@ -42,8 +42,9 @@ while [ $# -gt 0 ]; do
   esac
 done
 
-cpp_tests=(controller_test controller_allocation_test sim_backend_test
-           lease_test loop_timing_test jog_test motion_service_test
+cpp_tests=(controller_test controller_allocation_test controller_threads_test
+           sim_backend_test lease_test loop_timing_test jog_test
+           motion_service_test motion_runtime_test hand_over_test
            cell_service_test server_test calibration_service_test
            calibration_jobs_test client_motion_test capture_test
            modbus_backend_test fake_drive_test)
