@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "d2delta/core/kinematics.h"
@@ -130,6 +131,14 @@ class ControllerTest : public ::testing::Test {
   // 100 mm/s, handed over. @pre enabled. nullptr (a failure recorded) if
   // any step fails.
   static constexpr ToolPoint kPaperCircleCentre{0, -155};
+  /// The tool where the loop last commanded it and where it measured it,
+  /// on the paper's geometry.
+  std::pair<ToolPoint, ToolPoint> PlannedAndMeasuredTool() {
+    const ControllerSnapshot s = controller_->Snapshot();
+    return {ForwardKinematics(PaperGeometry(), s.commanded).value().tool,
+            ForwardKinematics(PaperGeometry(), s.measured).value().tool};
+  }
+
   std::shared_ptr<Motion> StartPaperCircle() {
     auto to_start = Line({20, -155});
     if (!controller_->Submit(to_start).ok()) return nullptr;
@@ -445,11 +454,7 @@ TEST_F(ControllerTest, TheCircleTracksThePlanWithinTwoTenthsOfAMillimetre) {
   int cycles = 0;
   for (; cycles < 5000 && !IsFinal(circle->outcome()); ++cycles) {
     Cycle();
-    const ControllerSnapshot s = controller_->Snapshot();
-    const ToolPoint planned =
-        ForwardKinematics(PaperGeometry(), s.commanded).value().tool;
-    const ToolPoint measured =
-        ForwardKinematics(PaperGeometry(), s.measured).value().tool;
+    const auto [planned, measured] = PlannedAndMeasuredTool();
     EXPECT_NEAR(
         std::hypot(planned.x_mm - centre.x_mm, planned.y_mm - centre.y_mm),
         20.0, 1e-6);
@@ -483,11 +488,7 @@ TEST_F(ControllerTest, AfterAStallTheCircleTracksWithinTwoTenthsAgainIn20Ms) {
         stall_end_ns = clock_.NowNs() + kPeriodNs;
       }
       Cycle();
-      const ControllerSnapshot s = controller_->Snapshot();
-      const ToolPoint planned =
-          ForwardKinematics(PaperGeometry(), s.commanded).value().tool;
-      const ToolPoint measured =
-          ForwardKinematics(PaperGeometry(), s.measured).value().tool;
+      const auto [planned, measured] = PlannedAndMeasuredTool();
       const double e = std::hypot(planned.x_mm - measured.x_mm,
                                   planned.y_mm - measured.y_mm);
       worst_mm = std::max(worst_mm, e);
