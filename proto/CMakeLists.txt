@@ -1,6 +1,7 @@
-# d2delta::proto: C++ messages and gRPC stubs of proto/d2delta/**, plus the
+# d2delta::proto_messages: C++ messages of proto/d2delta/**, plus the
 # google.rpc status/details messages (from Debian's
-# golang-github-gogo-googleapis-dev, plain proto3 files). Python stubs go to
+# golang-github-gogo-googleapis-dev, plain proto3 files).
+# d2delta::proto: the gRPC service stubs on top. Python stubs go to
 # build/python. Generated code gets no warning flags and is a SYSTEM include.
 
 
@@ -70,19 +71,34 @@ foreach(stem health/v1/health)
     ${_out}.pb.cc ${_out}.pb.h ${_out}.grpc.pb.cc ${_out}.grpc.pb.h)
 endforeach()
 
-add_library(d2delta_proto ${D2DELTA_PROTOS} ${_external_sources})
-add_library(d2delta::proto ALIAS d2delta_proto)
+# Two libraries: the messages alone (d2delta::proto_messages: protobuf, no
+# gRPC; what the runtime and calibration persist and exchange) and the gRPC
+# service stubs on top of them (d2delta::proto: the server and the clients).
+set(_health_sources ${_external_sources})
+list(FILTER _health_sources INCLUDE REGEX "/grpc/health/")
+set(_rpc_sources ${_external_sources})
+list(FILTER _rpc_sources EXCLUDE REGEX "/grpc/health/")
+
+add_library(d2delta_proto_messages ${D2DELTA_PROTOS} ${_rpc_sources})
+add_library(d2delta::proto_messages ALIAS d2delta_proto_messages)
 # Generated files each define the same file-level statics (schemas,
 # file_default_instances): never merged into one unity source.
-set_target_properties(d2delta_proto PROPERTIES UNITY_BUILD OFF)
-set_target_properties(d2delta_proto PROPERTIES EXPORT_NAME proto)
-target_link_libraries(d2delta_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
-target_include_directories(d2delta_proto SYSTEM PUBLIC
+set_target_properties(d2delta_proto_messages PROPERTIES
+  UNITY_BUILD OFF EXPORT_NAME proto_messages)
+target_link_libraries(d2delta_proto_messages PUBLIC protobuf::libprotobuf)
+target_include_directories(d2delta_proto_messages SYSTEM PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}>)
-protobuf_generate(TARGET d2delta_proto LANGUAGE cpp
+protobuf_generate(TARGET d2delta_proto_messages LANGUAGE cpp
   IMPORT_DIRS ${D2DELTA_PROTO_IMPORT_DIRS}
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
+
+add_library(d2delta_proto ${_health_sources})
+add_library(d2delta::proto ALIAS d2delta_proto)
+set_target_properties(d2delta_proto PROPERTIES
+  UNITY_BUILD OFF EXPORT_NAME proto)
+target_link_libraries(d2delta_proto PUBLIC d2delta::proto_messages gRPC::grpc++)
 protobuf_generate(TARGET d2delta_proto LANGUAGE grpc
+  PROTOS ${D2DELTA_SERVICE_PROTOS}
   GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
   PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
   IMPORT_DIRS ${D2DELTA_PROTO_IMPORT_DIRS}
@@ -118,7 +134,7 @@ add_custom_command(
   COMMENT "Generating Python stubs in ${D2DELTA_PYTHON_DIR}")
 add_custom_target(d2delta_python_stubs ALL DEPENDS ${_py_outputs})
 
-install(TARGETS d2delta_proto EXPORT d2deltaTargets
+install(TARGETS d2delta_proto_messages d2delta_proto EXPORT d2deltaTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY d2delta DESTINATION ${CMAKE_INSTALL_DATADIR}/d2delta/proto
