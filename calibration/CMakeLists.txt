@@ -8,7 +8,6 @@ add_library(d2delta_calibration
   src/parameters.cc
   src/options.cc
   src/yaml_util.cc
-  src/csv_table.cc
   src/samples.cc
   src/geometry_io.cc
   src/json_writer.cc

@@ -1,7 +1,6 @@
 # d2delta::core: geometry, kinematics, workspace. No gRPC, no protobuf.
 add_library(d2delta_core
   src/types.cc
-  src/error_info.cc
   src/geometry.cc
   src/kinematics.cc
   src/differential.cc
@@ -27,7 +26,6 @@ add_library(d2delta_core
   src/loop_timing.cc
   src/lease.cc
   src/frames.cc
-  src/json_text.cc
 )
 add_library(d2delta::core ALIAS d2delta_core)
 set_target_properties(d2delta_core PROPERTIES EXPORT_NAME core OUTPUT_NAME d2delta_core)
@@ -35,7 +33,7 @@ target_include_directories(d2delta_core
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE src)
-target_link_libraries(d2delta_core PUBLIC absl::status absl::statusor absl::strings
+target_link_libraries(d2delta_core PUBLIC d2delta::util absl::status absl::statusor absl::strings
                       absl::str_format absl::span)
 d2delta_target_warnings(d2delta_core)
 

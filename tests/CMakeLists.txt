@@ -1,5 +1,6 @@
 include(${PROJECT_SOURCE_DIR}/cmake/D2deltaTesting.cmake)
 
+add_subdirectory(util)
 add_subdirectory(core)
 add_subdirectory(server)
 add_subdirectory(client)

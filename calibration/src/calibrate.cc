@@ -18,8 +18,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
+#include "d2delta/util/error_info.h"
 #include "identifiability.h"
 #include "model_fk.h"
 #include "residuals.h"
@@ -441,11 +441,11 @@ void AddNotes(const CalibrationOptions& o, CalibrationReport* r) {
 }
 
 absl::Status SampleError(const Sample& s, size_t i, absl::string_view what) {
-  return core::WithErrorInfo(
+  return util::WithErrorInfo(
       absl::InvalidArgumentError(absl::StrCat(
           "sample ", i, s.line > 0 ? absl::StrCat(" (line ", s.line, ")") : "",
           ": ", what)),
-      core::kReasonInvalidValue, "samples");
+      util::kReasonInvalidValue, "samples");
 }
 
 // Why the k-fold holdout cannot run on `n` samples; empty when it runs.
@@ -508,8 +508,8 @@ absl::StatusOr<CalibrationReport> Calibrate(const std::vector<Sample>& samples,
   };
   if (absl::Status s = options.Validate(); !s.ok()) return s;
   if (samples.empty()) {
-    return core::WithErrorInfo(absl::InvalidArgumentError("no samples"),
-                               core::kReasonInvalidValue, "samples");
+    return util::WithErrorInfo(absl::InvalidArgumentError("no samples"),
+                               util::kReasonInvalidValue, "samples");
   }
   const int sign = core::Sign(options.nominal.assembly_mode);
   const ParameterVector start =

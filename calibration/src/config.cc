@@ -6,7 +6,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "d2delta/calibration/samples.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 #include "geometry_io.h"
 #include "yaml_util.h"
 
@@ -20,9 +20,9 @@ using internal::Where;
 
 absl::Status Bad(absl::string_view source, const YAML::Node& n,
                  absl::string_view message) {
-  return core::WithErrorInfo(
+  return util::WithErrorInfo(
       absl::InvalidArgumentError(absl::StrCat(Where(source, n), ": ", message)),
-      core::kReasonInvalidValue);
+      util::kReasonInvalidValue);
 }
 
 absl::Status ReadFree(const YAML::Node& list, absl::string_view source,
@@ -202,14 +202,14 @@ absl::StatusOr<CalibrationConfig> ParseConfig(absl::string_view text,
   }
   config.suggest.sigma_mm = o.default_sigma_mm;
   if (absl::Status s = o.Validate(); !s.ok()) {
-    return core::WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(source, ": ", s.message())),
-        core::ErrorReason(s), core::ErrorField(s));
+        util::ErrorReason(s), util::ErrorField(s));
   }
   if (absl::Status s = config.suggest.Validate(); !s.ok()) {
-    return core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+    return util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
                                    source, ": suggest: ", s.message())),
-                               core::ErrorReason(s), core::ErrorField(s));
+                               util::ErrorReason(s), util::ErrorField(s));
   }
   return config;
 }

@@ -3,7 +3,7 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 #include "yaml_util.h"
 
 namespace d2delta::calibration::internal {
@@ -11,11 +11,11 @@ namespace {
 
 absl::Status BadMode(absl::string_view source, const YAML::Node& n,
                      absl::string_view key, absl::string_view allowed) {
-  return core::WithErrorInfo(
+  return util::WithErrorInfo(
       absl::InvalidArgumentError(absl::StrCat(
           Where(source, n), ": ", key, " = '",
           n.IsScalar() ? n.Scalar() : "(not a scalar)", "' must be ", allowed)),
-      core::kReasonInvalidValue, std::string(key));
+      util::kReasonInvalidValue, std::string(key));
 }
 
 absl::Status ReadElbow(const YAML::Node& map, const char* key,

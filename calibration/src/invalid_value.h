@@ -10,7 +10,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/string_view.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::calibration::internal {
 
@@ -18,9 +18,9 @@ namespace d2delta::calibration::internal {
 /// (NaN, infinity) or INVALID_VALUE and the field.
 inline absl::Status InvalidValue(const std::string& field, double value,
                                  absl::string_view rule) {
-  return core::WithErrorInfo(
+  return util::WithErrorInfo(
       absl::InvalidArgumentError(absl::StrCat(field, " = ", value, " ", rule)),
-      std::isfinite(value) ? core::kReasonInvalidValue : core::kReasonNotFinite,
+      std::isfinite(value) ? util::kReasonInvalidValue : util::kReasonNotFinite,
       field);
 }
 

@@ -7,11 +7,11 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "d2delta/core/json_text.h"
+#include "d2delta/util/json_text.h"
 
 namespace d2delta::calibration::internal {
 
-using core::JsonQuote;
+using util::JsonQuote;
 
 void JsonWriter::NewLine() {
   out_ += '\n';
@@ -56,7 +56,7 @@ void JsonWriter::EndArray() { Close(']'); }
 
 void JsonWriter::Key(absl::string_view key) {
   BeforeValue();
-  out_ += JsonQuote(key);
+  out_ += util::JsonQuote(key);
   out_ += ": ";
   after_key_ = true;
 }
@@ -88,7 +88,7 @@ void JsonWriter::Bool(bool value) {
 
 void JsonWriter::String(absl::string_view value) {
   BeforeValue();
-  out_ += JsonQuote(value);
+  out_ += util::JsonQuote(value);
 }
 
 void JsonWriter::Null() {

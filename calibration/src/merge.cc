@@ -53,7 +53,7 @@ std::vector<CaptureRow> ReadCapture(absl::string_view text,
       "index", "time", "theta1_rad", "theta4_rad", "x_mm", "y_mm", "sigma_mm"};
   constexpr char kHeader[] =
       "index,time,theta1_rad,theta4_rad,x_mm,y_mm,sigma_mm";
-  const CsvTable t = SplitMergeCsv(text);
+  const util::CsvTable t = SplitMergeCsv(text);
   std::vector<CaptureRow> rows;
   if (t.header_line == 0) {
     problems->Add(source, 0, "header",
@@ -95,7 +95,7 @@ std::vector<CaptureRow> ReadCapture(absl::string_view text,
   const int index_col = ColumnOf(t, "index"), time_col = ColumnOf(t, "time");
   const int t1_col = ColumnOf(t, "theta1_rad"),
             t4_col = ColumnOf(t, "theta4_rad");
-  for (const CsvRow& r : t.rows) {
+  for (const util::CsvRow& r : t.rows) {
     if (!FieldCountOk(source, t, r, problems)) continue;
     CellReader cells(source, r, problems);
     CaptureRow row;
@@ -124,7 +124,7 @@ std::vector<DeviceRow> ReadDevice(absl::string_view text,
                                   const MergeOptions& options,
                                   Problems* problems) {
   const DeviceColumns& names = options.device;
-  const CsvTable t = SplitMergeCsv(text);
+  const util::CsvTable t = SplitMergeCsv(text);
   std::vector<DeviceRow> rows;
   if (t.header_line == 0) {
     problems->Add(source, 0, "header", "no header row");
@@ -167,7 +167,7 @@ std::vector<DeviceRow> ReadDevice(absl::string_view text,
   const int key_col = ColumnOf(t, key_name), x_col = ColumnOf(t, names.x),
             y_col = ColumnOf(t, names.y),
             sigma_col = names.sigma.empty() ? -1 : ColumnOf(t, names.sigma);
-  for (const CsvRow& r : t.rows) {
+  for (const util::CsvRow& r : t.rows) {
     if (!FieldCountOk(source, t, r, problems)) continue;
     CellReader cells(source, r, problems);
     DeviceRow row;

@@ -11,19 +11,19 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
 #include "d2delta/calibration/merge.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::calibration {
 namespace internal {
 absl::Status InvalidMergeInput(const std::string& message) {
-  return core::WithErrorInfo(absl::InvalidArgumentError(message),
-                             core::kReasonInvalidValue, "merge");
+  return util::WithErrorInfo(absl::InvalidArgumentError(message),
+                             util::kReasonInvalidValue, "merge");
 }
 
 namespace {
 
-LineErrorsOptions ProblemsOptions(int max_listed) {
-  LineErrorsOptions o;
+util::LineErrorsOptions ProblemsOptions(int max_listed) {
+  util::LineErrorsOptions o;
   o.max_listed = max_listed;
   o.singular = "problem";
   o.plural = "problems";
@@ -44,21 +44,21 @@ void Problems::Add(absl::string_view source, int line, absl::string_view rule,
                : absl::StrCat(source, ": [", rule, "] ", message));
 }
 
-CsvTable SplitMergeCsv(absl::string_view text) {
-  CsvSplitOptions options;
+util::CsvTable SplitMergeCsv(absl::string_view text) {
+  util::CsvSplitOptions options;
   options.unquote = true;
-  return SplitCsv(text, options);
+  return util::SplitCsv(text, options);
 }
 
-int ColumnOf(const CsvTable& t, const std::string& name) {
+int ColumnOf(const util::CsvTable& t, const std::string& name) {
   for (size_t c = 0; c < t.header.size(); ++c) {
     if (t.header[c] == name) return static_cast<int>(c);
   }
   return -1;
 }
 
-bool FieldCountOk(absl::string_view source, const CsvTable& t,
-                  const CsvRow& row, Problems* problems) {
+bool FieldCountOk(absl::string_view source, const util::CsvTable& t,
+                  const util::CsvRow& row, Problems* problems) {
   if (row.fields.size() == t.header.size()) return true;
   problems->Add(
       source, row.line, "field-count",

@@ -11,7 +11,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
 #include "absl/time/time.h"
-#include "d2delta/calibration/csv_table.h"
+#include "d2delta/util/csv_table.h"
 
 namespace d2delta::calibration::internal {
 
@@ -32,25 +32,26 @@ class Problems {
   absl::Status ToStatus() const { return errors_.ToStatus(); }
 
  private:
-  LineErrors errors_;
+  util::LineErrors errors_;
 };
 
-/// How merge reads its files: SplitCsv, fields unquoted ("X" -> X).
-CsvTable SplitMergeCsv(absl::string_view text);
+/// How merge reads its files: util::SplitCsv, fields unquoted ("X" -> X).
+util::CsvTable SplitMergeCsv(absl::string_view text);
 
 /// The position of `name` in the header, or -1.
-int ColumnOf(const CsvTable& t, const std::string& name);
+int ColumnOf(const util::CsvTable& t, const std::string& name);
 
 /// False (and a field-count problem) when `row` has not the header's
 /// number of fields.
-bool FieldCountOk(absl::string_view source, const CsvTable& t,
-                  const CsvRow& row, Problems* problems);
+bool FieldCountOk(absl::string_view source, const util::CsvTable& t,
+                  const util::CsvRow& row, Problems* problems);
 
 /// Reads the cells of one row (of the right size), adding a problem for
 /// each bad one; ok() says whether there was none.
 class CellReader {
  public:
-  CellReader(absl::string_view source, const CsvRow& row, Problems* problems)
+  CellReader(absl::string_view source, const util::CsvRow& row,
+             Problems* problems)
       : source_(source), row_(row), problems_(problems) {}
   bool ok() const { return ok_; }
   /// "" for a column the header lacks (col < 0).
@@ -71,7 +72,7 @@ class CellReader {
 
  private:
   absl::string_view source_;
-  const CsvRow& row_;
+  const util::CsvRow& row_;
   Problems* problems_;
   bool ok_ = true;
 };

@@ -4,7 +4,7 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 #include "invalid_value.h"
 
 namespace d2delta::calibration {
@@ -41,11 +41,11 @@ absl::Status CalibrationOptions::Validate() const {
   if (absl::StatusOr<core::RobotGeometry> g =
           core::RobotGeometry::Create(nominal);
       !g.ok()) {
-    return core::WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(
             absl::StrCat("nominal geometry: ", g.status().message())),
-        core::kReasonInvalidGeometry,
-        absl::StrCat("nominal.", core::ErrorField(g.status())));
+        util::kReasonInvalidGeometry,
+        absl::StrCat("nominal.", util::ErrorField(g.status())));
   }
   const struct {
     const char* field;

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::calibration {
 namespace {
@@ -96,26 +96,26 @@ void ParameterSettings::SetFrameFree(bool free) {
 
 absl::Status ParameterSettings::Validate() const {
   if (FreeCount() == 0) {
-    return core::WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(
             "parameters: no parameter is free; free at least one"),
-        core::kReasonInvalidValue, "parameters");
+        util::kReasonInvalidValue, "parameters");
   }
   for (const Parameter p : kAllParameters) {
     const ParameterSetting& s = (*this)[p];
     if (!s.free || !s.has_prior) continue;
     const std::string field = ParameterName(p);
     if (!std::isfinite(s.prior_value)) {
-      return core::WithErrorInfo(
+      return util::WithErrorInfo(
           absl::InvalidArgumentError(absl::StrCat(
               field, ".prior_value = ", s.prior_value, " must be finite")),
-          core::kReasonNotFinite, field + ".prior_value");
+          util::kReasonNotFinite, field + ".prior_value");
     }
     if (!std::isfinite(s.prior_sigma) || s.prior_sigma <= 0.0) {
-      return core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+      return util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
                                      field, ".prior_sigma = ", s.prior_sigma,
                                      " must be finite and > 0")),
-                                 core::kReasonInvalidValue,
+                                 util::kReasonInvalidValue,
                                  field + ".prior_sigma");
     }
   }

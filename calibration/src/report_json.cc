@@ -9,7 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "d2delta/calibration/report.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 #include "geometry_io.h"
 #include "json_writer.h"
 #include "yaml_util.h"
@@ -206,9 +206,9 @@ class Reader {
   void Fail(const YAML::Node& n, absl::string_view message) {
     if (!status_.ok()) return;
     status_ =
-        core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+        util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
                                 internal::Where(source_, n), ": ", message)),
-                            core::kReasonInvalidValue);
+                            util::kReasonInvalidValue);
   }
   const absl::Status& status() const { return status_; }
 

@@ -10,8 +10,8 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "d2delta/calibration/csv_table.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/csv_table.h"
+#include "d2delta/util/error_info.h"
 #include "yaml_util.h"
 
 namespace d2delta::calibration {
@@ -24,18 +24,18 @@ constexpr const char* kColumnNames[kColumnCount] = {"theta1_rad", "theta4_rad",
                                                     "x_mm", "y_mm", "sigma_mm"};
 
 // The error listing every bad line of a samples file.
-LineErrors SampleErrors(absl::string_view source,
-                        const SampleReadOptions& options) {
-  LineErrorsOptions o;
+util::LineErrors SampleErrors(absl::string_view source,
+                              const SampleReadOptions& options) {
+  util::LineErrorsOptions o;
   o.max_listed = options.max_listed_errors;
   o.error_field = "samples";
-  return LineErrors(source, o);
+  return util::LineErrors(source, o);
 }
 
 // Checks one parsed sample's values; appends each problem to `errors`.
 // @return true when there was none.
 bool CheckSample(const Sample& s, bool sigma_present, int line,
-                 absl::string_view label, LineErrors* errors) {
+                 absl::string_view label, util::LineErrors* errors) {
   bool ok = true;
   const struct {
     const char* name;
@@ -68,14 +68,14 @@ std::string FormatNumber(double v) { return absl::StrFormat("%.17g", v); }
 absl::StatusOr<std::vector<Sample>> ParseSamplesCsv(
     absl::string_view text, absl::string_view source,
     const SampleReadOptions& options) {
-  const CsvTable table = SplitCsv(text);
+  const util::CsvTable table = util::SplitCsv(text);
   if (table.header_line == 0) {
-    return core::WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(
             source, ": no header row (expected ", kExpectedHeader, ")")),
-        core::kReasonInvalidValue, "samples");
+        util::kReasonInvalidValue, "samples");
   }
-  LineErrors errors = SampleErrors(source, options);
+  util::LineErrors errors = SampleErrors(source, options);
   int column_of[kColumnCount] = {-1, -1, -1, -1, -1};
   const int field_count = static_cast<int>(table.header.size());
   bool header_ok = true;
@@ -110,7 +110,7 @@ absl::StatusOr<std::vector<Sample>> ParseSamplesCsv(
   if (!header_ok) return errors.ToStatus();
 
   std::vector<Sample> samples;
-  for (const CsvRow& row : table.rows) {
+  for (const util::CsvRow& row : table.rows) {
     const int line = row.line;
     if (static_cast<int>(row.fields.size()) != field_count) {
       errors.Add(line, absl::StrCat("expected ", field_count, " fields, found ",
@@ -163,9 +163,9 @@ absl::StatusOr<std::vector<Sample>> ParseSamplesCsv(
   }
   if (!errors.empty()) return errors.ToStatus();
   if (samples.empty()) {
-    return core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+    return util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
                                    source, ": no samples after the header")),
-                               core::kReasonInvalidValue, "samples");
+                               util::kReasonInvalidValue, "samples");
   }
   return samples;
 }
@@ -185,13 +185,13 @@ absl::StatusOr<std::vector<Sample>> ParseSamplesJson(
     list = (*root)["samples"];
   }
   if (!list.IsSequence()) {
-    return core::WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(
             internal::Where(source, list),
             ": expected an array of samples or {\"samples\": [...]}")),
-        core::kReasonInvalidValue, "samples");
+        util::kReasonInvalidValue, "samples");
   }
-  LineErrors errors = SampleErrors(source, options);
+  util::LineErrors errors = SampleErrors(source, options);
   std::vector<Sample> samples;
   static const char* const kKeys[] = {"theta1_rad", "theta4_rad", "x_mm",
                                       "y_mm",       "sigma_mm",   nullptr};
@@ -253,9 +253,9 @@ absl::StatusOr<std::vector<Sample>> ParseSamplesJson(
   }
   if (!errors.empty()) return errors.ToStatus();
   if (samples.empty()) {
-    return core::WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(source, ": no samples")),
-        core::kReasonInvalidValue, "samples");
+        util::kReasonInvalidValue, "samples");
   }
   return samples;
 }
@@ -263,9 +263,9 @@ absl::StatusOr<std::vector<Sample>> ParseSamplesJson(
 absl::Status ReadTextFile(const std::string& path, std::string* text) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    return core::WithErrorInfo(
+    return util::WithErrorInfo(
         absl::NotFoundError(absl::StrCat("cannot open '", path, "'")),
-        core::kReasonInvalidValue, "path");
+        util::kReasonInvalidValue, "path");
   }
   std::ostringstream buffer;
   buffer << in.rdbuf();

@@ -13,9 +13,9 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "d2delta/calibration/calibrate.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/singularity.h"
+#include "d2delta/util/error_info.h"
 #include "identifiability.h"
 #include "invalid_value.h"
 #include "residuals.h"
@@ -109,12 +109,12 @@ absl::StatusOr<PoseSuggestion> SuggestPoses(const core::GeometrySpec& spec,
   if (!candidates.ok()) return candidates.status();
   const int nc = static_cast<int>(candidates->size());
   if (nc < count) {
-    return core::WithErrorInfo(
+    return util::WithErrorInfo(
         absl::FailedPreconditionError(absl::StrCat(
             "only ", nc, " valid candidate poses on a ", options.grid_steps,
             " x ", options.grid_steps, " grid for ", count,
             " requested: increase grid_steps or lower the margins")),
-        core::kReasonInvalidValue, "count");
+        util::kReasonInvalidValue, "count");
   }
 
   PoseSuggestion out;
@@ -144,10 +144,10 @@ absl::StatusOr<PoseSuggestion> SuggestPoses(const core::GeometrySpec& spec,
     const double* params[] = {x.data()};
     double* jacobians[] = {j};
     if (!cost->Evaluate(params, residual, jacobians)) {
-      return core::WithErrorInfo(
+      return util::WithErrorInfo(
           absl::InternalError(
               "a candidate pose does not assemble in the model"),
-          core::kReasonDoesNotAssemble);
+          util::kReasonDoesNotAssemble);
     }
     for (Eigen::Index k = 0; k < np; ++k) {
       const int c = Index(out.parameters[static_cast<size_t>(k)]);

@@ -7,16 +7,16 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::calibration::internal {
 namespace {
 
 absl::Status Bad(absl::string_view source, const YAML::Node& node,
                  absl::string_view message, absl::string_view field) {
-  return core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+  return util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
                                  Where(source, node), ": ", message)),
-                             core::kReasonInvalidValue, std::string(field));
+                             util::kReasonInvalidValue, std::string(field));
 }
 
 }  // namespace
@@ -26,10 +26,10 @@ absl::StatusOr<YAML::Node> ParseYamlText(absl::string_view text,
   try {
     return YAML::Load(std::string(text));
   } catch (const YAML::Exception& e) {
-    return core::WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(
             source, ":", e.mark.line + 1, ":", e.mark.column + 1, ": ", e.msg)),
-        core::kReasonInvalidValue);
+        util::kReasonInvalidValue);
   }
 }
 

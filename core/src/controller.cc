@@ -11,7 +11,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 #include "format.h"
 
 namespace d2delta::core {
@@ -102,29 +102,31 @@ const char* ToString(ControllerFault f) {
 
 absl::Status ControllerOptions::Validate() const {
   if (!std::isfinite(cycle_hz) || cycle_hz < 10.0 || cycle_hz > 10000.0) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat("cycle_hz = ", Num(cycle_hz),
                                                 " must be in [10, 10000]")),
-        kReasonInvalidValue, "cycle_hz");
+        util::kReasonInvalidValue, "cycle_hz");
   }
   if (!std::isfinite(following_error_rad) || !(following_error_rad > 0.0)) {
-    return WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
-                             "following_error_rad = ", Num(following_error_rad),
-                             " must be finite and > 0")),
-                         kReasonInvalidValue, "following_error_rad");
+    return util::WithErrorInfo(
+        absl::InvalidArgumentError(
+            absl::StrCat("following_error_rad = ", Num(following_error_rad),
+                         " must be finite and > 0")),
+        util::kReasonInvalidValue, "following_error_rad");
   }
   if (absl::Status s = speed_override.Validate(); !s.ok()) {
     // Named as the server's config keys are (motion.speed_override_...).
-    return WithErrorInfo(absl::InvalidArgumentError(
-                             absl::StrCat("speed_override_", s.message())),
-                         kReasonInvalidValue,
-                         absl::StrCat("speed_override_", ErrorField(s)));
+    return util::WithErrorInfo(
+        absl::InvalidArgumentError(
+            absl::StrCat("speed_override_", s.message())),
+        util::kReasonInvalidValue,
+        absl::StrCat("speed_override_", util::ErrorField(s)));
   }
   if (realtime_priority < 0 || realtime_priority > 99) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(
             "realtime_priority = ", realtime_priority, " must be in [0, 99]")),
-        kReasonInvalidValue, "realtime_priority");
+        util::kReasonInvalidValue, "realtime_priority");
   }
   return absl::OkStatus();
 }
@@ -177,10 +179,10 @@ absl::Status Controller::ResetFaults() {
 
 absl::Status Controller::SetSpeedOverride(double fraction) {
   if (!std::isfinite(fraction) || fraction < 0.0 || fraction > 1.0) {
-    return WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
-                             "speed override = ", Num(fraction * 100.0),
-                             " % must be in [0, 100] %")),
-                         kReasonInvalidValue, "speed_override");
+    return util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+                                   "speed override = ", Num(fraction * 100.0),
+                                   " % must be in [0, 100] %")),
+                               util::kReasonInvalidValue, "speed_override");
   }
   speed_override_.store(fraction, std::memory_order_release);
   return absl::OkStatus();

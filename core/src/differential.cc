@@ -4,7 +4,7 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 #include "format.h"
 
 namespace d2delta::core {
@@ -50,13 +50,13 @@ bool IsType2Singular(const RobotGeometry& g, const ConstraintJacobians& j) {
 }
 
 absl::Status Type2Error(const Configuration& pose) {
-  return WithErrorInfo(
+  return util::WithErrorInfo(
       absl::OutOfRangeError(absl::StrCat(
           "joint angles (theta1_rad = ", Num(pose.joints.theta1_rad),
           ", theta4_rad = ", Num(pose.joints.theta4_rad),
           ") are at a Type-2 singularity (distal links collinear): the tool "
           "velocity is not determined by the joint rates")),
-      kReasonSingularity);
+      util::kReasonSingularity);
 }
 
 absl::Status CheckFiniteAll(const JointMotion& m) {
@@ -186,13 +186,13 @@ absl::StatusOr<JointMotion> InverseMotion(const RobotGeometry& g,
   const double q4 = j.j_q_mm2_per_rad.m11;
   if (std::fabs(q1) <= kSingularRelative * g.l1_mm() * g.l2_mm() ||
       std::fabs(q4) <= kSingularRelative * g.l4_mm() * g.l3_mm()) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::OutOfRangeError(absl::StrCat(
             "tool point (x_mm = ", Num(m.position.x_mm),
             ", y_mm = ", Num(m.position.y_mm),
             ") is at a Type-1 singularity (an arm and its distal link are "
             "collinear): joint rates are unbounded there")),
-        kReasonSingularity);
+        util::kReasonSingularity);
   }
   const ElbowDerivatives d = Derivatives(g, *q);
   const Point2Mm v = {m.velocity.vx_mm_per_s, m.velocity.vy_mm_per_s};

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 #include "format.h"
 
 namespace d2delta::core {
@@ -12,8 +12,8 @@ namespace {
 using internal::Num;
 
 absl::Status Bad(const std::string& field, const std::string& message) {
-  return WithErrorInfo(absl::InvalidArgumentError(message), kReasonInvalidValue,
-                       field);
+  return util::WithErrorInfo(absl::InvalidArgumentError(message),
+                             util::kReasonInvalidValue, field);
 }
 
 absl::Status FiniteField(const std::string& field, double value) {

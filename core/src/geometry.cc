@@ -5,8 +5,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "angles.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
+#include "d2delta/util/error_info.h"
 #include "format.h"
 
 namespace d2delta::core {
@@ -19,9 +19,10 @@ using internal::kTwoPi;
 absl::Status CheckLength(const char* field, double value_mm) {
   if (absl::Status s = CheckFinite(field, value_mm); !s.ok()) return s;
   if (value_mm <= 0.0) {
-    return WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
-                             field, " = ", Num(value_mm), " must be > 0 mm")),
-                         kReasonInvalidValue, field);
+    return util::WithErrorInfo(
+        absl::InvalidArgumentError(
+            absl::StrCat(field, " = ", Num(value_mm), " must be > 0 mm")),
+        util::kReasonInvalidValue, field);
   }
   return absl::OkStatus();
 }
@@ -36,17 +37,19 @@ absl::Status CheckRange(const char* joint, double min_rad, double max_rad) {
     return s;
   }
   if (!(min_rad < max_rad)) {
-    return WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
-                             min_field, " = ", Num(min_rad), " must be below ",
-                             max_field, " = ", Num(max_rad))),
-                         kReasonInvalidValue, min_field);
+    return util::WithErrorInfo(
+        absl::InvalidArgumentError(absl::StrCat(min_field, " = ", Num(min_rad),
+                                                " must be below ", max_field,
+                                                " = ", Num(max_rad))),
+        util::kReasonInvalidValue, min_field);
   }
   if (max_rad - min_rad >= kTwoPi) {
-    return WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
-                             joint, " range [", Num(min_rad), ", ",
-                             Num(max_rad), "] spans ", Num(max_rad - min_rad),
-                             " rad; it must span less than one turn (2 pi)")),
-                         kReasonInvalidValue, max_field);
+    return util::WithErrorInfo(
+        absl::InvalidArgumentError(
+            absl::StrCat(joint, " range [", Num(min_rad), ", ", Num(max_rad),
+                         "] spans ", Num(max_rad - min_rad),
+                         " rad; it must span less than one turn (2 pi)")),
+        util::kReasonInvalidValue, max_field);
   }
   return absl::OkStatus();
 }
@@ -54,10 +57,10 @@ absl::Status CheckRange(const char* joint, double min_rad, double max_rad) {
 absl::Status CheckOffset(const char* field, double offset_rad) {
   if (absl::Status s = CheckFinite(field, offset_rad); !s.ok()) return s;
   if (std::fabs(offset_rad) > M_PI) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(field, " = ", Num(offset_rad),
                                                 " must lie within [-pi, pi]")),
-        kReasonInvalidValue, field);
+        util::kReasonInvalidValue, field);
   }
   return absl::OkStatus();
 }
@@ -107,10 +110,10 @@ absl::StatusOr<RobotGeometry> RobotGeometry::Create(const GeometrySpec& spec) {
   if (!IsEnumValue(spec.assembly_mode) ||
       !IsEnumValue(spec.working_mode.left) ||
       !IsEnumValue(spec.working_mode.right)) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(
             "assembly_mode / working_mode holds a value that is not a mode"),
-        kReasonInvalidValue, "assembly_mode");
+        util::kReasonInvalidValue, "assembly_mode");
   }
 
   // The mechanism must assemble, in the configured modes, somewhere inside
@@ -133,14 +136,14 @@ absl::StatusOr<RobotGeometry> RobotGeometry::Create(const GeometrySpec& spec) {
     }
   }
   if (assembles == 0) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(
             "the mechanism does not assemble anywhere inside the joint limits "
             "(distal circles never meet on a 65 x 65 joint grid): ",
             candidate.DebugString())),
-        kReasonInvalidGeometry);
+        util::kReasonInvalidGeometry);
   }
-  return WithErrorInfo(
+  return util::WithErrorInfo(
       absl::InvalidArgumentError(absl::StrCat(
           "the mechanism assembles inside the joint limits, but never in "
           "working "
@@ -148,7 +151,7 @@ absl::StatusOr<RobotGeometry> RobotGeometry::Create(const GeometrySpec& spec) {
           ToString(spec.working_mode.left), "/",
           ToString(spec.working_mode.right),
           " (checked on a 65 x 65 joint grid): ", candidate.DebugString())),
-      kReasonInvalidGeometry);
+      util::kReasonInvalidGeometry);
 }
 
 RobotGeometry RobotGeometry::Default() { return RobotGeometry(GeometrySpec{}); }

@@ -4,8 +4,8 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
+#include "d2delta/util/error_info.h"
 #include "format.h"
 
 namespace d2delta::core {
@@ -32,10 +32,10 @@ absl::Status AxisLimits::Validate() const {
         {"max_acceleration", max_acceleration},
         {"max_jerk", max_jerk}}) {
     if (!std::isfinite(value) || !(value > 0.0)) {
-      return WithErrorInfo(
+      return util::WithErrorInfo(
           absl::InvalidArgumentError(absl::StrCat(field, " = ", Num(value),
                                                   " must be finite and > 0")),
-          kReasonInvalidValue, field);
+          util::kReasonInvalidValue, field);
     }
   }
   return absl::OkStatus();
@@ -134,11 +134,11 @@ JerkProfile JerkProfile::Brake(double position, double velocity,
 
 absl::StatusOr<JerkProfile> JerkProfile::StretchedTo(double duration_s) const {
   if (!std::isfinite(duration_s) || duration_s < this->duration_s()) {
-    return WithErrorInfo(absl::InvalidArgumentError(
-                             absl::StrCat("duration_s = ", Num(duration_s),
-                                          " is shorter than the time-optimal ",
-                                          Num(this->duration_s()), " s")),
-                         kReasonInvalidValue, "duration_s");
+    return util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+                                   "duration_s = ", Num(duration_s),
+                                   " is shorter than the time-optimal ",
+                                   Num(this->duration_s()), " s")),
+                               util::kReasonInvalidValue, "duration_s");
   }
   JerkProfile out = *this;
   out.time_scale_ =

@@ -7,7 +7,7 @@
 #include "approach.h"
 #include "constraint_model.h"
 #include "d2delta/core/batch_kinematics.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 #include "format.h"
 
 namespace d2delta::core {
@@ -59,16 +59,16 @@ const char* ToString(JogEndReason r) {
 
 absl::Status JogOptions::Validate() const {
   if (absl::Status s = limits.Validate(); !s.ok()) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat("jog limits: ", s.message())),
-        kReasonInvalidValue, "limits");
+        util::kReasonInvalidValue, "limits");
   }
   if (timeout_ns <= 0) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(
             "jog timeout = ", Num(static_cast<double>(timeout_ns) * 1e-6),
             " ms must be > 0")),
-        kReasonInvalidValue, "timeout");
+        util::kReasonInvalidValue, "timeout");
   }
   if (geometry == nullptr) {
     return absl::InvalidArgumentError("jog geometry is missing");

@@ -5,7 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "arm_math.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 #include "format.h"
 
 namespace d2delta::core {
@@ -28,22 +28,22 @@ absl::Status ArmReachError(const char* arm, const char* pivot,
                            ToolPoint tool,
                            const internal::CircleIntersection& c) {
   if (c.too_far_mm > 0.0) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::OutOfRangeError(absl::StrCat(
             "tool point ", PointText(tool), " is beyond the ", arm,
             " arm's reach: |", joint, " - ", pivot, "| = ", Num(c.distance_mm),
             " mm exceeds arm + distal link = ", Num(arm_mm + distal_mm),
             " mm by ", Num(c.too_far_mm), " mm")),
-        kReasonBeyondReach);
+        util::kReasonBeyondReach);
   }
-  return WithErrorInfo(
+  return util::WithErrorInfo(
       absl::OutOfRangeError(absl::StrCat(
           "tool point ", PointText(tool), " is too close to the ", arm,
           " arm's pivot: |", joint, " - ", pivot, "| = ", Num(c.distance_mm),
           " mm is below |arm - distal link| = ",
           Num(std::fabs(arm_mm - distal_mm)), " mm by ", Num(c.too_close_mm),
           " mm")),
-      kReasonBeyondReach);
+      util::kReasonBeyondReach);
 }
 
 absl::Status CheckFinitePoint(ToolPoint tool) {
@@ -60,22 +60,22 @@ absl::Status CheckFiniteJoints(JointAngles joints) {
 
 absl::Status LimitError(const char* field, double value, double limit,
                         bool upper) {
-  return WithErrorInfo(
+  return util::WithErrorInfo(
       absl::OutOfRangeError(absl::StrCat(
           field, " = ", Num(value),
           upper ? " exceeds upper limit " : " is below lower limit ",
           Num(limit), " by ", Num(std::fabs(value - limit)), " rad")),
-      kReasonJointLimit, field);
+      util::kReasonJointLimit, field);
 }
 
 }  // namespace
 
 absl::Status CheckFinite(const char* field, double value) {
   if (std::isfinite(value)) return absl::OkStatus();
-  return WithErrorInfo(
+  return util::WithErrorInfo(
       absl::InvalidArgumentError(
           absl::StrCat(field, " = ", Num(value), " is not a finite number")),
-      kReasonNotFinite, field);
+      util::kReasonNotFinite, field);
 }
 
 namespace {
@@ -136,17 +136,17 @@ absl::StatusOr<Configuration> ForwardKinematics(const RobotGeometry& g,
         ") do not assemble: the distal links' circles about F' and C' are ",
         Num(hit.distance_mm), " mm apart, ");
     if (hit.too_far_mm > 0.0) {
-      return WithErrorInfo(
+      return util::WithErrorInfo(
           absl::OutOfRangeError(absl::StrCat(
               where, "more than L2 + L3 = ", Num(g.l2_mm() + g.l3_mm()),
               " mm by ", Num(hit.too_far_mm), " mm")),
-          kReasonDoesNotAssemble);
+          util::kReasonDoesNotAssemble);
     }
-    return WithErrorInfo(absl::OutOfRangeError(absl::StrCat(
-                             where, "less than |L2 - L3| = ",
-                             Num(std::fabs(g.l2_mm() - g.l3_mm())), " mm by ",
-                             Num(hit.too_close_mm), " mm")),
-                         kReasonDoesNotAssemble);
+    return util::WithErrorInfo(absl::OutOfRangeError(absl::StrCat(
+                                   where, "less than |L2 - L3| = ",
+                                   Num(std::fabs(g.l2_mm() - g.l3_mm())),
+                                   " mm by ", Num(hit.too_close_mm), " mm")),
+                               util::kReasonDoesNotAssemble);
   }
   Configuration out =
       BuildConfiguration(g, joints, f, c, hit.Point(Sign(assembly_mode)));
@@ -229,15 +229,15 @@ absl::StatusOr<JointAngles> InverseKinematics(const RobotGeometry& g,
   }
   const JointAngles joints = JointsFromElbows(g, f, c);
   if (!internal::WithinLimits(g.limits(), joints)) {
-    return WithErrorInfo(absl::OutOfRangeError(absl::StrCat(
-                             "tool point ", PointText(tool), " needs ",
-                             CheckJointLimits(g, joints).message())),
-                         kReasonJointLimit,
-                         ErrorField(CheckJointLimits(g, joints)));
+    return util::WithErrorInfo(absl::OutOfRangeError(absl::StrCat(
+                                   "tool point ", PointText(tool), " needs ",
+                                   CheckJointLimits(g, joints).message())),
+                               util::kReasonJointLimit,
+                               util::ErrorField(CheckJointLimits(g, joints)));
   }
   const AssemblyMode assembly = AssemblyOf(g, f, c, tool);
   if (assembly != g.assembly_mode()) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::OutOfRangeError(absl::StrCat(
             "tool point ", PointText(tool), " is reachable in working mode ",
             ToString(g.working_mode().left), "/",
@@ -245,7 +245,7 @@ absl::StatusOr<JointAngles> InverseKinematics(const RobotGeometry& g,
             ToString(assembly), "; the robot is configured for assembly mode ",
             ToString(g.assembly_mode()),
             " and cannot change mode without crossing a Type-2 singularity")),
-        kReasonAssemblyMode);
+        util::kReasonAssemblyMode);
   }
   return joints;
 }

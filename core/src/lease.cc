@@ -5,7 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::core {
 
@@ -36,15 +36,16 @@ absl::Status LeaseManager::NotHeldLocked(const std::string& lease_id) const {
 absl::StatusOr<LeaseInfo> LeaseManager::Acquire(const std::string& holder,
                                                 int64_t ttl_ns) {
   if (holder.empty()) {
-    return WithErrorInfo(absl::InvalidArgumentError("holder must not be empty"),
-                         kReasonInvalidValue, "holder");
+    return util::WithErrorInfo(
+        absl::InvalidArgumentError("holder must not be empty"),
+        util::kReasonInvalidValue, "holder");
   }
   if (ttl_ns <= 0 || ttl_ns > kMaxTtlNs) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(
             "ttl = ", static_cast<double>(ttl_ns) * 1e-9, " s must be in (0, ",
             static_cast<double>(kMaxTtlNs) * 1e-9, "] s")),
-        kReasonInvalidValue, "ttl");
+        util::kReasonInvalidValue, "ttl");
   }
   std::lock_guard<std::mutex> lock(mu_);
   if (LiveLocked()) {

@@ -7,8 +7,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
+#include "d2delta/util/error_info.h"
 #include "format.h"
 
 namespace d2delta::core {
@@ -18,18 +18,18 @@ using internal::Num;
 
 absl::Status Positive(const char* field, double value) {
   if (std::isfinite(value) && value > 0.0) return absl::OkStatus();
-  return WithErrorInfo(
+  return util::WithErrorInfo(
       absl::InvalidArgumentError(
           absl::StrCat(field, " = ", Num(value), " must be finite and > 0")),
-      kReasonInvalidValue, field);
+      util::kReasonInvalidValue, field);
 }
 
 absl::Status NonNegative(const char* field, double value) {
   if (std::isfinite(value) && value >= 0.0) return absl::OkStatus();
-  return WithErrorInfo(
+  return util::WithErrorInfo(
       absl::InvalidArgumentError(
           absl::StrCat(field, " = ", Num(value), " must be finite and >= 0")),
-      kReasonInvalidValue, field);
+      util::kReasonInvalidValue, field);
 }
 
 }  // namespace
@@ -71,16 +71,16 @@ absl::Status SimOptions::Validate() const {
     if (absl::Status s = NonNegative(field, value); !s.ok()) return s;
   }
   if (step_ns <= 0 || step_ns > 1'000'000) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(
             "step_ns = ", step_ns, " must be within [1, 1000000] ns")),
-        kReasonInvalidValue, "step_ns");
+        util::kReasonInvalidValue, "step_ns");
   }
   if (digital_outputs < 0 || digital_outputs > 64) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(
             "digital_outputs = ", digital_outputs, " must be within [0, 64]")),
-        kReasonInvalidValue, "digital_outputs");
+        util::kReasonInvalidValue, "digital_outputs");
   }
   if (absl::Status s = CheckFinite("initial_position.theta1_rad",
                                    initial_position.theta1_rad);
@@ -397,11 +397,11 @@ bool SimBackend::emergency_stop_active() const {
 absl::Status SimBackend::SetDigitalOutput(int index, bool value) {
   std::lock_guard<std::mutex> lock(mu_);
   if (index < 0 || index >= static_cast<int>(outputs_.size())) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat("digital output ", index,
                                                 " does not exist (the sim has ",
                                                 outputs_.size(), ")")),
-        kReasonInvalidValue, "index");
+        util::kReasonInvalidValue, "index");
   }
   AdvanceTo(clock_->NowNs());
   outputs_[static_cast<size_t>(index)] = value;

@@ -4,7 +4,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "d2delta/core/differential.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 #include "format.h"
 
 namespace d2delta::core {
@@ -12,10 +12,10 @@ namespace {
 
 absl::Status CheckMargin(const char* field, double value_rad) {
   if (!std::isfinite(value_rad) || value_rad < 0.0 || value_rad >= M_PI_2) {
-    return WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
-                             field, " = ", internal::Num(value_rad),
-                             " must be finite and within [0, pi/2) rad")),
-                         kReasonInvalidValue, field);
+    return util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+                                   field, " = ", internal::Num(value_rad),
+                                   " must be finite and within [0, pi/2) rad")),
+                               util::kReasonInvalidValue, field);
   }
   return absl::OkStatus();
 }

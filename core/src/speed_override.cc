@@ -5,7 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "approach.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 #include "format.h"
 
 namespace d2delta::core {
@@ -23,10 +23,10 @@ bool Within(double value, double limit) {
 
 absl::Status CheckPositive(const char* field, double value) {
   if (std::isfinite(value) && value > 0.0) return absl::OkStatus();
-  return WithErrorInfo(
+  return util::WithErrorInfo(
       absl::InvalidArgumentError(
           absl::StrCat(field, " = ", Num(value), " must be finite and > 0")),
-      kReasonInvalidValue, field);
+      util::kReasonInvalidValue, field);
 }
 
 }  // namespace

@@ -4,8 +4,8 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
+#include "d2delta/util/error_info.h"
 #include "format.h"
 
 namespace d2delta::core {
@@ -14,8 +14,8 @@ namespace {
 using internal::Num;
 
 absl::Status Invalid(const std::string& field, const std::string& message) {
-  return WithErrorInfo(absl::InvalidArgumentError(message), kReasonInvalidValue,
-                       field);
+  return util::WithErrorInfo(absl::InvalidArgumentError(message),
+                             util::kReasonInvalidValue, field);
 }
 
 absl::Status FinitePoint(const std::string& field, ToolPoint p) {

@@ -8,9 +8,9 @@
 #include "absl/strings/str_cat.h"
 #include "absl/types/span.h"
 #include "d2delta/core/batch_kinematics.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/path_check.h"
+#include "d2delta/util/error_info.h"
 #include "format.h"
 #include "motion_math.h"
 #include "speed_profile.h"
@@ -40,10 +40,10 @@ constexpr double kStartJumpRad = 1e-3;
 
 absl::Status PositiveFinite(const char* field, double value) {
   if (!std::isfinite(value) || !(value > 0.0)) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(
             absl::StrCat(field, " = ", Num(value), " must be finite and > 0")),
-        kReasonInvalidValue, field);
+        util::kReasonInvalidValue, field);
   }
   return absl::OkStatus();
 }
@@ -156,11 +156,11 @@ absl::Status MotionLimits::Contains(const MotionLimits& request) const {
   if (absl::Status s = request.Validate(); !s.ok()) return s;
   for (const LimitField& f : kLimitFields) {
     if (request.*f.member > this->*f.member) {
-      return WithErrorInfo(
+      return util::WithErrorInfo(
           absl::OutOfRangeError(absl::StrCat(
               f.name, " = ", Num(request.*f.member),
               " exceeds the configured limit ", Num(this->*f.member))),
-          kReasonInvalidValue, f.name);
+          util::kReasonInvalidValue, f.name);
     }
   }
   return absl::OkStatus();
@@ -170,16 +170,16 @@ absl::Status PlanOptions::Validate() const {
   if (absl::Status s = margins.Validate(); !s.ok()) return s;
   if (absl::Status s = PositiveFinite("period_s", period_s); !s.ok()) return s;
   if (!std::isfinite(report_interval_s) || report_interval_s < 0.0) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(
             "report_interval_s = ", Num(report_interval_s), " must be >= 0")),
-        kReasonInvalidValue, "report_interval_s");
+        util::kReasonInvalidValue, "report_interval_s");
   }
   if (max_report_samples < 0) {
-    return WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat(
             "max_report_samples = ", max_report_samples, " must be >= 0")),
-        kReasonInvalidValue, "max_report_samples");
+        util::kReasonInvalidValue, "max_report_samples");
   }
   return PositiveFinite("start_tolerance_mm", start_tolerance_mm);
 }
@@ -196,11 +196,11 @@ constexpr double kMaxMotionDurationS = 24.0 * 3600.0;
 
 absl::Status CheckDuration(double duration_s) {
   if (duration_s <= kMaxMotionDurationS) return absl::OkStatus();
-  return WithErrorInfo(
+  return util::WithErrorInfo(
       absl::OutOfRangeError(absl::StrCat(
           "the motion would take ", Num(duration_s), " s, more than ",
           Num(kMaxMotionDurationS), " s: the limits are too small for it")),
-      kReasonInvalidValue, "limits");
+      util::kReasonInvalidValue, "limits");
 }
 
 }  // namespace
@@ -240,20 +240,21 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanJointMove(
         MeasureSingularity(*t->geometry_, q, options.margins);
     const double s = u * t->length_;
     if (!m.ok()) {
-      return WithErrorInfo(absl::OutOfRangeError(absl::StrCat(
-                               "joint move does not assemble at s = ", Num(s),
-                               " rad (theta1 ", Num(q.theta1_rad), ", theta4 ",
-                               Num(q.theta4_rad), "): ", m.status().message())),
-                           kReasonDoesNotAssemble, "target");
+      return util::WithErrorInfo(
+          absl::OutOfRangeError(
+              absl::StrCat("joint move does not assemble at s = ", Num(s),
+                           " rad (theta1 ", Num(q.theta1_rad), ", theta4 ",
+                           Num(q.theta4_rad), "): ", m.status().message())),
+          util::kReasonDoesNotAssemble, "target");
     }
     if (m->type2_rad < options.margins.type2_rad) {
-      return WithErrorInfo(
+      return util::WithErrorInfo(
           absl::OutOfRangeError(absl::StrCat(
               "joint move enters the Type-2 margin at s = ", Num(s),
               " rad (theta1 ", Num(q.theta1_rad), ", theta4 ",
               Num(q.theta4_rad), "): distal links ", Num(m->type2_rad),
               " rad from collinear, margin ", Num(options.margins.type2_rad))),
-          kReasonSingularity, "target");
+          util::kReasonSingularity, "target");
     }
   }
   Section section;
@@ -301,13 +302,13 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanToolPath(
   if (!checked.ok()) return checked.status();
   if (!checked->inside) {
     const std::string& c = checked->violated_constraint;
-    const char* reason = c.find("Type-2") != std::string::npos
-                             ? kReasonSingularity
-                         : c.find("limit") != std::string::npos
-                             ? kReasonJointLimit
-                             : kReasonBeyondReach;  // reach incl. Type-1 margin
-    return WithErrorInfo(absl::OutOfRangeError(checked->message), reason,
-                         "path");
+    const char* reason =
+        c.find("Type-2") != std::string::npos ? util::kReasonSingularity
+        : c.find("limit") != std::string::npos
+            ? util::kReasonJointLimit
+            : util::kReasonBeyondReach;  // reach incl. Type-1 margin
+    return util::WithErrorInfo(absl::OutOfRangeError(checked->message), reason,
+                               "path");
   }
   std::shared_ptr<Trajectory> t(new Trajectory());
   t->kind_ = Kind::kToolPath;

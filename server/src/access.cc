@@ -1,12 +1,7 @@
 #include "d2delta/server/access.h"
 
 #include <google/protobuf/descriptor.h>
-#include <openssl/evp.h>
 
-#include <cerrno>
-#include <cstring>
-#include <fstream>
-#include <sstream>
 #include <utility>
 
 #include "absl/strings/ascii.h"
@@ -14,8 +9,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "d2delta/config/v1/server_config.pb.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/server/config.h"
+#include "d2delta/util/error_info.h"
+#include "d2delta/util/file_text.h"
+#include "d2delta/util/sha256.h"
 #include "d2delta/v1/access.pb.h"
 #include "d2delta/v1/calibration_service.pb.h"
 #include "d2delta/v1/cell_service.pb.h"
@@ -68,21 +65,6 @@ absl::StatusOr<Role> ParseRole(absl::string_view name) {
       "role \"", name, "\" is not known (known: observer, operator, admin)"));
 }
 
-std::string Sha256Hex(absl::string_view bytes) {
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int length = 0;
-  EVP_Digest(bytes.data(), bytes.size(), digest, &length, EVP_sha256(),
-             nullptr);
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out;
-  out.reserve(2 * length);
-  for (unsigned int i = 0; i < length; ++i) {
-    out.push_back(kHex[digest[i] >> 4]);
-    out.push_back(kHex[digest[i] & 0xF]);
-  }
-  return out;
-}
-
 absl::StatusOr<TokenTable> TokenTable::Parse(absl::string_view yaml,
                                              absl::string_view source) {
   config::v1::TokensFile file;
@@ -125,18 +107,13 @@ absl::StatusOr<TokenTable> TokenTable::Parse(absl::string_view yaml,
 }
 
 absl::StatusOr<TokenTable> TokenTable::Load(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    return absl::NotFoundError(absl::StrCat(
-        "tokens file \"", path, "\" cannot be read: ", std::strerror(errno)));
-  }
-  std::stringstream text;
-  text << in.rdbuf();
-  return Parse(text.str(), path);
+  absl::StatusOr<std::string> text = util::ReadFileText(path, "tokens file");
+  if (!text.ok()) return text.status();
+  return Parse(*text, path);
 }
 
 const Caller* TokenTable::Find(absl::string_view token) const {
-  auto it = by_hash_.find(Sha256Hex(token));
+  auto it = by_hash_.find(util::Sha256Hex(token));
   return it == by_hash_.end() ? nullptr : &it->second;
 }
 
@@ -249,7 +226,7 @@ absl::StatusOr<Caller> Authorizer::Authorize(
     return status;
   };
   if (authorization.empty()) {
-    return deny(core::WithErrorInfo(absl::UnauthenticatedError(absl::StrCat(
+    return deny(util::WithErrorInfo(absl::UnauthenticatedError(absl::StrCat(
                                         name,
                                         " needs a token: send the metadata "
                                         "\"authorization: Bearer TOKEN\"")),
@@ -261,7 +238,7 @@ absl::StatusOr<Caller> Authorizer::Authorize(
   if (authorization.size() != 1 || header.size() <= kScheme.size() ||
       !absl::StartsWithIgnoreCase(header, kScheme)) {
     return deny(
-        core::WithErrorInfo(absl::UnauthenticatedError(absl::StrCat(
+        util::WithErrorInfo(absl::UnauthenticatedError(absl::StrCat(
                                 name,
                                 ": the authorization metadata must be one "
                                 "value \"Bearer TOKEN\"")),
@@ -272,7 +249,7 @@ absl::StatusOr<Caller> Authorizer::Authorize(
       absl::StripLeadingAsciiWhitespace(header.substr(kScheme.size())));
   if (caller == nullptr) {
     return deny(
-        core::WithErrorInfo(absl::UnauthenticatedError(absl::StrCat(
+        util::WithErrorInfo(absl::UnauthenticatedError(absl::StrCat(
                                 name,
                                 ": the token is not known (revoked, or not in "
                                 "the server's tokens file)")),
@@ -280,7 +257,7 @@ absl::StatusOr<Caller> Authorizer::Authorize(
         "(unknown token)");
   }
   if (caller->role < needed) {
-    return deny(core::WithErrorInfo(
+    return deny(util::WithErrorInfo(
                     absl::PermissionDeniedError(absl::StrCat(
                         name, " needs the role ", RoleName(needed), "; \"",
                         caller->name, "\" is ", RoleName(caller->role))),

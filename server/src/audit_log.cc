@@ -10,11 +10,11 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/json_text.h"
+#include "d2delta/util/json_text.h"
 
 namespace d2delta::server {
 
-using core::JsonQuote;
+using util::JsonQuote;
 
 bool AuditLog::Options::IsValid(std::string* why) const {
   std::string reason;
@@ -76,15 +76,15 @@ absl::Status AuditLog::RotateLocked() {
 
 std::string AuditLog::Format(const AuditEntry& e) {
   return absl::StrCat("{\"time\":",
-                      JsonQuote(absl::FormatTime("%Y-%m-%dT%H:%M:%E6SZ", e.time,
-                                                 absl::UTCTimeZone())),
-                      ",\"caller\":", JsonQuote(e.caller),
-                      ",\"peer\":", JsonQuote(e.peer),
-                      ",\"method\":", JsonQuote(e.method),
-                      ",\"code\":", JsonQuote(absl::StatusCodeToString(e.code)),
-                      ",\"message\":", JsonQuote(e.message),
-                      ",\"request\":", JsonQuote(e.request),
-                      ",\"response\":", JsonQuote(e.response), "}");
+                      util::JsonQuote(absl::FormatTime(
+                          "%Y-%m-%dT%H:%M:%E6SZ", e.time, absl::UTCTimeZone())),
+                      ",\"caller\":", util::JsonQuote(e.caller),
+                      ",\"peer\":", util::JsonQuote(e.peer),
+                      ",\"method\":", util::JsonQuote(e.method), ",\"code\":",
+                      util::JsonQuote(absl::StatusCodeToString(e.code)),
+                      ",\"message\":", util::JsonQuote(e.message),
+                      ",\"request\":", util::JsonQuote(e.request),
+                      ",\"response\":", util::JsonQuote(e.response), "}");
 }
 
 absl::Status AuditLog::Record(const AuditEntry& entry) {

@@ -11,7 +11,7 @@
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
 #include "d2delta/calibration/calibrate.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::server {
 namespace {
@@ -59,11 +59,11 @@ absl::StatusOr<CalibrationJobInfo> CalibrationJobs::Create(
     std::string label) {
   const int n = static_cast<int>(samples.size());
   if (n == 0 || n > options_.max_samples) {
-    return core::WithErrorInfo(
+    return util::WithErrorInfo(
         absl::InvalidArgumentError(absl::StrCat("samples: ", n,
                                                 " samples; a job takes 1 to ",
                                                 options_.max_samples)),
-        core::kReasonInvalidValue, "samples");
+        util::kReasonInvalidValue, "samples");
   }
   std::lock_guard<std::mutex> lock(mu_);
   if (stopping_) {

@@ -4,32 +4,31 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "atomic_file.h"
 #include "d2delta/config/v1/server_config.pb.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/server/convert.h"
+#include "d2delta/util/error_info.h"
+#include "d2delta/util/file_text.h"
 
 namespace d2delta::server {
 namespace {
 
 absl::Status NotFound(const std::string& field, const std::string& what,
                       const std::string& name, const std::string& known) {
-  return core::WithErrorInfo(
+  return util::WithErrorInfo(
       absl::NotFoundError(
           absl::StrCat(field, ": no ", what, " \"", name,
                        "\" (known: ", known.empty() ? "none" : known, ")")),
-      core::kReasonUnknownName, field);
+      util::kReasonUnknownName, field);
 }
 
 absl::Status Taken(const std::string& field, const std::string& message) {
-  return core::WithErrorInfo(absl::AlreadyExistsError(message),
-                             core::kReasonNameTaken, field);
+  return util::WithErrorInfo(absl::AlreadyExistsError(message),
+                             util::kReasonNameTaken, field);
 }
 
 template <typename Map>
@@ -45,9 +44,9 @@ absl::Status FiniteJoints(const std::string& field, core::JointAngles q) {
   if (std::isfinite(q.theta1_rad) && std::isfinite(q.theta4_rad)) {
     return absl::OkStatus();
   }
-  return core::WithErrorInfo(
+  return util::WithErrorInfo(
       absl::InvalidArgumentError(absl::StrCat(field, " must be finite")),
-      core::kReasonInvalidValue, field);
+      util::kReasonInvalidValue, field);
 }
 
 config::v1::CellState CellStateProto(const CellData& d) {
@@ -141,15 +140,14 @@ absl::StatusOr<TaughtPointRecord> CellData::Point(
 absl::StatusOr<std::unique_ptr<CellStore>> CellStore::Open(
     const std::string& state_dir) {
   std::unique_ptr<CellStore> store(new CellStore(state_dir + "/cell.json"));
-  std::ifstream in(store->path_);
-  if (!in) return store;  // nothing taught yet
-  std::stringstream text;
-  text << in.rdbuf();
+  absl::StatusOr<std::optional<std::string>> text =
+      util::ReadFileIfExists(store->path_, "cell state file");
+  if (!text.ok()) return text.status();
+  if (!text->has_value()) return store;  // nothing taught yet
   config::v1::CellState state;
   google::protobuf::util::JsonParseOptions o;
   o.ignore_unknown_fields = false;
-  if (auto s =
-          google::protobuf::util::JsonStringToMessage(text.str(), &state, o);
+  if (auto s = google::protobuf::util::JsonStringToMessage(**text, &state, o);
       !s.ok()) {
     return absl::DataLossError(absl::StrCat(
         store->path_, " cannot be read (", std::string(s.message()),
@@ -257,8 +255,8 @@ absl::Status CellStore::PutFrame(const std::string& name,
 absl::Status CellStore::DeleteFrame(const std::string& name) {
   std::lock_guard<std::mutex> lock(mu_);
   if (name.empty()) {
-    return core::WithErrorInfo(absl::InvalidArgumentError("frame_id is empty"),
-                               core::kReasonInvalidValue, "frame_id");
+    return util::WithErrorInfo(absl::InvalidArgumentError("frame_id is empty"),
+                               util::kReasonInvalidValue, "frame_id");
   }
   if (absl::StatusOr<core::WorkFrame> f = data_->Frame("frame_id", name);
       !f.ok()) {

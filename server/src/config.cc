@@ -8,15 +8,14 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <tuple>
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/error_info.h"
-#include "d2delta/core/json_text.h"
 #include "d2delta/server/convert.h"
+#include "d2delta/util/error_info.h"
+#include "d2delta/util/file_text.h"
+#include "d2delta/util/json_text.h"
 #include "modbus_config.h"
 #include "motion_config.h"
 #include "security_config.h"
@@ -24,13 +23,13 @@
 namespace d2delta::server {
 namespace {
 
-using core::JsonQuote;
+using util::JsonQuote;
 
 // A plain (unquoted) YAML scalar as JSON: numbers and booleans bare, the rest
 // as strings. Quoted scalars stay strings.
 std::string ScalarToJson(const YAML::Node& n) {
   const std::string& v = n.Scalar();
-  if (n.Tag() == "!") return JsonQuote(v);
+  if (n.Tag() == "!") return util::JsonQuote(v);
   if (v == "true" || v == "false") return v;
   if (v == "null" || v == "~") return "null";
   char* end = nullptr;
@@ -42,7 +41,7 @@ std::string ScalarToJson(const YAML::Node& n) {
     std::snprintf(buf, sizeof buf, "%.17g", d);
     return buf;
   }
-  return JsonQuote(v);
+  return util::JsonQuote(v);
 }
 
 std::string ToJson(const YAML::Node& n,
@@ -50,7 +49,7 @@ std::string ToJson(const YAML::Node& n,
 
 // The value of a string field: scalars exactly as written.
 std::string TextToJson(const YAML::Node& n) {
-  if (n.IsScalar()) return JsonQuote(n.Scalar());
+  if (n.IsScalar()) return util::JsonQuote(n.Scalar());
   if (!n.IsSequence()) return ToJson(n, nullptr);
   std::string out = "[";
   for (size_t i = 0; i < n.size(); ++i) {
@@ -98,7 +97,7 @@ std::string ToJson(const YAML::Node& n,
             text ? TextToJson(kv.second)
                  : ToJson(kv.second,
                           field != nullptr ? field->message_type() : nullptr);
-        out += JsonQuote(key) + ":" + value;
+        out += util::JsonQuote(key) + ":" + value;
       }
       return out + "}";
     }
@@ -108,9 +107,9 @@ std::string ToJson(const YAML::Node& n,
 
 absl::Status ConfigError(absl::string_view source, absl::string_view key,
                          absl::string_view reason) {
-  return core::WithErrorInfo(
+  return util::WithErrorInfo(
       absl::InvalidArgumentError(absl::StrCat(source, ": ", key, ": ", reason)),
-      core::kReasonInvalidValue, std::string(key));
+      util::kReasonInvalidValue, std::string(key));
 }
 
 int OrDefault(int value, int fallback) { return value == 0 ? fallback : value; }
@@ -181,14 +180,9 @@ absl::StatusOr<config::v1::ServerConfig> ParseConfigYaml(
 
 absl::StatusOr<config::v1::ServerConfig> LoadConfigFile(
     const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    return absl::NotFoundError(absl::StrCat(
-        "config file \"", path, "\" cannot be read: ", std::strerror(errno)));
-  }
-  std::stringstream text;
-  text << in.rdbuf();
-  return ParseConfigYaml(text.str(), path);
+  absl::StatusOr<std::string> text = util::ReadFileText(path, "config file");
+  if (!text.ok()) return text.status();
+  return ParseConfigYaml(*text, path);
 }
 
 bool IsLoopbackAddress(const std::string& listen_address) {
@@ -287,7 +281,7 @@ absl::StatusOr<ServerSettings> ResolveSettings(
   absl::StatusOr<core::SingularityMargins> margins = FromProto(
       config.default_margins(), core::SingularityMargins{}, "default_margins");
   if (!margins.ok()) {
-    return ConfigError(source, core::ErrorField(margins.status()),
+    return ConfigError(source, util::ErrorField(margins.status()),
                        margins.status().message());
   }
   s.default_margins = *margins;
@@ -295,13 +289,13 @@ absl::StatusOr<ServerSettings> ResolveSettings(
   absl::StatusOr<core::GeometrySpec> spec =
       MergeGeometry(config.geometry(), core::GeometrySpec{}, "geometry");
   if (!spec.ok()) {
-    return ConfigError(source, core::ErrorField(spec.status()),
+    return ConfigError(source, util::ErrorField(spec.status()),
                        spec.status().message());
   }
   absl::StatusOr<core::RobotGeometry> nominal =
       core::RobotGeometry::Create(*spec);
   if (!nominal.ok()) {
-    const std::string field = core::ErrorField(nominal.status());
+    const std::string field = util::ErrorField(nominal.status());
     return ConfigError(source, field.empty() ? "geometry" : "geometry." + field,
                        nominal.status().message());
   }
@@ -315,15 +309,15 @@ absl::StatusOr<ServerSettings> ResolveSettings(
   // A geometry saved in the state directory (an applied calibration)
   // overrides the nominal one; a broken file stops the start.
   const std::string state_geometry = s.state_dir + "/" + kStateGeometryFile;
-  std::ifstream in(state_geometry);
-  if (in) {
-    std::stringstream text;
-    text << in.rdbuf();
+  absl::StatusOr<std::optional<std::string>> text =
+      util::ReadFileIfExists(state_geometry, "saved geometry");
+  if (!text.ok()) return absl::FailedPreconditionError(text.status().message());
+  if (text->has_value()) {
     v1::Geometry saved;
     google::protobuf::util::JsonParseOptions options;
     options.ignore_unknown_fields = false;
-    const auto parse = google::protobuf::util::JsonStringToMessage(
-        text.str(), &saved, options);
+    const auto parse =
+        google::protobuf::util::JsonStringToMessage(**text, &saved, options);
     if (!parse.ok()) {
       return absl::FailedPreconditionError(
           absl::StrCat(state_geometry, ": ", std::string(parse.message())));

@@ -6,8 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -18,6 +16,7 @@
 #include "d2delta/core/kinematics.h"
 #include "d2delta/server/config.h"
 #include "d2delta/server/convert.h"
+#include "d2delta/util/file_text.h"
 
 namespace d2delta::server {
 namespace {
@@ -95,12 +94,11 @@ GeometryVersions::GeometryVersions(std::string state_dir,
     : dir_(std::move(state_dir)), nominal_(nominal), store_(store) {
   std::error_code ec;
   for (int v = 1;; ++v) {
-    std::ifstream in(VersionFile(dir_, v));
-    if (!in) break;
-    std::stringstream text;
-    text << in.rdbuf();
+    absl::StatusOr<std::optional<std::string>> text =
+        util::ReadFileIfExists(VersionFile(dir_, v));
+    if (!text.ok() || !text->has_value()) break;
     config::v1::AppliedGeometry a;
-    if (!google::protobuf::util::JsonStringToMessage(text.str(), &a).ok()) {
+    if (!google::protobuf::util::JsonStringToMessage(**text, &a).ok()) {
       break;
     }
     absl::StatusOr<core::GeometrySpec> spec =

@@ -3,15 +3,15 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 #include "motion_config.h"
 
 namespace d2delta::server {
 namespace {
 
 absl::Status BadValue(absl::string_view field, absl::string_view message) {
-  return core::WithErrorInfo(absl::InvalidArgumentError(message),
-                             core::kReasonInvalidValue, std::string(field));
+  return util::WithErrorInfo(absl::InvalidArgumentError(message),
+                             util::kReasonInvalidValue, std::string(field));
 }
 
 absl::Status ResolveDrive(const config::v1::ModbusDrive& c,

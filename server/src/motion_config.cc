@@ -3,19 +3,19 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::server {
 
 absl::Status KeyError(absl::string_view source, absl::string_view section,
                       const absl::Status& status) {
-  const std::string field = core::ErrorField(status);
+  const std::string field = util::ErrorField(status);
   const std::string key =
       field.empty() ? std::string(section) : absl::StrCat(section, ".", field);
-  return core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+  return util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
                                  source, ": ", key, ": ", status.message())),
-                             core::kReasonInvalidValue, key);
+                             util::kReasonInvalidValue, key);
 }
 
 int64_t DurationNs(const google::protobuf::Duration& d) {
@@ -67,8 +67,8 @@ absl::Status ResolveMotionSettings(const config::v1::ServerConfig& config,
     if (m.lease_ttl_ns <= 0) {
       return KeyError(
           source, "motion",
-          core::WithErrorInfo(absl::InvalidArgumentError("must be > 0"),
-                              core::kReasonInvalidValue, "lease_ttl"));
+          util::WithErrorInfo(absl::InvalidArgumentError("must be > 0"),
+                              util::kReasonInvalidValue, "lease_ttl"));
     }
   }
   // Unset limit fields keep the built-in defaults; set ones are the new
@@ -100,26 +100,26 @@ absl::Status ResolveMotionSettings(const config::v1::ServerConfig& config,
   if (m.records_kept < 1 || m.records_kept > 1000) {
     return KeyError(
         source, "motion",
-        core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+        util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
                                 m.records_kept, " must be in [1, 1000]")),
-                            core::kReasonInvalidValue, "records_kept"));
+                            util::kReasonInvalidValue, "records_kept"));
   }
   if (m.record_max_samples < 100 || m.record_max_samples > 10'000'000) {
     return KeyError(source, "motion",
-                    core::WithErrorInfo(
+                    util::WithErrorInfo(
                         absl::InvalidArgumentError(absl::StrCat(
                             m.record_max_samples, " must be in [100, 1e7]")),
-                        core::kReasonInvalidValue, "record_max_samples"));
+                        util::kReasonInvalidValue, "record_max_samples"));
   }
   if (c.jog().has_timeout()) {
     m.jog_timeout_ns = DurationNs(c.jog().timeout());
     if (m.jog_timeout_ns < 10'000'000 || m.jog_timeout_ns > 5'000'000'000) {
       return KeyError(
           source, "motion.jog",
-          core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+          util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
                                   static_cast<double>(m.jog_timeout_ns) * 1e-9,
                                   " s must be in [0.01 s, 5 s]")),
-                              core::kReasonInvalidValue, "timeout"));
+                              util::kReasonInvalidValue, "timeout"));
     }
   }
   if (c.jog().has_speed_fraction()) {
@@ -127,9 +127,9 @@ absl::Status ResolveMotionSettings(const config::v1::ServerConfig& config,
     if (!(m.jog_speed_fraction > 0.0 && m.jog_speed_fraction <= 1.0)) {
       return KeyError(
           source, "motion.jog",
-          core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+          util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
                                   m.jog_speed_fraction, " must be in (0, 1]")),
-                              core::kReasonInvalidValue, "speed_fraction"));
+                              util::kReasonInvalidValue, "speed_fraction"));
     }
   }
   m.debug_service =

@@ -8,11 +8,11 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "d2delta/core/backend_registry.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/tool_path.h"
 #include "d2delta/modbus/modbus_backend.h"
 #include "d2delta/server/status_mapping.h"
+#include "d2delta/util/error_info.h"
 #include "hand_overs.h"
 
 namespace d2delta::server {
@@ -144,13 +144,13 @@ absl::StatusOr<std::shared_ptr<const core::Trajectory>> MotionRuntime::Plan(
     case MoveSpec::Kind::kLinear:
       path = core::ToolPath::Line(p, spec.tool_target);
       if (!path.ok()) {
-        return core::WithErrorInfo(
+        return util::WithErrorInfo(
             absl::InvalidArgumentError(absl::StrCat(
                 "target (", Fmt(spec.tool_target.x_mm), ", ",
                 Fmt(spec.tool_target.y_mm),
                 ") must be finite and differ from the tool's position (",
                 Fmt(p.x_mm), ", ", Fmt(p.y_mm), ")")),
-            core::kReasonInvalidValue, "target");
+            util::kReasonInvalidValue, "target");
       }
       break;
     case MoveSpec::Kind::kArc: {
@@ -175,11 +175,11 @@ absl::StatusOr<std::shared_ptr<const core::Trajectory>> MotionRuntime::Plan(
         }
       }
       if (!std::isfinite(spec.sweep_rad) || spec.sweep_rad == 0.0) {
-        return core::WithErrorInfo(
+        return util::WithErrorInfo(
             absl::InvalidArgumentError(
                 absl::StrCat("sweep_rad = ", Fmt(spec.sweep_rad),
                              " (or turns) must be finite and non-zero")),
-            core::kReasonInvalidValue, "sweep_rad");
+            util::kReasonInvalidValue, "sweep_rad");
       }
       path = core::ToolPath::Arc({spec.center, r, a, spec.sweep_rad});
       if (!path.ok()) return path.status();

@@ -10,10 +10,10 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/core/tool_path.h"
 #include "d2delta/server/motion_runtime.h"
 #include "d2delta/server/status_mapping.h"
+#include "d2delta/util/error_info.h"
 #include "hand_overs.h"
 
 namespace d2delta::server {
@@ -73,11 +73,11 @@ absl::StatusOr<std::vector<core::OutputEvent>> ResolveEvents(
     } else {
       const double s = e.arc_length_mm.value_or(0.0);
       if (!std::isfinite(s) || s < 0.0 || s > path->length_mm() + 1e-9) {
-        return core::WithErrorInfo(
+        return util::WithErrorInfo(
             absl::OutOfRangeError(absl::StrCat(field, ".arc_length_mm = ", s,
                                                " is outside the path [0, ",
                                                path->length_mm(), "] mm")),
-            core::kReasonInvalidValue, field + ".arc_length_mm");
+            util::kReasonInvalidValue, field + ".arc_length_mm");
       }
       ev.s = s;
     }

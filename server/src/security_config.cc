@@ -5,39 +5,30 @@
 #include <openssl/pem.h>
 #include <openssl/x509.h>
 
-#include <cerrno>
-#include <cstring>
-#include <fstream>
 #include <memory>
-#include <sstream>
 #include <string>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/server/audit_log.h"
+#include "d2delta/util/error_info.h"
+#include "d2delta/util/file_text.h"
 
 namespace d2delta::server {
 namespace {
 
 absl::Status SecurityError(absl::string_view source, absl::string_view key,
                            absl::string_view reason) {
-  return core::WithErrorInfo(
+  return util::WithErrorInfo(
       absl::InvalidArgumentError(absl::StrCat(source, ": ", key, ": ", reason)),
-      core::kReasonInvalidValue, std::string(key));
+      util::kReasonInvalidValue, std::string(key));
 }
 
 absl::StatusOr<std::string> ReadPem(absl::string_view source,
                                     absl::string_view key,
                                     const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    return SecurityError(
-        source, key,
-        absl::StrCat("\"", path, "\" cannot be read: ", std::strerror(errno)));
-  }
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
+  absl::StatusOr<std::string> text = util::ReadFileText(path, key);
+  if (!text.ok()) return SecurityError(source, key, text.status().message());
+  return text;
 }
 
 std::string OpenSslError() {

@@ -2,7 +2,7 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 #include "google/rpc/error_details.pb.h"
 #include "google/rpc/status.pb.h"
 
@@ -36,13 +36,13 @@ const char* DefaultReason(absl::StatusCode code) {
 }  // namespace
 
 absl::Status InvalidField(absl::string_view path, absl::string_view message) {
-  return core::WithErrorInfo(absl::InvalidArgumentError(message),
-                             core::kReasonInvalidValue, std::string(path));
+  return util::WithErrorInfo(absl::InvalidArgumentError(message),
+                             util::kReasonInvalidValue, std::string(path));
 }
 
 absl::Status WithFieldPrefix(absl::Status status, absl::string_view prefix) {
   if (status.ok() || prefix.empty()) return status;
-  const std::string field = core::ErrorField(status);
+  const std::string field = util::ErrorField(status);
   if (field.empty()) return status;
   const std::string path = absl::StrCat(prefix, ".", field);
   std::string message(status.message());
@@ -50,15 +50,15 @@ absl::Status WithFieldPrefix(absl::Status status, absl::string_view prefix) {
     message = absl::StrCat(prefix, ".", message);
   }
   absl::Status out(status.code(), message);
-  return core::WithErrorInfo(out, core::ErrorReason(status), path);
+  return util::WithErrorInfo(out, util::ErrorReason(status), path);
 }
 
 google::rpc::Status ToRpcStatus(const absl::Status& status) {
   google::rpc::Status details;
   if (status.ok()) return details;
   const std::string message(status.message());
-  const std::string field = core::ErrorField(status);
-  std::string reason = core::ErrorReason(status);
+  const std::string field = util::ErrorField(status);
+  std::string reason = util::ErrorReason(status);
   if (reason.empty()) reason = DefaultReason(status.code());
   details.set_code(static_cast<int>(status.code()));
   details.set_message(message);

@@ -1,8 +1,7 @@
 # One test binary per unit of d2delta::calibration (prefixed: the server has
 # a config_test of its own).
 foreach(unit model_fk residuals coverage identifiability robust paper_extremes
-        samples suggest calibrate options config report progress merge
-        csv_table)
+        samples suggest calibrate options config report progress merge)
   d2delta_add_test(calib_${unit}_test ${unit}_test.cc d2delta::calibration)
 endforeach()
 # Imported targets are per directory: find Ceres here too.

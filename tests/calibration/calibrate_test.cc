@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "calib_test_util.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::calibration {
 namespace {
@@ -234,7 +234,7 @@ TEST(CalibrateTest, InputErrors) {
   CalibrationOptions bad;
   bad.default_sigma_mm = 0.0;
   const auto c = Calibrate({Sample{}}, bad);
-  EXPECT_EQ(core::ErrorField(c.status()), "default_sigma_mm");
+  EXPECT_EQ(util::ErrorField(c.status()), "default_sigma_mm");
 }
 
 }  // namespace

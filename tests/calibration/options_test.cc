@@ -8,7 +8,7 @@
 #include <string>
 
 #include "d2delta/calibration/parameters.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::calibration {
 namespace {
@@ -61,18 +61,18 @@ TEST(ParametersTest, DefaultSettingsFreeSevenAndFixL6AndTheFrame) {
 TEST(ParametersTest, SettingsValidation) {
   ParameterSettings none;
   for (ParameterSetting& p : none.settings) p.free = false;
-  EXPECT_EQ(core::ErrorField(none.Validate()), "parameters");
+  EXPECT_EQ(util::ErrorField(none.Validate()), "parameters");
   ParameterSettings prior;
   prior[Parameter::kL2].has_prior = true;
   prior[Parameter::kL2].prior_value = 150;
   prior[Parameter::kL2].prior_sigma = 0;
   const absl::Status s = prior.Validate();
-  EXPECT_EQ(core::ErrorField(s), "l2_mm.prior_sigma");
+  EXPECT_EQ(util::ErrorField(s), "l2_mm.prior_sigma");
   EXPECT_NE(std::string(s.message()).find("must be finite and > 0"),
             std::string::npos);
   prior[Parameter::kL2].prior_sigma = 1;
   prior[Parameter::kL2].prior_value = NAN;
-  EXPECT_EQ(core::ErrorField(prior.Validate()), "l2_mm.prior_value");
+  EXPECT_EQ(util::ErrorField(prior.Validate()), "l2_mm.prior_value");
   // A prior on a fixed parameter is not validated (it is ignored).
   ParameterSettings fixed;
   fixed[Parameter::kL6].has_prior = true;
@@ -115,7 +115,7 @@ TEST(OptionsTest, EachRuleNamesItsField) {
     c.change(&o);
     const absl::Status s = o.Validate();
     EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << c.field;
-    EXPECT_EQ(core::ErrorField(s), c.field) << s;
+    EXPECT_EQ(util::ErrorField(s), c.field) << s;
   }
 }
 

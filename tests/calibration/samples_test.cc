@@ -10,7 +10,7 @@
 #include <fstream>
 #include <string>
 
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::calibration {
 namespace {
@@ -84,7 +84,7 @@ TEST(SamplesCsvTest, EveryBadLineIsListedAndNothingIsRead) {
   EXPECT_NE(m.find("line 8: sigma_mm = 0"), std::string::npos) << m;
   EXPECT_EQ(m.find("line 2:"), std::string::npos);
   EXPECT_EQ(m.find("line 9:"), std::string::npos);
-  EXPECT_EQ(core::ErrorField(s.status()), "samples");
+  EXPECT_EQ(util::ErrorField(s.status()), "samples");
 }
 
 TEST(SamplesCsvTest, ListIsCappedButCountIsComplete) {

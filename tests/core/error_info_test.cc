@@ -1,4 +1,4 @@
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
 #include <gtest/gtest.h>
 
@@ -15,47 +15,47 @@ namespace {
 using testing::PaperGeometry;
 
 TEST(ErrorInfoTest, RoundTripsReasonAndField) {
-  const absl::Status s =
-      WithErrorInfo(absl::OutOfRangeError("x"), "SOME_REASON", "some_field");
-  EXPECT_EQ(ErrorReason(s), "SOME_REASON");
-  EXPECT_EQ(ErrorField(s), "some_field");
+  const absl::Status s = util::WithErrorInfo(absl::OutOfRangeError("x"),
+                                             "SOME_REASON", "some_field");
+  EXPECT_EQ(util::ErrorReason(s), "SOME_REASON");
+  EXPECT_EQ(util::ErrorField(s), "some_field");
   EXPECT_EQ(s.message(), "x");
-  EXPECT_EQ(ErrorReason(absl::OutOfRangeError("y")), "");
-  EXPECT_TRUE(WithErrorInfo(absl::OkStatus(), "R").ok());
+  EXPECT_EQ(util::ErrorReason(absl::OutOfRangeError("y")), "");
+  EXPECT_TRUE(util::WithErrorInfo(absl::OkStatus(), "R").ok());
 }
 
 TEST(ErrorInfoTest, CoreErrorsCarryReasonAndField) {
   const RobotGeometry g = PaperGeometry();
   absl::Status s = ForwardKinematics(g, {NAN, 0.0}).status();
-  EXPECT_EQ(ErrorReason(s), kReasonNotFinite);
-  EXPECT_EQ(ErrorField(s), "theta1_rad");
+  EXPECT_EQ(util::ErrorReason(s), util::kReasonNotFinite);
+  EXPECT_EQ(util::ErrorField(s), "theta1_rad");
 
   s = CheckJointLimits(g, {0.0, 2.0});
-  EXPECT_EQ(ErrorReason(s), kReasonJointLimit);
-  EXPECT_EQ(ErrorField(s), "theta4_rad");
+  EXPECT_EQ(util::ErrorReason(s), util::kReasonJointLimit);
+  EXPECT_EQ(util::ErrorField(s), "theta4_rad");
 
   const ToolPoint beyond = ForwardKinematics(g, {1.0, 0.0}).value().tool;
   s = InverseKinematics(g, beyond).status();
-  EXPECT_EQ(ErrorReason(s), kReasonJointLimit);
-  EXPECT_EQ(ErrorField(s), "theta1_rad");
+  EXPECT_EQ(util::ErrorReason(s), util::kReasonJointLimit);
+  EXPECT_EQ(util::ErrorField(s), "theta1_rad");
 
   s = InverseKinematics(g, {0.0, -400.0}).status();
-  EXPECT_EQ(ErrorReason(s), kReasonBeyondReach);
+  EXPECT_EQ(util::ErrorReason(s), util::kReasonBeyondReach);
 
   GeometrySpec spec;
   spec.l2_mm = -3.0;
   s = RobotGeometry::Create(spec).status();
-  EXPECT_EQ(ErrorReason(s), kReasonInvalidValue);
-  EXPECT_EQ(ErrorField(s), "l2_mm");
+  EXPECT_EQ(util::ErrorReason(s), util::kReasonInvalidValue);
+  EXPECT_EQ(util::ErrorField(s), "l2_mm");
 
   spec = GeometrySpec{};
   spec.limits.theta4_min_rad = 3.0;
   s = RobotGeometry::Create(spec).status();
-  EXPECT_EQ(ErrorField(s), "theta4_min_rad");
+  EXPECT_EQ(util::ErrorField(s), "theta4_min_rad");
 
   SingularityMargins m;
   m.type2_rad = -1.0;
-  EXPECT_EQ(ErrorField(m.Validate()), "type2_rad");
+  EXPECT_EQ(util::ErrorField(m.Validate()), "type2_rad");
 }
 
 }  // namespace

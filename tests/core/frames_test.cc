@@ -6,7 +6,7 @@
 #include <cmath>
 #include <random>
 
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::core {
 namespace {
@@ -64,7 +64,7 @@ TEST(WorkFrameTest, ValidationNamesTheFieldAndRule) {
   absl::Status s = f.Validate("frame");
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(s.message(), "frame.rotation_rad = nan must be finite");
-  EXPECT_EQ(ErrorField(s), "frame.rotation_rad");
+  EXPECT_EQ(util::ErrorField(s), "frame.rotation_rad");
   f.rotation_rad = 7.0;
   s = f.Validate("frame");
   EXPECT_THAT(std::string(s.message()),

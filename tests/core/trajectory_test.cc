@@ -6,8 +6,8 @@
 #include <cmath>
 #include <memory>
 
-#include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
+#include "d2delta/util/error_info.h"
 #include "tests/core/test_util.h"
 
 namespace d2delta::core {
@@ -250,7 +250,7 @@ TEST(TrajectoryTest, PathsIntoASingularityMarginAreRejected) {
   auto t = Trajectory::PlanToolPath(
       Geometry(), IkOf(a), ToolPath::Line(a, d).value(), MotionLimits(), type2);
   ASSERT_EQ(t.status().code(), absl::StatusCode::kOutOfRange);
-  EXPECT_EQ(ErrorReason(t.status()), kReasonSingularity);
+  EXPECT_EQ(util::ErrorReason(t.status()), util::kReasonSingularity);
   EXPECT_THAT(std::string(t.status().message()), HasSubstr("Type-2"));
   PlanOptions type1;
   type1.margins = {0.2, 0.0};

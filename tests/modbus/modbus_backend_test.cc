@@ -23,10 +23,10 @@
 #include <thread>
 #include <vector>
 
-#include "d2delta/core/error_info.h"
 #include "d2delta/core/sim_backend.h"
 #include "d2delta/modbus/cia402.h"
 #include "d2delta/modbus/fake_drive.h"
+#include "d2delta/util/error_info.h"
 #include "tests/modbus/pty_pair.h"
 #include "tests/skip_or_fail.h"
 
@@ -198,7 +198,7 @@ TEST(ModbusOptionsTest, MessagesNameTheField) {
     EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << c.message;
     EXPECT_EQ(s.message(), c.message);
     if (!c.field.empty()) {
-      EXPECT_EQ(core::ErrorField(s), c.field) << s;
+      EXPECT_EQ(util::ErrorField(s), c.field) << s;
     }
   }
 }

@@ -12,7 +12,8 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
+#include "d2delta/util/sha256.h"
 #include "grpc/health/v1/health.pb.h"
 
 namespace d2delta::server {
@@ -25,11 +26,6 @@ constexpr char kAbcSha256[] =
     "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad";
 constexpr char kEmptySha256[] =
     "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855";
-
-TEST(Sha256HexTest, MatchesTheStandardVectors) {
-  EXPECT_EQ(Sha256Hex("abc"), kAbcSha256);
-  EXPECT_EQ(Sha256Hex(""), kEmptySha256);
-}
 
 TEST(RoleTest, NamesRoundTripAndUnknownOnesAreNamed) {
   for (Role r : {Role::kObserver, Role::kOperator, Role::kAdmin}) {
@@ -164,8 +160,9 @@ class AuthorizerTest : public ::testing::Test {
  protected:
   void SetUp() override {
     path_ = ::testing::TempDir() + "/access_test_tokens.yaml";
-    Write(absl::StrCat("tokens:\n", Entry("plc", "operator", kAbcSha256),
-                       Entry("viewer", "observer", Sha256Hex("v-token"))));
+    Write(
+        absl::StrCat("tokens:\n", Entry("plc", "operator", kAbcSha256),
+                     Entry("viewer", "observer", util::Sha256Hex("v-token"))));
     absl::StatusOr<MethodRoles> roles = MethodRoles::ForAllServices();
     ASSERT_TRUE(roles.ok());
     auth_ = std::make_unique<Authorizer>(*roles, &log_);
@@ -216,8 +213,8 @@ TEST_F(AuthorizerTest, TokensDecideByRole) {
     EXPECT_THAT(std::string(c.status().message()),
                 ::testing::Not(HasSubstr("abc")));
   }
-  EXPECT_EQ(core::ErrorReason(Call("GetMotion", {}).status()), "TOKEN_MISSING");
-  EXPECT_EQ(core::ErrorReason(Call("GetMotion", {"Bearer abd"}).status()),
+  EXPECT_EQ(util::ErrorReason(Call("GetMotion", {}).status()), "TOKEN_MISSING");
+  EXPECT_EQ(util::ErrorReason(Call("GetMotion", {"Bearer abd"}).status()),
             "TOKEN_INVALID");
   // The operator may move, the observer may only read and stop.
   absl::StatusOr<Caller> plc = Call("MoveLinear", {"Bearer abc"});
@@ -232,7 +229,7 @@ TEST_F(AuthorizerTest, TokensDecideByRole) {
   EXPECT_THAT(std::string(denied.status().message()),
               HasSubstr("MoveLinear needs the role operator; \"viewer\" is "
                         "observer"));
-  EXPECT_EQ(core::ErrorReason(denied.status()), "ROLE_INSUFFICIENT");
+  EXPECT_EQ(util::ErrorReason(denied.status()), "ROLE_INSUFFICIENT");
   // Nobody below admin applies a calibration.
   EXPECT_EQ(auth_
                 ->Authorize("d2delta.v1.CalibrationService", "ApplyCalibration",
@@ -244,7 +241,8 @@ TEST_F(AuthorizerTest, TokensDecideByRole) {
 
 TEST_F(AuthorizerTest, ReloadSwapsTheTableAndABrokenFileKeepsTheOld) {
   ASSERT_TRUE(auth_->Load(path_).ok());
-  Write(absl::StrCat("tokens:\n", Entry("plc", "admin", Sha256Hex("new"))));
+  Write(
+      absl::StrCat("tokens:\n", Entry("plc", "admin", util::Sha256Hex("new"))));
   ASSERT_TRUE(auth_->Reload().ok());
   EXPECT_EQ(Call("GetMotion", {"Bearer abc"}).status().code(),
             absl::StatusCode::kUnauthenticated);  // revoked

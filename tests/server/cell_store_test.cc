@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::server {
 namespace {
@@ -71,8 +71,8 @@ TEST(CellStoreTest, NamesAreCheckedAndNeverSilentlyOverwritten) {
   const absl::Status again = store->PutPoint("pick", Pose(0.2, 0.2), false);
   EXPECT_EQ(again.code(), absl::StatusCode::kAlreadyExists);
   EXPECT_THAT(std::string(again.message()), HasSubstr("replace"));
-  EXPECT_EQ(core::ErrorField(again), "point_id");
-  EXPECT_EQ(core::ErrorReason(again), core::kReasonNameTaken);
+  EXPECT_EQ(util::ErrorField(again), "point_id");
+  EXPECT_EQ(util::ErrorReason(again), util::kReasonNameTaken);
   EXPECT_EQ(store->Snapshot()->points.at("pick").joints.theta1_rad, 0.1);
   ASSERT_TRUE(store->PutPoint("pick", Pose(0.2, 0.2), true).ok());
   EXPECT_EQ(store->Snapshot()->points.at("pick").joints.theta1_rad, 0.2);

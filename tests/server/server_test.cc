@@ -16,11 +16,11 @@
 
 #include "d2delta/client/client.h"
 #include "d2delta/core/differential.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/path_check.h"
 #include "d2delta/core/workspace.h"
 #include "d2delta/core/workspace_boundary.h"
+#include "d2delta/util/error_info.h"
 #include "google/rpc/error_details.pb.h"
 #include "google/rpc/status.pb.h"
 
@@ -130,7 +130,7 @@ TEST_F(ServerTest, InverseKinematicsInEachForm) {
   mode.set_all_solutions(true);
   const absl::Status s = c.InverseKinematics(mode).status();
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(core::ErrorField(s), "working_mode");
+  EXPECT_EQ(util::ErrorField(s), "working_mode");
 }
 
 TEST_F(ServerTest, InvalidInputCarriesBadRequestDetails) {
@@ -224,7 +224,7 @@ TEST_F(ServerTest, ErrorsHaveTheDocumentedCodes) {
   for (const Case& k : cases) {
     EXPECT_EQ(k.status.code(), k.code) << k.status;
     if (*k.field) {
-      EXPECT_EQ(core::ErrorField(k.status), k.field) << k.status;
+      EXPECT_EQ(util::ErrorField(k.status), k.field) << k.status;
     }
   }
 }

@@ -3,16 +3,13 @@
 #include <grpcpp/support/client_interceptor.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
-#include <cstring>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/string_view.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
+#include "d2delta/util/file_text.h"
 #include "google/rpc/error_details.pb.h"
 #include "google/rpc/status.pb.h"
 #include "grpc/health/v1/health.grpc.pb.h"
@@ -30,7 +27,7 @@ absl::Status FromGrpcStatus(const grpc::Status& status) {
       google::rpc::ErrorInfo info;
       if (any.UnpackTo(&info)) {
         auto field = info.metadata().find("field");
-        out = core::WithErrorInfo(
+        out = util::WithErrorInfo(
             out, info.reason(),
             field == info.metadata().end() ? "" : field->second);
       }
@@ -76,14 +73,7 @@ class BearerTokenFactory final
 
 absl::StatusOr<std::string> ReadFile(const std::string& path,
                                      absl::string_view what) {
-  std::ifstream in(path);
-  if (!in) {
-    return absl::NotFoundError(absl::StrCat(
-        what, " \"", path, "\" cannot be read: ", std::strerror(errno)));
-  }
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
+  return util::ReadFileText(path, what);
 }
 
 absl::StatusOr<std::shared_ptr<grpc::ChannelCredentials>> Credentials(

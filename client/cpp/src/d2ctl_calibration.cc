@@ -4,13 +4,12 @@
 #include <google/protobuf/util/json_util.h>
 
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 
 #include "absl/strings/str_cat.h"
 #include "d2ctl_calibration_job.h"
 #include "d2ctl_capture.h"
 #include "d2ctl_common.h"
+#include "d2delta/util/file_text.h"
 
 namespace d2delta::client::cli {
 namespace {
@@ -23,15 +22,14 @@ namespace pb = google::protobuf;
 // "geometry". Only lengths and offsets are taken from a result: limits and
 // modes stay the configuration's.
 absl::StatusOr<v1::Geometry> ReadGeometry(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return absl::NotFoundError(absl::StrCat("cannot read ", path));
-  std::stringstream text;
-  text << in.rdbuf();
+  absl::StatusOr<std::string> read = util::ReadFileText(path, "geometry file");
+  if (!read.ok()) return read.status();
+  const std::string& text = *read;
   pb::util::JsonParseOptions strict;
   v1::Geometry g;
-  if (pb::util::JsonStringToMessage(text.str(), &g, strict).ok()) return g;
+  if (pb::util::JsonStringToMessage(text, &g, strict).ok()) return g;
   pb::Struct root;
-  if (!pb::util::JsonStringToMessage(text.str(), &root).ok()) {
+  if (!pb::util::JsonStringToMessage(text, &root).ok()) {
     return absl::InvalidArgumentError(absl::StrCat(path, " is not JSON"));
   }
   auto it = root.fields().find("calibrated_geometry");

@@ -3,13 +3,13 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <sstream>
 #include <vector>
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "d2ctl_common.h"
+#include "d2delta/util/file_text.h"
 
 namespace d2delta::client::cli {
 namespace {
@@ -124,11 +124,9 @@ void PrintProgress(const v1::CalibrationJob& j) {
 }
 
 absl::Status ReadFile(const std::string& path, std::string* text) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat("cannot read ", path));
-  std::stringstream s;
-  s << in.rdbuf();
-  *text = s.str();
+  absl::StatusOr<std::string> read = util::ReadFileText(path);
+  if (!read.ok()) return read.status();
+  *text = *std::move(read);
   return absl::OkStatus();
 }
 

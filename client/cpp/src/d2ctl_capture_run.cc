@@ -4,9 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -14,7 +12,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "d2ctl_capture.h"
-#include "d2delta/calibration/csv_table.h"
+#include "d2delta/util/csv_table.h"
+#include "d2delta/util/file_text.h"
 
 namespace d2delta::client::cli {
 namespace {
@@ -225,14 +224,14 @@ absl::StatusOr<CapturedPose> SettleAndRecord(Client& client,
 
 absl::StatusOr<std::vector<CapturePose>> ParsePosesCsv(
     absl::string_view text, absl::string_view source) {
-  const calibration::CsvTable table = calibration::SplitCsv(text);
+  const util::CsvTable table = util::SplitCsv(text);
   if (table.header_line == 0) {
     return absl::InvalidArgumentError(absl::StrCat(
         source, ": no header row (it must name theta1_rad and theta4_rad)"));
   }
-  calibration::LineErrorsOptions errors_options;
+  util::LineErrorsOptions errors_options;
   errors_options.max_listed = kMaxListed;
-  calibration::LineErrors bad(source, errors_options);
+  util::LineErrors bad(source, errors_options);
   int column[2] = {-1, -1};
   const char* const kNames[2] = {"theta1_rad", "theta4_rad"};
   for (int k = 0; k < 2; ++k) {
@@ -253,7 +252,7 @@ absl::StatusOr<std::vector<CapturePose>> ParsePosesCsv(
   if (!bad.empty()) return bad.ToStatus();
 
   std::vector<CapturePose> poses;
-  for (const calibration::CsvRow& row : table.rows) {
+  for (const util::CsvRow& row : table.rows) {
     if (row.fields.size() != table.header.size()) {
       bad.Add(row.line, absl::StrCat("expected ", table.header.size(),
                                      " fields, found ", row.fields.size()));
@@ -294,11 +293,9 @@ absl::StatusOr<std::vector<CapturePose>> ParsePosesCsv(
 
 absl::StatusOr<std::vector<CapturePose>> ReadPosesFile(
     const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat("cannot open '", path, "'"));
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParsePosesCsv(text.str(), path);
+  absl::StatusOr<std::string> text = util::ReadFileText(path, "poses file");
+  if (!text.ok()) return text.status();
+  return ParsePosesCsv(*text, path);
 }
 
 std::string CaptureCsvHeader() {

@@ -1,26 +1,12 @@
 #include "d2ctl_token.h"
 
-#include <openssl/evp.h>
 #include <openssl/rand.h>
 
 #include <cstdio>
 
+#include "d2delta/util/sha256.h"
+
 namespace d2delta::client::cli {
-namespace {
-
-constexpr char kHex[] = "0123456789abcdef";
-
-std::string Hex(const unsigned char* bytes, unsigned int n) {
-  std::string out;
-  for (unsigned int i = 0; i < n; ++i) {
-    out.push_back(kHex[bytes[i] >> 4]);
-    out.push_back(kHex[bytes[i] & 0xF]);
-  }
-  return out;
-}
-
-}  // namespace
-
 CLI::App* AddTokenCommand(CLI::App& app, TokenArgs& a) {
   CLI::App* token = app.add_subcommand(
       "token", "bearer tokens for the server's tokens file (offline)");
@@ -41,17 +27,15 @@ int RunTokenCommand(const TokenArgs& a) {
     std::fprintf(stderr, "d2ctl: no random bytes from OpenSSL\n");
     return 1;
   }
-  const std::string token = "d2d_" + Hex(secret, sizeof(secret));
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int length = 0;
-  EVP_Digest(token.data(), token.size(), digest, &length, EVP_sha256(),
-             nullptr);
+  const std::string token =
+      "d2d_" + util::HexLower(absl::string_view(
+                   reinterpret_cast<const char*>(secret), sizeof(secret)));
   std::printf(
       "token (give it to %s; it is shown only now):\n  %s\n"
       "entry for the server's tokens file (then SIGHUP d2deltad):\n"
       "  - name: %s\n    role: %s\n    sha256: %s\n",
       a.name.c_str(), token.c_str(), a.name.c_str(), a.role.c_str(),
-      Hex(digest, length).c_str());
+      util::Sha256Hex(token).c_str());
   return 0;
 }
 

@@ -11,8 +11,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/modbus/cia402.h"
+#include "d2delta/util/error_info.h"
 #include "modbus_backend_impl.h"
 
 namespace d2delta::modbus {
@@ -445,12 +445,12 @@ bool ModbusBackend::referenced() const {
 absl::Status ModbusBackend::SetDigitalOutput(int index, bool value) {
   const int count = options_.digital_outputs.count;
   if (index < 0 || index >= count) {
-    return core::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
+    return util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
                                    "digital output ", index,
                                    " does not exist (the modbus backend has ",
                                    count, count == 1 ? " output" : " outputs",
                                    ": modbus.digital_outputs.count)")),
-                               core::kReasonInvalidValue, "index");
+                               util::kReasonInvalidValue, "index");
   }
   // The loop may call this: a bit under the short lock, no I/O here.
   std::lock_guard<std::mutex> lock(mu_);

@@ -5,20 +5,20 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "d2delta/core/error_info.h"
 #include "d2delta/modbus/modbus_backend.h"
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::modbus {
 namespace {
 
-using core::kReasonInvalidValue;
-using core::WithErrorInfo;
+using util::kReasonInvalidValue;
+using util::WithErrorInfo;
 
 std::string Num(double v) { return absl::StrFormat("%.6g", v); }
 
 absl::Status Invalid(const std::string& field, const std::string& message) {
-  return WithErrorInfo(absl::InvalidArgumentError(message), kReasonInvalidValue,
-                       field);
+  return util::WithErrorInfo(absl::InvalidArgumentError(message),
+                             util::kReasonInvalidValue, field);
 }
 
 absl::Status IntIn(const std::string& field, int64_t value, int64_t lo,
@@ -42,11 +42,11 @@ absl::Status PositiveFinite(const std::string& field, double value) {
 /// `status` (from a nested Validate) with its message and field prefixed.
 absl::Status Prefixed(const std::string& prefix, const absl::Status& status) {
   if (status.ok()) return status;
-  const std::string field = core::ErrorField(status);
-  const std::string reason = core::ErrorReason(status);
-  return WithErrorInfo(
+  const std::string field = util::ErrorField(status);
+  const std::string reason = util::ErrorReason(status);
+  return util::WithErrorInfo(
       absl::Status(status.code(), absl::StrCat(prefix, status.message())),
-      reason.empty() ? kReasonInvalidValue : reason,
+      reason.empty() ? util::kReasonInvalidValue : reason,
       field.empty() ? "" : prefix + field);
 }
 

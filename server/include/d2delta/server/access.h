@@ -35,9 +35,6 @@ absl::string_view RoleName(Role role);
 /// @return INVALID_ARGUMENT naming the value and the known roles.
 absl::StatusOr<Role> ParseRole(absl::string_view name);
 
-/// Lowercase hex SHA-256 of `bytes` (64 digits).
-std::string Sha256Hex(absl::string_view bytes);
-
 /// An authenticated caller.
 struct Caller {
   /// The token's name ("anonymous" when authentication is off).

@@ -5,8 +5,8 @@
 /// The C++ client of d2deltad: one typed method per RPC, each returning
 /// absl::StatusOr of the response message. A gRPC error becomes an
 /// absl::Status with the same code and message; the server's ErrorInfo
-/// reason and field are kept as payloads (d2delta/core/error_info.h:
-/// ErrorReason(), ErrorField()).
+/// reason and field are kept as payloads (d2delta/util/error_info.h:
+/// util::ErrorReason(), util::ErrorField()).
 ///
 /// Motion conveniences mirror the Python client (d2delta/_motion.py):
 ///

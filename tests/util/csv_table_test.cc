@@ -2,7 +2,7 @@
 // numbers (BOM, CRLF, blank lines and comments), and the one error that
 // lists bad lines, capped but with the complete count.
 
-#include "d2delta/calibration/csv_table.h"
+#include "d2delta/util/csv_table.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
-namespace d2delta::calibration {
+namespace d2delta::util {
 namespace {
 
 using ::testing::ElementsAre;
@@ -21,7 +21,7 @@ using ::testing::HasSubstr;
 using ::testing::Not;
 
 TEST(SplitCsvTest, SkipsBomCrlfBlankLinesAndCommentsKeepingLineNumbers) {
-  const CsvTable t = SplitCsv(
+  const util::CsvTable t = util::SplitCsv(
       "\xEF\xBB\xBF# a comment\r\n"  // 1
       "  a , b,c  \r\n"              // 2 header
       "\r\n"                         // 3 blank
@@ -43,7 +43,7 @@ TEST(SplitCsvTest, SkipsBomCrlfBlankLinesAndCommentsKeepingLineNumbers) {
 
 TEST(SplitCsvTest, NoHeaderInAnEmptyOrCommentOnlyText) {
   for (const char* text : {"", "\n\n", "\xEF\xBB\xBF", "# only\r\n  \n"}) {
-    const CsvTable t = SplitCsv(text);
+    const util::CsvTable t = util::SplitCsv(text);
     EXPECT_EQ(t.header_line, 0) << text;
     EXPECT_TRUE(t.header.empty()) << text;
     EXPECT_TRUE(t.rows.empty()) << text;
@@ -52,18 +52,18 @@ TEST(SplitCsvTest, NoHeaderInAnEmptyOrCommentOnlyText) {
 
 TEST(SplitCsvTest, QuotesStayUnlessUnquoting) {
   const std::string text = "\"a\", \" b \"\n\"1\",\"\n";
-  const CsvTable kept = SplitCsv(text);
+  const util::CsvTable kept = util::SplitCsv(text);
   EXPECT_THAT(kept.header, ElementsAre("\"a\"", "\" b \""));
-  CsvSplitOptions options;
+  util::CsvSplitOptions options;
   options.unquote = true;
-  const CsvTable unquoted = SplitCsv(text, options);
+  const util::CsvTable unquoted = util::SplitCsv(text, options);
   EXPECT_THAT(unquoted.header, ElementsAre("a", "b"));
   ASSERT_EQ(unquoted.rows.size(), 1u);
   EXPECT_THAT(unquoted.rows[0].fields, ElementsAre("1", "\""));  // lone quote
 }
 
 TEST(LineErrorsTest, ListsEveryLineAndCountsLinesNotMessages) {
-  LineErrors errors("poses.csv");
+  util::LineErrors errors("poses.csv");
   EXPECT_TRUE(errors.empty());
   errors.Add(3, "theta4_rad = 'zz' is not a number");
   errors.Add(3, "theta1_rad is empty");  // the same line: still one
@@ -77,20 +77,20 @@ TEST(LineErrorsTest, ListsEveryLineAndCountsLinesNotMessages) {
             "  line 3: theta4_rad = 'zz' is not a number\n"
             "  line 3: theta1_rad is empty\n"
             "  line 5: expected 2 fields, found 1");
-  EXPECT_EQ(core::ErrorField(s), "");
+  EXPECT_EQ(util::ErrorField(s), "");
 }
 
 TEST(LineErrorsTest, OneBadLineIsSingular) {
-  LineErrors errors("s.csv");
+  util::LineErrors errors("s.csv");
   errors.Add(2, "x_mm is empty");
   EXPECT_EQ(errors.ToStatus().message(),
             "s.csv: 1 bad line, nothing read:\n  line 2: x_mm is empty");
 }
 
 TEST(LineErrorsTest, ListIsCappedButCountIsComplete) {
-  LineErrorsOptions options;
+  util::LineErrorsOptions options;
   options.max_listed = 3;
-  LineErrors errors("many.csv", options);
+  util::LineErrors errors("many.csv", options);
   for (int line = 2; line <= 31; ++line) errors.Add(line, "bad");
   EXPECT_EQ(errors.count(), 30);
   const std::string m(errors.ToStatus().message());
@@ -99,14 +99,14 @@ TEST(LineErrorsTest, ListIsCappedButCountIsComplete) {
   EXPECT_THAT(m, Not(HasSubstr("line 5:")));
   EXPECT_THAT(m, EndsWith("\n  ... and 27 more bad lines"));
 
-  LineErrors one_more("x.csv", options);
+  util::LineErrors one_more("x.csv", options);
   for (int line = 1; line <= 4; ++line) one_more.Add(line, "bad");
   EXPECT_THAT(std::string(one_more.ToStatus().message()),
               EndsWith("\n  ... and 1 more bad line"));
 }
 
 TEST(LineErrorsTest, EntriesAndUnknownLinesCountEach) {
-  LineErrors errors("s.json");
+  util::LineErrors errors("s.json");
   errors.Add(0, "sample 2 (line unknown): not an object");
   errors.Add(0, "sample 3 (line unknown): not an object");
   errors.AddEntry("as given");
@@ -121,13 +121,13 @@ TEST(LineErrorsTest, EntriesAndUnknownLinesCountEach) {
 }
 
 TEST(LineErrorsTest, WordingAndErrorInfoAreConfigurable) {
-  LineErrorsOptions options;
+  util::LineErrorsOptions options;
   options.max_listed = 1;
   options.singular = "problem";
   options.plural = "problems";
   options.outcome = "nothing merged";
   options.error_field = "merge";
-  LineErrors errors("merge", options);
+  util::LineErrors errors("merge", options);
   errors.AddEntry("a.csv:2: [empty] x is empty");
   errors.AddEntry("b.csv:2: [empty] y is empty");
   errors.AddEntry("b.csv:3: [empty] y is empty");
@@ -136,14 +136,14 @@ TEST(LineErrorsTest, WordingAndErrorInfoAreConfigurable) {
             "merge: 3 problems, nothing merged:\n"
             "  a.csv:2: [empty] x is empty\n"
             "  ... and 2 more problems");
-  EXPECT_EQ(core::ErrorReason(s), core::kReasonInvalidValue);
-  EXPECT_EQ(core::ErrorField(s), "merge");
+  EXPECT_EQ(util::ErrorReason(s), util::kReasonInvalidValue);
+  EXPECT_EQ(util::ErrorField(s), "merge");
 }
 
 TEST(LineErrorsTest, NothingListedWithACapOfZero) {
-  LineErrorsOptions options;
+  util::LineErrorsOptions options;
   options.max_listed = 0;
-  LineErrors errors("z.csv", options);
+  util::LineErrors errors("z.csv", options);
   errors.Add(2, "bad");
   errors.Add(3, "bad");
   EXPECT_EQ(errors.ToStatus().message(),
@@ -151,4 +151,4 @@ TEST(LineErrorsTest, NothingListedWithACapOfZero) {
 }
 
 }  // namespace
-}  // namespace d2delta::calibration
+}  // namespace d2delta::util

@@ -1,5 +1,5 @@
-#ifndef D2DELTA_CORE_ERROR_INFO_H_
-#define D2DELTA_CORE_ERROR_INFO_H_
+#ifndef D2DELTA_UTIL_ERROR_INFO_H_
+#define D2DELTA_UTIL_ERROR_INFO_H_
 
 /// @file
 /// Machine-readable details on core errors, carried as absl::Status payloads:
@@ -12,7 +12,7 @@
 
 #include "absl/status/status.h"
 
-namespace d2delta::core {
+namespace d2delta::util {
 
 /// Reasons used by the core.
 inline constexpr char kReasonNotFinite[] = "NOT_FINITE";
@@ -36,6 +36,6 @@ std::string ErrorReason(const absl::Status& status);
 /// The field attached by WithErrorInfo, or "" if none.
 std::string ErrorField(const absl::Status& status);
 
-}  // namespace d2delta::core
+}  // namespace d2delta::util
 
-#endif  // D2DELTA_CORE_ERROR_INFO_H_
+#endif  // D2DELTA_UTIL_ERROR_INFO_H_

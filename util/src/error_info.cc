@@ -1,8 +1,8 @@
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
 #include "absl/strings/cord.h"
 
-namespace d2delta::core {
+namespace d2delta::util {
 namespace {
 
 constexpr char kReasonUrl[] = "type.d2delta.dev/d2delta.core.ErrorReason";
@@ -31,4 +31,4 @@ std::string ErrorField(const absl::Status& status) {
   return Payload(status, kFieldUrl);
 }
 
-}  // namespace d2delta::core
+}  // namespace d2delta::util

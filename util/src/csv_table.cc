@@ -1,4 +1,4 @@
-#include "d2delta/calibration/csv_table.h"
+#include "d2delta/util/csv_table.h"
 
 #include <algorithm>
 #include <string>
@@ -9,9 +9,9 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
-#include "d2delta/core/error_info.h"
+#include "d2delta/util/error_info.h"
 
-namespace d2delta::calibration {
+namespace d2delta::util {
 namespace {
 
 std::vector<std::string> SplitFields(absl::string_view raw,
@@ -87,8 +87,8 @@ absl::Status LineErrors::ToStatus() const {
     absl::StrAppend(&text, "\n  ... and ", more, " more ", noun(more));
   absl::Status status = absl::InvalidArgumentError(text);
   if (options_.error_field.empty()) return status;
-  return core::WithErrorInfo(std::move(status), core::kReasonInvalidValue,
-                             options_.error_field);
+  return WithErrorInfo(std::move(status), kReasonInvalidValue,
+                       options_.error_field);
 }
 
-}  // namespace d2delta::calibration
+}  // namespace d2delta::util

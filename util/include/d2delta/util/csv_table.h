@@ -1,5 +1,5 @@
-#ifndef D2DELTA_CALIBRATION_CSV_TABLE_H_
-#define D2DELTA_CALIBRATION_CSV_TABLE_H_
+#ifndef D2DELTA_UTIL_CSV_TABLE_H_
+#define D2DELTA_UTIL_CSV_TABLE_H_
 
 /// @file
 /// The CSV layer shared by the readers of samples (samples.h), of capture
@@ -13,7 +13,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
 
-namespace d2delta::calibration {
+namespace d2delta::util {
 
 /// One data row of a CsvTable.
 struct CsvRow {
@@ -61,7 +61,7 @@ struct LineErrorsOptions {
   std::string plural = "bad lines";
   /// What did not happen because of them.
   std::string outcome = "nothing read";
-  /// Not empty: the error carries core::WithErrorInfo(INVALID_VALUE, this
+  /// Not empty: the error carries WithErrorInfo(INVALID_VALUE, this
   /// field).
   std::string error_field;
 };
@@ -108,6 +108,6 @@ class LineErrors {
   std::vector<std::string> listed_;
 };
 
-}  // namespace d2delta::calibration
+}  // namespace d2delta::util
 
-#endif  // D2DELTA_CALIBRATION_CSV_TABLE_H_
+#endif  // D2DELTA_UTIL_CSV_TABLE_H_

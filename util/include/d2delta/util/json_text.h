@@ -1,5 +1,5 @@
-#ifndef D2DELTA_CORE_JSON_TEXT_H_
-#define D2DELTA_CORE_JSON_TEXT_H_
+#ifndef D2DELTA_UTIL_JSON_TEXT_H_
+#define D2DELTA_UTIL_JSON_TEXT_H_
 
 /// @file
 /// JSON string literals, for the few places that write JSON by hand (the
@@ -10,7 +10,7 @@
 
 #include "absl/strings/string_view.h"
 
-namespace d2delta::core {
+namespace d2delta::util {
 
 /// `text` as a JSON string literal: in double quotes, with `"` and `\`
 /// escaped, `\n`, `\t` and `\r` as their short escapes, the other control
@@ -18,6 +18,6 @@ namespace d2delta::core {
 /// UTF-8 passes through; the caller is responsible for its validity).
 std::string JsonQuote(absl::string_view text);
 
-}  // namespace d2delta::core
+}  // namespace d2delta::util
 
-#endif  // D2DELTA_CORE_JSON_TEXT_H_
+#endif  // D2DELTA_UTIL_JSON_TEXT_H_

@@ -1,8 +1,8 @@
-#include "d2delta/core/json_text.h"
+#include "d2delta/util/json_text.h"
 
 #include <cstdio>
 
-namespace d2delta::core {
+namespace d2delta::util {
 
 std::string JsonQuote(absl::string_view text) {
   std::string out;
@@ -40,4 +40,4 @@ std::string JsonQuote(absl::string_view text) {
   return out;
 }
 
-}  // namespace d2delta::core
+}  // namespace d2delta::util
