@@ -46,7 +46,7 @@ struct Fixture {
     server::ServerSettings settings;
     settings.listen_address = "127.0.0.1:0";
     settings.state_dir = "/tmp/d2delta-bench-hand-over-state";
-    settings.sim.initial_position =
+    settings.rest_position =
         core::InverseKinematics(settings.geometry, {0, -150}).value();
     server = server::Server::Start(settings, &log).value();
     channel = grpc::CreateChannel(server->address(),

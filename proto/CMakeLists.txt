@@ -23,7 +23,9 @@ set(D2DELTA_PROTOS
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/motion_service.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/calibration_service.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/cell_service.proto
-  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/config/v1/server_config.proto)
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/config/v1/server_config.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/config/v1/sim_config.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/config/v1/modbus_config.proto)
 set(D2DELTA_SERVICE_PROTOS
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/robot_service.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/kinematics_service.proto
@@ -139,3 +141,4 @@ install(TARGETS d2delta_proto_messages d2delta_proto EXPORT d2deltaTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY d2delta DESTINATION ${CMAKE_INSTALL_DATADIR}/d2delta/proto
         FILES_MATCHING PATTERN "*.proto")
+add_subdirectory(yaml)

@@ -30,7 +30,6 @@ add_library(d2delta_server
   src/convert.cc
   src/config.cc
   src/motion_config.cc
-  src/modbus_config.cc
   src/robot_service.cc
   src/kinematics_service.cc
   src/workspace_service.cc
@@ -58,10 +57,11 @@ target_include_directories(d2delta_server
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(d2delta_server
-  PUBLIC d2delta::core d2delta::calibration d2delta::modbus d2delta::proto
+  PUBLIC d2delta::core d2delta::calibration d2delta::proto d2delta::config_yaml
          gRPC::grpc++
          absl::time
-  PRIVATE gRPC::grpc++_reflection yaml-cpp OpenSSL::Crypto PkgConfig::HTTPLIB)
+  PRIVATE d2delta::builtin_backends gRPC::grpc++_reflection yaml-cpp
+          OpenSSL::Crypto PkgConfig::HTTPLIB)
 d2delta_target_warnings(d2delta_server)
 
 add_executable(d2deltad src/d2deltad_main.cc)

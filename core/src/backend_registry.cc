@@ -34,13 +34,4 @@ std::vector<std::string> BackendRegistry::Names() const {
   return names;
 }
 
-void RegisterBuiltinBackends(BackendRegistry* registry) {
-  (void)registry->Register(
-      "sim",
-      [](const BackendConfig& c) -> absl::StatusOr<std::unique_ptr<Backend>> {
-        if (absl::Status s = c.sim.Validate(); !s.ok()) return s;
-        return std::unique_ptr<Backend>(new SimBackend(c.sim, c.clock));
-      });
-}
-
 }  // namespace d2delta::core

@@ -345,6 +345,11 @@ std::string SimBackend::first_setpoint_violation() const {
   return first_violation_;
 }
 
+SetpointAudit SimBackend::setpoint_audit() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return {checked_, checked_moving_, violations_, first_violation_};
+}
+
 absl::StatusCode SimBackend::WriteSetpoint(const JointSetpoint& sp) {
   std::lock_guard<std::mutex> lock(mu_);
   ++checked_;
@@ -409,6 +414,32 @@ absl::Status SimBackend::SetDigitalOutput(int index, bool value) {
     output_log_.push_back({index, value, sim_time_ns_});
   }
   return absl::OkStatus();
+}
+
+void SimBackend::SetFault(InjectedFault fault, bool active) {
+  SimFault f = SimFault::kDriveTheta1;
+  switch (fault) {
+    case InjectedFault::kEmergencyStop:
+      SetEmergencyStop(active);
+      return;
+    case InjectedFault::kDriveTheta1:
+      f = SimFault::kDriveTheta1;
+      break;
+    case InjectedFault::kDriveTheta4:
+      f = SimFault::kDriveTheta4;
+      break;
+    case InjectedFault::kEncoderDropout:
+      f = SimFault::kEncoderDropout;
+      break;
+    case InjectedFault::kCommTimeout:
+      f = SimFault::kCommTimeout;
+      break;
+  }
+  if (active) {
+    InjectFault(f);
+  } else {
+    ClearFault(f);
+  }
 }
 
 void SimBackend::InjectFault(SimFault fault) {

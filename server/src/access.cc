@@ -9,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "d2delta/config/v1/server_config.pb.h"
+#include "d2delta/config_yaml/yaml_message.h"
 #include "d2delta/server/config.h"
 #include "d2delta/util/error_info.h"
 #include "d2delta/util/file_text.h"
@@ -68,7 +69,10 @@ absl::StatusOr<Role> ParseRole(absl::string_view name) {
 absl::StatusOr<TokenTable> TokenTable::Parse(absl::string_view yaml,
                                              absl::string_view source) {
   config::v1::TokensFile file;
-  if (absl::Status s = ParseYamlInto(yaml, source, &file); !s.ok()) return s;
+  if (absl::Status s = config_yaml::ParseYamlInto(yaml, source, &file);
+      !s.ok()) {
+    return s;
+  }
   TokenTable table;
   absl::flat_hash_map<std::string, int> names;
   for (int i = 0; i < file.tokens_size(); ++i) {

@@ -3,20 +3,27 @@
 #include <google/protobuf/util/json_util.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <map>
+#include <memory>
 #include <tuple>
+#include <vector>
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "d2delta/backends/builtin_backends.h"
+#include "d2delta/config_yaml/yaml_message.h"
+#include "d2delta/core/kinematics.h"
 #include "d2delta/server/convert.h"
 #include "d2delta/util/error_info.h"
 #include "d2delta/util/file_text.h"
 #include "d2delta/util/json_text.h"
-#include "modbus_config.h"
 #include "motion_config.h"
 #include "security_config.h"
 
@@ -24,86 +31,6 @@ namespace d2delta::server {
 namespace {
 
 using util::JsonQuote;
-
-// A plain (unquoted) YAML scalar as JSON: numbers and booleans bare, the rest
-// as strings. Quoted scalars stay strings.
-std::string ScalarToJson(const YAML::Node& n) {
-  const std::string& v = n.Scalar();
-  if (n.Tag() == "!") return util::JsonQuote(v);
-  if (v == "true" || v == "false") return v;
-  if (v == "null" || v == "~") return "null";
-  char* end = nullptr;
-  errno = 0;
-  const double d = std::strtod(v.c_str(), &end);
-  if (!v.empty() && end == v.c_str() + v.size() && errno == 0 &&
-      std::isfinite(d)) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.17g", d);
-    return buf;
-  }
-  return util::JsonQuote(v);
-}
-
-std::string ToJson(const YAML::Node& n,
-                   const google::protobuf::Descriptor* message);
-
-// The value of a string field: scalars exactly as written.
-std::string TextToJson(const YAML::Node& n) {
-  if (n.IsScalar()) return util::JsonQuote(n.Scalar());
-  if (!n.IsSequence()) return ToJson(n, nullptr);
-  std::string out = "[";
-  for (size_t i = 0; i < n.size(); ++i) {
-    if (i) out += ",";
-    out += TextToJson(n[i]);
-  }
-  return out + "]";
-}
-
-// `message`: the schema of `n` when known (a map for that message), so that
-// a scalar for a string field stays the text as written (a hash of all
-// digits, a device named 0) instead of becoming a number.
-std::string ToJson(const YAML::Node& n,
-                   const google::protobuf::Descriptor* message) {
-  switch (n.Type()) {
-    case YAML::NodeType::Null:
-    case YAML::NodeType::Undefined:
-      return "null";
-    case YAML::NodeType::Scalar:
-      return ScalarToJson(n);
-    case YAML::NodeType::Sequence: {
-      std::string out = "[";
-      for (size_t i = 0; i < n.size(); ++i) {
-        if (i) out += ",";
-        out += ToJson(n[i], message);
-      }
-      return out + "]";
-    }
-    case YAML::NodeType::Map: {
-      std::string out = "{";
-      bool first = true;
-      for (const auto& kv : n) {
-        if (!first) out += ",";
-        first = false;
-        const std::string key = kv.first.as<std::string>();
-        const google::protobuf::FieldDescriptor* field = nullptr;
-        if (message != nullptr) {
-          field = message->FindFieldByName(key);
-          if (field == nullptr) field = message->FindFieldByCamelcaseName(key);
-        }
-        const bool text =
-            field != nullptr &&
-            field->type() == google::protobuf::FieldDescriptor::TYPE_STRING;
-        const std::string value =
-            text ? TextToJson(kv.second)
-                 : ToJson(kv.second,
-                          field != nullptr ? field->message_type() : nullptr);
-        out += util::JsonQuote(key) + ":" + value;
-      }
-      return out + "}";
-    }
-  }
-  return "null";
-}
 
 absl::Status ConfigError(absl::string_view source, absl::string_view key,
                          absl::string_view reason) {
@@ -144,37 +71,31 @@ absl::Status PrepareStateDir(const std::string& dir) {
 
 }  // namespace
 
-absl::Status ParseYamlInto(absl::string_view yaml, absl::string_view source,
-                           google::protobuf::Message* out) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(std::string(yaml));
-  } catch (const YAML::Exception& e) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(source, ":", e.mark.line + 1, ":", e.mark.column + 1,
-                     ": not valid YAML: ", e.msg));
-  }
-  out->Clear();
-  if (root.IsNull()) return absl::OkStatus();  // an empty file: all defaults
-  if (!root.IsMap()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(source, ": the top level must be a mapping of keys"));
-  }
-  google::protobuf::util::JsonParseOptions options;
-  options.ignore_unknown_fields = false;
-  const auto status = google::protobuf::util::JsonStringToMessage(
-      ToJson(root, out->GetDescriptor()), out, options);
-  if (!status.ok()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(source, ": ", std::string(status.message())));
-  }
-  return absl::OkStatus();
+core::BackendConfig BackendConfigFor(const ServerSettings& settings,
+                                     const std::string& name,
+                                     const core::Clock* clock) {
+  core::BackendConfig c;
+  c.name = name;
+  c.clock = clock;
+  auto section = settings.backend_sections.find(name);
+  if (section != settings.backend_sections.end()) c.section = section->second;
+  c.section_source = settings.config_source;
+  c.rest_position = settings.rest_position;
+  return c;
 }
 
 absl::StatusOr<config::v1::ServerConfig> ParseConfigYaml(
     absl::string_view yaml, absl::string_view source) {
   config::v1::ServerConfig config;
-  if (absl::Status s = ParseYamlInto(yaml, source, &config); !s.ok()) return s;
+  std::map<std::string, std::string> sections;
+  if (absl::Status s = config_yaml::ParseYamlSplittingSections(
+          yaml, source, &config, &sections);
+      !s.ok()) {
+    return s;
+  }
+  for (auto& [key, text] : sections) {
+    (*config.mutable_backend_sections())[key] = std::move(text);
+  }
   return config;
 }
 
@@ -198,8 +119,14 @@ bool IsLoopbackAddress(const std::string& listen_address) {
 
 absl::StatusOr<ServerSettings> ResolveSettings(
     const config::v1::ServerConfig& config, const ConfigOverrides& overrides,
-    absl::string_view source) {
+    absl::string_view source, const core::BackendRegistry* backends) {
+  core::BackendRegistry builtin;
+  if (backends == nullptr) {
+    backends::RegisterBuiltinBackends(&builtin);
+    backends = &builtin;
+  }
   ServerSettings s;
+  s.config_source = std::string(source);
   if (!config.listen_address().empty())
     s.listen_address = config.listen_address();
   if (overrides.listen_address) s.listen_address = *overrides.listen_address;
@@ -217,11 +144,22 @@ absl::StatusOr<ServerSettings> ResolveSettings(
 
   if (!config.backend().empty()) s.backend = config.backend();
   if (overrides.backend) s.backend = *overrides.backend;
-  if (s.backend != "sim" && s.backend != "modbus") {
+  const std::vector<std::string> known = backends->Names();
+  if (std::find(known.begin(), known.end(), s.backend) == known.end()) {
     return ConfigError(
         source, "backend",
-        absl::StrCat("\"", s.backend,
-                     "\" is not a known backend (known: sim, modbus)"));
+        absl::StrCat("\"", s.backend, "\" is not a known backend (known: ",
+                     absl::StrJoin(known, ", "), ")"));
+  }
+  for (const auto& [key, text] : config.backend_sections()) {
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      return ConfigError(
+          source, key,
+          absl::StrCat("neither a configuration key nor a backend's section "
+                       "(backends: ",
+                       absl::StrJoin(known, ", "), ")"));
+    }
+    s.backend_sections[key] = text;
   }
 
   std::string level = config.log_level().empty() ? "info" : config.log_level();
@@ -337,8 +275,19 @@ absl::StatusOr<ServerSettings> ResolveSettings(
   if (absl::Status st = ResolveMotionSettings(config, source, &s); !st.ok()) {
     return st;
   }
-  if (absl::Status st = ResolveModbusSettings(config, source, &s); !st.ok()) {
-    return st;
+  // Where the arm rests by default: the joints of (0, -155) mm (a
+  // simulator starts there unless its section says otherwise).
+  absl::StatusOr<core::JointAngles> rest =
+      core::InverseKinematics(s.geometry, {0.0, -155.0});
+  if (rest.ok()) s.rest_position = *rest;
+  // Each backend checks its own section: the one in use and every other
+  // one present, so a typo in a section not used today is found today.
+  for (const std::string& name : known) {
+    if (name != s.backend && s.backend_sections.count(name) == 0) continue;
+    core::SteadyClock clock;  // a factory does not touch hardware
+    absl::StatusOr<std::unique_ptr<core::Backend>> checked =
+        backends->Create(BackendConfigFor(s, name, &clock));
+    if (!checked.ok()) return checked.status();
   }
   return s;
 }

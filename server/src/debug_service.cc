@@ -1,4 +1,5 @@
-// The debug service (simulator fault injection; off unless configured).
+// The debug service: fault injection through the backend's FaultInjector
+// capability (on by default only when the backend has one).
 
 #include "absl/strings/str_cat.h"
 #include "d2delta/server/motion_runtime.h"
@@ -13,41 +14,36 @@ grpc::ServerUnaryReactor* DebugServiceImpl::InjectFault(
     v1::InjectFaultResponse* response) {
   return internal::Unary(
       ctx, sc_, "InjectFault", *request, response, [&]() -> absl::Status {
-        core::SimBackend* sim = sc_.motion->sim();
-        if (sim == nullptr) {
+        core::FaultInjector* faults = sc_.motion->fault_injector();
+        if (faults == nullptr) {
           return absl::FailedPreconditionError(
               absl::StrCat("backend \"", sc_.motion->backend_name(),
-                           "\" has no fault injection (only \"sim\")"));
+                           "\" has no fault injection (the simulator has)"));
         }
         const bool clear = request->clear();
+        core::InjectedFault fault;
         switch (request->fault()) {
           case v1::SIMULATED_FAULT_DRIVE_THETA1:
-          case v1::SIMULATED_FAULT_DRIVE_THETA4:
-          case v1::SIMULATED_FAULT_ENCODER_DROPOUT:
-          case v1::SIMULATED_FAULT_COMM_TIMEOUT: {
-            const core::SimFault f =
-                request->fault() == v1::SIMULATED_FAULT_DRIVE_THETA1
-                    ? core::SimFault::kDriveTheta1
-                : request->fault() == v1::SIMULATED_FAULT_DRIVE_THETA4
-                    ? core::SimFault::kDriveTheta4
-                : request->fault() == v1::SIMULATED_FAULT_ENCODER_DROPOUT
-                    ? core::SimFault::kEncoderDropout
-                    : core::SimFault::kCommTimeout;
-            if (clear) {
-              sim->ClearFault(f);
-            } else {
-              sim->InjectFault(f);
-            }
+            fault = core::InjectedFault::kDriveTheta1;
             break;
-          }
+          case v1::SIMULATED_FAULT_DRIVE_THETA4:
+            fault = core::InjectedFault::kDriveTheta4;
+            break;
+          case v1::SIMULATED_FAULT_ENCODER_DROPOUT:
+            fault = core::InjectedFault::kEncoderDropout;
+            break;
+          case v1::SIMULATED_FAULT_COMM_TIMEOUT:
+            fault = core::InjectedFault::kCommTimeout;
+            break;
           case v1::SIMULATED_FAULT_EMERGENCY_STOP:
-            sim->SetEmergencyStop(!clear);
+            fault = core::InjectedFault::kEmergencyStop;
             break;
           default:
             return InvalidField("fault",
                                 absl::StrCat("fault = ", request->fault(),
                                              " is not a simulated fault"));
         }
+        faults->SetFault(fault, !clear);
         sc_.log->Warning(
             "debug", absl::StrCat("fault=", request->fault(), " clear=", clear,
                                   " peer=", ctx->peer()));

@@ -8,20 +8,6 @@
 
 namespace d2delta::server {
 
-absl::Status KeyError(absl::string_view source, absl::string_view section,
-                      const absl::Status& status) {
-  const std::string field = util::ErrorField(status);
-  const std::string key =
-      field.empty() ? std::string(section) : absl::StrCat(section, ".", field);
-  return util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
-                                 source, ": ", key, ": ", status.message())),
-                             util::kReasonInvalidValue, key);
-}
-
-int64_t DurationNs(const google::protobuf::Duration& d) {
-  return d.seconds() * 1'000'000'000 + d.nanos();
-}
-
 absl::StatusOr<core::MotionLimits> MergeLimits(
     const v1::MotionLimits& r, const core::MotionLimits& ceiling) {
   core::MotionLimits l = ceiling;
@@ -132,39 +118,9 @@ absl::Status ResolveMotionSettings(const config::v1::ServerConfig& config,
                               util::kReasonInvalidValue, "speed_fraction"));
     }
   }
-  m.debug_service =
-      c.has_debug_service() ? c.debug_service() : settings->backend == "sim";
+  // Unset: on when the backend injects faults (decided when it exists).
+  if (c.has_debug_service()) m.debug_service = c.debug_service();
 
-  core::SimOptions& sim = settings->sim;
-  const config::v1::Sim& sc = config.sim();
-  if (sc.has_natural_frequency_hz())
-    sim.natural_frequency_hz = sc.natural_frequency_hz();
-  if (sc.has_damping_ratio()) sim.damping_ratio = sc.damping_ratio();
-  if (sc.has_max_velocity_rad_per_s())
-    sim.max_velocity_rad_per_s = sc.max_velocity_rad_per_s();
-  if (sc.has_max_acceleration_rad_per_s2())
-    sim.max_acceleration_rad_per_s2 = sc.max_acceleration_rad_per_s2();
-  if (sc.has_counts_per_revolution())
-    sim.counts_per_revolution = sc.counts_per_revolution();
-  if (sc.has_position_noise_rad())
-    sim.position_noise_rad = sc.position_noise_rad();
-  if (sc.has_velocity_noise_rad_per_s())
-    sim.velocity_noise_rad_per_s = sc.velocity_noise_rad_per_s();
-  if (sc.has_latency()) sim.latency_ns = DurationNs(sc.latency());
-  if (sc.has_quick_stop_deceleration_rad_per_s2()) {
-    sim.quick_stop_deceleration_rad_per_s2 =
-        sc.quick_stop_deceleration_rad_per_s2();
-  }
-  if (sc.has_initial_position()) {
-    sim.initial_position = {sc.initial_position().theta1_rad(),
-                            sc.initial_position().theta4_rad()};
-  } else {
-    absl::StatusOr<core::JointAngles> home =
-        core::InverseKinematics(settings->geometry, {0.0, -155.0});
-    if (home.ok()) sim.initial_position = *home;
-  }
-  if (absl::Status s = sim.Validate(); !s.ok())
-    return KeyError(source, "sim", s);
   return absl::OkStatus();
 }
 

@@ -1,23 +1,20 @@
 #ifndef D2DELTA_SERVER_SRC_MOTION_CONFIG_H_
 #define D2DELTA_SERVER_SRC_MOTION_CONFIG_H_
 
-// Internal: the `motion` and `sim` sections of the configuration, and the
-// helpers every section uses.
+// Internal: the `motion` section of the configuration.
 
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
 #include "d2delta/config/v1/server_config.pb.h"
+#include "d2delta/config_yaml/yaml_message.h"
 #include "d2delta/server/config.h"
 
 namespace d2delta::server {
 
-/// INVALID_ARGUMENT "source: section.field: message" with the key as the
-/// error's field, from a core status naming `field`.
-absl::Status KeyError(absl::string_view source, absl::string_view section,
-                      const absl::Status& status);
-int64_t DurationNs(const google::protobuf::Duration& d);
+using config_yaml::DurationNs;
+using config_yaml::KeyError;
 
-/// Fills settings->motion and settings->sim from the config (defaults for
+/// Fills settings->motion from the config (defaults for
 /// unset keys; settings->geometry must be resolved already). @return
 /// INVALID_ARGUMENT naming the key ("motion.cycle_hz") and the rule.
 absl::Status ResolveMotionSettings(const config::v1::ServerConfig& config,

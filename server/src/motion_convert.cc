@@ -10,7 +10,6 @@
 #include "d2delta/core/backend.h"
 #include "d2delta/core/differential.h"
 #include "d2delta/core/kinematics.h"
-#include "d2delta/modbus/modbus_backend.h"
 #include "d2delta/server/convert.h"
 #include "d2delta/server/status_mapping.h"
 
@@ -373,8 +372,9 @@ v1::RobotState ToProto(const core::ControllerSnapshot& s,
 }
 
 void FillBusDiagnostics(const core::Backend& backend, v1::RobotState* state) {
-  modbus::BusDiagnostics d;
-  if (!modbus::GetBusDiagnostics(backend, &d)) return;
+  const core::BusDiagnosticsSource* source = backend.diagnostics();
+  if (source == nullptr) return;
+  const core::BusDiagnostics d = source->ReadBusDiagnostics();
   v1::BusDiagnostics* out = state->mutable_bus();
   out->set_cycles(d.cycles);
   out->set_timeouts(d.timeouts);

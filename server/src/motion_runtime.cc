@@ -7,10 +7,10 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "d2delta/backends/builtin_backends.h"
 #include "d2delta/core/backend_registry.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/tool_path.h"
-#include "d2delta/modbus/modbus_backend.h"
 #include "d2delta/server/status_mapping.h"
 #include "d2delta/util/error_info.h"
 #include "hand_overs.h"
@@ -56,27 +56,12 @@ absl::StatusOr<std::unique_ptr<MotionRuntime>> MotionRuntime::Create(
     const BackendRegistration& more_backends) {
   std::unique_ptr<MotionRuntime> r(new MotionRuntime(settings, log));
   core::BackendRegistry registry;
-  core::RegisterBuiltinBackends(&registry);
+  backends::RegisterBuiltinBackends(&registry);
   if (more_backends) more_backends(&registry);
-  // The real drives live outside the core (d2delta::modbus): registered
-  // here, with their options from the server's configuration.
-  const modbus::ModbusBackendOptions modbus_options = settings.modbus;
-  (void)registry.Register(
-      "modbus",
-      [modbus_options](const core::BackendConfig& c)
-          -> absl::StatusOr<std::unique_ptr<core::Backend>> {
-        if (absl::Status s = modbus_options.Validate(); !s.ok()) return s;
-        return modbus::NewModbusBackend(modbus_options, c.clock);
-      });
-  core::BackendConfig config;
-  config.name = settings.backend;
-  config.clock = &r->clock_;
-  config.sim = settings.sim;
   absl::StatusOr<std::unique_ptr<core::Backend>> backend =
-      registry.Create(config);
+      registry.Create(BackendConfigFor(settings, settings.backend, &r->clock_));
   if (!backend.ok()) return backend.status();
   r->backend_ = std::move(*backend);
-  r->sim_ = dynamic_cast<core::SimBackend*>(r->backend_.get());
   if (absl::Status s = r->backend_->Open(); !s.ok()) return s;
   r->controller_ = std::make_unique<core::Controller>(
       settings.motion.controller, r->backend_.get(), &r->clock_);

@@ -26,7 +26,7 @@ absl::Status SecurityError(absl::string_view source, absl::string_view key,
 absl::StatusOr<std::string> ReadPem(absl::string_view source,
                                     absl::string_view key,
                                     const std::string& path) {
-  absl::StatusOr<std::string> text = util::ReadFileText(path, key);
+  absl::StatusOr<std::string> text = util::ReadFileText(path, "file");
   if (!text.ok()) return SecurityError(source, key, text.status().message());
   return text;
 }

@@ -115,7 +115,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   s->ticker_ = std::make_unique<internal::Ticker>();
   s->motion_service_ =
       std::make_unique<MotionServiceImpl>(s->context_, s->ticker_.get());
-  if (s->settings_.motion.debug_service) {
+  if (s->settings_.motion.debug_service.value_or(
+          s->runtime_->fault_injector() != nullptr)) {
     s->debug_service_ = std::make_unique<DebugServiceImpl>(s->context_);
   }
   s->versions_ = std::make_unique<GeometryVersions>(

@@ -4,8 +4,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "d2delta/core/backend.h"
 #include "d2delta/core/controller.h"
-#include "d2delta/modbus/modbus_backend.h"
 #include "version.h"
 
 namespace d2delta::server::internal {
@@ -109,13 +109,15 @@ std::string RenderMetrics(const MetricsSources& s) {
   Sample(&out, "d2delta_lease_held", "",
          s.motion->leases().Current().has_value() ? 1 : 0);
 
-  modbus::BusDiagnostics bus;
-  if (modbus::GetBusDiagnostics(s.motion->backend(), &bus)) {
+  if (const core::BusDiagnosticsSource* source =
+          s.motion->backend().diagnostics();
+      source != nullptr) {
+    const core::BusDiagnostics bus = source->ReadBusDiagnostics();
     Family(&out, "d2delta_bus_cycles_total", "counter",
-           "Bus I/O cycles of the Modbus backend.");
+           "Bus I/O cycles of the backend's field bus.");
     Sample(&out, "d2delta_bus_cycles_total", "", bus.cycles);
     Family(&out, "d2delta_bus_errors_total", "counter",
-           "Bus errors of the Modbus backend, by kind.");
+           "Bus errors of the backend's field bus, by kind.");
     Sample(&out, "d2delta_bus_errors_total", "kind=\"timeout\"", bus.timeouts);
     Sample(&out, "d2delta_bus_errors_total", "kind=\"exception\"",
            bus.exceptions);
@@ -123,7 +125,7 @@ std::string RenderMetrics(const MetricsSources& s) {
     Sample(&out, "d2delta_bus_errors_total", "kind=\"other\"",
            bus.other_errors);
     Family(&out, "d2delta_bus_reconnects_total", "counter",
-           "Reconnections of the Modbus link.");
+           "Reconnections of the field-bus link.");
     Sample(&out, "d2delta_bus_reconnects_total", "", bus.reconnects);
   }
   if (s.streams != nullptr) {

@@ -169,13 +169,17 @@ class CaptureTest : public ::testing::Test {
     server::ServerSettings settings;
     settings.listen_address = "127.0.0.1:0";
     settings.state_dir = (dir_ / "state").string();
-    settings.sim.initial_position =
+    settings.rest_position =
         core::InverseKinematics(geometry_, {0.0, -155.0}).value();
-    settings.sim.position_noise_rad = position_noise_rad;
-    // The noisy test averages the noise: no encoder quantisation (2^17
-    // counts/rev is 4.8e-5 rad, coarser than its 2e-5 rad noise, and would
-    // round most readings back to the commanded value).
-    if (position_noise_rad > 0.0) settings.sim.counts_per_revolution = 0;
+    // The simulator's own section, as in a config file. The noisy test
+    // averages the noise: no encoder quantisation (2^17 counts/rev is
+    // 4.8e-5 rad, coarser than its 2e-5 rad noise, and would round most
+    // readings back to the commanded value).
+    settings.backend_sections["sim"] =
+        position_noise_rad > 0.0
+            ? absl::StrCat("position_noise_rad: ", position_noise_rad,
+                           "\ncounts_per_revolution: 0\n")
+            : "";
     server_ = server::Server::Start(settings, &log_).value();
     ClientOptions options;
     options.target = server_->address();

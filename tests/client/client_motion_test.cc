@@ -76,7 +76,7 @@ class ClientMotionTest : public ::testing::Test {
     settings.state_dir = dir_.string();
     // As d2deltad's configuration does: the simulated robot starts at the
     // joints of (0, -155).
-    settings.sim.initial_position =
+    settings.rest_position =
         core::InverseKinematics(geometry_, {0.0, -155.0}).value();
     server_ = server::Server::Start(settings, &log_).value();
     ClientOptions options;

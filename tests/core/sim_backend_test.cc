@@ -338,26 +338,58 @@ TEST(SimOptionsTest, ValidationNamesTheField) {
 
 TEST(BackendRegistryTest, CreatesByNameAndNamesTheKnownOnes) {
   BackendRegistry registry;
-  RegisterBuiltinBackends(&registry);
+  // A factory that reads its section: "bad" is refused, naming the source.
+  ASSERT_TRUE(registry
+                  .Register("toy",
+                            [](const BackendConfig& c)
+                                -> absl::StatusOr<std::unique_ptr<Backend>> {
+                              if (c.section == "bad") {
+                                return absl::InvalidArgumentError(
+                                    c.section_source + ": toy: bad");
+                              }
+                              return std::unique_ptr<Backend>(
+                                  new SimBackend(SimOptions{}, c.clock));
+                            })
+                  .ok());
   SteppedClock clock;
   BackendConfig config;
+  config.name = "toy";
   config.clock = &clock;
-  absl::StatusOr<std::unique_ptr<Backend>> sim = registry.Create(config);
-  ASSERT_TRUE(sim.ok()) << sim.status();
-  EXPECT_EQ((*sim)->name(), "sim");
+  absl::StatusOr<std::unique_ptr<Backend>> toy = registry.Create(config);
+  ASSERT_TRUE(toy.ok()) << toy.status();
+  EXPECT_EQ((*toy)->name(), "sim");
   config.name = "modbus";
   absl::StatusOr<std::unique_ptr<Backend>> none = registry.Create(config);
   EXPECT_EQ(none.status().code(), absl::StatusCode::kNotFound);
-  EXPECT_THAT(std::string(none.status().message()), HasSubstr("known: sim"));
-  EXPECT_EQ(registry.Register("sim", nullptr).code(),
+  EXPECT_THAT(std::string(none.status().message()), HasSubstr("known: toy"));
+  EXPECT_EQ(registry.Register("toy", nullptr).code(),
             absl::StatusCode::kAlreadyExists);
-  config.name = "sim";
-  config.sim.max_velocity_rad_per_s = 0;
-  EXPECT_EQ(registry.Create(config).status().code(),
-            absl::StatusCode::kInvalidArgument);
+  config.name = "toy";
+  config.section = "bad";
+  config.section_source = "cell.yaml";
+  EXPECT_EQ(registry.Create(config).status().message(), "cell.yaml: toy: bad");
   config.clock = nullptr;
   EXPECT_EQ(registry.Create(config).status().code(),
             absl::StatusCode::kInvalidArgument);
+}
+
+TEST(SimBackendTest, CapabilitiesAreItselfAndFaultsGoThroughTheInjector) {
+  SteppedClock clock;
+  SimBackend sim(SimOptions{}, &clock);
+  Backend& backend = sim;
+  EXPECT_EQ(backend.diagnostics(), nullptr);  // no field bus
+  ASSERT_EQ(backend.fault_injector(), &sim);
+  ASSERT_EQ(backend.setpoint_auditor(), &sim);
+  ASSERT_TRUE(sim.Open().ok());
+  backend.fault_injector()->SetFault(InjectedFault::kEmergencyStop, true);
+  EXPECT_TRUE(sim.emergency_stop_active());
+  backend.fault_injector()->SetFault(InjectedFault::kEmergencyStop, false);
+  EXPECT_FALSE(sim.emergency_stop_active());
+  backend.fault_injector()->SetFault(InjectedFault::kDriveTheta4, true);
+  JointState state;
+  sim.ReadState(&state);
+  EXPECT_NE(state.fault_word & kFaultDriveTheta4, 0u);
+  EXPECT_EQ(state.fault_word & kFaultDriveTheta1, 0u);
 }
 
 }  // namespace

@@ -17,8 +17,8 @@
 // Fails (exit 1) when a call ends INTERNAL or UNKNOWN, when the server
 // crashes (the process dies with it), or when the simulated drives receive
 // a setpoint that is not finite, too fast, or outside the joint limits of
-// the geometry in use (SimBackend counts and rejects those). Prints the
-// calls by status code. docs/testing.md has the longer run.
+// the geometry in use (the backend's SetpointAuditor counts and rejects those).
+// Prints the calls by status code. docs/testing.md has the longer run.
 
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/dynamic_message.h>
@@ -41,7 +41,7 @@
 #include "CLI/CLI.hpp"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
-#include "d2delta/core/sim_backend.h"
+#include "d2delta/core/backend.h"
 #include "d2delta/server/config.h"
 #include "d2delta/server/server.h"
 #include "d2delta/v1/calibration_service.grpc.pb.h"
@@ -191,7 +191,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "d2fuzz: %s\n", srv.status().ToString().c_str());
     return 2;
   }
-  d2delta::core::SimBackend* sim = (*srv)->motion().sim();
+  d2delta::core::SetpointAuditor* audit = (*srv)->motion().setpoint_auditor();
+  if (audit == nullptr) {
+    std::fprintf(stderr, "d2fuzz: backend \"%s\" audits no setpoints\n",
+                 (*srv)->motion().backend_name().c_str());
+    return 2;
+  }
   auto channel = grpc::CreateChannel((*srv)->address(),
                                      grpc::InsecureChannelCredentials());
   grpc::GenericStub stub(channel);
@@ -225,8 +230,8 @@ int main(int argc, char** argv) {
                          5 * l.theta4_min_rad() + 7 * l.theta4_max_rad();
       if (!(key == limits_key)) {
         limits_key = key;
-        sim->SetPositionLimits({l.theta1_min_rad(), l.theta1_max_rad(),
-                                l.theta4_min_rad(), l.theta4_max_rad()});
+        audit->SetPositionLimits({l.theta1_min_rad(), l.theta1_max_rad(),
+                                  l.theta4_min_rad(), l.theta4_max_rad()});
       }
     }
     grpc::ClientContext c2;
@@ -333,11 +338,12 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "  request: %.500s\n", t.c_str());
       }
     }
-    if (sim->setpoint_violations() != 0) {
+    if (const d2delta::core::SetpointAudit a = audit->setpoint_audit();
+        a.violations != 0) {
       std::fprintf(stderr,
                    "d2fuzz: a bad setpoint reached the drives after %s "
                    "(call %d): %s\n",
-                   m.path.c_str(), i, sim->first_setpoint_violation().c_str());
+                   m.path.c_str(), i, a.first_violation.c_str());
       return 1;
     }
   }
@@ -350,12 +356,12 @@ int main(int argc, char** argv) {
   for (const auto& [code, count] : by_code) {
     std::printf(" %s=%d", code.c_str(), count);
   }
+  const d2delta::core::SetpointAudit audited = audit->setpoint_audit();
   std::printf(
       "\nd2fuzz: moves started %d; setpoints checked %llu (%llu moving), "
       "violations 0; INTERNAL/UNKNOWN %d\n",
-      moves_started, static_cast<unsigned long long>(sim->setpoints_checked()),
-      static_cast<unsigned long long>(sim->moving_setpoints_checked()),
-      failures);
+      moves_started, static_cast<unsigned long long>(audited.checked),
+      static_cast<unsigned long long>(audited.moving), failures);
   if (by_method_report) {
     for (const auto& [path, codes] : by_method) {
       std::printf("  %-60s", path.c_str());

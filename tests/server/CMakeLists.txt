@@ -1,11 +1,23 @@
 d2delta_add_test(access_test access_test.cc d2delta::server)
 d2delta_add_test(audit_log_test audit_log_test.cc d2delta::server)
-d2delta_add_test(config_test config_test.cc d2delta::server)
+d2delta_add_test(config_test config_test.cc d2delta::server d2delta::sim
+                 d2delta::modbus)
 d2delta_add_test(server_test server_test.cc d2delta::server d2delta::client)
-d2delta_add_realtime_test(motion_service_test motion_service_test.cc d2delta::server)
+d2delta_add_realtime_test(motion_service_test motion_service_test.cc d2delta::server
+                          d2delta::sim)
+# The same tests again on the recording backend of the test tree (one
+# registration line, tests/server/recording_backend.h): every backend the
+# server does not know plugs in the same way.
+gtest_discover_tests(motion_service_test DISCOVERY_TIMEOUT 60
+                     TEST_PREFIX "recording."
+                     PROPERTIES RUN_SERIAL TRUE
+                                ENVIRONMENT "D2DELTA_TEST_BACKEND=recording"
+                                SKIP_REGULAR_EXPRESSION
+                                "${D2DELTA_GTEST_SKIP_REGEX}")
 d2delta_add_test(calibration_service_test calibration_service_test.cc d2delta::server)
 d2delta_add_test(calibration_jobs_test calibration_jobs_test.cc d2delta::server)
 d2delta_add_test(cell_store_test cell_store_test.cc d2delta::server)
 d2delta_add_realtime_test(cell_service_test cell_service_test.cc d2delta::server)
-d2delta_add_test(motion_runtime_test motion_runtime_test.cc d2delta::server)
-d2delta_add_test(hand_over_test hand_over_test.cc d2delta::server)
+d2delta_add_test(motion_runtime_test motion_runtime_test.cc d2delta::server
+                 d2delta::sim)
+d2delta_add_test(hand_over_test hand_over_test.cc d2delta::server d2delta::sim)

@@ -56,7 +56,7 @@ class CellServiceTest : public ::testing::Test {
     ServerSettings settings;
     settings.listen_address = "127.0.0.1:0";
     settings.state_dir = state_dir_;
-    settings.sim.initial_position =
+    settings.rest_position =
         core::InverseKinematics(settings.geometry, {0, -150}).value();
     server_ = Server::Start(settings, &log_).value();
     channel_ = grpc::CreateChannel(server_->address(),

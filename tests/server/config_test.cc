@@ -6,6 +6,10 @@
 #include <filesystem>
 #include <fstream>
 
+#include "d2delta/config_yaml/yaml_message.h"
+#include "d2delta/modbus/modbus_registration.h"
+#include "d2delta/sim/sim_registration.h"
+
 namespace d2delta::server {
 namespace {
 
@@ -16,6 +20,17 @@ std::string TempDir(const char* name) {
   const auto dir = std::filesystem::temp_directory_path() / name;
   std::filesystem::remove_all(dir);
   return dir.string();
+}
+
+// What the backends make of their sections (their own readers).
+core::SimOptions SimOf(const ServerSettings& s) {
+  core::SteadyClock clock;
+  return sim::SimOptionsFromConfig(BackendConfigFor(s, "sim", &clock)).value();
+}
+modbus::ModbusBackendOptions ModbusOf(const ServerSettings& s) {
+  core::SteadyClock clock;
+  return modbus::ModbusOptionsFromConfig(BackendConfigFor(s, "modbus", &clock))
+      .value();
 }
 
 absl::StatusOr<ServerSettings> Resolve(const std::string& yaml,
@@ -83,7 +98,13 @@ TEST(ConfigTest, UnknownKeysAndBadValuesNameKeyAndReason) {
       {"geometry:\n  l9_mm: 3\n", {"l9_mm"}},
       {"geometry:\n  l2_mm: -3\n", {"geometry.l2_mm", "> 0"}},
       {"geometry:\n  l2_mm: abc\n", {"test.yaml", "l2_mm"}},
-      {"backend: can\n", {"backend", "can", "known: sim, modbus"}},
+      {"backend: can\n", {"backend", "can", "known: modbus, sim"}},
+      // A mapping that is no key of the schema and no backend's section.
+      {"modbsu:\n  transport: tcp\n",
+       {"test.yaml: modbsu", "neither a configuration key",
+        "backends: modbus, sim"}},
+      // A key unknown to the backend's own schema, named by it.
+      {"sim:\n  dampnig_ratio: 1\n", {"test.yaml: sim", "dampnig_ratio"}},
       {"backend: modbus\nmodbus:\n  transport: udp\n",
        {"modbus.transport", "udp"}},
       {"modbus:\n  theta4:\n    referencing: magic\n",
@@ -135,9 +156,10 @@ TEST(ConfigTest, StringFieldsKeepTheirTextEvenWhenItLooksLikeANumber) {
   EXPECT_EQ(c->log_level(), "1e3");
   EXPECT_EQ(c->motion().cycle_hz(), 1000.0);  // numbers stay numbers
   config::v1::TokensFile tokens;
-  ASSERT_TRUE(ParseYamlInto("tokens:\n  - sha256: 0000000000000000000000000000"
-                            "000000000000000000000000000000000000\n",
-                            "t.yaml", &tokens)
+  ASSERT_TRUE(config_yaml::ParseYamlInto(
+                  "tokens:\n  - sha256: 0000000000000000000000000000"
+                  "000000000000000000000000000000000000\n",
+                  "t.yaml", &tokens)
                   .ok());
   EXPECT_EQ(tokens.tokens(0).sha256(), std::string(64, '0'));
 }
@@ -166,9 +188,10 @@ sim:
   EXPECT_EQ(s.motion.limits.joint_velocity_rad_per_s,
             core::MotionLimits().joint_velocity_rad_per_s);
   EXPECT_EQ(s.motion.records_kept, 4);
-  EXPECT_EQ(s.sim.natural_frequency_hz, 12.0);
-  EXPECT_EQ(s.sim.latency_ns, 2'000'000);
-  EXPECT_TRUE(s.motion.debug_service);  // default with the sim backend
+  EXPECT_EQ(SimOf(s).natural_frequency_hz, 12.0);
+  EXPECT_EQ(SimOf(s).latency_ns, 2'000'000);
+  // Unset: decided by the backend (on when it injects faults).
+  EXPECT_FALSE(s.motion.debug_service.has_value());
 }
 
 TEST(ConfigTest, ModbusSafetyKeysAreRead) {
@@ -189,26 +212,26 @@ sim:
   quick_stop_deceleration_rad_per_s2: 40
 )";
   const ServerSettings s = Resolve(yaml, TempDir("d2cfg-modbus")).value();
-  EXPECT_EQ(s.modbus.registers.digital_inputs, 8192);
-  EXPECT_EQ(s.modbus.registers.digital_outputs, 8196);
-  EXPECT_EQ(s.modbus.digital_outputs.drive, 1);
-  EXPECT_EQ(s.modbus.digital_outputs.count, 6);
-  ASSERT_TRUE(s.modbus.emergency_stop_input.has_value());
-  EXPECT_EQ(s.modbus.emergency_stop_input->drive, 1);
-  EXPECT_EQ(s.modbus.emergency_stop_input->bit, 3);
-  EXPECT_FALSE(s.modbus.emergency_stop_input->active_low);
-  EXPECT_EQ(s.sim.quick_stop_deceleration_rad_per_s2, 40.0);
+  EXPECT_EQ(ModbusOf(s).registers.digital_inputs, 8192);
+  EXPECT_EQ(ModbusOf(s).registers.digital_outputs, 8196);
+  EXPECT_EQ(ModbusOf(s).digital_outputs.drive, 1);
+  EXPECT_EQ(ModbusOf(s).digital_outputs.count, 6);
+  ASSERT_TRUE(ModbusOf(s).emergency_stop_input.has_value());
+  EXPECT_EQ(ModbusOf(s).emergency_stop_input->drive, 1);
+  EXPECT_EQ(ModbusOf(s).emergency_stop_input->bit, 3);
+  EXPECT_FALSE(ModbusOf(s).emergency_stop_input->active_low);
+  EXPECT_EQ(SimOf(s).quick_stop_deceleration_rad_per_s2, 40.0);
   // Absent: no input; `{}`: the defaults (theta1, bit 16, active low).
-  EXPECT_FALSE(Resolve("backend: modbus\n", TempDir("d2cfg-modbus0"))
-                   .value()
-                   .modbus.emergency_stop_input.has_value());
+  EXPECT_FALSE(
+      ModbusOf(Resolve("backend: modbus\n", TempDir("d2cfg-modbus0")).value())
+          .emergency_stop_input.has_value());
   const ServerSettings d =
       Resolve("modbus:\n  emergency_stop_input: {}\n", TempDir("d2cfg-modbus1"))
           .value();
-  ASSERT_TRUE(d.modbus.emergency_stop_input.has_value());
-  EXPECT_EQ(d.modbus.emergency_stop_input->drive, 0);
-  EXPECT_EQ(d.modbus.emergency_stop_input->bit, 16);
-  EXPECT_TRUE(d.modbus.emergency_stop_input->active_low);
+  ASSERT_TRUE(ModbusOf(d).emergency_stop_input.has_value());
+  EXPECT_EQ(ModbusOf(d).emergency_stop_input->drive, 0);
+  EXPECT_EQ(ModbusOf(d).emergency_stop_input->bit, 16);
+  EXPECT_TRUE(ModbusOf(d).emergency_stop_input->active_low);
 }
 
 TEST(ConfigTest, BadMotionValuesNameTheKey) {

@@ -76,7 +76,7 @@ class HandOverTest : public ::testing::Test {
          ("d2delta-hand-over-test-" + std::to_string(::getpid())))
             .string();
     settings.backend = "held-sim";
-    settings.sim.initial_position =
+    settings.rest_position =
         core::InverseKinematics(settings.geometry, {0, -150}).value();
     ServerHooks hooks;
     hooks.more_backends = testing::RegisterHeldSim(&gate_);

@@ -18,6 +18,7 @@
 #include "d2delta/core/backend_registry.h"
 #include "d2delta/core/sim_backend.h"
 #include "d2delta/server/motion_runtime.h"
+#include "d2delta/sim/sim_registration.h"
 
 namespace d2delta::testing {
 
@@ -95,6 +96,15 @@ class HeldBackend final : public core::Backend {
   absl::Status SetDigitalOutput(int index, bool value) override {
     return inner_->SetDigitalOutput(index, value);
   }
+  const core::BusDiagnosticsSource* diagnostics() const override {
+    return inner_->diagnostics();
+  }
+  core::FaultInjector* fault_injector() override {
+    return inner_->fault_injector();
+  }
+  core::SetpointAuditor* setpoint_auditor() override {
+    return inner_->setpoint_auditor();
+  }
 
  private:
   std::unique_ptr<core::Backend> inner_;
@@ -108,8 +118,12 @@ inline server::BackendRegistration RegisterHeldSim(LoopGate* gate) {
         "held-sim",
         [gate](const core::BackendConfig& c)
             -> absl::StatusOr<std::unique_ptr<core::Backend>> {
+          // Its section is a sim section (under the key "held-sim").
+          absl::StatusOr<core::SimOptions> options =
+              sim::SimOptionsFromConfig(c);
+          if (!options.ok()) return options.status();
           return std::make_unique<HeldBackend>(
-              std::make_unique<core::SimBackend>(c.sim, c.clock), gate);
+              std::make_unique<core::SimBackend>(*options, c.clock), gate);
         });
   };
 }

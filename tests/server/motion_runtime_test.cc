@@ -78,7 +78,7 @@ class MotionRuntimeTest : public ::testing::Test {
   void SetUp() override {
     ServerSettings settings;
     settings.backend = "held-sim";
-    settings.sim.initial_position =
+    settings.rest_position =
         core::InverseKinematics(settings.geometry, {0, -150}).value();
     geometry_ = std::make_shared<const core::RobotGeometry>(settings.geometry);
     limits_ = settings.motion.limits;

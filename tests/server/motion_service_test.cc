@@ -11,6 +11,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <memory>
@@ -22,6 +23,7 @@
 #include "d2delta/server/server.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
 #include "d2delta/v1/motion_service.grpc.pb.h"
+#include "tests/server/recording_backend.h"
 #include "tests/tracking_tolerance.h"
 
 namespace d2delta::server {
@@ -40,15 +42,54 @@ class MotionServiceTest : public ::testing::Test {
     settings.state_dir = (std::filesystem::temp_directory_path() /
                           ("d2delta-motion-test-" + std::to_string(::getpid())))
                              .string();
-    settings.sim.initial_position =
+    settings.rest_position =
         core::InverseKinematics(settings.geometry, {0, -150}).value();
-    server_ = Server::Start(settings, &log_).value();
+    // D2DELTA_TEST_BACKEND=recording (ctest's "recording." copies): the
+    // same tests on a backend from the test tree, plugged in by one line.
+    ServerHooks hooks;
+    const char* backend = std::getenv("D2DELTA_TEST_BACKEND");
+    if (backend != nullptr && std::string(backend) == "recording") {
+      settings.backend = "recording";
+      hooks.more_backends = d2delta::testing::RegisterRecording(&recording_);
+    }
+    limits_ = settings.geometry.limits();
+    max_joint_speed_rad_per_s_ =
+        settings.motion.limits.joint_velocity_rad_per_s;
+    server_ = Server::Start(settings, &log_, hooks).value();
+    ASSERT_EQ(server_->motion().backend_name(), settings.backend);
     channel_ = grpc::CreateChannel(server_->address(),
                                    grpc::InsecureChannelCredentials());
     stub_ = MotionService::NewStub(channel_);
     debug_ = v1::DebugService::NewStub(channel_);
   }
-  void TearDown() override { server_.reset(); }
+  void TearDown() override {
+    server_.reset();
+    // On the recording backend: what reached the "drives" was always a
+    // finite setpoint inside the joint limits, its feed-forward within the
+    // joint speed limit (the geometry's and the configured ceiling, not
+    // the code's own plan).
+    const std::vector<core::JointSetpoint> sent = recording_.setpoints();
+    for (size_t i = 0; i < sent.size(); ++i) {
+      const core::JointSetpoint& s = sent[i];
+      ASSERT_TRUE(std::isfinite(s.position.theta1_rad) &&
+                  std::isfinite(s.position.theta4_rad))
+          << "setpoint " << i;
+      EXPECT_GE(s.position.theta1_rad, limits_.theta1_min_rad - 1e-6) << i;
+      EXPECT_LE(s.position.theta1_rad, limits_.theta1_max_rad + 1e-6) << i;
+      EXPECT_GE(s.position.theta4_rad, limits_.theta4_min_rad - 1e-6) << i;
+      EXPECT_LE(s.position.theta4_rad, limits_.theta4_max_rad + 1e-6) << i;
+      EXPECT_LE(std::abs(s.velocity_feedforward.theta1_rad_per_s),
+                max_joint_speed_rad_per_s_ * 1.01)
+          << i;
+      EXPECT_LE(std::abs(s.velocity_feedforward.theta4_rad_per_s),
+                max_joint_speed_rad_per_s_ * 1.01)
+          << i;
+    }
+    // Setpoints are sent only while enabled.
+    if (recording_.setpoint_count() > 0) {
+      EXPECT_GE(recording_.enables(), 1);
+    }
+  }
 
   template <typename Req, typename Resp>
   grpc::Status Call(grpc::Status (MotionService::Stub::*method)(
@@ -138,6 +179,10 @@ class MotionServiceTest : public ::testing::Test {
   }
 
   Logger log_{LogLevel::kWarning};
+  // Declared before server_: the backend writes to it until the server ends.
+  d2delta::testing::Recording recording_;
+  core::JointLimits limits_;
+  double max_joint_speed_rad_per_s_ = 0.0;
   std::unique_ptr<Server> server_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<MotionService::Stub> stub_;
@@ -321,8 +366,9 @@ TEST_F(MotionServiceTest, OutputEventsFireWhereThePathPassesThem) {
   s = Call(&MotionService::Stub::MoveLinear, bad, &lr);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(s.error_message(),
-              HasSubstr("move.events[0].output = 7: the sim backend has 4 "
-                        "digital outputs (0..3)"));
+              HasSubstr("move.events[0].output = 7: the " +
+                        server_->motion().backend_name() +
+                        " backend has 4 digital outputs (0..3)"));
   e->set_output(0);
   e->set_arc_length_mm(100);
   s = Call(&MotionService::Stub::MoveLinear, bad, &lr);

@@ -1,6 +1,7 @@
 # d2delta::modbus: the real-hardware backend (servo drives with CiA 402
 # semantics over Modbus TCP/RTU, libmodbus) and a fake drive that serves the
-# same registers for tests and demos. Depends on d2delta::core; no gRPC.
+# same registers for tests and demos. Depends on d2delta::core and, for its
+# configuration section, the config schema's messages; no gRPC.
 # docs/backends.md.
 find_package(PkgConfig REQUIRED)
 # GLOBAL: the tests use libmodbus directly as a client of the fake drive.
@@ -16,6 +17,7 @@ add_library(d2delta_modbus
   src/modbus_link.cc
   src/drive_channel.cc
   src/drive_sequencer.cc
+  src/modbus_registration.cc
 )
 add_library(d2delta::modbus ALIAS d2delta_modbus)
 set_target_properties(d2delta_modbus PROPERTIES
@@ -26,7 +28,8 @@ target_include_directories(d2delta_modbus
   PRIVATE src)
 target_link_libraries(d2delta_modbus
   PUBLIC d2delta::core absl::status absl::statusor
-  PRIVATE PkgConfig::LIBMODBUS absl::strings)
+  PRIVATE PkgConfig::LIBMODBUS absl::strings d2delta::proto_messages
+          d2delta::config_yaml)
 d2delta_target_warnings(d2delta_modbus)
 
 # The fake drive (tests, d2fakedrive, deploy/modbus-fake.yaml).

@@ -23,9 +23,9 @@ std::unique_ptr<core::Backend> NewModbusBackend(
 }
 
 bool GetBusDiagnostics(const core::Backend& backend, BusDiagnostics* out) {
-  const auto* b = dynamic_cast<const internal::ModbusBackend*>(&backend);
-  if (b == nullptr) return false;
-  *out = b->Diagnostics();
+  const core::BusDiagnosticsSource* source = backend.diagnostics();
+  if (source == nullptr) return false;
+  *out = source->ReadBusDiagnostics();
   return true;
 }
 

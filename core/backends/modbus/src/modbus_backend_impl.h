@@ -58,7 +58,8 @@ inline uint32_t DriveFaultBit(int i) {
   return i == 0 ? core::kFaultDriveTheta1 : core::kFaultDriveTheta4;
 }
 
-class ModbusBackend final : public core::Backend {
+class ModbusBackend final : public core::Backend,
+                            public core::BusDiagnosticsSource {
  public:
   ModbusBackend(const ModbusBackendOptions& options, const core::Clock* clock);
   ~ModbusBackend() override;
@@ -78,7 +79,10 @@ class ModbusBackend final : public core::Backend {
   bool emergency_stop_active() const override;
   absl::Status SetDigitalOutput(int index, bool value) override;
 
-  BusDiagnostics Diagnostics() const { return log_.Snapshot(); }
+  const core::BusDiagnosticsSource* diagnostics() const override {
+    return this;
+  }
+  BusDiagnostics ReadBusDiagnostics() const override { return log_.Snapshot(); }
 
  private:
   /// What the callers see of one drive (under mu_).

@@ -22,6 +22,8 @@
 
 namespace d2delta::core {
 
+struct JointLimits;  // geometry.h
+
 /// Bits of JointState::fault_word.
 enum FaultBit : uint32_t {
   kFaultDriveTheta1 = 1u << 0,     ///< Drive of joint 1 reports a fault.
@@ -55,6 +57,65 @@ struct BackendCapabilities {
   double max_velocity_rad_per_s = 0.0;       ///< Per joint (drive limit).
   double max_acceleration_rad_per_s2 = 0.0;  ///< Per joint (torque limit).
   int digital_outputs = 0;
+};
+
+/// Figures of a backend's field bus (optional capability: a backend with a
+/// bus returns them from Backend::diagnostics()).
+struct BusDiagnostics {
+  uint64_t cycles = 0;
+  uint64_t timeouts = 0;
+  uint64_t exceptions = 0;    ///< Protocol exception responses.
+  uint64_t crc_errors = 0;    ///< Serial lines.
+  uint64_t other_errors = 0;  ///< Connection lost, ...
+  uint64_t reconnects = 0;
+  double cycle_time_mean_s = 0.0;  ///< Of the bus I/O thread's cycles.
+  double cycle_time_max_s = 0.0;
+  std::string last_error;  ///< "theta4 read position_actual (0x6064): ..."
+  uint16_t drive_error_code[2] = {0, 0};  ///< The drives' own error codes.
+};
+
+/// Optional capability of a backend that has a field bus.
+class BusDiagnosticsSource {
+ public:
+  virtual ~BusDiagnosticsSource() = default;
+  /// A consistent snapshot; thread-safe.
+  virtual BusDiagnostics ReadBusDiagnostics() const = 0;
+};
+
+/// Faults a simulating backend can be told to show (the debug service's
+/// InjectFault, tests).
+enum class InjectedFault {
+  kDriveTheta1,     ///< Latched until ResetFaults.
+  kDriveTheta4,     ///< Latched until ResetFaults.
+  kEncoderDropout,  ///< Active until cleared; latched bit until reset.
+  kCommTimeout,     ///< Active until cleared; drives stop by themselves.
+  kEmergencyStop,   ///< The emergency-stop input, until cleared.
+};
+
+/// Optional capability of a backend that can simulate faults.
+class FaultInjector {
+ public:
+  virtual ~FaultInjector() = default;
+  /// Starts (`active`) or ends `fault`; thread-safe.
+  virtual void SetFault(InjectedFault fault, bool active) = 0;
+};
+
+/// What a backend that checks every setpoint like a careful drive has seen
+/// (optional capability; the RPC fuzzer asserts `violations` stays 0).
+struct SetpointAudit {
+  uint64_t checked = 0;  ///< Setpoints received, violations included.
+  uint64_t moving = 0;   ///< Of them, with a velocity feed-forward.
+  uint64_t violations = 0;
+  std::string first_violation;  ///< Described; "" if none.
+};
+
+/// Optional capability of a backend that audits setpoints.
+class SetpointAuditor {
+ public:
+  virtual ~SetpointAuditor() = default;
+  /// Positions outside `limits` (+1e-6 rad) count as violations from now.
+  virtual void SetPositionLimits(const JointLimits& limits) = 0;
+  virtual SetpointAudit setpoint_audit() const = 0;
 };
 
 class Backend {
@@ -106,6 +167,13 @@ class Backend {
   /// Sets digital output `index` (0-based). INVALID_ARGUMENT for an index
   /// outside [0, capabilities().digital_outputs).
   virtual absl::Status SetDigitalOutput(int index, bool value) = 0;
+
+  /// Optional capabilities: null when the backend has none. The pointer is
+  /// the backend itself (or a part of it) and lives as long as it. The
+  /// server reaches backends only through these, never by their type.
+  virtual const BusDiagnosticsSource* diagnostics() const { return nullptr; }
+  virtual FaultInjector* fault_injector() { return nullptr; }
+  virtual SetpointAuditor* setpoint_auditor() { return nullptr; }
 };
 
 }  // namespace d2delta::core

@@ -64,7 +64,11 @@ struct DigitalOutputEvent {
   int64_t time_ns = 0;
 };
 
-class SimBackend final : public Backend {
+/// The simulated robot. Beyond Backend it injects faults (FaultInjector)
+/// and audits every setpoint (SetpointAuditor).
+class SimBackend final : public Backend,
+                         public FaultInjector,
+                         public SetpointAuditor {
  public:
   /// @pre options.Validate().ok(); `clock` outlives the backend.
   SimBackend(const SimOptions& options, const Clock* clock);
@@ -82,6 +86,11 @@ class SimBackend final : public Backend {
   bool referenced() const override;
   bool emergency_stop_active() const override;
   absl::Status SetDigitalOutput(int index, bool value) override;
+  FaultInjector* fault_injector() override { return this; }
+  SetpointAuditor* setpoint_auditor() override { return this; }
+
+  /// FaultInjector: InjectFault / ClearFault, or SetEmergencyStop.
+  void SetFault(InjectedFault fault, bool active) override;
 
   // Test and debug controls.
   void InjectFault(SimFault fault);
@@ -102,7 +111,8 @@ class SimBackend final : public Backend {
   /// these limits (+1e-6 rad) once set. A setpoint that fails is rejected
   /// (INVALID_ARGUMENT: the controller faults) and counted; the fuzzer
   /// asserts the count stays 0. Limits unset: positions are not checked.
-  void SetPositionLimits(const JointLimits& limits);
+  void SetPositionLimits(const JointLimits& limits) override;
+  SetpointAudit setpoint_audit() const override;
   uint64_t setpoint_violations() const;
   /// Setpoints received (and so checked), violations included; of them,
   /// those with a velocity feed-forward (the arm moving, not holding).

@@ -10,18 +10,18 @@
 
 #include <google/protobuf/message.h>
 
+#include <map>
 #include <optional>
 #include <string>
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "d2delta/config/v1/server_config.pb.h"
+#include "d2delta/core/backend_registry.h"
 #include "d2delta/core/controller.h"
 #include "d2delta/core/geometry.h"
-#include "d2delta/core/sim_backend.h"
 #include "d2delta/core/singularity.h"
 #include "d2delta/core/trajectory.h"
-#include "d2delta/modbus/modbus_backend.h"
 #include "d2delta/server/log.h"
 
 namespace d2delta::server {
@@ -34,7 +34,8 @@ struct MotionSettings {
   int64_t lease_ttl_ns = 500'000'000;
   int records_kept = 16;
   int record_max_samples = 120000;
-  bool debug_service = true;
+  /// Unset: on when the backend injects faults (the simulator).
+  std::optional<bool> debug_service;
   /// Jogging: the deadman's timeout, and the jog limits as a fraction of
   /// `limits` (docs/operating.md).
   int64_t jog_timeout_ns = 200'000'000;
@@ -91,12 +92,17 @@ struct ServerSettings {
   /// GET /metrics (config `metrics`); empty: off.
   std::string metrics_listen_address;
   MotionSettings motion;
-  /// The simulated robot (backend "sim"). ResolveSettings sets its initial
-  /// position to the joints of (0, -155) unless configured; a default-built
-  /// ServerSettings (tests) keeps SimOptions' (0, 0) rad.
-  core::SimOptions sim;
-  /// The servo drives (backend "modbus"); docs/backends.md.
-  modbus::ModbusBackendOptions modbus;
+  /// Each backend's own section of the configuration file (YAML text by
+  /// backend name), passed through unread: the backend checks it
+  /// (core::BackendConfig::section). Tests set them directly too.
+  std::map<std::string, std::string> backend_sections;
+  /// The configuration file's name, prefixing the backends' messages.
+  std::string config_source = "config";
+  /// Where the arm rests by default (ResolveSettings: the joints of
+  /// (0, -155) mm); a simulator starts there unless its section sets a
+  /// start. Unset (a default-built ServerSettings, tests): the simulator's
+  /// own default, (0, 0) rad.
+  std::optional<core::JointAngles> rest_position;
 };
 
 /// Whether `listen_address` (host:port) is a loopback address: 127.0.0.0/8,
@@ -112,15 +118,10 @@ struct ConfigOverrides {
   std::optional<std::string> metrics_listen_address;
 };
 
-/// Parses YAML text into any config-schema message (YAML -> JSON ->
-/// JsonStringToMessage; unknown keys and wrong types are errors; an empty
-/// text leaves `out` cleared). `source` names the file in messages.
-/// @return INVALID_ARGUMENT with source, line/key and reason.
-absl::Status ParseYamlInto(absl::string_view yaml, absl::string_view source,
-                           google::protobuf::Message* out);
-
-/// Parses YAML text into the config message. `source` names the file in
-/// messages. @return INVALID_ARGUMENT with source, line/key and reason.
+/// Parses YAML text into the config message (config_yaml::ParseYamlInto);
+/// each top-level mapping that is not a key of the schema goes to
+/// backend_sections unread. `source` names the file in messages. @return
+/// INVALID_ARGUMENT with source, line/key and reason.
 absl::StatusOr<config::v1::ServerConfig> ParseConfigYaml(
     absl::string_view yaml, absl::string_view source);
 
@@ -132,9 +133,18 @@ absl::StatusOr<config::v1::ServerConfig> LoadConfigFile(
 /// directory if needed and loads its geometry override. Never returns a
 /// half-valid result. @return INVALID_ARGUMENT naming the key and reason, or
 /// FAILED_PRECONDITION for an unusable state directory.
+/// Every backend section is checked by its backend's factory (`backends`;
+/// null: d2deltad's built-in ones), the one in use and any other present;
+/// a section no backend is registered for is INVALID_ARGUMENT naming it.
 absl::StatusOr<ServerSettings> ResolveSettings(
     const config::v1::ServerConfig& config, const ConfigOverrides& overrides,
-    absl::string_view source);
+    absl::string_view source, const core::BackendRegistry* backends = nullptr);
+
+/// What the backend `name`'s factory gets from `settings`: its section,
+/// the file's name, the rest position and `clock`.
+core::BackendConfig BackendConfigFor(const ServerSettings& settings,
+                                     const std::string& name,
+                                     const core::Clock* clock);
 
 /// Name of the geometry override file inside the state directory.
 inline constexpr char kStateGeometryFile[] = "geometry.json";

@@ -26,7 +26,6 @@
 #include "d2delta/core/jog.h"
 #include "d2delta/core/lease.h"
 #include "d2delta/core/motion.h"
-#include "d2delta/core/sim_backend.h"
 #include "d2delta/core/trajectory.h"
 #include "d2delta/server/config.h"
 #include "d2delta/server/log.h"
@@ -126,8 +125,11 @@ class MotionRuntime {
   core::Controller& controller() { return *controller_; }
   core::LeaseManager& leases() { return leases_; }
   const core::Clock& clock() const { return clock_; }
-  /// The simulated backend, or nullptr for real hardware.
-  core::SimBackend* sim() { return sim_; }
+  /// The backend's optional capabilities (core/backend.h); null if none.
+  core::FaultInjector* fault_injector() { return backend_->fault_injector(); }
+  core::SetpointAuditor* setpoint_auditor() {
+    return backend_->setpoint_auditor();
+  }
   const MotionSettings& settings() const { return settings_; }
   std::string backend_name() const { return backend_->name(); }
   const core::Backend& backend() const { return *backend_; }
@@ -215,7 +217,6 @@ class MotionRuntime {
   const Logger* log_;
   core::SteadyClock clock_;
   std::unique_ptr<core::Backend> backend_;
-  core::SimBackend* sim_ = nullptr;
   std::unique_ptr<core::Controller> controller_;
   core::LeaseManager leases_;
   // Touched by the hand-over thread only.

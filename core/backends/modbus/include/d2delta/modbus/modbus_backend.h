@@ -100,27 +100,17 @@ struct ModbusBackendOptions {
   absl::Status Validate() const;
 };
 
-/// Counters of the bus (surfaced in the robot state and by d2ctl).
-struct BusDiagnostics {
-  uint64_t cycles = 0;
-  uint64_t timeouts = 0;
-  uint64_t exceptions = 0;    ///< Modbus exception responses.
-  uint64_t crc_errors = 0;    ///< RTU.
-  uint64_t other_errors = 0;  ///< Connection lost, ...
-  uint64_t reconnects = 0;
-  double cycle_time_mean_s = 0.0;  ///< Of the I/O thread's cycles.
-  double cycle_time_max_s = 0.0;
-  std::string last_error;  ///< "theta4 read position_actual (0x6064): ..."
-  uint16_t drive_error_code[2] = {0, 0};  ///< The drives' 0x603F.
-};
+/// Counters of the bus (surfaced in the robot state and by d2ctl): the
+/// core's capability type; drive_error_code holds the drives' 0x603F.
+using BusDiagnostics = core::BusDiagnostics;
 
 /// Creates the backend (not opened). @pre options.Validate().ok(), clock
 /// outlives it.
 std::unique_ptr<core::Backend> NewModbusBackend(
     const ModbusBackendOptions& options, const core::Clock* clock);
 
-/// The diagnostics of a backend made by NewModbusBackend (false for any
-/// other backend).
+/// The diagnostics of `backend` through its Backend::diagnostics()
+/// capability (false for a backend without a bus, e.g. the simulator).
 bool GetBusDiagnostics(const core::Backend& backend, BusDiagnostics* out);
 
 }  // namespace d2delta::modbus

@@ -1,21 +1,20 @@
-#include "modbus_config.h"
+#include "d2delta/modbus/modbus_registration.h"
 
+#include <memory>
 #include <string>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/util/error_info.h"
-#include "motion_config.h"
+#include "d2delta/config/v1/modbus_config.pb.h"
+#include "d2delta/config_yaml/yaml_message.h"
 
-namespace d2delta::server {
+namespace d2delta::modbus {
 namespace {
 
-absl::Status BadValue(absl::string_view field, absl::string_view message) {
-  return util::WithErrorInfo(absl::InvalidArgumentError(message),
-                             util::kReasonInvalidValue, std::string(field));
-}
+using config_yaml::BadValue;
+using config_yaml::DurationNs;
 
 absl::Status ResolveDrive(const config::v1::ModbusDrive& c,
-                          absl::string_view name, modbus::DriveOptions* d) {
+                          absl::string_view name, DriveOptions* d) {
   if (!c.host().empty()) d->host = c.host();
   if (c.has_port()) d->port = c.port();
   if (c.has_unit_id()) d->unit_id = c.unit_id();
@@ -26,9 +25,9 @@ absl::Status ResolveDrive(const config::v1::ModbusDrive& c,
   if (c.has_zero_offset_counts())
     d->scaling.zero_offset_counts = c.zero_offset_counts();
   if (c.referencing() == "homing") {
-    d->referencing = modbus::Referencing::kHoming;
+    d->referencing = Referencing::kHoming;
   } else if (c.referencing().empty() || c.referencing() == "absolute") {
-    d->referencing = modbus::Referencing::kAbsolute;
+    d->referencing = Referencing::kAbsolute;
   } else {
     return BadValue(absl::StrCat(name, ".referencing"),
                     absl::StrCat("'", c.referencing(),
@@ -38,8 +37,7 @@ absl::Status ResolveDrive(const config::v1::ModbusDrive& c,
   return absl::OkStatus();
 }
 
-void ResolveRegisters(const config::v1::ModbusRegisters& c,
-                      modbus::RegisterMap* r) {
+void ResolveRegisters(const config::v1::ModbusRegisters& c, RegisterMap* r) {
   if (c.has_controlword()) r->controlword = c.controlword();
   if (c.has_statusword()) r->statusword = c.statusword();
   if (c.has_modes_of_operation())
@@ -66,7 +64,7 @@ absl::StatusOr<int> DriveIndex(absl::string_view field,
 }
 
 absl::Status ResolveEmergencyStop(const config::v1::ModbusEmergencyStopInput& c,
-                                  modbus::EmergencyStopInput* e) {
+                                  EmergencyStopInput* e) {
   absl::StatusOr<int> drive =
       DriveIndex("emergency_stop_input.drive", c.drive());
   if (!drive.ok()) return drive.status();
@@ -78,44 +76,52 @@ absl::Status ResolveEmergencyStop(const config::v1::ModbusEmergencyStopInput& c,
 
 }  // namespace
 
-absl::Status ResolveModbusSettings(const config::v1::ServerConfig& config,
-                                   absl::string_view source,
-                                   ServerSettings* settings) {
-  modbus::ModbusBackendOptions& o = settings->modbus;
+absl::StatusOr<ModbusBackendOptions> ModbusOptionsFromConfig(
+    const core::BackendConfig& config) {
+  const std::string& source = config.section_source;
+  const std::string key = config.name;
+  config::v1::Modbus c;
+  if (absl::Status s = config_yaml::ParseYamlInto(
+          config.section, absl::StrCat(source, ": ", key), &c);
+      !s.ok()) {
+    return s;
+  }
+  ModbusBackendOptions o;
   o.theta4.unit_id = 2;  // two drives on one RTU line need two ids
-  const config::v1::Modbus& c = config.modbus();
   if (c.transport() == "rtu") {
-    o.transport = modbus::Transport::kRtu;
+    o.transport = Transport::kRtu;
   } else if (c.transport().empty() || c.transport() == "tcp") {
-    o.transport = modbus::Transport::kTcp;
+    o.transport = Transport::kTcp;
   } else {
-    return KeyError(source, "modbus",
-                    BadValue("transport", absl::StrCat("'", c.transport(),
-                                                       "' is not \"tcp\" or "
-                                                       "\"rtu\"")));
+    return config_yaml::KeyError(
+        source, key,
+        BadValue("transport", absl::StrCat("'", c.transport(),
+                                           "' is not \"tcp\" or "
+                                           "\"rtu\"")));
   }
   if (!c.serial_device().empty()) o.serial_device = c.serial_device();
   if (c.has_baud()) o.baud = c.baud();
   if (c.parity().size() == 1) {
     o.parity = c.parity()[0];
   } else if (!c.parity().empty()) {
-    return KeyError(source, "modbus",
-                    BadValue("parity", absl::StrCat("'", c.parity(),
-                                                    "' is not N, E or O")));
+    return config_yaml::KeyError(
+        source, key,
+        BadValue("parity",
+                 absl::StrCat("'", c.parity(), "' is not N, E or O")));
   }
   if (c.has_data_bits()) o.data_bits = c.data_bits();
   if (c.has_stop_bits()) o.stop_bits = c.stop_bits();
   if (absl::Status s = ResolveDrive(c.theta1(), "theta1", &o.theta1); !s.ok())
-    return KeyError(source, "modbus", s);
+    return config_yaml::KeyError(source, key, s);
   if (absl::Status s = ResolveDrive(c.theta4(), "theta4", &o.theta4); !s.ok())
-    return KeyError(source, "modbus", s);
+    return config_yaml::KeyError(source, key, s);
   ResolveRegisters(c.registers(), &o.registers);
   const std::string& order = c.registers().word_order();
   if (order == "low_word_first") {
-    o.registers.word_order = modbus::WordOrder::kLowWordFirst;
+    o.registers.word_order = WordOrder::kLowWordFirst;
   } else if (!order.empty() && order != "high_word_first") {
-    return KeyError(
-        source, "modbus.registers",
+    return config_yaml::KeyError(
+        source, absl::StrCat(key, ".registers"),
         BadValue("word_order", absl::StrCat("'", order,
                                             "' is not \"high_word_first\" or "
                                             "\"low_word_first\"")));
@@ -141,22 +147,32 @@ absl::Status ResolveModbusSettings(const config::v1::ServerConfig& config,
     if (absl::Status s = ResolveEmergencyStop(c.emergency_stop_input(),
                                               &*o.emergency_stop_input);
         !s.ok()) {
-      return KeyError(source, "modbus", s);
+      return config_yaml::KeyError(source, key, s);
     }
   }
   if (c.has_digital_outputs()) {
     absl::StatusOr<int> drive =
         DriveIndex("digital_outputs.drive", c.digital_outputs().drive());
-    if (!drive.ok()) return KeyError(source, "modbus", drive.status());
+    if (!drive.ok()) return config_yaml::KeyError(source, key, drive.status());
     o.digital_outputs.drive = *drive;
     o.digital_outputs.count = c.digital_outputs().count();
   }
-  if (settings->backend == "modbus" || config.has_modbus()) {
-    if (absl::Status s = o.Validate(); !s.ok()) {
-      return KeyError(source, "modbus", s);
-    }
+  if (absl::Status s = o.Validate(); !s.ok()) {
+    return config_yaml::KeyError(source, key, s);
   }
-  return absl::OkStatus();
+  return o;
 }
 
-}  // namespace d2delta::server
+absl::Status RegisterModbusBackend(core::BackendRegistry* registry) {
+  return registry->Register(
+      "modbus",
+      [](const core::BackendConfig& c)
+          -> absl::StatusOr<std::unique_ptr<core::Backend>> {
+        absl::StatusOr<ModbusBackendOptions> options =
+            ModbusOptionsFromConfig(c);
+        if (!options.ok()) return options.status();
+        return NewModbusBackend(*options, c.clock);
+      });
+}
+
+}  // namespace d2delta::modbus
