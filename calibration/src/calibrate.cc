@@ -390,20 +390,32 @@ void AddNotes(const CalibrationOptions& o, CalibrationReport* r) {
                                       " is ignored: the parameter is fixed."));
     }
   }
-  if (r->degrees_of_freedom <= 0) {
+  const int dof = r->degrees_of_freedom;
+  const std::string counts =
+      absl::StrCat("(", r->residual_count, " residuals + ", r->prior_count,
+                   " priors for ", r->free_count, " unknowns)");
+  if (dof <= 0) {
     r->notes.push_back(absl::StrCat(
-        "no residual degree of freedom remains (", r->residual_count,
-        " residuals + ", r->prior_count, " priors for ", r->free_count,
-        " unknowns): the fit can pass through every sample, and the data "
-        "cannot tell a good fit from a bad one."));
-  } else if (r->degrees_of_freedom <= 5) {
+        "no residual degree of freedom remains ", counts,
+        ": the fit can pass through every sample, and the data cannot tell a "
+        "good fit from a bad one; the verdict is at best LOW REDUNDANCY."));
+  } else if (dof < kMinDegreesOfFreedomForOk) {
     r->notes.push_back(absl::StrCat(
-        "only ", r->degrees_of_freedom, " residual degree",
-        r->degrees_of_freedom == 1 ? "" : "s", " of freedom remain",
-        r->degrees_of_freedom == 1 ? "s" : "", " (", r->residual_count,
-        " residuals + ", r->prior_count, " priors for ", r->free_count,
-        " unknowns): the residuals barely estimate the measurement noise, so "
-        "the uncertainty is barely estimable; the standard deviations rest "
+        "only ", dof, " residual degree", dof == 1 ? "" : "s",
+        " of freedom remain", dof == 1 ? "s" : "", " ", counts,
+        ": with so few redundant measurements the parameters can absorb a "
+        "bad measurement or a model error and still leave small residuals, "
+        "so the residuals cannot reveal either and the verdict is at best "
+        "LOW REDUNDANCY (OK needs ",
+        kMinDegreesOfFreedomForOk,
+        "); the uncertainty is barely estimable too: the standard deviations "
+        "rest entirely on the stated sigma_mm. Measure more poses (d2calib "
+        "suggest)."));
+  } else if (dof <= 5) {
+    r->notes.push_back(absl::StrCat(
+        "only ", dof, " residual degrees of freedom remain ", counts,
+        ": the residuals barely estimate the measurement noise, so the "
+        "uncertainty is barely estimable; the standard deviations rest "
         "entirely on the stated sigma_mm. Measure more poses "
         "(d2calib suggest)."));
   }
@@ -726,6 +738,8 @@ absl::StatusOr<CalibrationReport> Calibrate(const std::vector<Sample>& samples,
     r.verdict = Verdict::kNotIdentifiable;
   } else if (!r.calibrated_valid) {
     r.verdict = Verdict::kInvalidGeometry;
+  } else if (r.degrees_of_freedom < kMinDegreesOfFreedomForOk) {
+    r.verdict = Verdict::kLowRedundancy;
   } else {
     r.verdict = Verdict::kOk;
   }

@@ -31,58 +31,6 @@ absl::Status ReadElbow(const YAML::Node& map, const char* key,
 
 }  // namespace
 
-void WriteGeometry(const core::GeometrySpec& g, JsonWriter* w) {
-  w->BeginObject();
-  w->Key("l1_mm");
-  w->Number(g.l1_mm);
-  w->Key("l2_mm");
-  w->Number(g.l2_mm);
-  w->Key("l3_mm");
-  w->Number(g.l3_mm);
-  w->Key("l4_mm");
-  w->Number(g.l4_mm);
-  w->Key("l5_mm");
-  w->Number(g.l5_mm);
-  w->Key("l6_mm");
-  w->Number(g.l6_mm);
-  w->Key("theta1_offset_rad");
-  w->Number(g.theta1_offset_rad);
-  w->Key("theta4_offset_rad");
-  w->Number(g.theta4_offset_rad);
-  w->Key("limits");
-  w->BeginObject(true);
-  w->Key("theta1_min_rad");
-  w->Number(g.limits.theta1_min_rad);
-  w->Key("theta1_max_rad");
-  w->Number(g.limits.theta1_max_rad);
-  w->Key("theta4_min_rad");
-  w->Number(g.limits.theta4_min_rad);
-  w->Key("theta4_max_rad");
-  w->Number(g.limits.theta4_max_rad);
-  w->EndObject();
-  w->Key("assembly_mode");
-  w->String(core::ToString(g.assembly_mode));
-  w->Key("working_mode");
-  w->BeginObject(true);
-  w->Key("left");
-  w->String(core::ToString(g.working_mode.left));
-  w->Key("right");
-  w->String(core::ToString(g.working_mode.right));
-  w->EndObject();
-  w->EndObject();
-}
-
-void WriteFrame(const DeviceFrame& f, JsonWriter* w) {
-  w->BeginObject(true);
-  w->Key("x_mm");
-  w->Number(f.x_mm);
-  w->Key("y_mm");
-  w->Number(f.y_mm);
-  w->Key("rotation_rad");
-  w->Number(f.rotation_rad);
-  w->EndObject();
-}
-
 absl::Status ReadGeometry(const YAML::Node& node, absl::string_view source,
                           core::GeometrySpec* g) {
   static const char* const kKeys[] = {"l1_mm",

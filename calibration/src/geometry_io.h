@@ -1,8 +1,8 @@
 #ifndef D2DELTA_CALIBRATION_SRC_GEOMETRY_IO_H_
 #define D2DELTA_CALIBRATION_SRC_GEOMETRY_IO_H_
 
-// Internal: a core::GeometrySpec and a DeviceFrame as JSON (written) and
-// YAML/JSON (read), with the field names of GeometrySpec.
+// Internal: a core::GeometrySpec and a DeviceFrame read from the
+// configuration file (YAML), with the field names of GeometrySpec.
 
 #include <yaml-cpp/yaml.h>
 
@@ -10,17 +10,12 @@
 #include "absl/strings/string_view.h"
 #include "d2delta/calibration/parameters.h"
 #include "d2delta/core/geometry.h"
-#include "json_writer.h"
 
 namespace d2delta::calibration::internal {
 
-/// {"l1_mm": ..., ..., "limits": {...}, "assembly_mode": "down",
-///  "working_mode": {"left": "out", "right": "out"}}
-void WriteGeometry(const core::GeometrySpec& spec, JsonWriter* w);
-/// {"x_mm": ..., "y_mm": ..., "rotation_rad": ...}
-void WriteFrame(const DeviceFrame& frame, JsonWriter* w);
-
-/// Overwrites the fields present in `node` (others keep their values).
+/// {l1_mm: ..., ..., limits: {...}, assembly_mode: down,
+///  working_mode: {left: out, right: out}}: overwrites the fields present
+/// in `node` (others keep their values).
 /// @return INVALID_ARGUMENT for an unknown key or a bad value, with its line.
 absl::Status ReadGeometry(const YAML::Node& node, absl::string_view source,
                           core::GeometrySpec* spec);

@@ -56,11 +56,20 @@ void Combinations(std::string* out, const char* label,
   }
 }
 
-const char* VerdictText(const CalibrationReport& r) {
+std::string VerdictText(const CalibrationReport& r) {
   switch (r.verdict) {
     case Verdict::kOk:
       return "OK: the solver converged and every free parameter is "
              "identifiable";
+    case Verdict::kLowRedundancy:
+      return absl::StrCat(
+          "LOW REDUNDANCY: the solver converged and every free parameter is "
+          "identifiable, but with ",
+          r.degrees_of_freedom, " residual degree",
+          r.degrees_of_freedom == 1 ? "" : "s", " of freedom (fewer than ",
+          kMinDegreesOfFreedomForOk,
+          ") the residuals cannot reveal a bad measurement or a wrong model; "
+          "measure more poses before using these values");
     case Verdict::kNotConverged:
       return "NOT CONVERGED: the solver stopped before reaching a minimum; do "
              "not use these values";
@@ -76,6 +85,22 @@ const char* VerdictText(const CalibrationReport& r) {
 }
 
 }  // namespace
+
+const char* ToString(Verdict v) {
+  switch (v) {
+    case Verdict::kOk:
+      return "ok";
+    case Verdict::kLowRedundancy:
+      return "low_redundancy";
+    case Verdict::kNotConverged:
+      return "not_converged";
+    case Verdict::kNotIdentifiable:
+      return "not_identifiable";
+    case Verdict::kInvalidGeometry:
+      return "invalid_geometry";
+  }
+  return "ok";
+}
 
 std::string ToString(const Combination& c) {
   std::string out;

@@ -19,8 +19,12 @@
 // measuring device's export into samples for fit, after checking both for
 // gaps. Units: mm and rad. docs/calibration.md.
 //
-// Exit status: 0 ok; 1 the fit did not converge, is not identifiable or
-// gives an invalid geometry (the report says which); 2 usage or input error.
+// The result file is the JSON of d2delta.v1.CalibrationResult
+// (result_json.h).
+//
+// Exit status: 0 ok; 1 any other verdict (too little redundancy, not
+// converged, not identifiable, an invalid geometry: the report says which);
+// 2 usage or input error.
 
 #include <cstdio>
 #include <fstream>
@@ -35,6 +39,8 @@
 #include "d2delta/calibration/config.h"
 #include "d2delta/calibration/merge.h"
 #include "d2delta/calibration/report.h"
+#include "d2delta/calibration/result_json.h"
+#include "d2delta/calibration/result_proto.h"
 #include "d2delta/calibration/samples.h"
 #include "d2delta/calibration/suggest.h"
 #include "d2delta/core/kinematics.h"
@@ -103,10 +109,12 @@ int Suggest(int count, const std::string& config_path,
     if (absl::Status s = ReadTextFile(result_path, &text); !s.ok()) {
       return InputError(s);
     }
-    absl::StatusOr<CalibrationReport> r = ReportFromJson(text, result_path);
+    absl::StatusOr<d2delta::v1::CalibrationResult> r =
+        ResultFromJson(text, result_path);
     if (!r.ok()) return InputError(r.status());
-    estimate = r->calibrated;
-    frame = r->frame;
+    // A legacy file's modes were words, not read: the configuration's stay.
+    MergeProto(r->calibrated_geometry(), &estimate);
+    frame = FromProto(r->device_frame());
     origin = "the fitted estimate of " + result_path;
   }
   absl::StatusOr<PoseSuggestion> s = SuggestPoses(

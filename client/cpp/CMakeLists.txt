@@ -13,10 +13,11 @@ add_executable(d2ctl src/d2ctl_main.cc src/d2ctl_common.cc src/d2ctl_motion.cc
   src/d2ctl_calibration.cc src/d2ctl_calibration_job.cc src/d2ctl_capture.cc
   src/d2ctl_capture_run.cc src/d2ctl_cell.cc src/d2ctl_jog.cc src/d2ctl_token.cc)
 # Neither the core nor the calibration library: what d2ctl shares with them
-# (CSV tables, error payloads, file reads, digests) is in d2delta::util.
-# OpenSSL: the random bytes of `d2ctl token new`.
+# (CSV tables, error payloads, file reads, digests) is in d2delta::util, the
+# result file's reader (calibrate apply) in d2delta::calibration_result
+# (protobuf only). OpenSSL: the random bytes of `d2ctl token new`.
 find_package(OpenSSL REQUIRED)
-target_link_libraries(d2ctl PRIVATE d2delta::client CLI11::CLI11
-  OpenSSL::Crypto)
+target_link_libraries(d2ctl PRIVATE d2delta::client
+  d2delta::calibration_result CLI11::CLI11 OpenSSL::Crypto)
 d2delta_target_warnings(d2ctl)
 install(TARGETS d2ctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -6,9 +6,8 @@
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
-#include "d2delta/server/convert.h"
+#include "d2delta/calibration/result_proto.h"
 #include "d2delta/server/status_mapping.h"
-#include "motion_convert.h"
 
 namespace d2delta::server::internal {
 namespace {
@@ -46,20 +45,6 @@ absl::StatusOr<calibration::LossKind> FromProto(v1::CalibrationLoss loss) {
   }
 }
 
-v1::CalibrationResult::Verdict ToProto(calibration::Verdict v) {
-  switch (v) {
-    case calibration::Verdict::kOk:
-      return v1::CalibrationResult::VERDICT_OK;
-    case calibration::Verdict::kNotConverged:
-      return v1::CalibrationResult::VERDICT_NOT_CONVERGED;
-    case calibration::Verdict::kNotIdentifiable:
-      return v1::CalibrationResult::VERDICT_NOT_IDENTIFIABLE;
-    case calibration::Verdict::kInvalidGeometry:
-      return v1::CalibrationResult::VERDICT_INVALID_GEOMETRY;
-  }
-  return v1::CalibrationResult::VERDICT_UNSPECIFIED;
-}
-
 v1::CalibrationJob::State ToProto(CalibrationJobState s) {
   switch (s) {
     case CalibrationJobState::kQueued:
@@ -88,58 +73,13 @@ v1::CalibrationProgress::Stage ToProto(calibration::CalibrationStage s) {
   return v1::CalibrationProgress::STAGE_UNSPECIFIED;
 }
 
-v1::ResidualSummary ToProto(const calibration::ResidualSummary& r) {
-  v1::ResidualSummary out;
-  out.set_count(r.count);
-  out.set_rms_mm(r.rms_mm);
-  out.set_max_mm(r.max_mm);
-  out.set_max_sample(r.max_sample);
-  out.set_normalised_rms(r.normalised_rms);
-  return out;
-}
-
+// The report's one conversion (calibration/result_proto.h); the
+// per-sample residuals, the text and the JSON only with view FULL.
 void FillResult(const CalibrationJobResult& res, v1::CalibrationJobView view,
                 v1::CalibrationResult* out) {
-  const calibration::CalibrationReport& r = res.report;
-  out->set_verdict(ToProto(r.verdict));
-  *out->mutable_calibrated_geometry() = server::ToProto(r.calibrated);
-  out->mutable_device_frame()->set_x_mm(r.frame.x_mm);
-  out->mutable_device_frame()->set_y_mm(r.frame.y_mm);
-  out->mutable_device_frame()->set_rotation_rad(r.frame.rotation_rad);
-  for (const calibration::ParameterEstimate& e : r.parameters) {
-    v1::CalibrationParameter* p = out->add_parameters();
-    p->set_name(calibration::ParameterName(e.parameter));
-    p->set_free(e.free);
-    p->set_start_value(e.start);
-    p->set_value(e.value);
-    if (e.free && std::isfinite(e.std_dev)) p->set_std_dev(e.std_dev);
-  }
-  if (r.covariance_available) {
-    for (const std::vector<double>& row : r.correlation) {
-      for (const double c : row) out->add_correlation(c);
-    }
-  }
-  *out->mutable_before() = ToProto(r.before);
-  *out->mutable_after() = ToProto(r.after);
-  if (r.holdout.performed) *out->mutable_holdout() = ToProto(r.holdout.summary);
-  for (const int i : r.outliers) out->add_outliers(i);
-  out->set_condition_number(r.identifiability.condition_number);
-  for (const calibration::Combination& c : r.identifiability.not_identifiable) {
-    out->add_not_identifiable(calibration::ToString(c));
-  }
-  for (const calibration::Combination& c : r.identifiability.weak) {
-    out->add_weakly_identifiable(calibration::ToString(c));
-  }
-  out->set_degrees_of_freedom(r.degrees_of_freedom);
-  if (std::isfinite(r.reduced_chi_square)) {
-    out->set_reduced_chi_square(r.reduced_chi_square);
-  }
-  out->set_converged(r.solver.converged);
-  out->set_solver_message(r.solver.message);
-  out->set_iterations(r.solver.iterations);
-  *out->mutable_solve_duration() = SecondsToDuration(r.solver.time_s);
-  for (const std::string& n : r.notes) out->add_notes(n);
-  if (view == v1::CALIBRATION_JOB_VIEW_FULL) {
+  const bool full = view == v1::CALIBRATION_JOB_VIEW_FULL;
+  *out = calibration::ToProto(res.report, full);
+  if (full) {
     out->set_report_text(res.text);
     out->set_report_json(res.json);
   }

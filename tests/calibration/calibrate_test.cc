@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "calib_test_util.h"
+#include "d2delta/calibration/suggest.h"
 #include "d2delta/util/error_info.h"
 
 namespace d2delta::calibration {
@@ -95,6 +96,67 @@ TEST(CalibrateTest, HoldoutSkipsWithTooFewSamples) {
   EXPECT_NE(r2.holdout.note.find("only 4 residuals for 7 unknowns"),
             std::string::npos)
       << r2.holdout.note;
+}
+
+// The verdict's threshold: OK needs kMinDegreesOfFreedomForOk = 3 residual
+// degrees of freedom (2 per sample + 1 per prior - 7 unknowns); 0, 1 and 2
+// give LOW REDUNDANCY, with a note saying why.
+TEST(CalibrateTest, AnOkVerdictNeedsThreeResidualDegreesOfFreedom) {
+  // Noise-free samples of a robot near the nominal one at 5 suggested
+  // (D-optimal, greedy: the first k are the best k) poses, so that even the
+  // exactly determined fit (3 samples and a prior on l2_mm) is well
+  // conditioned.
+  Random rng(17);
+  const core::GeometrySpec truth = testing::PerturbedRobot(&rng, 0.5, 0.002);
+  ParameterSettings with_prior;
+  with_prior[Parameter::kL2].has_prior = true;
+  with_prior[Parameter::kL2].prior_value = 151.744;
+  with_prior[Parameter::kL2].prior_sigma = 2.0;
+  const PoseSuggestion suggested =
+      SuggestPoses(core::GeometrySpec{}, {}, with_prior, 5, SuggestOptions{})
+          .value();
+  std::vector<core::JointAngles> poses;
+  for (const SuggestedPose& p : suggested.poses) poses.push_back(p.joints);
+  const std::vector<Sample> all =
+      testing::MeasureAll(truth, {}, poses, 0.0, &rng);
+  const struct {
+    int samples;
+    bool prior;
+    int dof;
+    Verdict verdict;
+    const char* note;
+  } cases[] = {
+      {3, true, 0, Verdict::kLowRedundancy,
+       "no residual degree of freedom remains (6 residuals + 1 priors for 7 "
+       "unknowns)"},
+      {4, false, 1, Verdict::kLowRedundancy,
+       "only 1 residual degree of freedom remains (8 residuals + 0 priors "
+       "for 7 unknowns): with so few redundant measurements"},
+      {4, true, 2, Verdict::kLowRedundancy,
+       "only 2 residual degrees of freedom remain (8 residuals + 1 priors "
+       "for 7 unknowns): with so few redundant measurements"},
+      {5, false, 3, Verdict::kOk,
+       "only 3 residual degrees of freedom remain (10 residuals + 0 priors "
+       "for 7 unknowns): the residuals barely estimate"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.dof);
+    CalibrationOptions o;
+    o.holdout_folds = 0;
+    if (c.prior) o.parameters = with_prior;
+    const std::vector<Sample> samples(all.begin(), all.begin() + c.samples);
+    const CalibrationReport r = Calibrate(samples, o).value();
+    const std::string text = ReportToText(r);
+    EXPECT_TRUE(r.solver.converged) << text;
+    EXPECT_TRUE(r.identifiability.identifiable) << text;
+    EXPECT_TRUE(r.calibrated_valid) << text;
+    EXPECT_EQ(r.degrees_of_freedom, c.dof);
+    EXPECT_EQ(r.verdict, c.verdict) << text;
+    EXPECT_NE(text.find(c.note), std::string::npos) << text;
+    const bool low = c.verdict == Verdict::kLowRedundancy;
+    EXPECT_EQ(text.find("Verdict: LOW REDUNDANCY") != std::string::npos, low);
+    EXPECT_EQ(text.find("Verdict: OK") != std::string::npos, !low);
+  }
 }
 
 TEST(CalibrateTest, RecoversTheDeviceFrame) {

@@ -104,11 +104,36 @@ def test_d2ctl_fit_apply_and_exit_codes(robot, server, tmp_path):
     assert run.returncode == 0, run.stderr
     assert "Verdict: OK" in run.stdout and "applied as v" in run.stdout
     assert "100%" in run.stderr  # the progress lines
+    # The file is d2delta.v1.CalibrationResult's JSON (field names kept).
     report = json.loads(out.read_text())
-    assert report["verdict"] == "ok"
+    assert report["format"] == "d2delta-calibration-result-2"
+    assert report["verdict"] == "VERDICT_OK"
     assert abs(report["calibrated_geometry"]["l2_mm"] - TRUTH["l2_mm"]) < 0.3
+    assert len(report["sample_residuals"]) == 30
     current = [v for v in robot.calibrations() if v.current][0]
     assert "calibrationJobs/" in current.source and "cli" in current.source
+    # d2ctl reads result files as d2calib does: today's, and a file of
+    # d2calib before issue 16 (its lengths and offsets; the key names and
+    # enum words differ).
+    from conftest import ROOT
+    legacy = ROOT / "tests" / "calibration" / "data" / "result_format1.json"
+    for result, geometry in ((out, report["calibrated_geometry"]),
+                             (legacy, json.loads(legacy.read_text())[
+                                 "calibrated_geometry"])):
+        run = subprocess.run(d2ctl + ["calibrate", "apply", str(result),
+                                      "--source", "file"],
+                             capture_output=True, text=True, timeout=60)
+        assert run.returncode == 0, run.stderr
+        current = [v for v in robot.calibrations() if v.current][0]
+        assert current.source == "file"
+        for key in ("l1_mm", "l3_mm", "l5_mm", "theta1_offset_rad",
+                    "theta4_offset_rad"):
+            assert getattr(current.geometry, key) == geometry[key], key
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"verdict": "ok"}')
+    run = subprocess.run(d2ctl + ["calibrate", "apply", str(bad)],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode != 0 and "not a calibration result" in run.stderr
     # Not identifiable: the job runs, the verdict is not ok: exit 1.
     run = subprocess.run(d2ctl + ["calibrate", "fit", str(path), "-q",
                                   "--free", "l5_mm,l6_mm"],

@@ -4,7 +4,8 @@
 // invalid geometries named, rollback, and a restart keeps the applied one.
 // Jobs: samples of a known robot (core FK) uploaded as CSV or messages, the
 // progress stream, the result near the truth, apply from the job, errors
-// naming the field, cancellation.
+// naming the field, cancellation; the result is the report's one schema
+// (d2calib's file is its JSON), and a fit without redundancy is not applied.
 
 #include <gmock/gmock.h>
 #include <grpcpp/grpcpp.h>
@@ -18,6 +19,7 @@
 #include <string>
 #include <thread>
 
+#include "d2delta/calibration/result_json.h"
 #include "d2delta/calibration/samples.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/server/config.h"
@@ -310,6 +312,27 @@ TEST_F(CalibrationServiceTest, AJobFromCsvStreamsProgressAndItsResultGoesLive) {
   }
   EXPECT_EQ(free, 7);
   EXPECT_EQ(r.correlation_size(), 49);
+  // One schema: report_json, the file d2calib writes, is this message's
+  // JSON; the per-sample residuals come with the FULL view only.
+  EXPECT_EQ(r.format(), calibration::kResultFormat);
+  EXPECT_EQ(r.inputs().sample_count(), 40);
+  EXPECT_EQ(r.statistics().residual_count(), 80);
+  EXPECT_EQ(r.covariance().values_size(), 49);
+  ASSERT_EQ(r.sample_residuals_size(), 40);
+  v1::CalibrationResult file = r;
+  file.clear_report_text();
+  file.clear_report_json();
+  EXPECT_EQ(calibration::ResultToJson(file), r.report_json());
+  {
+    grpc::ClientContext ctx;
+    v1::GetCalibrationJobRequest get;
+    get.set_name(job.name());
+    v1::GetCalibrationJobResponse basic;
+    ASSERT_TRUE(cal_->GetCalibrationJob(&ctx, get, &basic).ok());
+    EXPECT_EQ(basic.job().result().sample_residuals_size(), 0);
+    EXPECT_TRUE(basic.job().result().report_json().empty());
+    EXPECT_EQ(basic.job().result().inputs().sample_count(), 40);
+  }
 
   // Apply from the job: FK is the core's on the fitted geometry, and within
   // a tenth of a millimetre of the true robot's.
@@ -456,6 +479,35 @@ TEST_F(CalibrationServiceTest,
   EXPECT_FALSE(fs::exists(dir_ + "/calibrations/v0001.json"));
   s = ApplyJob(lease, "calibrationJobs/x", &applied);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+}
+
+TEST_F(CalibrationServiceTest, AFitWithOneDegreeOfFreedomIsNotApplied) {
+  // The paper's four extreme positions: 8 residuals for 7 unknowns fit
+  // exactly, which proves nothing; the job succeeds with the verdict
+  // LOW_REDUNDANCY, which cannot be applied.
+  v1::CreateCalibrationJobRequest req;
+  req.set_samples_csv(
+      "theta1_rad,theta4_rad,x_mm,y_mm\n"
+      "0.78539816339744828,1.5707963267948966,-132.6,-90.2\n"
+      "-1.5707963267948966,-0.78539816339744828,132.6,-90.2\n"
+      "0.78539816339744828,-0.78539816339744828,0,-100\n"
+      "-1.5707963267948966,1.5707963267948966,0,-209\n");
+  req.mutable_options()->set_holdout_folds(0);
+  v1::CalibrationJob job;
+  ASSERT_TRUE(CreateJob(req, &job).ok());
+  grpc::Status status;
+  const std::vector<v1::CalibrationJob> seen = Watch(job.name(), &status);
+  ASSERT_FALSE(seen.empty());
+  ASSERT_EQ(seen.back().state(), v1::CalibrationJob::STATE_SUCCEEDED);
+  const v1::CalibrationResult& r = seen.back().result();
+  EXPECT_EQ(r.verdict(), v1::CalibrationResult::VERDICT_LOW_REDUNDANCY);
+  EXPECT_EQ(r.degrees_of_freedom(), 1);
+  EXPECT_THAT(r.report_text(), HasSubstr("Verdict: LOW REDUNDANCY"));
+  v1::ApplyCalibrationResponse applied;
+  const grpc::Status s = ApplyJob(Lease(), job.name(), &applied);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(s.error_message(), HasSubstr("low_redundancy"));
+  EXPECT_FALSE(fs::exists(dir_ + "/calibrations/v0001.json"));
 }
 
 TEST_F(CalibrationServiceTest, ACancelledJobEndsCancelledAndIsNotApplied) {

@@ -1,6 +1,5 @@
 #include "d2ctl_calibration.h"
 
-#include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
 
 #include <cstdio>
@@ -9,6 +8,8 @@
 #include "d2ctl_calibration_job.h"
 #include "d2ctl_capture.h"
 #include "d2ctl_common.h"
+#include "d2delta/calibration/result_json.h"
+#include "d2delta/config/v1/server_config.pb.h"
 #include "d2delta/util/file_text.h"
 
 namespace d2delta::client::cli {
@@ -17,43 +18,48 @@ namespace {
 namespace v1 = d2delta::v1;
 namespace pb = google::protobuf;
 
-// The geometry to apply: a file holding a d2delta.v1.Geometry in JSON, or
-// a JSON object with one under "calibrated_geometry" (d2calib's result) or
-// "geometry". Only lengths and offsets are taken from a result: limits and
-// modes stay the configuration's.
+// Only the lengths and offsets of `g`: limits and modes stay the
+// configuration's.
+v1::Geometry LengthsAndOffsets(const v1::Geometry& g) {
+  v1::Geometry out;
+  if (g.has_l1_mm()) out.set_l1_mm(g.l1_mm());
+  if (g.has_l2_mm()) out.set_l2_mm(g.l2_mm());
+  if (g.has_l3_mm()) out.set_l3_mm(g.l3_mm());
+  if (g.has_l4_mm()) out.set_l4_mm(g.l4_mm());
+  if (g.has_l5_mm()) out.set_l5_mm(g.l5_mm());
+  if (g.has_l6_mm()) out.set_l6_mm(g.l6_mm());
+  if (g.has_theta1_offset_rad()) {
+    out.set_theta1_offset_rad(g.theta1_offset_rad());
+  }
+  if (g.has_theta4_offset_rad()) {
+    out.set_theta4_offset_rad(g.theta4_offset_rad());
+  }
+  return out;
+}
+
+// The geometry to apply, from a file holding a d2delta.v1.Geometry in JSON
+// (all of it), a calibration result (d2calib's or `calibrate fit --out`'s,
+// read as d2calib reads it: calibration/result_json.h; also the format
+// before issue 16) or a version record of the state directory
+// (calibrations/vNNNN.json); of the last two only the lengths and offsets.
 absl::StatusOr<v1::Geometry> ReadGeometry(const std::string& path) {
   absl::StatusOr<std::string> read = util::ReadFileText(path, "geometry file");
   if (!read.ok()) return read.status();
   const std::string& text = *read;
-  pb::util::JsonParseOptions strict;
   v1::Geometry g;
-  if (pb::util::JsonStringToMessage(text, &g, strict).ok()) return g;
-  pb::Struct root;
-  if (!pb::util::JsonStringToMessage(text, &root).ok()) {
-    return absl::InvalidArgumentError(absl::StrCat(path, " is not JSON"));
+  if (pb::util::JsonStringToMessage(text, &g).ok()) return g;
+  absl::StatusOr<v1::CalibrationResult> result =
+      calibration::ResultFromJson(text, path);
+  if (result.ok()) return LengthsAndOffsets(result->calibrated_geometry());
+  config::v1::AppliedGeometry version;
+  if (pb::util::JsonStringToMessage(text, &version).ok()) {
+    return LengthsAndOffsets(version.geometry());
   }
-  auto it = root.fields().find("calibrated_geometry");
-  if (it == root.fields().end()) it = root.fields().find("geometry");
-  if (it == root.fields().end() || !it->second.has_struct_value()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        path, ": neither a d2delta.v1.Geometry nor a d2calib result"));
-  }
-  const auto& f = it->second.struct_value().fields();
-  auto number = [&](const char* key, void (v1::Geometry::*set)(double)) {
-    auto v = f.find(key);
-    if (v != f.end() && v->second.has_number_value()) {
-      (g.*set)(v->second.number_value());
-    }
-  };
-  number("l1_mm", &v1::Geometry::set_l1_mm);
-  number("l2_mm", &v1::Geometry::set_l2_mm);
-  number("l3_mm", &v1::Geometry::set_l3_mm);
-  number("l4_mm", &v1::Geometry::set_l4_mm);
-  number("l5_mm", &v1::Geometry::set_l5_mm);
-  number("l6_mm", &v1::Geometry::set_l6_mm);
-  number("theta1_offset_rad", &v1::Geometry::set_theta1_offset_rad);
-  number("theta4_offset_rad", &v1::Geometry::set_theta4_offset_rad);
-  return g;
+  return absl::InvalidArgumentError(absl::StrCat(
+      path,
+      ": neither a d2delta.v1.Geometry, a calibration result nor a "
+      "calibration version (",
+      result.status().message(), ")"));
 }
 
 void PrintVersion(const v1::CalibrationVersion& v) {

@@ -68,6 +68,8 @@ const char* VerdictName(v1::CalibrationResult::Verdict v) {
   switch (v) {
     case v1::CalibrationResult::VERDICT_OK:
       return "ok";
+    case v1::CalibrationResult::VERDICT_LOW_REDUNDANCY:
+      return "low_redundancy";
     case v1::CalibrationResult::VERDICT_NOT_CONVERGED:
       return "not_converged";
     case v1::CalibrationResult::VERDICT_NOT_IDENTIFIABLE:
@@ -198,8 +200,10 @@ absl::StatusOr<v1::CreateCalibrationJobRequest> BuildRequest(const JobArgs& a) {
   return req;
 }
 
-// Prints the final job's report (text or --json) and writes --out; the exit
-// status of a finished job: 0 for the verdict ok, else 1.
+// Prints the final job's report (text or --json) and writes --out (the
+// server's report_json: the result message's JSON as d2calib writes it,
+// calibration/result_json.h, from the server's own version of the schema);
+// the exit status of a finished job: 0 for the verdict ok, else 1.
 int Report(const v1::CalibrationJob& job, const std::string& out) {
   if (!out.empty() && job.has_result()) {
     if (absl::Status s = WriteFile(out, job.result().report_json()); !s.ok()) {

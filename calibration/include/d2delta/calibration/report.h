@@ -2,10 +2,10 @@
 #define D2DELTA_CALIBRATION_REPORT_H_
 
 /// @file
-/// The outcome of a calibration fit as a value type, its JSON form (written
-/// by hand, read back with yaml-cpp: ReportFromJson(ReportToJson(r)) gives
-/// r back) and a readable text in the spirit of Ceres' FullReport.
-/// docs/calibration.md explains every line.
+/// The outcome of a calibration fit as a value type, its JSON form (the
+/// JSON of its schema, the message d2delta.v1.CalibrationResult:
+/// result_proto.h, result_json.h) and a readable text in the spirit of
+/// Ceres' FullReport. docs/calibration.md explains every line.
 
 #include <string>
 #include <utility>
@@ -118,13 +118,27 @@ struct SolverReport {
   int stages = 1;  ///< 2 when a robust fit was started with a wider scale.
 };
 
+/// From the best to the worst; only kOk may be applied from a job and makes
+/// d2calib exit with 0.
 enum class Verdict {
-  kOk,
+  kOk,  ///< Converged, identifiable, valid, enough redundancy.
+  /// Converged, identifiable and valid, but with fewer than
+  /// kMinDegreesOfFreedomForOk residual degrees of freedom: the parameters
+  /// can absorb a bad measurement or a model error and still leave small
+  /// residuals, so the residuals cannot reveal either (the paper's four
+  /// extremes fit to zero by bending both joint offsets by 0.0058 rad).
+  kLowRedundancy,
   kNotConverged,     ///< The solver did not converge.
   kNotIdentifiable,  ///< Some combination is not identifiable.
   kInvalidGeometry,  ///< The fitted geometry fails core's validation.
 };
-const char* ToString(Verdict v);  ///< "ok", "not_converged", ...
+/// "ok", "low_redundancy", "not_converged", ...
+const char* ToString(Verdict v);
+
+/// The fewest residual degrees of freedom (CalibrationReport::
+/// degrees_of_freedom) with which a fit can be kOk; with 0, 1 or 2 it is at
+/// best kLowRedundancy.
+inline constexpr int kMinDegreesOfFreedomForOk = 3;
 
 struct CalibrationReport {
   // Inputs.
@@ -190,12 +204,13 @@ struct CalibrationReport {
   }
 };
 
-/// The report as JSON (pretty-printed, numbers with 17 significant digits,
-/// non-finite numbers as null).
+/// The report as a result file: ResultToJson(ToProto(report))
+/// (result_json.h, result_proto.h).
 std::string ReportToJson(const CalibrationReport& report);
 
-/// Reads ReportToJson's output. @return INVALID_ARGUMENT with the line of
-///   the first problem.
+/// Reads ReportToJson's output: FromProto(ResultFromJson(text)).
+/// @return INVALID_ARGUMENT naming `source` and the problem (the field, or
+///   a legacy file, which holds only the geometry).
 absl::StatusOr<CalibrationReport> ReportFromJson(absl::string_view text,
                                                  absl::string_view source);
 
