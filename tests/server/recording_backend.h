@@ -129,8 +129,7 @@ inline server::BackendRegistration RegisterRecording(Recording* recording) {
               sim::SimOptionsFromConfig(c);
           if (!options.ok()) return options.status();
           return std::make_unique<RecordingBackend>(
-              std::make_unique<core::SimBackend>(*options, c.clock),
-              recording);
+              std::make_unique<core::SimBackend>(*options, c.clock), recording);
         });
   };
 }
