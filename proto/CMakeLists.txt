@@ -21,6 +21,7 @@ set(D2DELTA_PROTOS
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/kinematics_service.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/workspace_service.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/motion_service.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/debug_service.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/calibration_service.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/cell_service.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/config/v1/server_config.proto
@@ -31,6 +32,7 @@ set(D2DELTA_SERVICE_PROTOS
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/kinematics_service.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/workspace_service.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/motion_service.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/debug_service.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/calibration_service.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/cell_service.proto)
 set(GOOGLE_RPC_PROTOS

@@ -17,6 +17,7 @@
 #include "d2delta/v1/access.pb.h"
 #include "d2delta/v1/calibration_service.pb.h"
 #include "d2delta/v1/cell_service.pb.h"
+#include "d2delta/v1/debug_service.grpc.pb.h"
 #include "d2delta/v1/kinematics_service.pb.h"
 #include "d2delta/v1/motion_service.pb.h"
 #include "d2delta/v1/robot_service.pb.h"

@@ -22,6 +22,7 @@ from conftest import BUILD, ROOT, ServerProcess, skip_or_fail
 import d2delta  # noqa: E402  (conftest puts the package on sys.path)
 from d2delta.v1 import calibration_service_pb2
 from d2delta.v1 import cell_service_pb2
+from d2delta.v1 import debug_service_pb2
 from d2delta.v1 import kinematics_service_pb2
 from d2delta.v1 import motion_service_pb2
 from d2delta.v1 import robot_service_pb2
@@ -46,7 +47,8 @@ ADMIN = {
     "DebugService": {"InjectFault"},
 }
 MODULES = [robot_service_pb2, kinematics_service_pb2, workspace_service_pb2,
-           motion_service_pb2, calibration_service_pb2, cell_service_pb2]
+           motion_service_pb2, debug_service_pb2, calibration_service_pb2,
+           cell_service_pb2]
 
 
 def expected_role(service, method):

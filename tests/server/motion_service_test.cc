@@ -21,6 +21,7 @@
 
 #include "d2delta/core/kinematics.h"
 #include "d2delta/server/server.h"
+#include "d2delta/v1/debug_service.grpc.pb.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
 #include "d2delta/v1/motion_service.grpc.pb.h"
 #include "tests/server/recording_backend.h"

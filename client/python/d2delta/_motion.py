@@ -26,6 +26,8 @@ import time
 import grpc
 from google.protobuf import duration_pb2
 
+from d2delta.v1 import debug_service_pb2 as _d
+from d2delta.v1 import debug_service_pb2_grpc as _dg
 from d2delta.v1 import motion_service_pb2 as _m
 from d2delta.v1 import motion_service_pb2_grpc as _mg
 from d2delta.v1 import types_pb2 as types
@@ -35,11 +37,11 @@ _LIMIT_FIELDS = ("tool_speed_mm_per_s", "tool_acceleration_mm_per_s2",
                  "joint_acceleration_rad_per_s2", "joint_jerk_rad_per_s3")
 
 _FAULTS = {
-    "drive_theta1": _m.SIMULATED_FAULT_DRIVE_THETA1,
-    "drive_theta4": _m.SIMULATED_FAULT_DRIVE_THETA4,
-    "encoder_dropout": _m.SIMULATED_FAULT_ENCODER_DROPOUT,
-    "comm_timeout": _m.SIMULATED_FAULT_COMM_TIMEOUT,
-    "emergency_stop": _m.SIMULATED_FAULT_EMERGENCY_STOP,
+    "drive_theta1": _d.SIMULATED_FAULT_DRIVE_THETA1,
+    "drive_theta4": _d.SIMULATED_FAULT_DRIVE_THETA4,
+    "encoder_dropout": _d.SIMULATED_FAULT_ENCODER_DROPOUT,
+    "comm_timeout": _d.SIMULATED_FAULT_COMM_TIMEOUT,
+    "emergency_stop": _d.SIMULATED_FAULT_EMERGENCY_STOP,
 }
 
 #: Columns of the execution-record CSV (same as `d2ctl record --csv`).
@@ -385,8 +387,8 @@ class MotionMixin:
         """Simulated backend only: 'drive_theta1', 'drive_theta4',
         'encoder_dropout', 'comm_timeout', 'emergency_stop'."""
         self._call(self._debug.InjectFault,
-                   _m.InjectFaultRequest(fault=_FAULTS[fault], clear=clear))
+                   _d.InjectFaultRequest(fault=_FAULTS[fault], clear=clear))
 
 
 def motion_stubs(channel):
-    return _mg.MotionServiceStub(channel), _mg.DebugServiceStub(channel)
+    return _mg.MotionServiceStub(channel), _dg.DebugServiceStub(channel)

@@ -10,6 +10,7 @@
 #include "d2delta/server/service_context.h"
 #include "d2delta/v1/calibration_service.grpc.pb.h"
 #include "d2delta/v1/cell_service.grpc.pb.h"
+#include "d2delta/v1/debug_service.grpc.pb.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
 #include "d2delta/v1/motion_service.grpc.pb.h"
 #include "d2delta/v1/robot_service.grpc.pb.h"
