@@ -18,9 +18,9 @@ option(D2DELTA_BUILD_TESTS "Build the tests" ON)
 option(D2DELTA_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(D2DELTA_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(D2DELTA_TSAN
-  "ThreadSanitizer build of the core, the controller and the simulator only \
-(Debian's gRPC and Abseil are not built for TSan): d2delta::core and \
-tests/core" OFF)
+  "ThreadSanitizer build without gRPC (Debian's gRPC and Abseil are not \
+built for TSan): the core, the backends and the runtime layer, with \
+tests/core and tests/runtime" OFF)
 
 include(GNUInstallDirs)
 include(cmake/D2deltaWarnings.cmake)
@@ -29,11 +29,19 @@ if(D2DELTA_TSAN)
   find_package(absl CONFIG REQUIRED)
   find_package(CLI11 CONFIG REQUIRED)
   find_package(GTest REQUIRED)
+  find_package(Protobuf REQUIRED)
   enable_testing()
   include(cmake/D2deltaTesting.cmake)
   add_subdirectory(util)
   add_subdirectory(core)
+  add_subdirectory(proto)  # the messages only
+  add_subdirectory(core/backends/sim)
+  add_subdirectory(core/backends/modbus)
+  add_subdirectory(core/backends/builtin)
+  add_subdirectory(calibration)
+  add_subdirectory(runtime)
   add_subdirectory(tests/core)
+  add_subdirectory(tests/runtime)
   return()
 endif()
 
@@ -48,8 +56,9 @@ add_subdirectory(proto)
 add_subdirectory(core/backends/sim)
 add_subdirectory(core/backends/modbus)
 add_subdirectory(core/backends/builtin)
-add_subdirectory(server)
 add_subdirectory(calibration)
+add_subdirectory(runtime)
+add_subdirectory(server)
 add_subdirectory(client)
 
 if(D2DELTA_BUILD_TESTS)

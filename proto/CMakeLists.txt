@@ -59,6 +59,8 @@ add_custom_command(
   COMMENT "Generating C++ for google/rpc/{status,error_details}.proto")
 # Health (d2ctl health). Not reflection: libgrpc++_reflection already
 # defines its messages, and a second copy would clash at start-up.
+# Not in the ThreadSanitizer build (messages only: no gRPC there).
+if(NOT D2DELTA_TSAN)
 foreach(stem health/v1/health)
   set(_proto ${GRPC_PROTO_DIR}/grpc/${stem}.proto)
   set(_out ${CMAKE_CURRENT_BINARY_DIR}/grpc/${stem})
@@ -74,6 +76,7 @@ foreach(stem health/v1/health)
   list(APPEND _external_sources
     ${_out}.pb.cc ${_out}.pb.h ${_out}.grpc.pb.cc ${_out}.grpc.pb.h)
 endforeach()
+endif()
 
 # Two libraries: the messages alone (d2delta::proto_messages: protobuf, no
 # gRPC; what the runtime and calibration persist and exchange) and the gRPC
@@ -96,6 +99,7 @@ protobuf_generate(TARGET d2delta_proto_messages LANGUAGE cpp
   IMPORT_DIRS ${D2DELTA_PROTO_IMPORT_DIRS}
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
 
+if(NOT D2DELTA_TSAN)
 add_library(d2delta_proto ${_health_sources})
 add_library(d2delta::proto ALIAS d2delta_proto)
 set_target_properties(d2delta_proto PROPERTIES
@@ -143,4 +147,5 @@ install(TARGETS d2delta_proto_messages d2delta_proto EXPORT d2deltaTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY d2delta DESTINATION ${CMAKE_INSTALL_DATADIR}/d2delta/proto
         FILES_MATCHING PATTERN "*.proto")
+endif()
 add_subdirectory(yaml)

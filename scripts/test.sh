@@ -125,13 +125,16 @@ if [ "$quick" -eq 0 ]; then
   asan_pid=""
   (cd "$ROOT/build-asan" && ctest --output-on-failure -j"$JOBS")
 
-  step "C++ threaded core tests under ThreadSanitizer (build-tsan)"
-  # The core, controller and simulator only: Debian's gRPC and Abseil are
-  # not built for TSan (docs/testing.md). Only the tests that run code on
-  # more than one thread: the controller's loop thread against movers,
-  # joggers, stoppers and readers, and its allocation test. The others
-  # step a clock on one thread, where TSan has nothing to find.
-  tsan_tests=(controller_threads_test controller_allocation_test)
+  step "C++ threaded core and runtime tests under ThreadSanitizer (build-tsan)"
+  # No gRPC: Debian's gRPC and Abseil are not built for TSan
+  # (docs/testing.md). Only the tests that run code on more than one
+  # thread: the controller's loop thread against movers, joggers, stoppers
+  # and readers, and its allocation test; the runtime layer's hand-overs
+  # against a held loop (motion_runtime_test), the stream ticker, the cell
+  # store and the calibration job workers. The others step a clock on one
+  # thread, where TSan has nothing to find.
+  tsan_tests=(controller_threads_test controller_allocation_test
+    motion_runtime_test ticker_test cell_store_test calibration_jobs_test)
   # shellcheck disable=SC2046  # linker_args: one argument per line
   cmake -S "$ROOT" -B "$ROOT/build-tsan" "$(ccache_args off)" $(linker_args) \
     -DD2DELTA_TSAN=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \

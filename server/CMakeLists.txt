@@ -1,4 +1,4 @@
-# d2delta::server: thin gRPC adapters over the core, and d2deltad.
+# d2delta::server: thin gRPC adapters over d2delta::runtime, and d2deltad.
 find_package(yaml-cpp REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(PkgConfig REQUIRED)
@@ -18,36 +18,23 @@ endif()
 configure_file(src/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.h)
 
 add_library(d2delta_server
-  src/log.cc
   src/access.cc
-  src/security_config.cc
   src/stream_budget.cc
-  src/audit_log.cc
   src/rpc_metrics.cc
   src/metrics_endpoint.cc
   src/server_metrics.cc
   src/status_mapping.cc
-  src/convert.cc
-  src/config.cc
-  src/motion_config.cc
   src/robot_service.cc
   src/kinematics_service.cc
   src/workspace_service.cc
-  src/hand_overs.cc
-  src/motion_runtime.cc
-  src/motion_starts.cc
   src/motion_convert.cc
   src/motion_calls.cc
   src/motion_service.cc
   src/state_stream.cc
   src/jog_call.cc
   src/debug_service.cc
-  src/geometry_versions.cc
-  src/atomic_file.cc
-  src/cell_store.cc
   src/cell_service.cc
   src/calibration_service.cc
-  src/calibration_jobs.cc
   src/calibration_convert.cc
   src/calibration_job_service.cc
   src/server.cc)
@@ -57,11 +44,8 @@ target_include_directories(d2delta_server
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(d2delta_server
-  PUBLIC d2delta::core d2delta::calibration d2delta::proto d2delta::config_yaml
-         gRPC::grpc++
-         absl::time
-  PRIVATE d2delta::builtin_backends gRPC::grpc++_reflection yaml-cpp
-          OpenSSL::Crypto PkgConfig::HTTPLIB)
+  PUBLIC d2delta::runtime d2delta::proto gRPC::grpc++ absl::time
+  PRIVATE gRPC::grpc++_reflection OpenSSL::Crypto PkgConfig::HTTPLIB)
 d2delta_target_warnings(d2delta_server)
 
 add_executable(d2deltad src/d2deltad_main.cc)

@@ -2,6 +2,7 @@ include(${PROJECT_SOURCE_DIR}/cmake/D2deltaTesting.cmake)
 
 add_subdirectory(util)
 add_subdirectory(core)
+add_subdirectory(runtime)
 add_subdirectory(server)
 add_subdirectory(client)
 # The calibration tests are the heaviest to compile (Ceres): the ASan build

@@ -15,7 +15,8 @@
 namespace d2delta::calibration {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// NaN: "no value" (a report field the message leaves at 0).
+constexpr double kNoValue = std::numeric_limits<double>::quiet_NaN();
 
 using Result = v1::CalibrationResult;
 
@@ -413,7 +414,7 @@ absl::StatusOr<CalibrationReport> FromProto(const v1::CalibrationResult& m) {
     e.free = p.free();
     e.start = p.start_value();
     e.value = p.value();
-    e.std_dev = p.has_std_dev() ? p.std_dev() : kNaN;
+    e.std_dev = p.has_std_dev() ? p.std_dev() : kNoValue;
     e.has_prior = p.has_prior();
     e.prior_value = p.prior().value();
     e.prior_sigma = p.prior().sigma();
@@ -458,7 +459,7 @@ absl::StatusOr<CalibrationReport> FromProto(const v1::CalibrationResult& m) {
   r.degrees_of_freedom = m.degrees_of_freedom();
   r.chi_square = st.chi_square();
   r.reduced_chi_square =
-      r.degrees_of_freedom > 0 ? m.reduced_chi_square() : kNaN;
+      r.degrees_of_freedom > 0 ? m.reduced_chi_square() : kNoValue;
   r.reduced_chi_square_low = st.reduced_chi_square_low();
   r.reduced_chi_square_high = st.reduced_chi_square_high();
 

@@ -10,7 +10,7 @@
 #include "absl/strings/str_join.h"
 #include "d2delta/config/v1/server_config.pb.h"
 #include "d2delta/config_yaml/yaml_message.h"
-#include "d2delta/server/config.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/util/error_info.h"
 #include "d2delta/util/file_text.h"
 #include "d2delta/util/sha256.h"

@@ -12,7 +12,7 @@
 #include "d2delta/calibration/options.h"
 #include "d2delta/calibration/samples.h"
 #include "d2delta/core/geometry.h"
-#include "d2delta/server/calibration_jobs.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/v1/calibration_service.pb.h"
 
 namespace d2delta::server::internal {

@@ -3,13 +3,11 @@
 
 #include "absl/strings/str_cat.h"
 #include "calibration_convert.h"
-#include "d2delta/server/calibration_jobs.h"
-#include "d2delta/server/geometry_versions.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/server/services.h"
 #include "d2delta/server/status_mapping.h"
 #include "motion_convert.h"
 #include "reactors.h"
-#include "ticker.h"
 #include "unary.h"
 
 namespace d2delta::server {

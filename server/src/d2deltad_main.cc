@@ -18,8 +18,7 @@
 #include "CLI/CLI.hpp"
 #include "absl/strings/str_cat.h"
 #include "absl/time/time.h"
-#include "d2delta/server/config.h"
-#include "d2delta/server/log.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/server/server.h"
 #include "version.h"
 

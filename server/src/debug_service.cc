@@ -2,7 +2,7 @@
 // capability (on by default only when the backend has one).
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/server/motion_runtime.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/server/services.h"
 #include "d2delta/server/status_mapping.h"
 #include "unary.h"

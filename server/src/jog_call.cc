@@ -7,16 +7,12 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/server/cell_store.h"
-#include "d2delta/server/convert.h"
-#include "d2delta/server/motion_runtime.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/server/services.h"
 #include "d2delta/server/status_mapping.h"
 #include "motion_calls.h"
-#include "motion_config.h"
 #include "motion_convert.h"
 #include "reactors.h"
-#include "ticker.h"
 #include "unary.h"
 
 namespace d2delta::server {

@@ -6,7 +6,7 @@
 #include "d2delta/core/differential.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/singularity.h"
-#include "d2delta/server/convert.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/server/services.h"
 #include "reactors.h"
 #include "unary.h"

@@ -5,7 +5,7 @@
 #include <optional>
 
 #include "absl/strings/str_cat.h"
-#include "d2delta/server/cell_store.h"
+#include "d2delta/server/runtime_names.h"
 #include "motion_convert.h"
 
 namespace d2delta::server::internal {

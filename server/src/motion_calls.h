@@ -11,7 +11,7 @@
 
 #include "absl/status/statusor.h"
 #include "d2delta/core/frames.h"
-#include "d2delta/server/motion_runtime.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/server/service_context.h"
 #include "d2delta/v1/motion_service.pb.h"
 

@@ -10,7 +10,7 @@
 #include "d2delta/core/backend.h"
 #include "d2delta/core/differential.h"
 #include "d2delta/core/kinematics.h"
-#include "d2delta/server/convert.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/server/status_mapping.h"
 
 namespace d2delta::server::internal {

@@ -1,8 +1,7 @@
 #include <google/protobuf/util/time_util.h>
 
 #include "absl/time/time.h"
-#include "d2delta/server/convert.h"
-#include "d2delta/server/motion_runtime.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/server/services.h"
 #include "unary.h"
 #include "version.h"

@@ -9,10 +9,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
-#include "d2delta/server/calibration_jobs.h"
-#include "d2delta/server/cell_store.h"
+#include "d2delta/server/runtime_names.h"
 #include "server_metrics.h"
-#include "ticker.h"
 
 namespace d2delta::server {
 namespace {

@@ -7,9 +7,8 @@
 
 #include <string>
 
-#include "d2delta/server/audit_log.h"
-#include "d2delta/server/motion_runtime.h"
 #include "d2delta/server/rpc_metrics.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/server/stream_budget.h"
 
 namespace d2delta::server::internal {

@@ -35,24 +35,6 @@ const char* DefaultReason(absl::StatusCode code) {
 
 }  // namespace
 
-absl::Status InvalidField(absl::string_view path, absl::string_view message) {
-  return util::WithErrorInfo(absl::InvalidArgumentError(message),
-                             util::kReasonInvalidValue, std::string(path));
-}
-
-absl::Status WithFieldPrefix(absl::Status status, absl::string_view prefix) {
-  if (status.ok() || prefix.empty()) return status;
-  const std::string field = util::ErrorField(status);
-  if (field.empty()) return status;
-  const std::string path = absl::StrCat(prefix, ".", field);
-  std::string message(status.message());
-  if (absl::StartsWith(message, field)) {
-    message = absl::StrCat(prefix, ".", message);
-  }
-  absl::Status out(status.code(), message);
-  return util::WithErrorInfo(out, util::ErrorReason(status), path);
-}
-
 google::rpc::Status ToRpcStatus(const absl::Status& status) {
   google::rpc::Status details;
   if (status.ok()) return details;

@@ -19,7 +19,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/string_view.h"
-#include "d2delta/server/motion_runtime.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/server/service_context.h"
 #include "d2delta/server/status_mapping.h"
 #include "reactors.h"

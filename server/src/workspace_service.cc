@@ -4,7 +4,7 @@
 #include "d2delta/core/path_check.h"
 #include "d2delta/core/workspace.h"
 #include "d2delta/core/workspace_boundary.h"
-#include "d2delta/server/convert.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/server/services.h"
 #include "unary.h"
 

@@ -42,7 +42,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "d2delta/core/backend.h"
-#include "d2delta/server/config.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/server/server.h"
 #include "d2delta/v1/calibration_service.grpc.pb.h"
 #include "d2delta/v1/cell_service.grpc.pb.h"

@@ -1,7 +1,4 @@
 d2delta_add_test(access_test access_test.cc d2delta::server)
-d2delta_add_test(audit_log_test audit_log_test.cc d2delta::server)
-d2delta_add_test(config_test config_test.cc d2delta::server d2delta::sim
-                 d2delta::modbus)
 d2delta_add_test(server_test server_test.cc d2delta::server d2delta::client)
 d2delta_add_realtime_test(motion_service_test motion_service_test.cc d2delta::server
                           d2delta::sim)
@@ -15,9 +12,5 @@ gtest_discover_tests(motion_service_test DISCOVERY_TIMEOUT 60
                                 SKIP_REGULAR_EXPRESSION
                                 "${D2DELTA_GTEST_SKIP_REGEX}")
 d2delta_add_test(calibration_service_test calibration_service_test.cc d2delta::server)
-d2delta_add_test(calibration_jobs_test calibration_jobs_test.cc d2delta::server)
-d2delta_add_test(cell_store_test cell_store_test.cc d2delta::server)
 d2delta_add_realtime_test(cell_service_test cell_service_test.cc d2delta::server)
-d2delta_add_test(motion_runtime_test motion_runtime_test.cc d2delta::server
-                 d2delta::sim)
 d2delta_add_test(hand_over_test hand_over_test.cc d2delta::server d2delta::sim)

@@ -22,7 +22,7 @@
 #include "d2delta/calibration/result_json.h"
 #include "d2delta/calibration/samples.h"
 #include "d2delta/core/kinematics.h"
-#include "d2delta/server/config.h"
+#include "d2delta/server/runtime_names.h"
 #include "d2delta/server/server.h"
 #include "d2delta/v1/calibration_service.grpc.pb.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"

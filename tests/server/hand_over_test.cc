@@ -22,7 +22,7 @@
 #include "d2delta/server/server.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
 #include "d2delta/v1/motion_service.grpc.pb.h"
-#include "tests/server/held_backend.h"
+#include "tests/runtime/held_backend.h"
 
 namespace d2delta::server {
 namespace {

@@ -24,7 +24,7 @@
 #include "d2delta/v1/debug_service.grpc.pb.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
 #include "d2delta/v1/motion_service.grpc.pb.h"
-#include "tests/server/recording_backend.h"
+#include "tests/runtime/recording_backend.h"
 #include "tests/tracking_tolerance.h"
 
 namespace d2delta::server {

@@ -18,7 +18,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
-#include "d2delta/server/log.h"
+#include "d2delta/server/runtime_names.h"
 
 namespace google::protobuf {
 class ServiceDescriptor;

@@ -12,47 +12,12 @@
 
 #include "absl/time/time.h"
 #include "d2delta/core/geometry.h"
-#include "d2delta/server/config.h"
-#include "d2delta/server/log.h"
+#include "d2delta/server/runtime_names.h"
 
 namespace d2delta::server {
 
-/// The geometry in use. Readers take a snapshot (a shared_ptr copy) once per
-/// call, so a replacement never changes the geometry under a running call.
-class GeometryStore {
- public:
-  GeometryStore(core::RobotGeometry geometry, std::string source)
-      : current_(
-            std::make_shared<const core::RobotGeometry>(std::move(geometry))),
-        source_(std::move(source)) {}
-
-  std::shared_ptr<const core::RobotGeometry> Get() const {
-    std::lock_guard<std::mutex> lock(mu_);
-    return current_;
-  }
-  std::string source() const {
-    std::lock_guard<std::mutex> lock(mu_);
-    return source_;
-  }
-  void Set(core::RobotGeometry geometry, std::string source) {
-    auto next =
-        std::make_shared<const core::RobotGeometry>(std::move(geometry));
-    std::lock_guard<std::mutex> lock(mu_);
-    current_ = std::move(next);
-    source_ = std::move(source);
-  }
-
- private:
-  mutable std::mutex mu_;
-  std::shared_ptr<const core::RobotGeometry> current_;
-  std::string source_;
-};
-
-class MotionRuntime;
-class CellStore;
 class Authorizer;
 class StreamBudget;
-class AuditLog;
 class RpcMetrics;
 
 struct ServiceContext {

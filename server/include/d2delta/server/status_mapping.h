@@ -15,20 +15,16 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
+#include "d2delta/util/error_info.h"
 #include "google/rpc/status.pb.h"
 
 namespace d2delta::server {
 
 inline constexpr char kErrorDomain[] = "d2delta.v1";
 
-/// An INVALID_ARGUMENT about request field `path` ("joints.theta1_rad").
-absl::Status InvalidField(absl::string_view path, absl::string_view message);
-
-/// Prefixes the core's local field name with the request path of the value
-/// that was passed to the core: ("joints", "theta1_rad") ->
-/// "joints.theta1_rad". The message is prefixed the same way when it starts
-/// with the field name.
-absl::Status WithFieldPrefix(absl::Status status, absl::string_view prefix);
+// The adapters' names for the request-field errors (d2delta/util).
+using util::InvalidField;
+using util::WithFieldPrefix;
 
 /// absl::Status -> grpc::Status with rich details.
 grpc::Status ToGrpcStatus(const absl::Status& status);

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "absl/status/status.h"
+#include "absl/strings/string_view.h"
 
 namespace d2delta::util {
 
@@ -35,6 +36,16 @@ absl::Status WithErrorInfo(absl::Status status, const std::string& reason,
 std::string ErrorReason(const absl::Status& status);
 /// The field attached by WithErrorInfo, or "" if none.
 std::string ErrorField(const absl::Status& status);
+
+/// An INVALID_ARGUMENT about request field `path` ("joints.theta1_rad"),
+/// with reason INVALID_VALUE.
+absl::Status InvalidField(absl::string_view path, absl::string_view message);
+
+/// Prefixes the local field name of `status` with the request path of the
+/// value that was passed down: ("joints", "theta1_rad") ->
+/// "joints.theta1_rad". The message is prefixed the same way when it starts
+/// with the field name.
+absl::Status WithFieldPrefix(absl::Status status, absl::string_view prefix);
 
 }  // namespace d2delta::util
 

@@ -1,0 +1,133 @@
+#ifndef D2DELTA_TESTS_RUNTIME_HELD_BACKEND_H_
+#define D2DELTA_TESTS_RUNTIME_HELD_BACKEND_H_
+
+// A simulated robot whose control loop a test can hold: while the gate is
+// held, the loop's next ReadState waits at it, so no cycle completes, no
+// state changes and nothing waiting for the loop can finish, however long
+// the test takes. Registered as the backend "held-sim" (RegisterHeldSim).
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <utility>
+
+#include "d2delta/core/backend.h"
+#include "d2delta/core/backend_registry.h"
+#include "d2delta/core/sim_backend.h"
+#include "d2delta/runtime/motion_runtime.h"
+#include "d2delta/sim/sim_registration.h"
+
+namespace d2delta::testing {
+
+class LoopGate {
+ public:
+  void Hold() {
+    std::lock_guard<std::mutex> lock(mu_);
+    held_ = true;
+  }
+  void Release() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      held_ = false;
+    }
+    cv_.notify_all();
+  }
+  /// Whether the loop is waiting at the gate within `timeout` (a hang
+  /// guard, not a measurement).
+  bool AwaitLoopHeld(std::chrono::seconds timeout = std::chrono::seconds(30)) {
+    std::unique_lock<std::mutex> lock(mu_);
+    return cv_.wait_for(lock, timeout, [this] { return loop_waiting_; });
+  }
+  /// Backend::Enable calls so far (a call waiting for the loop to enable
+  /// has made its request once this counts it).
+  int enable_calls() const { return enable_calls_.load(); }
+  void CountEnable() { enable_calls_.fetch_add(1); }
+  /// Called by the loop (ReadState): waits while held.
+  void Pass() {
+    std::unique_lock<std::mutex> lock(mu_);
+    if (!held_) return;
+    loop_waiting_ = true;
+    cv_.notify_all();
+    cv_.wait(lock, [this] { return !held_; });
+    loop_waiting_ = false;
+  }
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool held_ = false;
+  bool loop_waiting_ = false;
+  std::atomic<int> enable_calls_{0};
+};
+
+/// The simulator, with ReadState behind a LoopGate.
+class HeldBackend final : public core::Backend {
+ public:
+  HeldBackend(std::unique_ptr<core::Backend> inner, LoopGate* gate)
+      : inner_(std::move(inner)), gate_(gate) {}
+
+  std::string name() const override { return "held-sim"; }
+  core::BackendCapabilities capabilities() const override {
+    return inner_->capabilities();
+  }
+  absl::Status Open() override { return inner_->Open(); }
+  void Close() override { inner_->Close(); }
+  absl::Status Enable() override {
+    gate_->CountEnable();
+    return inner_->Enable();
+  }
+  void Disable() override { inner_->Disable(); }
+  void QuickStop() override { inner_->QuickStop(); }
+  absl::StatusCode ReadState(core::JointState* state) override {
+    gate_->Pass();
+    return inner_->ReadState(state);
+  }
+  absl::StatusCode WriteSetpoint(const core::JointSetpoint& s) override {
+    return inner_->WriteSetpoint(s);
+  }
+  absl::Status ResetFaults() override { return inner_->ResetFaults(); }
+  bool referenced() const override { return inner_->referenced(); }
+  bool emergency_stop_active() const override {
+    return inner_->emergency_stop_active();
+  }
+  absl::Status SetDigitalOutput(int index, bool value) override {
+    return inner_->SetDigitalOutput(index, value);
+  }
+  const core::BusDiagnosticsSource* diagnostics() const override {
+    return inner_->diagnostics();
+  }
+  core::FaultInjector* fault_injector() override {
+    return inner_->fault_injector();
+  }
+  core::SetpointAuditor* setpoint_auditor() override {
+    return inner_->setpoint_auditor();
+  }
+
+ private:
+  std::unique_ptr<core::Backend> inner_;
+  LoopGate* const gate_;
+};
+
+/// Adds "held-sim": the configured simulator behind `gate`.
+inline runtime::BackendRegistration RegisterHeldSim(LoopGate* gate) {
+  return [gate](core::BackendRegistry* registry) {
+    (void)registry->Register(
+        "held-sim",
+        [gate](const core::BackendConfig& c)
+            -> absl::StatusOr<std::unique_ptr<core::Backend>> {
+          // Its section is a sim section (under the key "held-sim").
+          absl::StatusOr<core::SimOptions> options =
+              sim::SimOptionsFromConfig(c);
+          if (!options.ok()) return options.status();
+          return std::make_unique<HeldBackend>(
+              std::make_unique<core::SimBackend>(*options, c.clock), gate);
+        });
+  };
+}
+
+}  // namespace d2delta::testing
+
+#endif  // D2DELTA_TESTS_RUNTIME_HELD_BACKEND_H_
