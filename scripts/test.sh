@@ -58,6 +58,9 @@ fi
 step "format (clang-format, Google style)"
 "$ROOT/scripts/check-format.sh"
 
+step "layers: each folder includes only the layers below it (docs/design.md)"
+/usr/bin/python3 "$ROOT/scripts/check_layers.py"
+
 step "proto lint (buf, STANDARD rules)"
 "$ROOT/scripts/lint-proto.sh"
 echo "buf lint: clean"

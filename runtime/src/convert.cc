@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "d2delta/calibration/result_proto.h"
 #include "d2delta/core/batch_kinematics.h"
 #include "d2delta/util/error_info.h"
 
@@ -137,23 +138,8 @@ v1::WorkingMode ToProto(const core::WorkingMode& m) {
 }
 
 v1::Geometry ToProto(const core::GeometrySpec& g) {
-  v1::Geometry out;
-  out.set_l1_mm(g.l1_mm);
-  out.set_l2_mm(g.l2_mm);
-  out.set_l3_mm(g.l3_mm);
-  out.set_l4_mm(g.l4_mm);
-  out.set_l5_mm(g.l5_mm);
-  out.set_l6_mm(g.l6_mm);
-  v1::JointLimits* l = out.mutable_limits();
-  l->set_theta1_min_rad(g.limits.theta1_min_rad);
-  l->set_theta1_max_rad(g.limits.theta1_max_rad);
-  l->set_theta4_min_rad(g.limits.theta4_min_rad);
-  l->set_theta4_max_rad(g.limits.theta4_max_rad);
-  out.set_theta1_offset_rad(g.theta1_offset_rad);
-  out.set_theta4_offset_rad(g.theta4_offset_rad);
-  out.set_assembly_mode(ToProto(g.assembly_mode));
-  *out.mutable_working_mode() = ToProto(g.working_mode);
-  return out;
+  // One conversion of the geometry: the calibration result's schema has it.
+  return calibration::ToProto(g);
 }
 
 v1::SingularityMargins ToProto(const core::SingularityMargins& m) {

@@ -19,6 +19,7 @@
 #include "d2delta/core/sim_backend.h"
 #include "d2delta/runtime/motion_runtime.h"
 #include "d2delta/sim/sim_registration.h"
+#include "tests/runtime/forwarding_backend.h"
 
 namespace d2delta::testing {
 
@@ -64,50 +65,21 @@ class LoopGate {
 };
 
 /// The simulator, with ReadState behind a LoopGate.
-class HeldBackend final : public core::Backend {
+class HeldBackend final : public ForwardingBackend {
  public:
   HeldBackend(std::unique_ptr<core::Backend> inner, LoopGate* gate)
-      : inner_(std::move(inner)), gate_(gate) {}
+      : ForwardingBackend("held-sim", std::move(inner)), gate_(gate) {}
 
-  std::string name() const override { return "held-sim"; }
-  core::BackendCapabilities capabilities() const override {
-    return inner_->capabilities();
-  }
-  absl::Status Open() override { return inner_->Open(); }
-  void Close() override { inner_->Close(); }
   absl::Status Enable() override {
     gate_->CountEnable();
-    return inner_->Enable();
+    return ForwardingBackend::Enable();
   }
-  void Disable() override { inner_->Disable(); }
-  void QuickStop() override { inner_->QuickStop(); }
   absl::StatusCode ReadState(core::JointState* state) override {
     gate_->Pass();
-    return inner_->ReadState(state);
-  }
-  absl::StatusCode WriteSetpoint(const core::JointSetpoint& s) override {
-    return inner_->WriteSetpoint(s);
-  }
-  absl::Status ResetFaults() override { return inner_->ResetFaults(); }
-  bool referenced() const override { return inner_->referenced(); }
-  bool emergency_stop_active() const override {
-    return inner_->emergency_stop_active();
-  }
-  absl::Status SetDigitalOutput(int index, bool value) override {
-    return inner_->SetDigitalOutput(index, value);
-  }
-  const core::BusDiagnosticsSource* diagnostics() const override {
-    return inner_->diagnostics();
-  }
-  core::FaultInjector* fault_injector() override {
-    return inner_->fault_injector();
-  }
-  core::SetpointAuditor* setpoint_auditor() override {
-    return inner_->setpoint_auditor();
+    return ForwardingBackend::ReadState(state);
   }
 
  private:
-  std::unique_ptr<core::Backend> inner_;
   LoopGate* const gate_;
 };
 

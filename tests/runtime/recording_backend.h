@@ -19,6 +19,7 @@
 #include "d2delta/core/sim_backend.h"
 #include "d2delta/runtime/motion_runtime.h"
 #include "d2delta/sim/sim_registration.h"
+#include "tests/runtime/forwarding_backend.h"
 
 namespace d2delta::testing {
 
@@ -71,50 +72,26 @@ class Recording {
 };
 
 /// The simulator (configured by its section) with every call recorded.
-class RecordingBackend final : public core::Backend {
+class RecordingBackend final : public ForwardingBackend {
  public:
   RecordingBackend(std::unique_ptr<core::Backend> inner, Recording* recording)
-      : inner_(std::move(inner)), recording_(recording) {}
+      : ForwardingBackend("recording", std::move(inner)),
+        recording_(recording) {}
 
-  std::string name() const override { return "recording"; }
-  core::BackendCapabilities capabilities() const override {
-    return inner_->capabilities();
-  }
-  absl::Status Open() override { return inner_->Open(); }
-  void Close() override { inner_->Close(); }
   absl::Status Enable() override {
     recording_->AddEnable();
-    return inner_->Enable();
+    return ForwardingBackend::Enable();
   }
   void Disable() override {
     recording_->AddDisable();
-    inner_->Disable();
-  }
-  void QuickStop() override { inner_->QuickStop(); }
-  absl::StatusCode ReadState(core::JointState* state) override {
-    return inner_->ReadState(state);
+    ForwardingBackend::Disable();
   }
   absl::StatusCode WriteSetpoint(const core::JointSetpoint& s) override {
     recording_->AddSetpoint(s);
-    return inner_->WriteSetpoint(s);
-  }
-  absl::Status ResetFaults() override { return inner_->ResetFaults(); }
-  bool referenced() const override { return inner_->referenced(); }
-  bool emergency_stop_active() const override {
-    return inner_->emergency_stop_active();
-  }
-  absl::Status SetDigitalOutput(int index, bool value) override {
-    return inner_->SetDigitalOutput(index, value);
-  }
-  core::FaultInjector* fault_injector() override {
-    return inner_->fault_injector();
-  }
-  core::SetpointAuditor* setpoint_auditor() override {
-    return inner_->setpoint_auditor();
+    return ForwardingBackend::WriteSetpoint(s);
   }
 
  private:
-  std::unique_ptr<core::Backend> inner_;
   Recording* const recording_;
 };
 

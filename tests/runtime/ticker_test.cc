@@ -18,7 +18,8 @@ namespace {
 // Waits until `done()` (a hang guard, not a timing bound).
 template <typename F>
 bool WaitFor(F done) {
-  const auto guard = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  const auto guard =
+      std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (!done()) {
     if (std::chrono::steady_clock::now() > guard) return false;
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
