@@ -137,7 +137,7 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
     std::lock_guard<std::mutex> lock(mu_);
     starting_ = false;
     if (!jog.ok()) {
-      FinishLocked(
+      FinishSoonLocked(
           jog.status().code() == absl::StatusCode::kCancelled
               ? absl::CancelledError("the client cancelled the jog call")
               : jog.status());
@@ -147,7 +147,8 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
     commands_ = 1;
     if (handover_->cancelled()) {  // cancelled as it started
       jog_->End();
-      FinishLocked(absl::CancelledError("the client cancelled the jog call"));
+      FinishSoonLocked(
+          absl::CancelledError("the client cancelled the jog call"));
       return;
     }
     // Ends the call when the loop ends the jog (deadman, stop, fault).
@@ -231,14 +232,30 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
         absl::StrCat("jog ", jog_->id(), " ended: ", why));
   }
 
+  // Called from a reaction or a ticker task: OnDone cannot run before a
+  // reaction has returned, and OnDone's ticker_->Remove waits for a running
+  // task. Anything else (the hand-over's answer) uses FinishSoonLocked.
   void FinishLocked(const absl::Status& s) {
     if (finished_) return;
     finished_ = true;
     record_.set_code(s.code());
-    Finish(ToGrpcStatus(s));
-    // One line per jog: how it started and how it ended.
+    // One line per jog: how it started and how it ended. Before Finish,
+    // after which the call (and this) may be gone.
     internal::AuditCall(ctx_, sc_, "Jog", caller_, s, &first_request_,
                         response_);
+    Finish(ToGrpcStatus(s));
+  }
+
+  // Finishes from the ticker's next tick: for the runtime's thread, which
+  // is neither a reaction nor a ticker task, so that OnDone (and the delete)
+  // cannot run while that thread still holds this call's lock.
+  void FinishSoonLocked(const absl::Status& s) {
+    finish_status_ = s;
+    ticker_->Add(this, [this](int64_t) {
+      std::lock_guard<std::mutex> lock(mu_);
+      FinishLocked(finish_status_);
+      return false;
+    });
   }
 
   const ServiceContext sc_;
@@ -256,6 +273,7 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
   core::WorkFrame frame_;
   std::string lease_id_;
   absl::Status pending_error_;
+  absl::Status finish_status_;  // for FinishSoonLocked
   const std::shared_ptr<HandOver> handover_ = std::make_shared<HandOver>();
   int64_t start_ns_ = 0;
   int64_t commands_ = 0;

@@ -35,8 +35,10 @@ inline void EndUnary(grpc::CallbackServerContext* ctx, const ServiceContext& sc,
                      const google::protobuf::Message* response,
                      std::chrono::steady_clock::time_point start,
                      grpc::ServerUnaryReactor* reactor) {
+  // Everything that reads the call (its context, request, caller) happens
+  // before Finish: a call answered from another thread (a hand-over) may be
+  // done, and its reactor deleted, as soon as Finish returns.
   AuditCall(ctx, sc, method, caller, status, &request, response);
-  reactor->Finish(ToGrpcStatus(status));
   CountCall(sc, method, status.code(), start);
   if (sc.log->Enabled(LogLevel::kDebug) ||
       status.code() == absl::StatusCode::kInternal) {
@@ -52,6 +54,7 @@ inline void EndUnary(grpc::CallbackServerContext* ctx, const ServiceContext& sc,
                              " code=", absl::StatusCodeToString(status.code()),
                              " us=", static_cast<long>(us)));
   }
+  reactor->Finish(ToGrpcStatus(status));
 }
 
 // The deadline and the caller's access, checked before any handler runs.
