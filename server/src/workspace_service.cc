@@ -11,7 +11,7 @@
 namespace d2delta::server {
 namespace {
 
-v1::Polygon ToProto(const core::Polygon& p) {
+v1::Polygon PolygonToProto(const core::Polygon& p) {
   v1::Polygon out;
   for (const core::ToolPoint& v : p.vertices) {
     *out.add_vertices() = server::ToProto(v);
@@ -111,9 +111,9 @@ grpc::ServerUnaryReactor* WorkspaceServiceImpl::GetWorkspaceBoundary(
         absl::StatusOr<core::WorkspaceBoundary> b =
             core::TraceWorkspaceBoundary(*g, options);
         if (!b.ok()) return b.status();
-        *response->mutable_outer() = ToProto(b->outer);
+        *response->mutable_outer() = PolygonToProto(b->outer);
         for (const core::Polygon& hole : b->holes) {
-          *response->add_holes() = ToProto(hole);
+          *response->add_holes() = PolygonToProto(hole);
         }
         response->set_area_mm2(b->area_mm2);
         *response->mutable_bounding_box() = server::ToProto(b->bounding_box);
