@@ -150,13 +150,19 @@ absl::Status Controller::Enable() {
   const auto state = static_cast<ControllerState>(
       published_state_.load(std::memory_order_acquire));
   if (state == ControllerState::kFault) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("controller is in FAULT (", ToString(Snapshot().fault),
-                     "); reset faults first"));
+    const ControllerSnapshot snap = Snapshot();
+    return util::Error(absl::FailedPreconditionError(absl::StrCat(
+                           "controller is in FAULT (", ToString(snap.fault),
+                           "); reset faults first")),
+                       util::kReasonControllerFault,
+                       {{util::kMetaFault, ToString(snap.fault)},
+                        {util::kMetaFaultWord, absl::StrCat(snap.fault_word)}});
   }
   if (state == ControllerState::kStopping) {
-    return absl::FailedPreconditionError(
-        "controller is stopping; enable when it is DISABLED");
+    return util::Error(
+        absl::FailedPreconditionError(
+            "controller is stopping; enable when it is DISABLED"),
+        util::kReasonControllerStopping, {{util::kMetaState, ToString(state)}});
   }
   if (state != ControllerState::kDisabled) return absl::OkStatus();
   if (absl::Status s = backend_->Enable(); !s.ok()) return s;
@@ -169,8 +175,10 @@ absl::Status Controller::ResetFaults() {
   const auto state = static_cast<ControllerState>(
       published_state_.load(std::memory_order_acquire));
   if (state != ControllerState::kFault) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "controller is not in FAULT (state ", ToString(state), ")"));
+    return util::Error(
+        absl::FailedPreconditionError(absl::StrCat(
+            "controller is not in FAULT (state ", ToString(state), ")")),
+        util::kReasonNoFault, {{util::kMetaState, ToString(state)}});
   }
   if (absl::Status s = backend_->ResetFaults(); !s.ok()) return s;
   reset_request_.store(true, std::memory_order_release);
@@ -207,9 +215,12 @@ uint64_t Controller::RequestStop(StopCategory category,
 absl::Status Controller::Submit(std::shared_ptr<Motion> motion) {
   std::lock_guard<std::mutex> lock(submit_mu_);
   if (kept_[0] != nullptr && !IsFinal(kept_[0]->outcome())) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "motion ", kept_[0]->id(), " is ", ToString(kept_[0]->outcome()),
-        "; stop it or ask to preempt"));
+    return util::Error(
+        absl::FailedPreconditionError(absl::StrCat(
+            "motion ", kept_[0]->id(), " is ", ToString(kept_[0]->outcome()),
+            "; stop it or ask to preempt")),
+        util::kReasonMotionRunning,
+        {{util::kMetaMotionId, absl::StrCat(kept_[0]->id())}});
   }
   kept_[1] = std::move(kept_[0]);
   kept_[0] = motion;
@@ -220,8 +231,10 @@ absl::Status Controller::Submit(std::shared_ptr<Motion> motion) {
 absl::Status Controller::SubmitJog(std::shared_ptr<JogSession> jog) {
   std::lock_guard<std::mutex> lock(submit_mu_);
   if (kept_jog_[0] != nullptr && !kept_jog_[0]->finished()) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("jog ", kept_jog_[0]->id(), " is still running"));
+    return util::Error(absl::FailedPreconditionError(absl::StrCat(
+                           "jog ", kept_jog_[0]->id(), " is still running")),
+                       util::kReasonJogRunning,
+                       {{util::kMetaJogId, absl::StrCat(kept_jog_[0]->id())}});
   }
   kept_jog_[1] = std::move(kept_jog_[0]);
   kept_jog_[0] = jog;
@@ -405,7 +418,7 @@ void Controller::RunCycle() {
       if (!(following_error_rad_ <= options_.following_error_rad)) {
         EnterFault(ControllerFault::kFollowingError, js, have_js, now);
       } else if (backend_->WriteSetpoint(sp) != absl::StatusCode::kOk) {
-        EnterFault(ControllerFault::kWriteFailed, js, have_js, now);
+        EnterWriteFault(js, have_js, now);
       } else {
         last_setpoint_ = sp;
         if (active_ != nullptr) {
@@ -640,6 +653,21 @@ void Controller::EnterFault(ControllerFault fault, const JointState& js,
   // drives keep the last setpoint they got). Ignored if they refuse.
   (void)backend_->WriteSetpoint({hold_, {0.0, 0.0}});
   last_setpoint_ = {hold_, {0.0, 0.0}};
+}
+
+void Controller::EnterWriteFault(const JointState& js, bool have_js,
+                                 int64_t now_ns) {
+  // A drive that faults between this cycle's read and its write refuses the
+  // write. Read once more so the fault is named by its cause (the drive's
+  // fault word), not by the refusal it caused: the operator then sees
+  // "drive theta4 fault" whichever side of the read the drive faulted on.
+  JointState again;
+  if (backend_->ReadState(&again) == absl::StatusCode::kOk &&
+      again.fault_word != 0) {
+    EnterFault(ControllerFault::kBackendFault, again, true, now_ns);
+    return;
+  }
+  EnterFault(ControllerFault::kWriteFailed, js, have_js, now_ns);
 }
 
 void Controller::Publish(int64_t now_ns, const JointState& js, bool have_js) {

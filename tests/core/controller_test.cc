@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -46,6 +47,10 @@ class ControllerTest : public ::testing::Test {
     }
     absl::StatusCode WriteSetpoint(const JointSetpoint& sp) override {
       setpoints.push_back(sp);
+      if (fault_before_write) {  // the drive faults after this cycle's read
+        sim->InjectFault(*fault_before_write);
+        fault_before_write.reset();
+      }
       return sim->WriteSetpoint(sp);
     }
     absl::Status ResetFaults() override { return sim->ResetFaults(); }
@@ -63,6 +68,7 @@ class ControllerTest : public ::testing::Test {
     int disables = 0;
     int quick_stops = 0;
     bool estop_input = false;
+    std::optional<SimFault> fault_before_write;
   };
 
   void SetUp() override { Make(SimOptions()); }
@@ -691,6 +697,26 @@ TEST_F(ControllerTest, EachFaultReachesFaultWithinOneCycleAndHolds) {
       EXPECT_EQ(m2->outcome(), MotionOutcome::kRejected);
     }
   }
+}
+
+// A drive that faults between a cycle's read and its write refuses the write
+// (the sim's drive disables itself). The fault is still named by its cause,
+// as when the read sees it first: the CI run of ce590e3 showed the server test
+// lose this race about once in a few hundred runs.
+TEST_F(ControllerTest, ADriveFaultBetweenReadAndWriteIsNamedByTheDrive) {
+  EnableNow();
+  auto m = Line({40, -150});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(60);
+  rec_->fault_before_write = SimFault::kDriveTheta4;
+  Cycle();
+  const ControllerSnapshot s = controller_->Snapshot();
+  EXPECT_EQ(s.state, ControllerState::kFault);
+  EXPECT_EQ(s.fault, ControllerFault::kBackendFault) << ToString(s.fault);
+  EXPECT_EQ(s.fault_word, kFaultDriveTheta4);
+  EXPECT_EQ(m->outcome(), MotionOutcome::kAborted);
+  EXPECT_EQ(m->end_reason(), MotionEndReason::kFault);
+  EXPECT_EQ(m->fault_word(), kFaultDriveTheta4);
 }
 
 // The emergency stop is a stop category 1 by the drives: the controller

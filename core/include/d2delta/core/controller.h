@@ -226,6 +226,9 @@ class Controller {
   };
   void EnterFault(ControllerFault fault, const JointState& js, bool have_js,
                   int64_t now_ns);
+  // A refused setpoint write: FAULT, named by the drive's fault word if a
+  // read after the refusal shows one (kBackendFault), else kWriteFailed.
+  void EnterWriteFault(const JointState& js, bool have_js, int64_t now_ns);
   void FinishActive(MotionOutcome outcome, MotionEndReason reason,
                     int64_t now_ns);
   void BeginBrake(StopCategory category, MotionEndReason reason);
