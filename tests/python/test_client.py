@@ -275,6 +275,83 @@ def test_d2ctl_negative_numbers_json_and_exit_codes(server):
     assert dead.returncode == 4
 
 
+def test_d2ctl_global_options_go_anywhere(server):
+    """--json, --target, --timeout ... before, after or between commands
+    (docs/api.md: `d2ctl info --json`); negative positionals stay numbers
+    and an option no command takes is still a usage error."""
+    import json
+    import subprocess
+    from conftest import BUILD
+    d2ctl = str(BUILD / "bin" / "d2ctl")
+
+    def run(*args):
+        return subprocess.run([d2ctl, *args], capture_output=True, text=True,
+                              timeout=10)
+
+    # fk: the paper-notes value at (0.2, -0.1), with every global option
+    # after the command, between its positionals, or before it.
+    for args in (["fk", "0.2", "-0.1", "--json", "--target", server.target,
+                  "--timeout", "5"],
+                 ["fk", "--json", "0.2", f"--target={server.target}", "-0.1"],
+                 ["--target", server.target, "--json", "fk", "0.2", "-0.1"]):
+        out = run(*args)
+        assert out.returncode == 0, (args, out.stderr)
+        tool = json.loads(out.stdout)["configuration"]["tool"]
+        assert tool["x_mm"] == pytest.approx(-4.801082059, abs=5e-10), args
+        assert tool["y_mm"] == pytest.approx(-124.382498598, abs=5e-10), args
+    # ... and back through the IK (negative numbers first).
+    out = run("ik", f"{tool['x_mm']!r}", f"{tool['y_mm']!r}", "--json",
+              "--target", server.target)
+    assert out.returncode == 0, out.stderr
+    joints = json.loads(out.stdout)["solutions"][0]["joints"]
+    assert joints["theta1_rad"] == pytest.approx(0.2, abs=1e-12)
+    assert joints["theta4_rad"] == pytest.approx(-0.1, abs=1e-12)
+
+    out = run("info", "--json", "--target", server.target)
+    assert out.returncode == 0, out.stderr
+    info = json.loads(out.stdout)
+    assert info["geometry"]["l1_mm"] == pytest.approx(57.927)
+    assert info["backend"] == "sim"
+
+    # Between nested commands, and after them (--json in the cell
+    # commands is the global option now).
+    out = run("calibrate", "--json", "--target", server.target, "list")
+    assert out.returncode == 0, out.stderr
+    versions = json.loads(out.stdout)["versions"]
+    assert versions[0]["version"] == 0
+    assert versions[0]["geometry"]["l1_mm"] == pytest.approx(57.927)
+    out = run("--target", server.target, "point", "list", "--json")
+    assert out.returncode == 0, out.stderr
+    assert "points" in json.loads(out.stdout)
+    out = run("point", "--json", "list", "--target", server.target)
+    assert out.returncode == 0, out.stderr
+    assert "points" in json.loads(out.stdout)
+
+    # A global option after the command is applied, not merely accepted:
+    # the dead address and the short deadline are used.
+    dead = run("health", "--target", "127.0.0.1:1", "--timeout", "1")
+    assert dead.returncode == 4, dead.stderr
+
+    # Still usage errors (2), named: an option no command has, one of
+    # another command (ik's --all), a missing value, an extra positional.
+    for args, wrong in ((["fk", "0.2", "--bogus", "-0.1"], "--bogus"),
+                        (["point", "list", "--bogus"], "--bogus"),
+                        (["fk", "0.2", "-0.1", "--all"], "--all"),
+                        (["fk", "0.2", "-0.1", "0.3"], "0.3")):
+        out = run("--target", server.target, *args)
+        assert out.returncode == 2, (args, out.stdout, out.stderr)
+        assert f"The following argument was not expected: {wrong}" in \
+            out.stderr, (args, out.stderr)
+        assert out.stdout == "", args
+    out = run("--target", server.target, "fk", "0.2", "-0.1", "--timeout")
+    assert out.returncode == 2 and "--timeout" in out.stderr, out.stderr
+
+    # Each command's help says so.
+    out = run("fk", "--help")
+    assert out.returncode == 0, out.stderr
+    assert "may come before or after any command" in out.stdout
+
+
 def test_the_python_example_runs(server):
     import os
     import subprocess

@@ -44,12 +44,6 @@ void PrintTool(const v1::ToolOffset& t) {
                t.x_mm(), t.y_mm());
 }
 
-/// The cell commands take --json after the subcommand too
-/// (`d2ctl point list --json`), besides the global `d2ctl --json ...`.
-void JsonFlag(CLI::App* command) {
-  command->add_flag("--json", g_json, "print the response as JSON");
-}
-
 }  // namespace
 
 CellCommands AddCellCommands(CLI::App& app, CellArgs& a) {
@@ -110,13 +104,8 @@ CellCommands AddCellCommands(CLI::App& app, CellArgs& a) {
       "set", "set the tool offset X Y, mm, robot frame (not while moving)");
   c.tool_set->add_option("x", a.x_mm, "mm")->required();
   c.tool_set->add_option("y", a.y_mm, "mm")->required();
-
-  for (CLI::App* command :
-       {c.point_save, c.point_list, c.point_show, c.point_rename,
-        c.point_delete, c.frame_set, c.frame_list, c.frame_delete, c.tool_show,
-        c.tool_set}) {
-    JsonFlag(command);
-  }
+  // --json after the command (`d2ctl point list --json`) is the global
+  // option, which every command takes anywhere (d2ctl_main.cc).
   return c;
 }
 

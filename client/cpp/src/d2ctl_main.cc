@@ -1,6 +1,9 @@
 // d2ctl: command-line client of d2deltad.
 //
 //   d2ctl [--target ADDR] [--timeout S] [--json] COMMAND ...
+//   (the global options, --target, --timeout, --token, --tls*, --json and
+//   --holder, may also come after the command or between nested commands:
+//   d2ctl fk 0.2 -0.1 --json, d2ctl point --json list)
 //     health [SERVICE]            grpc.health.v1 status
 //     info                        geometry, limits, modes, version
 //     fk THETA1 THETA4            forward kinematics
@@ -172,6 +175,16 @@ int Workspace(Client& client, const std::string& svg_path, double theta1,
 int main(int argc, char** argv) {
   CLI::App app{"d2ctl: command-line client of d2deltad (mm, rad)"};
   app.require_subcommand(1);
+  // The global options go anywhere: `d2ctl fk 0.2 -0.1 --json` as well as
+  // `d2ctl --json fk ...`. A subcommand passes an option it does not know to
+  // its parent, up to this app; every subcommand inherits the setting from
+  // its parent when it is added, so it is set before any. (A real unknown
+  // option still ends at this app and is an error; -0.1 stays a number.)
+  app.fallthrough();
+  // Inherited too: each command's --help says where its global options are.
+  app.footer(
+      "Global options (--target, --timeout, --token, --tls*, --json, "
+      "--holder; d2ctl --help) may come before or after any command.");
   d2delta::client::ClientOptions options;
   double timeout_s = 10.0;
   app.add_option("--target", options.target, "d2deltad address host:port")
