@@ -16,6 +16,7 @@ endif()
 
 set(D2DELTA_PROTOS
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/access.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/error_reason.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/types.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/robot_service.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/d2delta/v1/kinematics_service.proto

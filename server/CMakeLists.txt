@@ -31,6 +31,7 @@ add_library(d2delta_server
   src/motion_calls.cc
   src/motion_service.cc
   src/state_stream.cc
+  src/motion_follow.cc
   src/jog_call.cc
   src/debug_service.cc
   src/cell_service.cc

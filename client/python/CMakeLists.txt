@@ -3,7 +3,7 @@
 # can be built from there (scripts/test.sh).
 set(_py_sources d2delta/__init__.py d2delta/_client.py d2delta/_motion.py
                 d2delta/_calibration.py d2delta/_cell.py d2delta/_jog.py
-                d2delta/_channel.py d2delta/_tracking.py
+                d2delta/_channel.py d2delta/_tracking.py d2delta/_errors.py
                 pyproject.toml)
 set(_staged)
 foreach(f ${_py_sources})

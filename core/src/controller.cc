@@ -319,8 +319,15 @@ void Controller::RunCycle() {
     last_setpoint_ = {hold_, {0.0, 0.0}};
   }
 
-  // 2. Requests.
-  const int stop = stop_request_.exchange(-1, std::memory_order_acq_rel);
+  // 2. Requests. A cancel of the running motion is a stop that only it can
+  // take (Motion::RequestCancel): it cannot reach a motion that replaced it.
+  int stop = stop_request_.exchange(-1, std::memory_order_acq_rel);
+  if (active_ != nullptr) {
+    if (const int cancel = active_->TakeCancel();
+        cancel >= 0 && (stop < 0 || cancel < (stop & 0xff))) {
+      stop = cancel | static_cast<int>(MotionEndReason::kStopRequested) << 8;
+    }
+  }
   if (reset_request_.exchange(false, std::memory_order_acq_rel) &&
       state_ == ControllerState::kFault && have_js && js.fault_word == 0 &&
       !backend_->emergency_stop_active()) {
@@ -424,6 +431,8 @@ void Controller::RunCycle() {
         if (active_ != nullptr) {
           // Outputs fire in the cycle whose setpoint passes their point.
           active_->FireEventsUpTo(path_state_.s, now - motion_t0_ns_, backend_);
+          active_->NoteProgress(path_state_.s, plan_time_s_,
+                                !braking_ && override_.scale() == 0.0);
           RecordSample r;
           r.t_ns = now - motion_t0_ns_;
           r.path = path_state_;
@@ -541,8 +550,9 @@ void Controller::TakeNewMotion(int64_t now_ns) {
              m->lease_generation() !=
                  lease_generation_.load(std::memory_order_acquire)) {
     reject = MotionEndReason::kLeaseLapsed;
-  } else if (m->stop_epoch() != stop_epoch_.load(std::memory_order_acquire)) {
-    // A stop arrived after the motion was planned: it cancels it.
+  } else if (m->stop_epoch() != stop_epoch_.load(std::memory_order_acquire) ||
+             m->cancel_requested()) {
+    // A stop arrived after the motion was planned, or it was cancelled.
     reject = MotionEndReason::kStopRequested;
   } else if (MaxAbsDiff(m->trajectory().start_joints(), hold_) >
              kStartMatchRad) {

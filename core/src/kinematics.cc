@@ -60,12 +60,13 @@ absl::Status CheckFiniteJoints(JointAngles joints) {
 
 absl::Status LimitError(const char* field, double value, double limit,
                         bool upper) {
-  return util::WithErrorInfo(
+  return util::Error(
       absl::OutOfRangeError(absl::StrCat(
           field, " = ", Num(value),
           upper ? " exceeds upper limit " : " is below lower limit ",
           Num(limit), " by ", Num(std::fabs(value - limit)), " rad")),
-      util::kReasonJointLimit, field);
+      util::kReasonJointLimit,
+      {{util::kMetaValue, Num(value)}, {util::kMetaLimit, Num(limit)}}, field);
 }
 
 }  // namespace

@@ -18,19 +18,38 @@ bool LeaseManager::LiveLocked() const {
 }
 
 absl::Status LeaseManager::NotHeldLocked(const std::string& lease_id) const {
+  if (lease_id.empty()) {
+    const bool live = LiveLocked();
+    return util::Error(
+        absl::FailedPreconditionError(absl::StrCat(
+            "lease_id is empty: this call needs the lease; ",
+            live ? absl::StrCat("the lease is held by '", lease_->holder, "'")
+                 : std::string("no lease is held: acquire one"))),
+        util::kReasonLeaseRequired,
+        {{util::kMetaHolder, live ? lease_->holder : std::string()}},
+        "lease_id");
+  }
   if (LiveLocked()) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "lease '", lease_id, "' is not the live lease; the lease is held by '",
-        lease_->holder, "'"));
+    return util::Error(absl::FailedPreconditionError(absl::StrCat(
+                           "lease '", lease_id,
+                           "' is not the live lease; the lease is held by '",
+                           lease_->holder, "'")),
+                       util::kReasonLeaseHeld,
+                       {{util::kMetaHolder, lease_->holder}});
   }
   if (lease_.has_value() && lease_->lease_id == lease_id) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "lease '", lease_id, "' of '", lease_->holder,
-        "' lapsed (no heartbeat within ",
-        static_cast<double>(lease_->ttl_ns) * 1e-9, " s); acquire a new one"));
+    return util::Error(absl::FailedPreconditionError(absl::StrCat(
+                           "lease '", lease_id, "' of '", lease_->holder,
+                           "' lapsed (no heartbeat within ",
+                           static_cast<double>(lease_->ttl_ns) * 1e-9,
+                           " s); acquire a new one")),
+                       util::kReasonLeaseExpired,
+                       {{util::kMetaHolder, lease_->holder}});
   }
-  return absl::FailedPreconditionError(absl::StrCat(
-      "lease '", lease_id, "' is not held; no lease is held: acquire one"));
+  return util::WithErrorInfo(
+      absl::FailedPreconditionError(absl::StrCat(
+          "lease '", lease_id, "' is not held; no lease is held: acquire one")),
+      util::kReasonLeaseRequired);
 }
 
 absl::StatusOr<LeaseInfo> LeaseManager::Acquire(const std::string& holder,
@@ -49,10 +68,12 @@ absl::StatusOr<LeaseInfo> LeaseManager::Acquire(const std::string& holder,
   }
   std::lock_guard<std::mutex> lock(mu_);
   if (LiveLocked()) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "the lease is held by '", lease_->holder, "' for another ",
-        static_cast<double>(lease_->expires_ns - clock_->NowNs()) * 1e-9,
-        " s (unless renewed)"));
+    return util::Error(
+        absl::FailedPreconditionError(absl::StrCat(
+            "the lease is held by '", lease_->holder, "' for another ",
+            static_cast<double>(lease_->expires_ns - clock_->NowNs()) * 1e-9,
+            " s (unless renewed)")),
+        util::kReasonLeaseHeld, {{util::kMetaHolder, lease_->holder}});
   }
   // Unguessable enough for a cell network: the id proves holding; who may
   // acquire at all is the caller's token's role (docs/security.md).

@@ -137,8 +137,12 @@ absl::Status SimBackend::Enable() {
   AdvanceTo(clock_->NowNs());
   if (!open_) return absl::FailedPreconditionError("sim backend is not open");
   if (const uint32_t f = FaultWord(); f != 0) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("cannot enable the drives: fault ", FaultWordToString(f)));
+    return util::Error(
+        absl::FailedPreconditionError(absl::StrCat(
+            "cannot enable the drives: fault ", FaultWordToString(f))),
+        (f & kFaultEmergencyStop) != 0 ? util::kReasonEmergencyStopActive
+                                       : util::kReasonControllerFault,
+        {{util::kMetaFaultWord, absl::StrCat(f)}});
   }
   if (!enabled_ || quick_stopping_) {
     // Bumpless: hold where the joints are (a quick stop ends here, like a
@@ -383,8 +387,12 @@ absl::Status SimBackend::ResetFaults() {
               (comm_timeout_active_ ? kFaultCommTimeout : 0u) |
               (estop_ ? kFaultEmergencyStop : 0u);
   if (const uint32_t f = FaultWord(); f != 0) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("fault persists: ", FaultWordToString(f)));
+    return util::Error(absl::FailedPreconditionError(absl::StrCat(
+                           "fault persists: ", FaultWordToString(f))),
+                       (f & kFaultEmergencyStop) != 0
+                           ? util::kReasonEmergencyStopActive
+                           : util::kReasonFaultPersists,
+                       {{util::kMetaFaultWord, absl::StrCat(f)}});
   }
   return absl::OkStatus();
 }

@@ -156,11 +156,14 @@ absl::Status MotionLimits::Contains(const MotionLimits& request) const {
   if (absl::Status s = request.Validate(); !s.ok()) return s;
   for (const LimitField& f : kLimitFields) {
     if (request.*f.member > this->*f.member) {
-      return util::WithErrorInfo(
+      return util::Error(
           absl::OutOfRangeError(absl::StrCat(
               f.name, " = ", Num(request.*f.member),
               " exceeds the configured limit ", Num(this->*f.member))),
-          util::kReasonInvalidValue, f.name);
+          util::kReasonLimitExceeded,
+          {{util::kMetaValue, Num(request.*f.member)},
+           {util::kMetaLimit, Num(this->*f.member)}},
+          f.name);
     }
   }
   return absl::OkStatus();
@@ -200,7 +203,7 @@ absl::Status CheckDuration(double duration_s) {
       absl::OutOfRangeError(absl::StrCat(
           "the motion would take ", Num(duration_s), " s, more than ",
           Num(kMaxMotionDurationS), " s: the limits are too small for it")),
-      util::kReasonInvalidValue, "limits");
+      util::kReasonLimitExceeded, "limits");
 }
 
 }  // namespace
@@ -219,7 +222,8 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanJointMove(
     if (absl::Status s = CheckFinite(field, value); !s.ok()) return s;
   }
   if (absl::Status s = CheckJointLimits(*geometry, to); !s.ok()) {
-    return absl::Status(s.code(), absl::StrCat("target: ", s.message()));
+    return util::WithFieldPrefix(
+        util::WithMessage(s, absl::StrCat("target: ", s.message())), "target");
   }
   std::shared_ptr<Trajectory> t(new Trajectory());
   t->kind_ = Kind::kJointLine;
@@ -289,11 +293,16 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanToolPath(
   const ToolPoint path_start = path.At(0.0).position;
   const double gap = Distance(start->tool, path_start);
   if (gap > options.start_tolerance_mm) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "the tool is at (", Num(start->tool.x_mm), ", ", Num(start->tool.y_mm),
-        "), ", Num(gap), " mm from the path's start (", Num(path_start.x_mm),
-        ", ", Num(path_start.y_mm), "); tolerance ",
-        Num(options.start_tolerance_mm), " mm: move there first"));
+    return util::Error(
+        absl::FailedPreconditionError(absl::StrCat(
+            "the tool is at (", Num(start->tool.x_mm), ", ",
+            Num(start->tool.y_mm), "), ", Num(gap),
+            " mm from the path's start (", Num(path_start.x_mm), ", ",
+            Num(path_start.y_mm), "); tolerance ",
+            Num(options.start_tolerance_mm), " mm: move there first")),
+        util::kReasonNotAtPathStart,
+        {{util::kMetaValue, Num(gap)},
+         {util::kMetaLimit, Num(options.start_tolerance_mm)}});
   }
   PathCheckOptions check;
   check.margins = options.margins;
@@ -346,14 +355,16 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanToolPath(
   const double jump = std::max(std::fabs(first->theta1_rad - from.theta1_rad),
                                std::fabs(first->theta4_rad - from.theta4_rad));
   if (jump > kStartJumpRad) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "the joints (", Num(from.theta1_rad), ", ", Num(from.theta4_rad),
-        ") rad are not the configured working mode's solution for the path's "
-        "start (",
-        Num(first->theta1_rad), ", ", Num(first->theta4_rad), "): a ",
-        Num(jump),
-        " rad jump; move the arm into the configured mode "
-        "with a joint move first"));
+    return util::WithErrorInfo(
+        absl::FailedPreconditionError(absl::StrCat(
+            "the joints (", Num(from.theta1_rad), ", ", Num(from.theta4_rad),
+            ") rad are not the configured working mode's solution for the "
+            "path's start (",
+            Num(first->theta1_rad), ", ", Num(first->theta4_rad), "): a ",
+            Num(jump),
+            " rad jump; move the arm into the configured mode "
+            "with a joint move first")),
+        util::kReasonAssemblyMode);
   }
   // Each piece (line or arc between breakpoints) gets its own speed cap;
   // the section's acceleration is the smallest any piece allows at its cap.

@@ -67,12 +67,17 @@ absl::StatusOr<CalibrationJobInfo> CalibrationJobs::Create(
   }
   std::lock_guard<std::mutex> lock(mu_);
   if (stopping_) {
-    return absl::UnavailableError("the server is shutting down");
+    return util::WithErrorInfo(
+        absl::UnavailableError("the server is shutting down"),
+        util::kReasonShuttingDown);
   }
   if (static_cast<int>(queue_.size()) >= options_.max_queued) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        queue_.size(), " calibration jobs are queued (at most ",
-        options_.max_queued, "): wait for one to finish or cancel one"));
+    return util::Error(
+        absl::ResourceExhaustedError(absl::StrCat(
+            queue_.size(), " calibration jobs are queued (at most ",
+            options_.max_queued, "): wait for one to finish or cancel one")),
+        util::kReasonResourceLimit,
+        {{util::kMetaLimit, absl::StrCat(options_.max_queued)}});
   }
   auto job = std::make_unique<Job>();
   job->info.id = next_id_++;
@@ -94,9 +99,11 @@ absl::StatusOr<CalibrationJobInfo> CalibrationJobs::Get(int64_t id) const {
   std::lock_guard<std::mutex> lock(mu_);
   const auto it = jobs_.find(id);
   if (it == jobs_.end()) {
-    return absl::NotFoundError(absl::StrCat(
-        "calibration job ", id,
-        " does not exist (or finished long ago and was forgotten)"));
+    return util::Error(
+        absl::NotFoundError(absl::StrCat(
+            "calibration job ", id,
+            " does not exist (or finished long ago and was forgotten)")),
+        util::kReasonUnknownId, {{util::kMetaValue, absl::StrCat(id)}}, "name");
   }
   return it->second->info;
 }

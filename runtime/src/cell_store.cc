@@ -19,11 +19,11 @@ namespace {
 
 absl::Status NotFound(const std::string& field, const std::string& what,
                       const std::string& name, const std::string& known) {
-  return util::WithErrorInfo(
-      absl::NotFoundError(
-          absl::StrCat(field, ": no ", what, " \"", name,
-                       "\" (known: ", known.empty() ? "none" : known, ")")),
-      util::kReasonUnknownName, field);
+  return util::Error(absl::NotFoundError(absl::StrCat(
+                         field, ": no ", what, " \"", name,
+                         "\" (known: ", known.empty() ? "none" : known, ")")),
+                     util::kReasonUnknownName, {{util::kMetaValue, name}},
+                     field);
 }
 
 absl::Status Taken(const std::string& field, const std::string& message) {

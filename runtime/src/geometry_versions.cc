@@ -16,10 +16,17 @@
 #include "d2delta/core/kinematics.h"
 #include "d2delta/runtime/config.h"
 #include "d2delta/runtime/convert.h"
+#include "d2delta/util/error_info.h"
 #include "d2delta/util/file_text.h"
 
 namespace d2delta::runtime {
 namespace {
+
+// A geometry that fails the self-test cannot be applied (error_reason.proto).
+absl::Status SelfTestFailed(const std::string& message) {
+  return util::WithErrorInfo(absl::FailedPreconditionError(message),
+                             util::kReasonCalibrationNotApplicable);
+}
 
 namespace fs = std::filesystem;
 
@@ -63,9 +70,9 @@ absl::Status KinematicsSelfTest(const core::RobotGeometry& g) {
       absl::StatusOr<core::JointAngles> back =
           core::InverseKinematics(g, c->tool, g.working_mode());
       if (!back.ok()) {
-        return absl::FailedPreconditionError(absl::StrCat(
-            "self-test: IK fails at the FK of (", q.theta1_rad, ", ",
-            q.theta4_rad, ") rad: ", back.status().message()));
+        return SelfTestFailed(absl::StrCat("self-test: IK fails at the FK of (",
+                                           q.theta1_rad, ", ", q.theta4_rad,
+                                           ") rad: ", back.status().message()));
       }
       ++assembled;
       worst = std::max(
@@ -76,12 +83,12 @@ absl::Status KinematicsSelfTest(const core::RobotGeometry& g) {
     }
   }
   if (worst > kSelfTestToleranceRad) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("self-test: FK -> IK round trip error ", worst,
-                     " rad exceeds ", kSelfTestToleranceRad));
+    return SelfTestFailed(absl::StrCat("self-test: FK -> IK round trip error ",
+                                       worst, " rad exceeds ",
+                                       kSelfTestToleranceRad));
   }
   if (assembled * 4 < total) {
-    return absl::FailedPreconditionError(
+    return SelfTestFailed(
         absl::StrCat("self-test: only ", assembled, " of ", total,
                      " joint-grid poses assemble in the configured modes"));
   }
@@ -159,9 +166,12 @@ absl::StatusOr<GeometryVersion> GeometryVersions::Rollback(int version) {
           versions_.begin(), versions_.end(),
           [&](const GeometryVersion& v) { return v.version == version; });
       if (it == versions_.end()) {
-        return absl::NotFoundError(absl::StrCat(
-            "calibration version ", version, " is not known (versions 0..",
-            versions_.empty() ? 0 : versions_.back().version, ")"));
+        return util::Error(
+            absl::NotFoundError(absl::StrCat(
+                "calibration version ", version, " is not known (versions 0..",
+                versions_.empty() ? 0 : versions_.back().version, ")")),
+            util::kReasonUnknownId, {{util::kMetaValue, absl::StrCat(version)}},
+            "version");
       }
       spec = it->spec;
     }

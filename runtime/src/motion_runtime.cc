@@ -144,18 +144,25 @@ absl::StatusOr<std::shared_ptr<const core::Trajectory>> MotionRuntime::Plan(
       const double a = std::atan2(dy, dx);
       if (spec.radius_mm &&
           std::fabs(*spec.radius_mm - r) > kArcStartToleranceMm) {
-        return absl::FailedPreconditionError(absl::StrCat(
-            "radius_mm = ", Fmt(*spec.radius_mm), " but the tool is ", Fmt(r),
-            " mm from the centre: move to the "
-            "circle's start first"));
+        return util::Error(
+            absl::FailedPreconditionError(absl::StrCat(
+                "radius_mm = ", Fmt(*spec.radius_mm), " but the tool is ",
+                Fmt(r),
+                " mm from the centre: move to the circle's start first")),
+            util::kReasonNotAtPathStart,
+            {{util::kMetaValue, Fmt(*spec.radius_mm)}}, "radius_mm");
       }
       if (spec.start_angle_rad) {
         const double d = std::remainder(*spec.start_angle_rad - a, 2 * M_PI);
         if (std::fabs(d) * r > kArcStartToleranceMm) {
-          return absl::FailedPreconditionError(absl::StrCat(
-              "start_angle_rad = ", Fmt(*spec.start_angle_rad),
-              " but the tool is at angle ", Fmt(a),
-              " rad about the centre: move to the circle's start first"));
+          return util::Error(
+              absl::FailedPreconditionError(absl::StrCat(
+                  "start_angle_rad = ", Fmt(*spec.start_angle_rad),
+                  " but the tool is at angle ", Fmt(a),
+                  " rad about the centre: move to the circle's start first")),
+              util::kReasonNotAtPathStart,
+              {{util::kMetaValue, Fmt(*spec.start_angle_rad)}},
+              "start_angle_rad");
         }
       }
       if (!std::isfinite(spec.sweep_rad) || spec.sweep_rad == 0.0) {
@@ -190,7 +197,9 @@ absl::StatusOr<core::LeaseInfo> MotionRuntime::HeldLease(
   if (absl::Status s = leases_.Check(lease_id); !s.ok()) return s;
   const std::optional<core::LeaseInfo> lease = leases_.Current();
   if (!lease || lease->lease_id != lease_id) {
-    return absl::FailedPreconditionError("the lease lapsed");
+    return util::WithErrorInfo(
+        absl::FailedPreconditionError("the lease lapsed"),
+        util::kReasonLeaseExpired);
   }
   return *lease;
 }
@@ -204,6 +213,33 @@ core::AxisLimits MotionRuntime::JogLimits(core::JogMode mode) const {
   }
   return {f * l.tool_speed_mm_per_s, f * l.tool_acceleration_mm_per_s2,
           f * l.tool_jerk_mm_per_s3};
+}
+
+std::vector<MotionEntry> MotionRuntime::Motions() const {
+  std::lock_guard<std::mutex> lock(registry_mu_);
+  return std::vector<MotionEntry>(registry_.rbegin(), registry_.rend());
+}
+
+absl::StatusOr<MotionEntry> MotionRuntime::Cancel(uint64_t motion_id,
+                                                  core::StopCategory category,
+                                                  bool* cancelled) {
+  std::optional<MotionEntry> e = Find(motion_id);
+  if (!e) {
+    return util::Error(absl::NotFoundError(absl::StrCat(
+                           "motion_id ", motion_id,
+                           " is not known (the server keeps the last ",
+                           settings_.records_kept, " motions)")),
+                       util::kReasonUnknownId,
+                       {{util::kMetaValue, absl::StrCat(motion_id)}},
+                       "motion_id");
+  }
+  *cancelled = !core::IsFinal(e->motion->outcome());
+  if (*cancelled) {
+    e->motion->RequestCancel(category);
+    log_->Info("cancel", absl::StrCat("motion=", motion_id, " category=",
+                                      static_cast<int>(category)));
+  }
+  return *e;
 }
 
 std::optional<MotionEntry> MotionRuntime::Find(uint64_t motion_id) const {

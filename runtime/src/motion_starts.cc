@@ -89,34 +89,86 @@ absl::StatusOr<std::vector<core::OutputEvent>> ResolveEvents(
 // Why the controller cannot take a motion or a jog in FAULT or DISABLED.
 absl::Status NotPowered(const core::ControllerSnapshot& snap) {
   if (snap.state == ControllerState::kFault) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("controller is in FAULT (", core::ToString(snap.fault),
-                     "); reset faults and enable first"));
+    return util::Error(
+        absl::FailedPreconditionError(
+            absl::StrCat("controller is in FAULT (", core::ToString(snap.fault),
+                         "); reset faults and enable first")),
+        util::kReasonControllerFault,
+        {{util::kMetaFault, core::ToString(snap.fault)},
+         {util::kMetaFaultWord, absl::StrCat(snap.fault_word)}});
   }
-  return absl::FailedPreconditionError("drives are disabled: enable first");
+  return util::Error(
+      absl::FailedPreconditionError("drives are disabled: enable first"),
+      util::kReasonNotEnabled,
+      {{util::kMetaState, core::ToString(snap.state)}});
 }
 
-absl::Status FromEndReason(const core::Motion& m) {
-  const std::string why = core::ToString(m.end_reason());
+// A motion the loop refused to start: why, as the controller saw it.
+absl::Status FromEndReason(const core::Motion& m,
+                           const core::ControllerSnapshot& snap) {
+  const std::string what =
+      absl::StrCat("motion ", m.id(), " rejected: ", ToString(m.end_reason()));
+  const std::pair<absl::string_view, std::string> id = {util::kMetaMotionId,
+                                                        absl::StrCat(m.id())};
   switch (m.end_reason()) {
     case core::MotionEndReason::kDeadlineExceeded:
-      return absl::DeadlineExceededError(
-          absl::StrCat("motion ", m.id(), " rejected: ", why));
+      return util::Error(absl::DeadlineExceededError(what),
+                         util::kReasonDeadlinePassed, {id});
     case core::MotionEndReason::kLeaseLapsed:
-      return absl::AbortedError(
-          absl::StrCat("motion ", m.id(), " rejected: ", why));
+      return util::Error(absl::AbortedError(what), util::kReasonLeaseExpired,
+                         {id});
+    case core::MotionEndReason::kStopRequested:
+    case core::MotionEndReason::kPreempted:
+      return util::Error(absl::AbortedError(what), util::kReasonInterrupted,
+                         {id});
     default:
-      return absl::FailedPreconditionError(
-          absl::StrCat("motion ", m.id(), " rejected: ", why));
+      break;
   }
+  if (snap.state == ControllerState::kFault ||
+      snap.state == ControllerState::kDisabled) {
+    const absl::Status s = NotPowered(snap);
+    return util::WithErrorMetadata(
+        util::WithMessage(s, absl::StrCat(what, ": ", s.message())), id.first,
+        id.second);
+  }
+  if (!snap.referenced) {
+    return util::Error(absl::FailedPreconditionError(absl::StrCat(
+                           what, ": the joints are not referenced")),
+                       util::kReasonNotReferenced, {id});
+  }
+  return util::Error(
+      absl::FailedPreconditionError(absl::StrCat(
+          what, ": the robot is no longer where the motion starts")),
+      util::kReasonNotAtPathStart, {id});
 }
 
 absl::Status ShuttingDown() {
-  return absl::UnavailableError("the server is shutting down");
+  return util::WithErrorInfo(
+      absl::UnavailableError("the server is shutting down"),
+      util::kReasonShuttingDown);
 }
 
 absl::Status Cancelled() {
-  return absl::CancelledError("the caller cancelled while the call waited");
+  return util::WithErrorInfo(
+      absl::CancelledError("the caller cancelled while the call waited"),
+      util::kReasonCallerCancelled);
+}
+
+absl::Status DeadlinePassed(absl::string_view what) {
+  return util::WithErrorInfo(absl::DeadlineExceededError(what),
+                             util::kReasonDeadlinePassed);
+}
+
+absl::Status Interrupted(absl::string_view what) {
+  return util::WithErrorInfo(absl::AbortedError(what),
+                             util::kReasonInterrupted);
+}
+
+absl::Status NotReferenced(absl::string_view what) {
+  return util::WithErrorInfo(
+      absl::FailedPreconditionError(absl::StrCat(
+          "the joints are not referenced (homed): ", what, " is refused")),
+      util::kReasonNotReferenced);
 }
 
 }  // namespace
@@ -150,26 +202,40 @@ size_t MotionRuntime::pending_hand_overs() const {
   return hand_overs_->pending();
 }
 
-std::string MotionRuntime::Busy(const core::ControllerSnapshot& snap,
-                                const MotionStart* self) const {
+absl::Status MotionRuntime::Busy(const core::ControllerSnapshot& snap,
+                                 const MotionStart* self,
+                                 absl::string_view advice) const {
+  auto motion = [&](uint64_t id, absl::string_view what) {
+    return util::Error(absl::FailedPreconditionError(
+                           absl::StrCat("motion ", id, " is ", what, advice)),
+                       util::kReasonMotionRunning,
+                       {{util::kMetaMotionId, absl::StrCat(id)}});
+  };
+  auto jog = [&](uint64_t id) {
+    return util::Error(absl::FailedPreconditionError(
+                           absl::StrCat("jog ", id, " is running", advice)),
+                       util::kReasonJogRunning,
+                       {{util::kMetaJogId, absl::StrCat(id)}});
+  };
   if (snap.state == ControllerState::kMoving ||
       snap.state == ControllerState::kStopping) {
-    return snap.active_jog_id != 0
-               ? absl::StrCat("jog ", snap.active_jog_id, " is running")
-               : absl::StrCat("motion ", snap.active_motion_id, " is running");
+    return snap.active_jog_id != 0 ? jog(snap.active_jog_id)
+                                   : motion(snap.active_motion_id, "running");
   }
   // Handed over and not ended: the snapshot may not show it yet.
   if (last_motion_ != nullptr && !core::IsFinal(last_motion_->outcome())) {
-    return absl::StrCat("motion ", last_motion_->id(), " is ",
-                        core::ToString(last_motion_->outcome()));
+    return motion(last_motion_->id(), core::ToString(last_motion_->outcome()));
   }
   if (last_jog_ != nullptr && !last_jog_->finished()) {
-    return absl::StrCat("jog ", last_jog_->id(), " is running");
+    return jog(last_jog_->id());
   }
   if (preempting_ != nullptr && preempting_ != self) {
-    return "a preempting start is waiting for the robot to stop";
+    return util::WithErrorInfo(
+        absl::FailedPreconditionError(absl::StrCat(
+            "a preempting start is waiting for the robot to stop", advice)),
+        util::kReasonMotionRunning);
   }
-  return "";
+  return absl::OkStatus();
 }
 
 void MotionRuntime::StartMotion(StartRequest request,
@@ -197,7 +263,7 @@ bool MotionRuntime::PollMotionStart(MotionStart& op, int64_t now_ns) {
       return false;
     }
     if (o == core::MotionOutcome::kRejected) {
-      return reply(FromEndReason(*op.entry.motion));
+      return reply(FromEndReason(*op.entry.motion, controller_->Snapshot()));
     }
     log_->Info(
         "motion",
@@ -216,25 +282,36 @@ bool MotionRuntime::PollMotionStart(MotionStart& op, int64_t now_ns) {
   }
   // kAwaitStop.
   if (op.superseded) {
-    return reply(absl::AbortedError(
+    return reply(Interrupted(
         "a later preempting start took this one's place while it waited for "
         "the robot to stop"));
   }
   if (controller_->stop_epoch() != op.stop_epoch) {
-    return reply(absl::AbortedError(
+    return reply(Interrupted(
         "a stop was requested while this start waited for the preempted "
         "motion to stop"));
   }
   if (now_ns > op.wait_until_ns) {
-    return reply(absl::DeadlineExceededError(
+    return reply(DeadlinePassed(
         "the preempted motion did not stop before the call's deadline"));
   }
   const core::ControllerSnapshot snap = controller_->Snapshot();
-  if (!Busy(snap, &op).empty()) return false;
+  if (!Busy(snap, &op, "").ok()) return false;
   preempting_ = nullptr;
   if (snap.state != ControllerState::kIdle) {
-    return reply(absl::FailedPreconditionError(absl::StrCat(
-        "after preempting, the controller is ", core::ToString(snap.state))));
+    const absl::Status s = NotPowered(snap);
+    return reply(util::Error(
+        absl::FailedPreconditionError(absl::StrCat(
+            "after preempting, the controller is ", core::ToString(snap.state),
+            snap.state == ControllerState::kFault ||
+                    snap.state == ControllerState::kDisabled
+                ? absl::StrCat(": ", s.message())
+                : "")),
+        snap.state == ControllerState::kFault ||
+                snap.state == ControllerState::kDisabled
+            ? util::ErrorReason(s)
+            : util::kReasonControllerStopping,
+        {{util::kMetaState, core::ToString(snap.state)}}));
   }
   return PlanAndSubmit(op, now_ns);
 }
@@ -256,14 +333,12 @@ bool MotionRuntime::BeginMotionStart(MotionStart& op, int64_t now_ns) {
       snap.state == ControllerState::kDisabled) {
     return reply(NotPowered(snap));
   }
-  const std::string busy = Busy(snap, nullptr);
-  if (busy.empty()) return PlanAndSubmit(op, now_ns);
-  if (!rq.preempt) {
-    return reply(absl::FailedPreconditionError(
-        absl::StrCat(busy, ": wait for it, stop it, or set preempt")));
-  }
+  const absl::Status busy =
+      Busy(snap, nullptr, ": wait for it, stop it, or set preempt");
+  if (busy.ok()) return PlanAndSubmit(op, now_ns);
+  if (!rq.preempt) return reply(busy);
   if (now_ns > rq.start_deadline_ns) {
-    return reply(absl::DeadlineExceededError("the call's deadline passed"));
+    return reply(DeadlinePassed("the call's deadline passed"));
   }
   // A request that cannot be planned must not stop the running motion:
   // plan it from here first (the real plan starts where the robot stops).
@@ -296,8 +371,7 @@ bool MotionRuntime::PlanAndSubmit(MotionStart& op, int64_t now_ns) {
   const StartRequest& rq = op.request;
   const core::ControllerSnapshot snap = controller_->Snapshot();
   if (!snap.referenced) {
-    return reply(absl::FailedPreconditionError(
-        "the joints are not referenced (homed): motion is refused"));
+    return reply(NotReferenced("motion"));
   }
   core::PlanOptions options;
   options.margins = rq.margins;
@@ -365,14 +439,11 @@ void MotionRuntime::StartJog(JogRequest request,
         snap.state == ControllerState::kDisabled) {
       return reply(NotPowered(snap));
     }
-    if (const std::string busy = Busy(snap, nullptr); !busy.empty()) {
-      return reply(absl::FailedPreconditionError(
-          absl::StrCat(busy, ": wait for it or stop it")));
+    if (absl::Status busy = Busy(snap, nullptr, ": wait for it or stop it");
+        !busy.ok()) {
+      return reply(busy);
     }
-    if (!snap.referenced) {
-      return reply(absl::FailedPreconditionError(
-          "the joints are not referenced (homed): jogging is refused"));
-    }
+    if (!snap.referenced) return reply(NotReferenced("jogging"));
     core::JogOptions options;
     options.mode = rq.mode;
     options.limits = JogLimits(rq.mode);
@@ -400,14 +471,25 @@ bool MotionRuntime::PollJogStart(JogStart& op, int64_t now_ns) {
   }
   if (!jog.started()) {
     jog.End();
-    op.answer(absl::FailedPreconditionError(absl::StrCat(
-        "jog refused: ",
-        jog.finished() ? core::ToString(jog.end_reason())
-                       : "the control loop did not take it within 0.5 s",
-        jog.motion().hold().held
-            ? absl::StrCat(
-                  " (start is outside: ", jog.motion().hold().constraint, ")")
-            : "")));
+    const core::ControllerSnapshot snap = controller_->Snapshot();
+    const absl::Status powered = NotPowered(snap);
+    op.answer(util::Error(
+        absl::FailedPreconditionError(absl::StrCat(
+            "jog refused: ",
+            jog.finished() ? core::ToString(jog.end_reason())
+                           : "the control loop did not take it within 0.5 s",
+            jog.motion().hold().held
+                ? absl::StrCat(" (start is outside: ",
+                               jog.motion().hold().constraint, ")")
+                : "")),
+        snap.state == ControllerState::kFault ||
+                snap.state == ControllerState::kDisabled
+            ? util::ErrorReason(powered)
+        : !snap.referenced ? util::kReasonNotReferenced
+        : jog.finished()   ? util::kReasonInterrupted
+                           : util::kReasonStateChangeTimeout,
+        {{util::kMetaJogId, absl::StrCat(jog.id())},
+         {util::kMetaState, core::ToString(snap.state)}}));
     return true;
   }
   if (op.handover != nullptr && op.handover->cancelled()) {
@@ -429,16 +511,21 @@ void MotionRuntime::Enable(std::shared_ptr<HandOver> handover,
   RequestState(
       [this] { return controller_->Enable(); },
       {ControllerState::kIdle, ControllerState::kMoving},
-      absl::UnavailableError("the controller did not become IDLE within 0.5 s"),
+      util::Error(absl::UnavailableError(
+                      "the controller did not become IDLE within 0.5 s"),
+                  util::kReasonStateChangeTimeout,
+                  {{util::kMetaState, "not IDLE"}}),
       std::move(handover), std::move(answer));
 }
 
 void MotionRuntime::ResetFaults(std::shared_ptr<HandOver> handover,
                                 StatusAnswer answer) {
-  RequestState([this] { return controller_->ResetFaults(); },
-               {ControllerState::kDisabled},
-               absl::FailedPreconditionError("faults did not clear"),
-               std::move(handover), std::move(answer));
+  RequestState(
+      [this] { return controller_->ResetFaults(); },
+      {ControllerState::kDisabled},
+      util::WithErrorInfo(absl::FailedPreconditionError("faults did not clear"),
+                          util::kReasonFaultPersists),
+      std::move(handover), std::move(answer));
 }
 
 void MotionRuntime::RequestState(std::function<absl::Status()> request,
@@ -470,10 +557,12 @@ void MotionRuntime::RequestState(std::function<absl::Status()> request,
     } else if (handover != nullptr && handover->cancelled()) {
       answer(Cancelled());
     } else if (now_ns >= until_ns) {
-      answer(absl::Status(on_timeout.code(),
-                          absl::StrCat(on_timeout.message(), " (state ",
-                                       core::ToString(snap.state), ", fault ",
-                                       core::ToString(snap.fault), ")")));
+      answer(util::WithErrorMetadata(
+          util::WithMessage(on_timeout,
+                            absl::StrCat(on_timeout.message(), " (state ",
+                                         core::ToString(snap.state), ", fault ",
+                                         core::ToString(snap.fault), ")")),
+          util::kMetaState, core::ToString(snap.state)));
     } else {
       return false;
     }

@@ -39,9 +39,9 @@ std::string Key(absl::string_view service, absl::string_view method) {
 }
 
 // The reasons a client can act on (google.rpc.ErrorInfo.reason).
-constexpr char kNoToken[] = "TOKEN_MISSING";
-constexpr char kBadToken[] = "TOKEN_INVALID";
-constexpr char kRole[] = "ROLE_INSUFFICIENT";
+constexpr const char* kNoToken = util::kReasonTokenMissing;
+constexpr const char* kBadToken = util::kReasonTokenInvalid;
+constexpr const char* kRole = util::kReasonRoleInsufficient;
 
 }  // namespace
 
@@ -262,12 +262,14 @@ absl::StatusOr<Caller> Authorizer::Authorize(
         "(unknown token)");
   }
   if (caller->role < needed) {
-    return deny(util::WithErrorInfo(
-                    absl::PermissionDeniedError(absl::StrCat(
+    return deny(
+        util::Error(absl::PermissionDeniedError(absl::StrCat(
                         name, " needs the role ", RoleName(needed), "; \"",
                         caller->name, "\" is ", RoleName(caller->role))),
-                    kRole, ""),
-                caller->name);
+                    kRole,
+                    {{"role", std::string(RoleName(caller->role))},
+                     {"required_role", std::string(RoleName(needed))}}),
+        caller->name);
   }
   return *caller;
 }

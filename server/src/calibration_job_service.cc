@@ -7,6 +7,7 @@
 #include "d2delta/server/services.h"
 #include "d2delta/server/status_mapping.h"
 #include "motion_convert.h"
+#include "pagination.h"
 #include "reactors.h"
 #include "unary.h"
 
@@ -152,14 +153,28 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::ListCalibrationJobs(
     grpc::CallbackServerContext* ctx,
     const v1::ListCalibrationJobsRequest* request,
     v1::ListCalibrationJobsResponse* response) {
-  return internal::Unary(ctx, sc_, "ListCalibrationJobs", *request, response,
-                         [&]() -> absl::Status {
-                           for (const CalibrationJobInfo& job : jobs_->List()) {
-                             *response->add_jobs() = internal::ToProto(
-                                 job, v1::CALIBRATION_JOB_VIEW_BASIC);
-                           }
-                           return absl::OkStatus();
-                         });
+  return internal::Unary(
+      ctx, sc_, "ListCalibrationJobs", *request, response,
+      [&]() -> absl::Status {
+        std::vector<CalibrationJobInfo> jobs = jobs_->List();  // newest first
+        std::string next;
+        if (absl::Status s = internal::TakePage(
+                &jobs,
+                [](const CalibrationJobInfo& j) {
+                  return static_cast<uint64_t>(j.id);
+                },
+                /*descending=*/true, request->page_size(),
+                request->page_token(), "calibrationJobs", &next);
+            !s.ok()) {
+          return s;
+        }
+        for (const CalibrationJobInfo& job : jobs) {
+          *response->add_jobs() =
+              internal::ToProto(job, v1::CALIBRATION_JOB_VIEW_BASIC);
+        }
+        response->set_next_page_token(next);
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::CancelCalibrationJob(

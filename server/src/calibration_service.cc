@@ -7,6 +7,7 @@
 #include "d2delta/server/runtime_names.h"
 #include "d2delta/server/services.h"
 #include "d2delta/server/status_mapping.h"
+#include "pagination.h"
 #include "unary.h"
 
 namespace d2delta::server {
@@ -29,9 +30,12 @@ absl::Status CheckNotMoving(MotionRuntime& rt) {
   const core::ControllerState s = rt.controller().Snapshot().state;
   if (s == core::ControllerState::kMoving ||
       s == core::ControllerState::kStopping) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "the robot is ", core::ToString(s),
-        ": a calibration takes effect only while it is not moving"));
+    return util::Error(
+        absl::FailedPreconditionError(absl::StrCat(
+            "the robot is ", core::ToString(s),
+            ": a calibration takes effect only while it is not moving")),
+        util::kReasonChangeUnderMotion,
+        {{util::kMetaState, core::ToString(s)}});
   }
   return absl::OkStatus();
 }
@@ -52,10 +56,14 @@ absl::Status CheckPoseInside(MotionRuntime& rt,
                  spec.limits.theta4_max_rad}};
   for (const auto& j : joints) {
     if (j.q < j.lo || j.q > j.hi) {
-      return absl::FailedPreconditionError(
-          absl::StrCat("the robot's ", j.name, " = ", j.q,
-                       " rad is outside the new geometry's limits [", j.lo,
-                       ", ", j.hi, "] rad: move it inside them first"));
+      return util::Error(
+          absl::FailedPreconditionError(
+              absl::StrCat("the robot's ", j.name, " = ", j.q,
+                           " rad is outside the new geometry's limits [", j.lo,
+                           ", ", j.hi, "] rad: move it inside them first")),
+          util::kReasonCalibrationNotApplicable,
+          {{util::kMetaValue, absl::StrCat(j.q)},
+           {util::kMetaLimit, absl::StrCat("[", j.lo, ", ", j.hi, "]")}});
     }
   }
   return absl::OkStatus();
@@ -70,15 +78,20 @@ absl::StatusOr<std::pair<core::GeometrySpec, std::string>> FittedGeometry(
   absl::StatusOr<CalibrationJobInfo> job = jobs.Get(*id);
   if (!job.ok()) return job.status();
   if (job->state != CalibrationJobState::kSucceeded) {
-    return absl::FailedPreconditionError(
-        absl::StrCat(name, " is ", ToString(job->state),
-                     ": only a succeeded job's result can be applied"));
+    return util::Error(absl::FailedPreconditionError(absl::StrCat(
+                           name, " is ", ToString(job->state),
+                           ": only a succeeded job's result can be applied")),
+                       util::kReasonCalibrationNotApplicable,
+                       {{util::kMetaState, ToString(job->state)}}, "name");
   }
   const calibration::CalibrationReport& r = job->result->report;
   if (r.verdict != calibration::Verdict::kOk) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        name, " has the verdict ", calibration::ToString(r.verdict),
-        ": only a result with the verdict ok can be applied"));
+    return util::Error(
+        absl::FailedPreconditionError(absl::StrCat(
+            name, " has the verdict ", calibration::ToString(r.verdict),
+            ": only a result with the verdict ok can be applied")),
+        util::kReasonCalibrationNotApplicable,
+        {{"verdict", calibration::ToString(r.verdict)}}, "name");
   }
   std::string source = absl::StrCat(name, ": ", r.sample_count,
                                     " samples, rms ", r.after.rms_mm, " mm");
@@ -160,14 +173,27 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::ListCalibrations(
     grpc::CallbackServerContext* ctx,
     const v1::ListCalibrationsRequest* request,
     v1::ListCalibrationsResponse* response) {
-  return internal::Unary(ctx, sc_, "ListCalibrations", *request, response,
-                         [&]() -> absl::Status {
-                           const int current = versions_->current();
-                           for (const GeometryVersion& v : versions_->List()) {
-                             *response->add_versions() = ToProto(v, current);
-                           }
-                           return absl::OkStatus();
-                         });
+  return internal::Unary(
+      ctx, sc_, "ListCalibrations", *request, response, [&]() -> absl::Status {
+        const int current = versions_->current();
+        std::vector<GeometryVersion> versions = versions_->List();  // 0 first
+        std::string next;
+        if (absl::Status s = internal::TakePage(
+                &versions,
+                [](const GeometryVersion& v) {
+                  return static_cast<uint64_t>(v.version);
+                },
+                /*descending=*/false, request->page_size(),
+                request->page_token(), "calibrations", &next);
+            !s.ok()) {
+          return s;
+        }
+        for (const GeometryVersion& v : versions) {
+          *response->add_versions() = ToProto(v, current);
+        }
+        response->set_next_page_token(next);
+        return absl::OkStatus();
+      });
 }
 
 }  // namespace d2delta::server

@@ -10,6 +10,7 @@
 #include "d2delta/server/services.h"
 #include "d2delta/server/status_mapping.h"
 #include "motion_convert.h"
+#include "pagination.h"
 #include "unary.h"
 
 namespace d2delta::server {
@@ -41,9 +42,12 @@ absl::Status NotWhileMoving(MotionRuntime& rt, const char* what) {
   const core::ControllerState s = rt.controller().Snapshot().state;
   if (s == core::ControllerState::kMoving ||
       s == core::ControllerState::kStopping) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("cannot change ", what, " while a motion runs (state ",
-                     core::ToString(s), "): stop it or wait for it first"));
+    return util::Error(
+        absl::FailedPreconditionError(
+            absl::StrCat("cannot change ", what, " while a motion runs (state ",
+                         core::ToString(s), "): stop it or wait for it first")),
+        util::kReasonChangeUnderMotion,
+        {{util::kMetaState, core::ToString(s)}});
   }
   return absl::OkStatus();
 }
@@ -98,9 +102,11 @@ grpc::ServerUnaryReactor* CellServiceImpl::CreateTaughtPoint(
             const core::ControllerSnapshot s =
                 sc_.motion->controller().Snapshot();
             if (!s.feedback_valid) {
-              return absl::FailedPreconditionError(
-                  "no pose given and the robot's feedback is lost: give joints "
-                  "or tcp, or restore the feedback first");
+              return util::WithErrorInfo(
+                  absl::FailedPreconditionError(
+                      "no pose given and the robot's feedback is lost: give "
+                      "joints or tcp, or restore the feedback first"),
+                  util::kReasonFeedbackLost);
             }
             p.joints = s.measured;
             break;
@@ -147,9 +153,16 @@ grpc::ServerUnaryReactor* CellServiceImpl::ListTaughtPoints(
     v1::ListTaughtPointsResponse* response) {
   return internal::Unary(
       ctx, sc_, "ListTaughtPoints", *request, response, [&]() -> absl::Status {
-        for (const auto& [name, p] : store_->Snapshot()->points) {
-          *response->add_points() = ToProto(name, p);
+        const std::shared_ptr<const CellData> cell = store_->Snapshot();
+        std::string next;
+        absl::StatusOr<std::vector<std::string>> page =
+            internal::PageOfKeys(cell->points, request->page_size(),
+                                 request->page_token(), "points", &next);
+        if (!page.ok()) return page.status();
+        for (const std::string& name : *page) {
+          *response->add_points() = ToProto(name, cell->points.at(name));
         }
+        response->set_next_page_token(next);
         return absl::OkStatus();
       });
 }
@@ -207,9 +220,16 @@ grpc::ServerUnaryReactor* CellServiceImpl::ListWorkFrames(
     v1::ListWorkFramesResponse* response) {
   return internal::Unary(
       ctx, sc_, "ListWorkFrames", *request, response, [&]() -> absl::Status {
-        for (const auto& [name, f] : store_->Snapshot()->frames) {
-          *response->add_frames() = ToProto(name, f);
+        const std::shared_ptr<const CellData> cell = store_->Snapshot();
+        std::string next;
+        absl::StatusOr<std::vector<std::string>> page =
+            internal::PageOfKeys(cell->frames, request->page_size(),
+                                 request->page_token(), "frames", &next);
+        if (!page.ok()) return page.status();
+        for (const std::string& name : *page) {
+          *response->add_frames() = ToProto(name, cell->frames.at(name));
         }
+        response->set_next_page_token(next);
         return absl::OkStatus();
       });
 }

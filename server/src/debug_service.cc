@@ -16,9 +16,11 @@ grpc::ServerUnaryReactor* DebugServiceImpl::InjectFault(
       ctx, sc_, "InjectFault", *request, response, [&]() -> absl::Status {
         core::FaultInjector* faults = sc_.motion->fault_injector();
         if (faults == nullptr) {
-          return absl::FailedPreconditionError(
-              absl::StrCat("backend \"", sc_.motion->backend_name(),
-                           "\" has no fault injection (the simulator has)"));
+          return util::WithErrorInfo(
+              absl::FailedPreconditionError(absl::StrCat(
+                  "backend \"", sc_.motion->backend_name(),
+                  "\" has no fault injection (the simulator has)")),
+              util::kReasonNotSupported);
         }
         const bool clear = request->clear();
         core::InjectedFault fault;

@@ -5,6 +5,8 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "d2delta/server/runtime_names.h"
@@ -79,7 +81,9 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
     handover_->Cancel();
     if (starting_) return;
     if (jog_ != nullptr) jog_->End();
-    FinishLocked(absl::CancelledError("the client cancelled the jog call"));
+    FinishLocked(util::WithErrorInfo(
+        absl::CancelledError("the client cancelled the jog call"),
+        util::kReasonCallerCancelled));
   }
 
   void OnDone() override {
@@ -139,7 +143,9 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
     if (!jog.ok()) {
       FinishSoonLocked(
           jog.status().code() == absl::StatusCode::kCancelled
-              ? absl::CancelledError("the client cancelled the jog call")
+              ? util::WithErrorInfo(
+                    absl::CancelledError("the client cancelled the jog call"),
+                    util::kReasonCallerCancelled)
               : jog.status());
       return;
     }
@@ -147,8 +153,9 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
     commands_ = 1;
     if (handover_->cancelled()) {  // cancelled as it started
       jog_->End();
-      FinishSoonLocked(
-          absl::CancelledError("the client cancelled the jog call"));
+      FinishSoonLocked(util::WithErrorInfo(
+          absl::CancelledError("the client cancelled the jog call"),
+          util::kReasonCallerCancelled));
       return;
     }
     // Ends the call when the loop ends the jog (deadman, stop, fault).
@@ -221,15 +228,29 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
       return absl::OkStatus();
     }
     std::string why = core::ToString(reason);
+    const char* code = util::kReasonInterrupted;
+    std::vector<std::pair<absl::string_view, std::string>> facts = {
+        {util::kMetaJogId, absl::StrCat(jog_->id())}};
+    const double timeout_ms =
+        static_cast<double>(rt.settings().jog_timeout_ns) * 1e-6;
     if (reason == core::JogEndReason::kDeadman) {
-      why = absl::StrCat(
-          why, " (", static_cast<double>(rt.settings().jog_timeout_ns) * 1e-6,
-          " ms)");
+      why = absl::StrCat(why, " (", timeout_ms, " ms)");
+      code = util::kReasonDeadmanTimeout;
+      facts.emplace_back(util::kMetaLimit, absl::StrCat(timeout_ms));
     } else if (reason == core::JogEndReason::kFault) {
       why = absl::StrCat(why, ": ", core::ToString(snap.fault));
+      code = util::kReasonControllerFault;
+      facts.emplace_back(util::kMetaFault, core::ToString(snap.fault));
+    } else if (reason == core::JogEndReason::kLeaseLapsed) {
+      code = util::kReasonLeaseExpired;
     }
-    return absl::AbortedError(
-        absl::StrCat("jog ", jog_->id(), " ended: ", why));
+    absl::Status ended = util::WithErrorInfo(
+        absl::AbortedError(absl::StrCat("jog ", jog_->id(), " ended: ", why)),
+        code);
+    for (const auto& [key, value] : facts) {
+      ended = util::WithErrorMetadata(std::move(ended), key, value);
+    }
+    return ended;
   }
 
   // Called from a reaction or a ticker task: OnDone cannot run before a

@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "d2delta/server/runtime_names.h"
+#include "d2delta/util/error_info.h"
 #include "motion_convert.h"
 
 namespace d2delta::server::internal {
@@ -29,9 +30,12 @@ int64_t StartDeadlineNs(const grpc::CallbackServerContext* ctx,
 absl::StatusOr<MotionEntry> FindMotion(const MotionRuntime& rt, uint64_t id) {
   std::optional<MotionEntry> e = rt.Find(id);
   if (!e) {
-    return absl::NotFoundError(absl::StrCat(
-        "motion_id ", id, " is not known (the server keeps the last ",
-        rt.settings().records_kept, " motions)"));
+    return util::Error(
+        absl::NotFoundError(absl::StrCat(
+            "motion_id ", id, " is not known (the server keeps the last ",
+            rt.settings().records_kept, " motions)")),
+        util::kReasonUnknownId, {{util::kMetaValue, absl::StrCat(id)}},
+        "motion_id");
   }
   return *e;
 }

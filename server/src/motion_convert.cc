@@ -321,7 +321,39 @@ v1::MotionStatus ToProto(const MotionEntry& entry, const core::Clock& clock) {
           static_cast<int32_t>(ns % 1'000'000'000));
     }
   }
+  *out.mutable_progress() = ProgressOf(m, outcome);
   return out;
+}
+
+v1::MotionProgress ProgressOf(const core::Motion& m,
+                              core::MotionOutcome outcome) {
+  v1::MotionProgress p;
+  const core::Trajectory& t = m.trajectory();
+  const double total = t.length();
+  double done = m.progress_s();
+  double elapsed_s = m.progress_time_s();
+  if (outcome == core::MotionOutcome::kSucceeded) {
+    done = total;  // also a motion of length 0
+    elapsed_s = t.duration_s();
+  }
+  p.set_length_done(done);
+  p.set_length_total(total);
+  p.set_fraction(total > 0.0 ? std::clamp(done / total, 0.0, 1.0)
+                 : outcome == core::MotionOutcome::kSucceeded ? 1.0
+                                                              : 0.0);
+  *p.mutable_elapsed() = SecondsToDuration(elapsed_s);
+  *p.mutable_time_remaining() = SecondsToDuration(
+      core::IsFinal(outcome) ? 0.0 : std::max(0.0, t.duration_s() - elapsed_s));
+  if (core::IsFinal(outcome)) {
+    p.set_phase(v1::MOTION_PHASE_ENDED);
+  } else if (outcome == core::MotionOutcome::kQueued) {
+    p.set_phase(v1::MOTION_PHASE_QUEUED);
+  } else if (m.stop_cycle() != 0) {
+    p.set_phase(v1::MOTION_PHASE_STOPPING);
+  } else {
+    p.set_phase(m.held() ? v1::MOTION_PHASE_HELD : v1::MOTION_PHASE_MOVING);
+  }
+  return p;
 }
 
 v1::RobotState ToProto(const core::ControllerSnapshot& s,

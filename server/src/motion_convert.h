@@ -49,6 +49,10 @@ v1::ControllerState ToProto(core::ControllerState s);
 v1::MotionOutcome ToProto(core::MotionOutcome o);
 v1::Lease ToProto(const core::LeaseInfo& lease, const core::Clock& clock);
 v1::MotionStatus ToProto(const MotionEntry& entry, const core::Clock& clock);
+/// How far motion `m` got, given its outcome read once before (so that a
+/// final outcome and its progress agree).
+v1::MotionProgress ProgressOf(const core::Motion& m,
+                              core::MotionOutcome outcome);
 /// The state message from a snapshot: tool by FK of the measured joints,
 /// the TCP (tool + offset) in `tcp_frame` (named `tcp_frame_id`, "" for
 /// the robot frame).

@@ -10,6 +10,7 @@
 #include <memory>
 #include <optional>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "d2delta/server/runtime_names.h"
 #include "d2delta/server/services.h"
@@ -34,6 +35,17 @@ absl::StatusOr<core::MotionLimits> Limits(const v1::MotionLimits& request,
       MergeLimits(request, runtime.settings().limits);
   if (!l.ok()) return WithFieldPrefix(l.status(), "limits");
   return l;
+}
+
+// The runtime names the fields of the move it planned as the move spec's
+// ("target", "radius_mm"); in the request they sit under "move".
+absl::Status InMoveRequest(const absl::Status& s) {
+  const std::string field = util::ErrorField(s);
+  if (field.empty() || absl::StartsWith(field, "move") ||
+      absl::StartsWith(field, "limits") || field == "lease_id") {
+    return s;
+  }
+  return WithFieldPrefix(s, "move");
 }
 
 template <typename Request, typename Response, typename ToSpec>
@@ -74,7 +86,7 @@ grpc::ServerUnaryReactor* Move(grpc::CallbackServerContext* ctx,
                            *response->mutable_motion() =
                                internal::ToProto(*e, rt.clock());
                          }
-                         reactor->Answer(e.status());
+                         reactor->Answer(InMoveRequest(e.status()));
                        });
         return std::nullopt;
       });
@@ -112,9 +124,12 @@ grpc::ServerUnaryReactor* MotionServiceImpl::SetSpeedOverride(
         if (p > current && rt.leases().Current().has_value()) {
           if (absl::Status s = rt.leases().Check(request->lease_id());
               !s.ok()) {
-            return absl::FailedPreconditionError(absl::StrCat(
-                "raising the speed override (", current, " % -> ", p,
-                " %) needs the lease; lowering it does not: ", s.message()));
+            return util::Error(
+                absl::FailedPreconditionError(absl::StrCat(
+                    "raising the speed override (", current, " % -> ", p,
+                    " %) needs the lease; lowering it does not: ",
+                    s.message())),
+                util::ErrorReason(s), {}, "lease_id");
           }
         }
         if (absl::Status s = rt.controller().SetSpeedOverride(p / 100.0);
@@ -346,10 +361,10 @@ grpc::ServerUnaryReactor* MotionServiceImpl::Stop(
   core::Controller& c = sc_.motion->controller();
   core::StopCategory category = core::StopCategory::kCategory2;
   switch (request->category()) {
-    case v1::STOP_CATEGORY_0:
+    case v1::STOP_CATEGORY_IMMEDIATE_POWER_OFF:
       category = core::StopCategory::kCategory0;
       break;
-    case v1::STOP_CATEGORY_1:
+    case v1::STOP_CATEGORY_CONTROLLED_POWER_OFF:
       category = core::StopCategory::kCategory1;
       break;
     default:
@@ -398,24 +413,29 @@ grpc::ServerUnaryReactor* MotionServiceImpl::WaitMotion(
                 std::chrono::nanoseconds(sc_.settings->default_wait_timeout_ns);
   const auto start = std::chrono::steady_clock::now();
   const ServiceContext& sc = sc_;
-  ticker_->Add(
-      reactor, [ctx, reactor, response, e, &rt, deadline, start, &sc](int64_t) {
-        absl::Status end;
-        if (core::IsFinal(e.motion->outcome())) {
-          *response->mutable_motion() = internal::ToProto(e, rt.clock());
-        } else if (ctx->IsCancelled()) {
-          end = absl::CancelledError("the client cancelled the wait");
-        } else if (std::chrono::system_clock::now() > deadline) {
-          end = absl::DeadlineExceededError(absl::StrCat(
+  ticker_->Add(reactor, [ctx, reactor, response, e, &rt, deadline, start,
+                         &sc](int64_t) {
+    absl::Status end;
+    if (core::IsFinal(e.motion->outcome())) {
+      *response->mutable_motion() = internal::ToProto(e, rt.clock());
+    } else if (ctx->IsCancelled()) {
+      end = util::WithErrorInfo(
+          absl::CancelledError("the client cancelled the wait"),
+          util::kReasonCallerCancelled);
+    } else if (std::chrono::system_clock::now() > deadline) {
+      end = util::Error(
+          absl::DeadlineExceededError(absl::StrCat(
               "motion ", e.motion->id(), " is still ",
-              core::ToString(e.motion->outcome()), " at the call's deadline"));
-        } else {
-          return true;
-        }
-        reactor->Finish(ToGrpcStatus(end));
-        internal::CountCall(sc, "WaitMotion", end.code(), start);
-        return false;
-      });
+              core::ToString(e.motion->outcome()), " at the call's deadline")),
+          util::kReasonDeadlinePassed,
+          {{util::kMetaMotionId, absl::StrCat(e.motion->id())}});
+    } else {
+      return true;
+    }
+    reactor->Finish(ToGrpcStatus(end));
+    internal::CountCall(sc, "WaitMotion", end.code(), start);
+    return false;
+  });
   return reactor;
 }
 

@@ -3,37 +3,55 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "d2delta/util/error_info.h"
+#include "d2delta/v1/error_reason.pb.h"
 #include "google/rpc/error_details.pb.h"
 #include "google/rpc/status.pb.h"
 
 namespace d2delta::server {
 namespace {
 
-// ErrorInfo.reason when the core attached none: the code's name.
-const char* DefaultReason(absl::StatusCode code) {
+// The reason for a status that carries none (or one that is not in
+// d2delta.v1.ErrorReason): a generic value of the enum by code, never the
+// code's bare name (docs/api.md "Errors": which calls can still meet one).
+const char* FallbackReason(absl::StatusCode code) {
   switch (code) {
     case absl::StatusCode::kInvalidArgument:
-      return "INVALID_ARGUMENT";
+      return util::kReasonInvalidValue;
     case absl::StatusCode::kOutOfRange:
-      return "OUT_OF_RANGE";
+      return util::kReasonLimitExceeded;
     case absl::StatusCode::kFailedPrecondition:
-      return "FAILED_PRECONDITION";
+      return util::kReasonBackendRefused;
     case absl::StatusCode::kNotFound:
-      return "NOT_FOUND";
+      return util::kReasonUnknownId;
+    case absl::StatusCode::kAlreadyExists:
+      return util::kReasonNameTaken;
     case absl::StatusCode::kResourceExhausted:
-      return "RESOURCE_EXHAUSTED";
+      return util::kReasonResourceLimit;
     case absl::StatusCode::kDeadlineExceeded:
-      return "DEADLINE_EXCEEDED";
+      return util::kReasonDeadlinePassed;
     case absl::StatusCode::kCancelled:
-      return "CANCELLED";
+      return util::kReasonCallerCancelled;
+    case absl::StatusCode::kAborted:
+      return util::kReasonInterrupted;
     case absl::StatusCode::kUnavailable:
-      return "UNAVAILABLE";
+      return util::kReasonShuttingDown;
+    case absl::StatusCode::kUnauthenticated:
+      return util::kReasonTokenInvalid;
+    case absl::StatusCode::kPermissionDenied:
+      return util::kReasonRoleInsufficient;
     default:
-      return "INTERNAL";
+      return util::kReasonInternalError;
   }
 }
 
 }  // namespace
+
+bool IsErrorReason(absl::string_view reason) {
+  v1::ErrorReason value;
+  return !reason.empty() &&
+         v1::ErrorReason_Parse(absl::StrCat("ERROR_REASON_", reason), &value) &&
+         value != v1::ERROR_REASON_UNSPECIFIED;
+}
 
 google::rpc::Status ToRpcStatus(const absl::Status& status) {
   google::rpc::Status details;
@@ -41,12 +59,15 @@ google::rpc::Status ToRpcStatus(const absl::Status& status) {
   const std::string message(status.message());
   const std::string field = util::ErrorField(status);
   std::string reason = util::ErrorReason(status);
-  if (reason.empty()) reason = DefaultReason(status.code());
+  if (!IsErrorReason(reason)) reason = FallbackReason(status.code());
   details.set_code(static_cast<int>(status.code()));
   details.set_message(message);
   google::rpc::ErrorInfo info;
   info.set_reason(reason);
   info.set_domain(kErrorDomain);
+  for (const auto& [key, value] : util::ErrorMetadata(status)) {
+    (*info.mutable_metadata())[key] = value;
+  }
   if (!field.empty()) (*info.mutable_metadata())["field"] = field;
   details.add_details()->PackFrom(info);
   if (status.code() == absl::StatusCode::kInvalidArgument && !field.empty()) {

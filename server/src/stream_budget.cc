@@ -3,6 +3,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::server {
 
@@ -24,19 +25,23 @@ absl::StatusOr<StreamBudget::Ticket> StreamBudget::Acquire(
     const std::string& client) {
   absl::MutexLock lock(&mu_);
   if (open_ >= total_) {
-    return absl::ResourceExhaustedError(
-        absl::StrCat("the server has ", open_,
-                     " streams open, its limit "
-                     "(limits.max_streams_total = ",
-                     total_, "): try again later"));
+    return util::Error(absl::ResourceExhaustedError(
+                           absl::StrCat("the server has ", open_,
+                                        " streams open, its limit "
+                                        "(limits.max_streams_total = ",
+                                        total_, "): try again later")),
+                       util::kReasonTooManyStreams,
+                       {{util::kMetaLimit, absl::StrCat(total_)}});
   }
   int& mine = by_client_[client];
   if (mine >= per_client_) {
-    return absl::ResourceExhaustedError(
-        absl::StrCat(client, " has ", mine,
-                     " streams open, the limit per client "
-                     "(limits.max_streams_per_client = ",
-                     per_client_, "): close one first"));
+    return util::Error(absl::ResourceExhaustedError(
+                           absl::StrCat(client, " has ", mine,
+                                        " streams open, the limit per client "
+                                        "(limits.max_streams_per_client = ",
+                                        per_client_, "): close one first")),
+                       util::kReasonTooManyStreams,
+                       {{util::kMetaLimit, absl::StrCat(per_client_)}});
   }
   ++mine;
   ++open_;

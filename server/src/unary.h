@@ -62,8 +62,10 @@ inline absl::StatusOr<Caller> Admit(grpc::CallbackServerContext* ctx,
                                     const ServiceContext& sc,
                                     absl::string_view method) {
   if (ctx->deadline() < std::chrono::system_clock::now()) {
-    return absl::DeadlineExceededError(
-        absl::StrCat(method, ": the deadline passed before the call started"));
+    return util::WithErrorInfo(
+        absl::DeadlineExceededError(absl::StrCat(
+            method, ": the deadline passed before the call started")),
+        util::kReasonDeadlinePassed);
   }
   return Authorize(ctx, sc, method);
 }

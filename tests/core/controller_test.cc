@@ -9,8 +9,10 @@
 #include <utility>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/sim_backend.h"
+#include "d2delta/util/error_info.h"
 #include "tests/core/test_util.h"
 
 namespace d2delta::core {
@@ -635,6 +637,51 @@ TEST_F(ControllerTest, PreemptionReportsPreempted) {
   EXPECT_EQ(m3->outcome(), MotionOutcome::kSucceeded);
 }
 
+// CancelMotion's core: a cancel brakes the motion it names on its path
+// (category 2: still enabled), is a no-op once that motion has ended, and
+// can never reach the motion that replaced it; a motion cancelled before
+// the loop takes it never starts.
+TEST_F(ControllerTest, ACancelStopsOnlyTheMotionItNames) {
+  EnableNow();
+  auto m = Line({40, -150});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(60);
+  ASSERT_EQ(m->outcome(), MotionOutcome::kRunning);
+  const double s_at_cancel = m->progress_s();
+  EXPECT_GT(s_at_cancel, 0.0);
+  EXPECT_LT(s_at_cancel, m->trajectory().length());
+  m->RequestCancel(StopCategory::kCategory2);
+  Cycle();
+  EXPECT_EQ(State(), ControllerState::kStopping);
+  RunToEnd(*m);
+  EXPECT_EQ(m->outcome(), MotionOutcome::kStopped);
+  EXPECT_EQ(m->end_reason(), MotionEndReason::kStopRequested);
+  EXPECT_EQ(State(), ControllerState::kIdle);  // category 2: power stays on
+  // Braked on the path, short of its end.
+  EXPECT_LT(m->progress_s(), m->trajectory().length());
+  EXPECT_GE(m->progress_s(), s_at_cancel);
+
+  // The next motion runs to its end although the old one is cancelled
+  // again (a late retry of the cancel).
+  auto m2 = Line({-40, -150});
+  ASSERT_TRUE(controller_->Submit(m2).ok());
+  Cycle(20);
+  m->RequestCancel(StopCategory::kCategory0);
+  RunToEnd(*m2);
+  EXPECT_EQ(m2->outcome(), MotionOutcome::kSucceeded);
+  EXPECT_NEAR(m2->progress_s(), m2->trajectory().length(), 1e-9);
+  EXPECT_EQ(State(), ControllerState::kIdle);
+
+  // Cancelled before the loop took it: rejected, never moved.
+  auto m3 = Line({0, -150});
+  m3->RequestCancel(StopCategory::kCategory2);
+  ASSERT_TRUE(controller_->Submit(m3).ok());
+  Cycle();
+  EXPECT_EQ(m3->outcome(), MotionOutcome::kRejected);
+  EXPECT_EQ(m3->end_reason(), MotionEndReason::kStopRequested);
+  EXPECT_EQ(m3->progress_s(), 0.0);
+}
+
 // Every injected fault reaches FAULT in the first cycle after it, aborts
 // the motion, and the commanded position holds from then on.
 TEST_F(ControllerTest, EachFaultReachesFaultWithinOneCycleAndHolds) {
@@ -817,10 +864,32 @@ TEST_F(ControllerTest, ResetAfterAFaultReturnsToDisabled) {
   sim_->InjectFault(SimFault::kDriveTheta1);
   Cycle();
   ASSERT_EQ(State(), ControllerState::kFault);
-  EXPECT_EQ(controller_->Enable().code(),
-            absl::StatusCode::kFailedPrecondition);
+  const absl::Status refused = controller_->Enable();
+  EXPECT_EQ(refused.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(util::ErrorReason(refused), "CONTROLLER_FAULT");
+  EXPECT_EQ(util::ErrorMetadata(refused).at("fault"), "backend fault");
+  EXPECT_EQ(util::ErrorMetadata(refused).at("fault_word"),
+            absl::StrCat(kFaultDriveTheta1));
   ASSERT_TRUE(controller_->ResetFaults().ok());
   Cycle();
+  EXPECT_EQ(State(), ControllerState::kDisabled);
+  EnableNow();
+}
+
+// While it brakes, Enable says to wait (a retry after IDLE succeeds).
+TEST_F(ControllerTest, EnableWhileStoppingSaysSo) {
+  EnableNow();
+  auto m = Line({40, -150});
+  ASSERT_TRUE(controller_->Submit(m).ok());
+  Cycle(60);
+  controller_->RequestStop(StopCategory::kCategory1);
+  Cycle();
+  ASSERT_EQ(State(), ControllerState::kStopping);
+  const absl::Status refused = controller_->Enable();
+  EXPECT_EQ(refused.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(util::ErrorReason(refused), "CONTROLLER_STOPPING");
+  EXPECT_EQ(util::ErrorMetadata(refused).at("state"), "STOPPING");
+  RunToEnd(*m);
   EXPECT_EQ(State(), ControllerState::kDisabled);
   EnableNow();
 }

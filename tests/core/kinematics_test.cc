@@ -9,6 +9,7 @@
 #include <map>
 
 #include "d2delta/core/differential.h"
+#include "d2delta/util/error_info.h"
 #include "tests/core/test_util.h"
 
 namespace d2delta::core {
@@ -134,6 +135,7 @@ TEST(ForwardKinematicsTest, UnassemblableInputSaysByHowMuch) {
   EXPECT_THAT(std::string(p.status().message()),
               AllOf(HasSubstr("do not assemble"), HasSubstr("146.966 mm apart"),
                     HasSubstr("L2 + L3 = 120"), HasSubstr("by 26.966 mm")));
+  EXPECT_EQ(util::ErrorReason(p.status()), util::kReasonDoesNotAssemble);
 }
 
 TEST(ForwardKinematicsTest, NonFiniteInputIsInvalidArgument) {
@@ -209,6 +211,7 @@ TEST(InverseKinematicsTest, WrongAssemblyModeIsRefused) {
   EXPECT_EQ(q.status().code(), absl::StatusCode::kOutOfRange);
   EXPECT_THAT(std::string(q.status().message()),
               HasSubstr("only in assembly mode up"));
+  EXPECT_EQ(util::ErrorReason(q.status()), util::kReasonAssemblyMode);
 }
 
 TEST(InverseKinematicsTest, NonFiniteInputIsInvalidArgument) {

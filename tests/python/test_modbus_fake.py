@@ -247,6 +247,7 @@ def test_a_dropped_drive_reconnects_only_disabled_after_reset(split_rig):
         with pytest.raises(d2delta.D2DeltaError) as refused:
             robot.reset_faults()
         assert refused.value.code.name == "FAILED_PRECONDITION"
+        assert refused.value.reason is d2delta.ErrorReason.BACKEND_REFUSED
         assert "theta4" in refused.value.message
         assert "cannot reconnect" in refused.value.message
         state = robot.state()
@@ -273,6 +274,7 @@ def test_a_dropped_drive_reconnects_only_disabled_after_reset(split_rig):
         with pytest.raises(d2delta.D2DeltaError) as refused:
             robot.enable()
         assert refused.value.code.name == "FAILED_PRECONDITION"
+        assert refused.value.reason is d2delta.ErrorReason.CONTROLLER_FAULT
         assert "reset faults first" in refused.value.message
         assert robot.state().controller_state == \
             motion_pb2.CONTROLLER_STATE_FAULT
@@ -343,6 +345,30 @@ def test_a_dropped_drive_reconnects_only_disabled_after_reset(split_rig):
         print(f"settled at {state.measured_joints.theta1_rad:.6f} "
               f"{state.measured_joints.theta4_rad:.6f}; "
               f"bus errors {state.bus.other_errors}")
+
+
+def test_debug_service_on_a_backend_without_faults(tmp_path):
+    """DebugService turned on by hand for a backend that cannot inject
+    faults: it answers NOT_SUPPORTED, never a fault it did not make."""
+    import d2delta
+    drives = FakeDrives()
+    path = _config(drives.ports)
+    with open(path, "a") as f:
+        f.write("motion:\n  debug_service: true\n")
+    server = None
+    try:
+        server = ServerProcess("--config", path)
+        with d2delta.connect(server.target) as robot:
+            with pytest.raises(d2delta.D2DeltaError) as refused:
+                robot.inject_fault("drive_theta1")
+            assert refused.value.code.name == "FAILED_PRECONDITION"
+            assert refused.value.reason is d2delta.ErrorReason.NOT_SUPPORTED
+            assert "modbus" in refused.value.message
+    finally:
+        if server is not None and server.proc.poll() is None:
+            server.stop()
+        drives.kill()
+        os.unlink(path)
 
 
 def test_the_shipped_modbus_fake_config_runs(tmp_path):

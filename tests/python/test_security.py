@@ -36,7 +36,8 @@ RANK = {"observer": 1, "operator": 2, "admin": 3}
 OPERATOR = {
     "MotionService": {"AcquireLease", "RenewLease", "ReleaseLease", "Enable",
                       "Disable", "ResetFaults", "MoveJoints", "MoveLinear",
-                      "MoveArc", "MovePath", "SetSpeedOverride", "Jog"},
+                      "MoveArc", "MovePath", "SetSpeedOverride", "Jog",
+                      "CancelMotion"},
     "CalibrationService": {"CreateCalibrationJob", "CancelCalibrationJob"},
     "CellService": {"CreateTaughtPoint", "RenameTaughtPoint",
                     "DeleteTaughtPoint"},

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <thread>
 
+#include "d2delta/util/error_info.h"
 #include "tests/calibration/calib_test_util.h"
 
 namespace d2delta::runtime {
@@ -100,6 +101,7 @@ TEST(CalibrationJobsTest, JobsRunInOrderAndTheQueueIsBounded) {
   absl::StatusOr<CalibrationJobInfo> refused =
       jobs.Create(big.samples, slow, 0, "d");
   EXPECT_EQ(refused.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_EQ(util::ErrorReason(refused.status()), util::kReasonResourceLimit);
   EXPECT_NE(refused.status().message().find("at most 2"), std::string::npos);
   // Cancelling a queued job ends it at once and frees its place.
   const CalibrationJobInfo cb = jobs.Cancel(b).value();

@@ -45,6 +45,9 @@ class LoopGate {
   /// Backend::Enable calls so far (a call waiting for the loop to enable
   /// has made its request once this counts it).
   int enable_calls() const { return enable_calls_.load(); }
+  /// A backend whose drives lost their reference (homing) when false.
+  void SetReferenced(bool referenced) { referenced_.store(referenced); }
+  bool referenced() const { return referenced_.load(); }
   void CountEnable() { enable_calls_.fetch_add(1); }
   /// Called by the loop (ReadState): waits while held.
   void Pass() {
@@ -62,6 +65,7 @@ class LoopGate {
   bool held_ = false;
   bool loop_waiting_ = false;
   std::atomic<int> enable_calls_{0};
+  std::atomic<bool> referenced_{true};
 };
 
 /// The simulator, with ReadState behind a LoopGate.
@@ -77,6 +81,9 @@ class HeldBackend final : public ForwardingBackend {
   absl::StatusCode ReadState(core::JointState* state) override {
     gate_->Pass();
     return ForwardingBackend::ReadState(state);
+  }
+  bool referenced() const override {
+    return gate_->referenced() && ForwardingBackend::referenced();
   }
 
  private:

@@ -15,7 +15,9 @@
 #include <string>
 #include <thread>
 
+#include "absl/strings/str_cat.h"
 #include "d2delta/core/kinematics.h"
+#include "d2delta/util/error_info.h"
 #include "tests/runtime/held_backend.h"
 
 namespace d2delta::runtime {
@@ -204,6 +206,8 @@ TEST_F(MotionRuntimeTest, WhileAPreemptingStartWaitsOtherStartsAreRefused) {
   runtime_->StartJog(j, nullptr, jog.Callback());
   EXPECT_EQ(plain.Get().status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_EQ(jog.Get().status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(util::ErrorReason(plain.Get().status()), "MOTION_RUNNING");
+  EXPECT_EQ(util::ErrorReason(jog.Get().status()), "MOTION_RUNNING");
   gate_.Release();
   EXPECT_TRUE(preempting.Get().ok());
 }
@@ -218,8 +222,12 @@ TEST_F(MotionRuntimeTest, AStartHandedOverButNotTakenKeepsTheNextOneOut) {
   const absl::Status refused = second.Get().status();
   EXPECT_EQ(refused.code(), absl::StatusCode::kFailedPrecondition) << refused;
   EXPECT_NE(refused.message().find("queued"), std::string::npos) << refused;
+  EXPECT_EQ(util::ErrorReason(refused), "MOTION_RUNNING");
   gate_.Release();
-  EXPECT_TRUE(first.Get().ok());
+  ASSERT_TRUE(first.Get().ok());
+  // The motion in the way, by id.
+  EXPECT_EQ(util::ErrorMetadata(refused).at("motion_id"),
+            absl::StrCat(first.Get()->motion->id()));
 }
 
 TEST_F(MotionRuntimeTest, ACancelledWaitIsAnsweredAndStartsNothing) {
@@ -231,6 +239,7 @@ TEST_F(MotionRuntimeTest, ACancelledWaitIsAnsweredAndStartsNothing) {
   StartWaiting(Line(-20, true), handover, &waiting);
   handover->Cancel();
   EXPECT_EQ(waiting.Get().status().code(), absl::StatusCode::kCancelled);
+  EXPECT_EQ(util::ErrorReason(waiting.Get().status()), "CALLER_CANCELLED");
   gate_.Release();
   // The preempted motion stays stopped; no other was made.
   ASSERT_TRUE(
@@ -249,6 +258,7 @@ TEST_F(MotionRuntimeTest, AWaitPastTheCallsDeadlineIsDeadlineExceeded) {
   Awaited<MotionEntry> waiting;
   runtime_->StartMotion(r, nullptr, waiting.Callback());
   EXPECT_EQ(waiting.Get().status().code(), absl::StatusCode::kDeadlineExceeded);
+  EXPECT_EQ(util::ErrorReason(waiting.Get().status()), "DEADLINE_PASSED");
 }
 
 TEST_F(MotionRuntimeTest, AStopEndsTheWaitOfAPreemptingStart) {
@@ -259,6 +269,7 @@ TEST_F(MotionRuntimeTest, AStopEndsTheWaitOfAPreemptingStart) {
   StartWaiting(Line(-20, true), nullptr, &waiting);
   runtime_->controller().RequestStop(core::StopCategory::kCategory2);
   EXPECT_EQ(waiting.Get().status().code(), absl::StatusCode::kAborted);
+  EXPECT_EQ(util::ErrorReason(waiting.Get().status()), "INTERRUPTED");
 }
 
 TEST_F(MotionRuntimeTest, ShutdownAnswersEveryWaitingCall) {
@@ -275,9 +286,11 @@ TEST_F(MotionRuntimeTest, ShutdownAnswersEveryWaitingCall) {
   EXPECT_FALSE(enable.answered());
   runtime_->BeginShutdown();
   EXPECT_EQ(enable.Get().status().code(), absl::StatusCode::kUnavailable);
+  EXPECT_EQ(util::ErrorReason(enable.Get().status()), "SHUTTING_DOWN");
   Awaited<MotionEntry> late;
   runtime_->StartMotion(Line(-20, true), nullptr, late.Callback());
   EXPECT_EQ(late.Get().status().code(), absl::StatusCode::kUnavailable);
+  EXPECT_EQ(util::ErrorReason(late.Get().status()), "SHUTTING_DOWN");
 }
 
 TEST_F(MotionRuntimeTest, EnableAndResetFaultsAnswerOnceTheLoopGetsThere) {
@@ -293,6 +306,39 @@ TEST_F(MotionRuntimeTest, EnableAndResetFaultsAnswerOnceTheLoopGetsThere) {
   AwaitedStatus reset;
   runtime_->ResetFaults(nullptr, reset.StatusCallback());
   EXPECT_EQ(reset.Get().status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(util::ErrorReason(reset.Get().status()), "NO_FAULT");
+  EXPECT_EQ(util::ErrorMetadata(reset.Get().status()).at("state"), "IDLE");
+}
+
+// A loop that does not get there in 0.5 s: UNAVAILABLE, with a reason that
+// says to retry (the held loop never reaches IDLE meanwhile).
+TEST_F(MotionRuntimeTest, AnEnableTheLoopDoesNotTakeInTimeSaysSo) {
+  HoldLoop();
+  AwaitedStatus enable;
+  EnableWaiting(&enable);
+  const absl::Status s = enable.Get().status();
+  EXPECT_EQ(s.code(), absl::StatusCode::kUnavailable) << s;
+  EXPECT_EQ(util::ErrorReason(s), "STATE_CHANGE_TIMEOUT") << s;
+  EXPECT_EQ(util::ErrorMetadata(s).at("state"), "DISABLED") << s;
+}
+
+// Drives without their reference refuse motion and jogs alike.
+TEST_F(MotionRuntimeTest, WithoutAReferenceMotionAndJogsAreRefused) {
+  EnableNow();
+  gate_.SetReferenced(false);
+  ASSERT_TRUE(AwaitCondition(
+      [&] { return !runtime_->controller().Snapshot().referenced; }));
+  Awaited<MotionEntry> move;
+  runtime_->StartMotion(Line(20, false), nullptr, move.Callback());
+  EXPECT_EQ(move.Get().status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(util::ErrorReason(move.Get().status()), "NOT_REFERENCED");
+  Awaited<std::shared_ptr<core::JogSession>> jog;
+  JogRequest j;
+  j.geometry = geometry_;
+  j.lease_id = lease_;
+  j.fraction1 = 0.5;
+  runtime_->StartJog(j, nullptr, jog.Callback());
+  EXPECT_EQ(util::ErrorReason(jog.Get().status()), "NOT_REFERENCED");
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
 d2delta_add_test(access_test access_test.cc d2delta::server)
+d2delta_add_test(status_mapping_test status_mapping_test.cc d2delta::server)
 d2delta_add_test(server_test server_test.cc d2delta::server d2delta::client)
 d2delta_add_realtime_test(motion_service_test motion_service_test.cc d2delta::server
                           d2delta::sim)

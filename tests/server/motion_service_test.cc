@@ -24,6 +24,8 @@
 #include "d2delta/v1/debug_service.grpc.pb.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
 #include "d2delta/v1/motion_service.grpc.pb.h"
+#include "google/rpc/error_details.pb.h"
+#include "google/rpc/status.pb.h"
 #include "tests/runtime/recording_backend.h"
 #include "tests/tracking_tolerance.h"
 
@@ -34,6 +36,19 @@ using d2delta::testing::kTrackingToleranceMm;
 
 using ::testing::HasSubstr;
 using v1::MotionService;
+
+// The ErrorInfo of a failed call (grpc-status-details-bin).
+google::rpc::ErrorInfo InfoOf(const grpc::Status& status) {
+  google::rpc::Status details;
+  google::rpc::ErrorInfo info;
+  if (details.ParseFromString(status.error_details())) {
+    for (const auto& any : details.details()) {
+      if (any.UnpackTo(&info)) return info;
+    }
+  }
+  ADD_FAILURE() << "no ErrorInfo: " << status.error_message();
+  return info;
+}
 
 class MotionServiceTest : public ::testing::Test {
  protected:
@@ -197,17 +212,23 @@ TEST_F(MotionServiceTest, MotionChangingCallsNeedTheLeaseAndNameItsHolder) {
   grpc::Status s = Call(&MotionService::Stub::Enable, enable, &er);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_THAT(s.error_message(), HasSubstr("no lease is held"));
+  EXPECT_EQ(InfoOf(s).reason(), "LEASE_REQUIRED");
   Lease("cell-hmi");
   v1::MoveLinearResponse mr;
   s = Line("forged", 10, -150, &mr);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_THAT(s.error_message(), HasSubstr("held by 'cell-hmi'"));
+  // The reason and the holder are data, not only words.
+  EXPECT_EQ(InfoOf(s).reason(), "LEASE_HELD");
+  EXPECT_EQ(InfoOf(s).metadata().at("holder"), "cell-hmi");
   v1::AcquireLeaseRequest again;
   again.set_holder("intruder");
   v1::AcquireLeaseResponse ar;
   s = Call(&MotionService::Stub::AcquireLease, again, &ar);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_THAT(s.error_message(), HasSubstr("'cell-hmi'"));
+  EXPECT_EQ(InfoOf(s).reason(), "LEASE_HELD");
+  EXPECT_EQ(InfoOf(s).metadata().at("holder"), "cell-hmi");
   // Stop needs no lease.
   v1::StopResponse stop;
   EXPECT_TRUE(Call(&MotionService::Stub::Stop, v1::StopRequest(), &stop).ok());

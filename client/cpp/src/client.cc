@@ -6,6 +6,7 @@
 #include <chrono>
 #include <stdexcept>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/string_view.h"
 #include "d2delta/util/error_info.h"
@@ -30,10 +31,29 @@ absl::Status FromGrpcStatus(const grpc::Status& status) {
         out = util::WithErrorInfo(
             out, info.reason(),
             field == info.metadata().end() ? "" : field->second);
+        for (const auto& [key, value] : info.metadata()) {
+          if (key != "field") out = util::WithErrorMetadata(out, key, value);
+        }
       }
     }
   }
   return out;
+}
+
+v1::ErrorReason ReasonOf(const absl::Status& status) {
+  v1::ErrorReason reason = v1::ERROR_REASON_UNSPECIFIED;
+  const std::string name = util::ErrorReason(status);
+  if (name.empty() ||
+      !v1::ErrorReason_Parse(absl::StrCat("ERROR_REASON_", name), &reason)) {
+    return v1::ERROR_REASON_UNSPECIFIED;
+  }
+  return reason;
+}
+
+std::string ReasonName(v1::ErrorReason reason) {
+  const std::string& full = v1::ErrorReason_Name(reason);
+  constexpr absl::string_view kPrefix = "ERROR_REASON_";
+  return absl::StartsWith(full, kPrefix) ? full.substr(kPrefix.size()) : full;
 }
 
 namespace {
@@ -213,6 +233,9 @@ D2_CLIENT_METHOD(motion_, MotionService, MovePath)
 D2_CLIENT_METHOD(motion_, MotionService, PlanMotion)
 D2_CLIENT_METHOD(motion_, MotionService, Stop)
 D2_CLIENT_METHOD(motion_, MotionService, GetMotion)
+D2_CLIENT_METHOD(motion_, MotionService, CancelMotion)
+D2_CLIENT_METHOD(motion_, MotionService, ListMotions)
+D2_CLIENT_METHOD(motion_, MotionService, GetRobotState)
 D2_CLIENT_METHOD(motion_, MotionService, GetExecutionRecord)
 D2_CLIENT_METHOD(motion_, MotionService, SetSpeedOverride)
 D2_CLIENT_METHOD(debug_, DebugService, InjectFault)
@@ -739,13 +762,13 @@ absl::StatusOr<v1::StopResponse> Client::Stop(int category) {
   v1::StopRequest request;
   switch (category) {
     case 0:
-      request.set_category(v1::STOP_CATEGORY_0);
+      request.set_category(v1::STOP_CATEGORY_IMMEDIATE_POWER_OFF);
       break;
     case 1:
-      request.set_category(v1::STOP_CATEGORY_1);
+      request.set_category(v1::STOP_CATEGORY_CONTROLLED_POWER_OFF);
       break;
     case 2:
-      request.set_category(v1::STOP_CATEGORY_2);
+      request.set_category(v1::STOP_CATEGORY_CONTROLLED_HOLD);
       break;
     default:
       return absl::InvalidArgumentError(
@@ -776,18 +799,11 @@ absl::StatusOr<v1::MotionStatus> Client::Motion(uint64_t motion_id) {
 }
 
 absl::StatusOr<v1::RobotState> Client::State(const std::string& frame) {
-  v1::StreamStateRequest request;
-  *request.mutable_interval() = ToProto(absl::Milliseconds(1));
+  v1::GetRobotStateRequest request;
   request.set_frame(frame);
-  std::unique_ptr<StateStream> stream = StreamState(request);
-  v1::RobotState state, ignored;
-  const bool got = stream->Read(&state);
-  stream->Cancel();
-  while (stream->Read(&ignored)) {
-  }
-  absl::Status s = stream->Finish();
-  if (got) return state;
-  return s.ok() ? absl::UnavailableError("the state stream ended at once") : s;
+  absl::StatusOr<v1::GetRobotStateResponse> r = GetRobotState(request);
+  if (!r.ok()) return r.status();
+  return r->state();
 }
 
 absl::StatusOr<v1::GetExecutionRecordResponse> Client::Record(

@@ -5,6 +5,9 @@
 #include <cstdio>
 #include <iostream>
 
+#include "absl/strings/str_cat.h"
+#include "d2delta/util/error_info.h"
+
 namespace d2delta::client::cli {
 
 int ExitCode(const absl::Status& s) {
@@ -26,9 +29,22 @@ int ExitCode(const absl::Status& s) {
 
 int Fail(const absl::Status& s) {
   std::fflush(stdout);  // what was printed before comes first
-  std::fprintf(stderr, "d2ctl: %s: %s\n",
+  // The server's reason and facts, for scripts that grep for them:
+  // "... (reason LEASE_HELD; holder=alice)".
+  std::string reason;
+  if (const std::string name = util::ErrorReason(s); !name.empty()) {
+    reason = absl::StrCat(" (reason ", name);
+    if (const std::string field = util::ErrorField(s); !field.empty()) {
+      absl::StrAppend(&reason, "; field=", field);
+    }
+    for (const auto& [key, value] : util::ErrorMetadata(s)) {
+      if (!value.empty()) absl::StrAppend(&reason, "; ", key, "=", value);
+    }
+    absl::StrAppend(&reason, ")");
+  }
+  std::fprintf(stderr, "d2ctl: %s: %s%s\n",
                absl::StatusCodeToString(s.code()).c_str(),
-               std::string(s.message()).c_str());
+               std::string(s.message()).c_str(), reason.c_str());
   return ExitCode(s);
 }
 

@@ -8,7 +8,9 @@
 
 Units are mm and rad; messages are the generated protobuf classes of
 d2delta.v1 (field names carry units). Every failed call raises D2DeltaError,
-which carries the gRPC status code, the message, and the server's ErrorInfo
+which carries the gRPC status code, the message, and the server's ErrorInfo:
+`error.reason` is a d2delta.ErrorReason (LEASE_HELD, NOT_ENABLED, ...; a str
+enum), `error.metadata` the facts (holder, motion_id, value, limit)
 
 
 Motion: `with robot.lease("me"): robot.enable(); robot.move_line(10, -150)`
@@ -30,10 +32,11 @@ Cell: taught points, work frames and the tool offset (see _cell.py):
 `robot.move_line(5, 2, frame="tray")`, `robot.move_joints(point="home")`.
 """
 from ._client import D2DeltaError, Robot, connect
+from ._errors import ErrorReason
 from ._jog import Jog
 from ._motion import RECORD_CSV_COLUMNS, Lease
 from ._tracking import TrackingReport, tracking
 
-__all__ = ["D2DeltaError", "Jog", "Lease", "RECORD_CSV_COLUMNS", "Robot",
+__all__ = ["D2DeltaError", "ErrorReason", "Jog", "Lease", "RECORD_CSV_COLUMNS", "Robot",
            "TrackingReport", "connect", "tracking"]
 __version__ = "0.1.0"

@@ -13,6 +13,7 @@ from d2delta.v1 import workspace_service_pb2 as _w
 from d2delta.v1 import workspace_service_pb2_grpc as _wg
 
 from ._channel import make_channel
+from ._errors import ErrorReason, reason_of
 from ._calibration import CalibrationMixin, calibration_stub
 from ._cell import CellMixin, cell_stub
 from ._jog import JogMixin
@@ -26,18 +27,26 @@ except ImportError:  # pragma: no cover
 
 
 class D2DeltaError(Exception):
-    """A failed call: gRPC code, message, and the server's ErrorInfo."""
+    """A failed call: gRPC code, message, and the server's ErrorInfo:
+    `reason` (an ErrorReason; UNSPECIFIED for statuses of the gRPC library
+    itself), `field` and `metadata` (holder, motion_id, value, limit, ...:
+    docs/api.md "Errors")."""
 
-    def __init__(self, code, message, reason="", field=""):
-        super().__init__(f"{code.name}: {message}")
+    def __init__(self, code, message, reason="", field="", metadata=None):
+        reason = reason_of(reason) if reason else ErrorReason.UNSPECIFIED
+        super().__init__(f"{code.name}: {message}" +
+                         (f" [{reason.value}]" if reason.value !=
+                          "UNSPECIFIED" else ""))
         self.code = code
         self.message = message
         self.reason = reason
         self.field = field
+        self.metadata = dict(metadata or {})
 
     @classmethod
     def from_rpc_error(cls, error):
         reason = field = ""
+        metadata = {}
         if _status is not None:
             for key, value in error.trailing_metadata() or ():
                 if key != "grpc-status-details-bin":
@@ -47,8 +56,9 @@ class D2DeltaError(Exception):
                     info = _details.ErrorInfo()
                     if any_detail.Unpack(info):
                         reason = info.reason
-                        field = info.metadata.get("field", "")
-        return cls(error.code(), error.details(), reason, field)
+                        metadata = dict(info.metadata)
+                        field = metadata.get("field", "")
+        return cls(error.code(), error.details(), reason, field, metadata)
 
 
 def _elbow(mode):

@@ -55,6 +55,14 @@ RECORD_CSV_COLUMNS = (
     "measured_theta1_rad", "measured_theta4_rad")
 
 
+def _stop_category(category):
+    """IEC 60204-1 category 0, 1 or 2 -> the StopCategory named by what it
+    does (the enum's wire numbers are not the category numbers)."""
+    return {0: _m.STOP_CATEGORY_IMMEDIATE_POWER_OFF,
+            1: _m.STOP_CATEGORY_CONTROLLED_POWER_OFF,
+            2: _m.STOP_CATEGORY_CONTROLLED_HOLD}[category]
+
+
 def _duration(seconds):
     d = duration_pb2.Duration()
     d.FromNanoseconds(int(round(seconds * 1e9)))
@@ -305,9 +313,8 @@ class MotionMixin:
     # --- stop, wait, status --------------------------------------------------
     def stop(self, category=2):
         """Stops now: category 0 (power off), 1 (stop, then off), 2 (stop)."""
-        cat = {0: _m.STOP_CATEGORY_0, 1: _m.STOP_CATEGORY_1,
-               2: _m.STOP_CATEGORY_2}[category]
-        return self._call(self._motion.Stop, _m.StopRequest(category=cat))
+        return self._call(self._motion.Stop,
+                          _m.StopRequest(category=_stop_category(category)))
 
     def wait(self, motion_id, timeout_s=None, check=True):
         """Waits until the motion ends; raises D2DeltaError (ABORTED) unless
@@ -331,10 +338,46 @@ class MotionMixin:
                           _m.GetMotionRequest(motion_id=motion_id)).motion
 
     def state(self, frame=None):
-        """One RobotState (the first message of the state stream); its `tcp`
-        is the TCP in work frame `frame` (None: the robot frame)."""
-        for s in self.watch(interval_s=0.001, frame=frame):
-            return s
+        """The RobotState now (GetRobotState); its `tcp` is the TCP in work
+        frame `frame` (None: the robot frame)."""
+        return self._call(self._motion.GetRobotState,
+                          _m.GetRobotStateRequest(frame=frame or "")).state
+
+    def cancel(self, motion_id, category=2):
+        """Stops motion `motion_id` and no other (CancelMotion), by stop
+        category 0, 1 or 2 (default: a controlled hold on its path). Returns
+        the CancelMotionResponse: `cancelled` is False when it had already
+        ended (then nothing was done)."""
+        return self._call(self._motion.CancelMotion, _m.CancelMotionRequest(
+            motion_id=motion_id, category=_stop_category(category)))
+
+    def follow(self, motion_id, interval_s=0.1):
+        """Yields MotionStatus messages of one motion (WatchMotion), with
+        its progress: at once, every `interval_s` (>= 10 ms) and when an
+        output event fires, the last one showing how it ended."""
+        from ._client import D2DeltaError  # noqa: circular at import time
+        stream = self._motion.WatchMotion(_m.WatchMotionRequest(
+            motion_id=motion_id, interval=_duration(interval_s)))
+        try:
+            for message in stream:
+                yield message.motion
+        except grpc.RpcError as error:
+            if error.code() != grpc.StatusCode.CANCELLED:
+                raise D2DeltaError.from_rpc_error(error) from None
+        finally:
+            stream.cancel()
+
+    def motions(self, page_size=100):
+        """Every motion the server remembers, newest first (ListMotions,
+        page by page)."""
+        token = ""
+        while True:
+            page = self._call(self._motion.ListMotions, _m.ListMotionsRequest(
+                page_size=page_size, page_token=token))
+            yield from page.motions
+            token = page.next_page_token
+            if not token:
+                return
 
     def watch(self, interval_s=0.01, frame=None):
         """Yields RobotState messages at the requested interval (>= 1 ms),

@@ -321,9 +321,14 @@ absl::Status ModbusBackend::Enable() {
   const int64_t now = clock_->NowNs();
   const uint32_t faults = latched_ | (AnyStale(now) ? kFaultCommTimeout : 0u);
   if (faults != 0) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "cannot enable the drives: fault ", core::FaultWordToString(faults),
-        ": ", DescribeProblems(now)));
+    return util::Error(
+        absl::FailedPreconditionError(absl::StrCat(
+            "cannot enable the drives: fault ", core::FaultWordToString(faults),
+            ": ", DescribeProblems(now))),
+        (faults & core::kFaultEmergencyStop) != 0
+            ? util::kReasonEmergencyStopActive
+            : util::kReasonControllerFault,
+        {{util::kMetaFaultWord, absl::StrCat(faults)}});
   }
   if (enabled_) return absl::OkStatus();
   bool homing = false;
@@ -431,8 +436,10 @@ absl::Status ModbusBackend::ResetFaults() {
         "modbus backend was closed during ResetFaults");
   }
   if (!done) {
-    return absl::DeadlineExceededError(
-        absl::StrCat("the fault reset did not finish within ", Ms(budget_ns)));
+    return util::WithErrorInfo(
+        absl::DeadlineExceededError(absl::StrCat(
+            "the fault reset did not finish within ", Ms(budget_ns))),
+        util::kReasonStateChangeTimeout);
   }
   return reset_result_;
 }

@@ -51,13 +51,6 @@ enum class ControllerState : uint8_t {
 };
 const char* ToString(ControllerState state);
 
-/// IEC 60204-1 stop categories.
-enum class StopCategory : uint8_t {
-  kCategory0 = 0,  ///< Remove power at once.
-  kCategory1 = 1,  ///< Controlled stop on the path, then remove power.
-  kCategory2 = 2,  ///< Controlled stop on the path, power stays on.
-};
-
 enum class ControllerFault : uint8_t {
   kNone,
   kBackendFault,      ///< The backend's fault word is set.

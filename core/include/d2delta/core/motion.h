@@ -34,6 +34,13 @@ inline bool IsFinal(MotionOutcome o) {
   return o != MotionOutcome::kQueued && o != MotionOutcome::kRunning;
 }
 
+/// IEC 60204-1 stop categories.
+enum class StopCategory : uint8_t {
+  kCategory0 = 0,  ///< Remove power at once.
+  kCategory1 = 1,  ///< Controlled stop on the path, then remove power.
+  kCategory2 = 2,  ///< Controlled stop on the path, power stays on.
+};
+
 /// Why a motion ended (numbers on the loop; words off it).
 enum class MotionEndReason : uint8_t {
   kNone,
@@ -131,6 +138,41 @@ class Motion {
   bool record_truncated() const {
     return record_truncated_.load(std::memory_order_acquire);
   }
+  /// How far it got: the path parameter s (mm, or rad for joint lines; 0
+  /// before it started) and the plan time executed (s), as of the last
+  /// cycle that ran it.
+  double progress_s() const {
+    return progress_s_.load(std::memory_order_acquire);
+  }
+  double progress_time_s() const {
+    return progress_time_s_.load(std::memory_order_acquire);
+  }
+  /// Asks the loop to stop this motion and no other (CancelMotion): a stop
+  /// of `category` if it runs when the loop next looks, a rejection if it
+  /// is still waiting to start, nothing if it has ended. A stronger
+  /// (lower-numbered) request is never weakened. Any thread; lock-free.
+  void RequestCancel(StopCategory category) {
+    const int want = static_cast<int>(category);
+    int current = cancel_.load(std::memory_order_acquire);
+    while ((current < 0 || want < current) &&
+           !cancel_.compare_exchange_weak(current, want,
+                                          std::memory_order_acq_rel)) {
+    }
+  }
+  /// Whether a cancel was requested (the loop has not necessarily seen it).
+  bool cancel_requested() const {
+    return cancel_.load(std::memory_order_acquire) >= 0;
+  }
+  /// The loop's side: the requested cancel's category, taken once (-1: none).
+  int TakeCancel() { return cancel_.exchange(-1, std::memory_order_acq_rel); }
+  /// Whether a speed override of 0 holds it on its path (the last cycle).
+  bool held() const { return held_.load(std::memory_order_acquire); }
+  /// The loop's side (no allocation): after each cycle that ran it.
+  void NoteProgress(double s, double plan_time_s, bool held) {
+    progress_s_.store(s, std::memory_order_release);
+    progress_time_s_.store(plan_time_s, std::memory_order_release);
+    held_.store(held, std::memory_order_release);
+  }
 
   // The loop's side (no allocation).
   void MarkStarted(int64_t now_ns);
@@ -159,6 +201,10 @@ class Motion {
   std::atomic<uint32_t> fault_word_{0};
   std::atomic<double> max_following_error_rad_{0.0};
   std::atomic<uint64_t> stop_cycle_{0};
+  std::atomic<double> progress_s_{0.0};
+  std::atomic<double> progress_time_s_{0.0};
+  std::atomic<bool> held_{false};
+  std::atomic<int> cancel_{-1};
   std::vector<OutputEvent> events_;
   std::unique_ptr<std::atomic<int64_t>[]> fired_ns_;
   size_t next_event_ = 0;  // the loop's

@@ -178,6 +178,15 @@ class MotionRuntime {
   void ResetFaults(std::shared_ptr<HandOver> handover, StatusAnswer answer);
 
   std::optional<MotionEntry> Find(uint64_t motion_id) const;
+  /// The motions remembered (the last settings().records_kept), newest
+  /// first.
+  std::vector<MotionEntry> Motions() const;
+  /// Stops motion `motion_id` and no other (core::Motion::RequestCancel).
+  /// @return the motion; false in `*cancelled` when it had already ended
+  ///   (then nothing is done). NOT_FOUND (UNKNOWN_ID) for an unknown id.
+  absl::StatusOr<MotionEntry> Cancel(uint64_t motion_id,
+                                     core::StopCategory category,
+                                     bool* cancelled);
   /// Calls waiting for the loop (started and not yet answered).
   size_t pending_hand_overs() const;
 
@@ -207,9 +216,11 @@ class MotionRuntime {
                     StatusAnswer answer);
   // What keeps the robot from taking a new motion now: a running motion or
   // jog, one handed over and not yet taken or ended, or a preempting start
-  // waiting (other than `self`); "" when free.
-  std::string Busy(const core::ControllerSnapshot& snap,
-                   const MotionStart* self) const;
+  // waiting (other than `self`): FAILED_PRECONDITION with reason
+  // MOTION_RUNNING or JOG_RUNNING and the id, its message ending in
+  // `advice`; OK when free.
+  absl::Status Busy(const core::ControllerSnapshot& snap,
+                    const MotionStart* self, absl::string_view advice) const;
   // The live lease, if `lease_id` is it; FAILED_PRECONDITION otherwise.
   absl::StatusOr<core::LeaseInfo> HeldLease(const std::string& lease_id) const;
 

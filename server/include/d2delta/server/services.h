@@ -139,6 +139,12 @@ class MotionServiceImpl final : public v1::MotionService::CallbackService {
   D2DELTA_UNARY(GetMotion)
   D2DELTA_UNARY(GetExecutionRecord)
   D2DELTA_UNARY(SetSpeedOverride)
+  D2DELTA_UNARY(CancelMotion)
+  D2DELTA_UNARY(ListMotions)
+  D2DELTA_UNARY(GetRobotState)
+  grpc::ServerWriteReactor<v1::WatchMotionResponse>* WatchMotion(
+      grpc::CallbackServerContext* ctx,
+      const v1::WatchMotionRequest* request) override;
   grpc::ServerReadReactor<v1::JogRequest>* Jog(
       grpc::CallbackServerContext* ctx, v1::JogResponse* response) override;
   grpc::ServerWriteReactor<v1::StreamStateResponse>* StreamState(

@@ -8,7 +8,10 @@
 /// server turns them into google.rpc.ErrorInfo / BadRequest details without
 /// parsing messages.
 
+#include <initializer_list>
+#include <map>
 #include <string>
+#include <utility>
 
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
@@ -28,9 +31,75 @@ inline constexpr char kReasonInvalidGeometry[] = "INVALID_GEOMETRY";
 inline constexpr char kReasonNameTaken[] = "NAME_TAKEN";
 inline constexpr char kReasonUnknownName[] = "UNKNOWN_NAME";
 
+/// Reasons of the service's own state and calls (proto/d2delta/v1/
+/// error_reason.proto is the list of record; each constant is a value's
+/// name without "ERROR_REASON_", checked by tests/server/error_reason_test).
+inline constexpr char kReasonLimitExceeded[] = "LIMIT_EXCEEDED";
+inline constexpr char kReasonUnknownId[] = "UNKNOWN_ID";
+inline constexpr char kReasonLeaseRequired[] = "LEASE_REQUIRED";
+inline constexpr char kReasonLeaseHeld[] = "LEASE_HELD";
+inline constexpr char kReasonLeaseExpired[] = "LEASE_EXPIRED";
+inline constexpr char kReasonNotEnabled[] = "NOT_ENABLED";
+inline constexpr char kReasonControllerFault[] = "CONTROLLER_FAULT";
+inline constexpr char kReasonControllerStopping[] = "CONTROLLER_STOPPING";
+inline constexpr char kReasonMotionRunning[] = "MOTION_RUNNING";
+inline constexpr char kReasonJogRunning[] = "JOG_RUNNING";
+inline constexpr char kReasonNotAtPathStart[] = "NOT_AT_PATH_START";
+inline constexpr char kReasonNotReferenced[] = "NOT_REFERENCED";
+inline constexpr char kReasonEmergencyStopActive[] = "EMERGENCY_STOP_ACTIVE";
+inline constexpr char kReasonFaultPersists[] = "FAULT_PERSISTS";
+inline constexpr char kReasonNoFault[] = "NO_FAULT";
+inline constexpr char kReasonBackendRefused[] = "BACKEND_REFUSED";
+inline constexpr char kReasonStateChangeTimeout[] = "STATE_CHANGE_TIMEOUT";
+inline constexpr char kReasonChangeUnderMotion[] = "CHANGE_UNDER_MOTION";
+inline constexpr char kReasonFeedbackLost[] = "FEEDBACK_LOST";
+inline constexpr char kReasonInterrupted[] = "INTERRUPTED";
+inline constexpr char kReasonDeadmanTimeout[] = "DEADMAN_TIMEOUT";
+inline constexpr char kReasonDeadlinePassed[] = "DEADLINE_PASSED";
+inline constexpr char kReasonCallerCancelled[] = "CALLER_CANCELLED";
+inline constexpr char kReasonShuttingDown[] = "SHUTTING_DOWN";
+inline constexpr char kReasonTooManyStreams[] = "TOO_MANY_STREAMS";
+inline constexpr char kReasonResourceLimit[] = "RESOURCE_LIMIT";
+inline constexpr char kReasonNotSupported[] = "NOT_SUPPORTED";
+inline constexpr char kReasonTokenMissing[] = "TOKEN_MISSING";
+inline constexpr char kReasonTokenInvalid[] = "TOKEN_INVALID";
+inline constexpr char kReasonRoleInsufficient[] = "ROLE_INSUFFICIENT";
+inline constexpr char kReasonCalibrationNotApplicable[] =
+    "CALIBRATION_NOT_APPLICABLE";
+inline constexpr char kReasonInternalError[] = "INTERNAL_ERROR";
+
+/// ErrorInfo.metadata keys (error_reason.proto). "field" is set through
+/// WithErrorInfo's `field`.
+inline constexpr char kMetaValue[] = "value";
+inline constexpr char kMetaLimit[] = "limit";
+inline constexpr char kMetaHolder[] = "holder";
+inline constexpr char kMetaMotionId[] = "motion_id";
+inline constexpr char kMetaJogId[] = "jog_id";
+inline constexpr char kMetaFault[] = "fault";
+inline constexpr char kMetaFaultWord[] = "fault_word";
+inline constexpr char kMetaState[] = "state";
+
 /// Attaches `reason` and (if not empty) `field` to `status` and returns it.
 absl::Status WithErrorInfo(absl::Status status, const std::string& reason,
                            const std::string& field = "");
+
+/// Attaches one metadata fact (`key` = `value`) to `status` and returns it;
+/// a later value for the same key replaces the earlier one.
+absl::Status WithErrorMetadata(absl::Status status, absl::string_view key,
+                               absl::string_view value);
+
+/// `status` with reason, field and metadata in one call:
+/// Error(FailedPreconditionError(...), kReasonLeaseHeld, {{kMetaHolder, h}}).
+absl::Status Error(
+    absl::Status status, const std::string& reason,
+    std::initializer_list<std::pair<absl::string_view, std::string>> metadata,
+    const std::string& field = "");
+
+/// `status` with another message, keeping code, reason, field and metadata.
+absl::Status WithMessage(const absl::Status& status, absl::string_view message);
+
+/// The metadata attached by WithErrorMetadata, by key (without "field").
+std::map<std::string, std::string> ErrorMetadata(const absl::Status& status);
 
 /// The reason attached by WithErrorInfo, or "" if none.
 std::string ErrorReason(const absl::Status& status);

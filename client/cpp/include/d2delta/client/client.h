@@ -5,8 +5,10 @@
 /// The C++ client of d2deltad: one typed method per RPC, each returning
 /// absl::StatusOr of the response message. A gRPC error becomes an
 /// absl::Status with the same code and message; the server's ErrorInfo
-/// reason and field are kept as payloads (d2delta/util/error_info.h:
-/// util::ErrorReason(), util::ErrorField()).
+/// reason, field and metadata are kept as payloads: ReasonOf(status) gives
+/// the reason as the API's enum (v1::ERROR_REASON_LEASE_HELD, ...),
+/// util::ErrorField() and util::ErrorMetadata() (d2delta/util/error_info.h)
+/// the rest (docs/api.md "Errors").
 ///
 /// Motion conveniences mirror the Python client (d2delta/_motion.py):
 ///
@@ -52,6 +54,7 @@
 #include "d2delta/v1/calibration_service.grpc.pb.h"
 #include "d2delta/v1/cell_service.grpc.pb.h"
 #include "d2delta/v1/debug_service.grpc.pb.h"
+#include "d2delta/v1/error_reason.pb.h"
 #include "d2delta/v1/kinematics_service.grpc.pb.h"
 #include "d2delta/v1/motion_service.grpc.pb.h"
 #include "d2delta/v1/robot_service.grpc.pb.h"
@@ -91,6 +94,13 @@ absl::StatusOr<std::shared_ptr<grpc::Channel>> MakeChannel(
 /// grpc::Status -> absl::Status, keeping code, message and the details'
 /// ErrorInfo reason and field.
 absl::Status FromGrpcStatus(const grpc::Status& status);
+
+/// The reason the server gave for a failed call (its ErrorInfo), as the
+/// API's enum; ERROR_REASON_UNSPECIFIED for none (statuses of the gRPC
+/// library itself, or made by the client).
+v1::ErrorReason ReasonOf(const absl::Status& status);
+/// "LEASE_HELD" for v1::ERROR_REASON_LEASE_HELD: the ErrorInfo.reason text.
+std::string ReasonName(v1::ErrorReason reason);
 
 /// Builders of the moves (for Client::Move and Client::Plan).
 v1::JointMove JointsTo(double theta1_rad, double theta4_rad);
@@ -322,6 +332,12 @@ class Client {
       const v1::WaitMotionRequest& request, absl::Duration timeout);
   absl::StatusOr<v1::GetMotionResponse> GetMotion(
       const v1::GetMotionRequest& request);
+  absl::StatusOr<v1::CancelMotionResponse> CancelMotion(
+      const v1::CancelMotionRequest& request);
+  absl::StatusOr<v1::ListMotionsResponse> ListMotions(
+      const v1::ListMotionsRequest& request);
+  absl::StatusOr<v1::GetRobotStateResponse> GetRobotState(
+      const v1::GetRobotStateRequest& request);
   absl::StatusOr<v1::GetExecutionRecordResponse> GetExecutionRecord(
       const v1::GetExecutionRecordRequest& request);
   /// A live state stream (no deadline; Cancel() ends it).
@@ -432,8 +448,8 @@ class Client {
                                         absl::Duration timeout = absl::Hours(1),
                                         bool check = true);
   absl::StatusOr<v1::MotionStatus> Motion(uint64_t motion_id);
-  /// One RobotState (the first message of the state stream), its `tcp` in
-  /// work frame `frame` ("": the robot frame; unknown: NOT_FOUND).
+  /// The RobotState now (GetRobotState), its `tcp` in work frame `frame`
+  /// ("": the robot frame; unknown: NOT_FOUND).
   absl::StatusOr<v1::RobotState> State(const std::string& frame = "");
   /// Planned and measured trace of a recent motion.
   absl::StatusOr<v1::GetExecutionRecordResponse> Record(uint64_t motion_id);
