@@ -12,6 +12,8 @@ add_library(d2delta_runtime
   src/security_config.cc
   src/hand_overs.cc
   src/motion_runtime.cc
+  src/jog_sessions.cc
+  src/request_ids.cc
   src/motion_starts.cc
   src/atomic_file.cc
   src/geometry_versions.cc

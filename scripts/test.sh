@@ -61,7 +61,7 @@ step "format (clang-format, Google style)"
 step "layers: each folder includes only the layers below it (docs/design.md)"
 /usr/bin/python3 "$ROOT/scripts/check_layers.py"
 
-step "proto lint (buf, STANDARD rules)"
+step "proto lint (buf, STANDARD rules) and buf breaking against proto/d2delta-v1.binpb"
 "$ROOT/scripts/lint-proto.sh"
 echo "buf lint: clean"
 

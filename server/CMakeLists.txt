@@ -32,6 +32,9 @@ add_library(d2delta_server
   src/motion_service.cc
   src/state_stream.cc
   src/motion_follow.cc
+  src/jog_common.cc
+  src/jog_session_calls.cc
+  src/request_id.cc
   src/jog_call.cc
   src/debug_service.cc
   src/cell_service.cc

@@ -60,6 +60,18 @@ double MaxExcess(JointAngles a, JointAngles b, JointAngles allowance) {
                                     allowance.theta4_rad));
 }
 
+// What a stop request tells a jog it ends.
+JogEndReason JogReasonOf(MotionEndReason reason) {
+  switch (reason) {
+    case MotionEndReason::kLeaseLapsed:
+      return JogEndReason::kLeaseLapsed;
+    case MotionEndReason::kLeaseTaken:
+      return JogEndReason::kLeaseTaken;
+    default:
+      return JogEndReason::kStopRequested;
+  }
+}
+
 }  // namespace
 
 const char* ToString(ControllerState s) {
@@ -360,16 +372,11 @@ void Controller::RunCycle() {
                        ? MotionOutcome::kPreempted
                        : MotionOutcome::kStopped,
                    reason, now);
-      FinishJog(reason == MotionEndReason::kLeaseLapsed
-                    ? JogEndReason::kLeaseLapsed
-                    : JogEndReason::kStopRequested);
+      FinishJog(JogReasonOf(reason));
       if (state_ != ControllerState::kFault)
         state_ = ControllerState::kDisabled;
     } else if (jog_ != nullptr) {
-      EndJog(reason == MotionEndReason::kLeaseLapsed
-                 ? JogEndReason::kLeaseLapsed
-                 : JogEndReason::kStopRequested,
-             power_off);
+      EndJog(JogReasonOf(reason), power_off);
     } else if (state_ == ControllerState::kMoving) {
       BeginBrake(category, reason);
     } else if (state_ == ControllerState::kStopping) {
@@ -604,7 +611,8 @@ void Controller::EndJog(JogEndReason reason, bool disable_after) {
   // A stop or a lease lapse is what the jog reports, even when it came
   // while the jog was already braking for its deadman or its client's end.
   const bool stronger = reason == JogEndReason::kStopRequested ||
-                        reason == JogEndReason::kLeaseLapsed;
+                        reason == JogEndReason::kLeaseLapsed ||
+                        reason == JogEndReason::kLeaseTaken;
   if (jog_end_ == JogEndReason::kNone ||
       (stronger && jog_end_ != JogEndReason::kStopRequested)) {
     jog_end_ = reason;

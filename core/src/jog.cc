@@ -48,6 +48,8 @@ const char* ToString(JogEndReason r) {
       return "stop requested";
     case JogEndReason::kLeaseLapsed:
       return "lease lapsed";
+    case JogEndReason::kLeaseTaken:
+      return "lease taken";
     case JogEndReason::kFault:
       return "fault";
     case JogEndReason::kNotReady:

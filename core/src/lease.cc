@@ -18,6 +18,16 @@ bool LeaseManager::LiveLocked() const {
 }
 
 absl::Status LeaseManager::NotHeldLocked(const std::string& lease_id) const {
+  for (const auto& [id, by] : taken_) {
+    if (id == lease_id) {
+      return util::Error(
+          absl::FailedPreconditionError(absl::StrCat(
+              "lease '", lease_id, "' was taken over by '", by,
+              "'; its motion was stopped: acquire the lease again once it is "
+              "released")),
+          util::kReasonLeaseTaken, {{util::kMetaHolder, by}});
+    }
+  }
   if (lease_id.empty()) {
     const bool live = LiveLocked();
     return util::Error(
@@ -52,8 +62,8 @@ absl::Status LeaseManager::NotHeldLocked(const std::string& lease_id) const {
       util::kReasonLeaseRequired);
 }
 
-absl::StatusOr<LeaseInfo> LeaseManager::Acquire(const std::string& holder,
-                                                int64_t ttl_ns) {
+absl::Status LeaseManager::CheckRequest(const std::string& holder,
+                                        int64_t ttl_ns) {
   if (holder.empty()) {
     return util::WithErrorInfo(
         absl::InvalidArgumentError("holder must not be empty"),
@@ -66,15 +76,10 @@ absl::StatusOr<LeaseInfo> LeaseManager::Acquire(const std::string& holder,
             static_cast<double>(kMaxTtlNs) * 1e-9, "] s")),
         util::kReasonInvalidValue, "ttl");
   }
-  std::lock_guard<std::mutex> lock(mu_);
-  if (LiveLocked()) {
-    return util::Error(
-        absl::FailedPreconditionError(absl::StrCat(
-            "the lease is held by '", lease_->holder, "' for another ",
-            static_cast<double>(lease_->expires_ns - clock_->NowNs()) * 1e-9,
-            " s (unless renewed)")),
-        util::kReasonLeaseHeld, {{util::kMetaHolder, lease_->holder}});
-  }
+  return absl::OkStatus();
+}
+
+LeaseInfo LeaseManager::GrantLocked(const std::string& holder, int64_t ttl_ns) {
   // Unguessable enough for a cell network: the id proves holding; who may
   // acquire at all is the caller's token's role (docs/security.md).
   std::random_device rd;
@@ -88,6 +93,35 @@ absl::StatusOr<LeaseInfo> LeaseManager::Acquire(const std::string& holder,
   lease_ = info;
   on_change_(info.expires_ns, info.generation);
   return info;
+}
+
+absl::StatusOr<LeaseInfo> LeaseManager::Acquire(const std::string& holder,
+                                                int64_t ttl_ns) {
+  if (absl::Status s = CheckRequest(holder, ttl_ns); !s.ok()) return s;
+  std::lock_guard<std::mutex> lock(mu_);
+  if (LiveLocked()) {
+    return util::Error(
+        absl::FailedPreconditionError(absl::StrCat(
+            "the lease is held by '", lease_->holder, "' for another ",
+            static_cast<double>(lease_->expires_ns - clock_->NowNs()) * 1e-9,
+            " s (unless renewed)")),
+        util::kReasonLeaseHeld, {{util::kMetaHolder, lease_->holder}});
+  }
+  return GrantLocked(holder, ttl_ns);
+}
+
+absl::StatusOr<LeaseInfo> LeaseManager::TakeOver(const std::string& holder,
+                                                 int64_t ttl_ns,
+                                                 std::string* previous_holder) {
+  if (absl::Status s = CheckRequest(holder, ttl_ns); !s.ok()) return s;
+  std::lock_guard<std::mutex> lock(mu_);
+  previous_holder->clear();
+  if (LiveLocked()) {
+    *previous_holder = lease_->holder;
+    taken_.emplace_back(lease_->lease_id, holder);
+    if (taken_.size() > 16) taken_.pop_front();
+  }
+  return GrantLocked(holder, ttl_ns);
 }
 
 absl::StatusOr<LeaseInfo> LeaseManager::Renew(const std::string& lease_id) {

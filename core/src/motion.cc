@@ -35,6 +35,8 @@ const char* ToString(MotionEndReason r) {
       return "stop requested";
     case MotionEndReason::kLeaseLapsed:
       return "lease lapsed";
+    case MotionEndReason::kLeaseTaken:
+      return "lease taken";
     case MotionEndReason::kPreempted:
       return "preempted by a newer motion";
     case MotionEndReason::kFault:

@@ -123,6 +123,26 @@ absl::StatusOr<std::shared_ptr<const core::Trajectory>> MotionRuntime::Plan(
       core::ForwardKinematics(*geometry, from);
   if (!here.ok()) return here.status();
   const core::ToolPoint p = here->tool;
+  // Going where the tool already is (within the planner's start tolerance)
+  // is a motion of length 0 that succeeds at once, with its record: a loop
+  // "go to P" needs no special case when it is at P already. A full circle
+  // still runs.
+  auto at_tool = [&](const core::ToolPoint& q) {
+    return std::isfinite(q.x_mm) && std::isfinite(q.y_mm) &&
+           std::hypot(q.x_mm - p.x_mm, q.y_mm - p.y_mm) <=
+               options.start_tolerance_mm;
+  };
+  // (Output events need a tool path: a move of length 0 with events is
+  // planned as a path and refused like one.)
+  const bool stays =
+      spec.events.empty() &&
+      ((spec.kind == MoveSpec::Kind::kLinear && at_tool(spec.tool_target)) ||
+       (spec.kind == MoveSpec::Kind::kPath && !spec.waypoints.empty() &&
+        std::all_of(spec.waypoints.begin(), spec.waypoints.end(), at_tool)));
+  if (stays) {
+    return core::Trajectory::PlanJointMove(std::move(geometry), from, from,
+                                           limits, options, report);
+  }
   absl::StatusOr<core::ToolPath> path = absl::InvalidArgumentError("no path");
   switch (spec.kind) {
     case MoveSpec::Kind::kLinear:
@@ -213,6 +233,24 @@ core::AxisLimits MotionRuntime::JogLimits(core::JogMode mode) const {
   }
   return {f * l.tool_speed_mm_per_s, f * l.tool_acceleration_mm_per_s2,
           f * l.tool_jerk_mm_per_s3};
+}
+
+absl::StatusOr<core::LeaseInfo> MotionRuntime::TakeOverLease(
+    const std::string& holder, int64_t ttl_ns, std::string* previous_holder) {
+  const bool held = leases_.Current().has_value();
+  // First the stop, named: the new generation would stop the old holder's
+  // motion too, but as "lease lapsed".
+  if (held) {
+    controller_->RequestStop(core::StopCategory::kCategory2,
+                             core::MotionEndReason::kLeaseTaken);
+  }
+  absl::StatusOr<core::LeaseInfo> lease =
+      leases_.TakeOver(holder, ttl_ns, previous_holder);
+  if (lease.ok()) {
+    log_->Warning("lease", absl::StrCat("taken over by \"", holder,
+                                        "\" from \"", *previous_holder, "\""));
+  }
+  return lease;
 }
 
 std::vector<MotionEntry> MotionRuntime::Motions() const {

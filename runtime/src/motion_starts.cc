@@ -117,6 +117,9 @@ absl::Status FromEndReason(const core::Motion& m,
     case core::MotionEndReason::kLeaseLapsed:
       return util::Error(absl::AbortedError(what), util::kReasonLeaseExpired,
                          {id});
+    case core::MotionEndReason::kLeaseTaken:
+      return util::Error(absl::AbortedError(what), util::kReasonLeaseTaken,
+                         {id});
     case core::MotionEndReason::kStopRequested:
     case core::MotionEndReason::kPreempted:
       return util::Error(absl::AbortedError(what), util::kReasonInterrupted,

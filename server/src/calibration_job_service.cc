@@ -9,6 +9,7 @@
 #include "motion_convert.h"
 #include "pagination.h"
 #include "reactors.h"
+#include "request_id.h"
 #include "unary.h"
 
 namespace d2delta::server {
@@ -106,8 +107,8 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::CreateCalibrationJob(
     grpc::CallbackServerContext* ctx,
     const v1::CreateCalibrationJobRequest* request,
     v1::CreateCalibrationJobResponse* response) {
-  return internal::Unary(
-      ctx, sc_, "CreateCalibrationJob", *request, response,
+  return internal::UnaryOnce(
+      ctx, sc_, "CreateCalibrationJob", *request, response, /*persisted=*/false,
       [&]() -> absl::Status {
         absl::StatusOr<std::vector<calibration::Sample>> samples =
             internal::SamplesFromRequest(*request);

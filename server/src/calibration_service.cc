@@ -8,6 +8,7 @@
 #include "d2delta/server/services.h"
 #include "d2delta/server/status_mapping.h"
 #include "pagination.h"
+#include "request_id.h"
 #include "unary.h"
 
 namespace d2delta::server {
@@ -105,8 +106,9 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::ApplyCalibration(
     grpc::CallbackServerContext* ctx,
     const v1::ApplyCalibrationRequest* request,
     v1::ApplyCalibrationResponse* response) {
-  return internal::Unary(
-      ctx, sc_, "ApplyCalibration", *request, response, [&]() -> absl::Status {
+  return internal::UnaryOnce(
+      ctx, sc_, "ApplyCalibration", *request, response, /*persisted=*/true,
+      [&]() -> absl::Status {
         MotionRuntime& rt = *sc_.motion;
         if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())
           return s;
@@ -145,8 +147,8 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::RollbackCalibration(
     grpc::CallbackServerContext* ctx,
     const v1::RollbackCalibrationRequest* request,
     v1::RollbackCalibrationResponse* response) {
-  return internal::Unary(
-      ctx, sc_, "RollbackCalibration", *request, response,
+  return internal::UnaryOnce(
+      ctx, sc_, "RollbackCalibration", *request, response, /*persisted=*/true,
       [&]() -> absl::Status {
         MotionRuntime& rt = *sc_.motion;
         if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok())

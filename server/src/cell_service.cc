@@ -11,6 +11,7 @@
 #include "d2delta/server/status_mapping.h"
 #include "motion_convert.h"
 #include "pagination.h"
+#include "request_id.h"
 #include "unary.h"
 
 namespace d2delta::server {
@@ -58,8 +59,9 @@ grpc::ServerUnaryReactor* CellServiceImpl::CreateTaughtPoint(
     grpc::CallbackServerContext* ctx,
     const v1::CreateTaughtPointRequest* request,
     v1::CreateTaughtPointResponse* response) {
-  return internal::Unary(
-      ctx, sc_, "CreateTaughtPoint", *request, response, [&]() -> absl::Status {
+  return internal::UnaryOnce(
+      ctx, sc_, "CreateTaughtPoint", *request, response, /*persisted=*/true,
+      [&]() -> absl::Status {
         std::shared_ptr<const core::RobotGeometry> g = sc_.geometry->Get();
         const std::shared_ptr<const CellData> cell = store_->Snapshot();
         TaughtPointRecord p;
@@ -171,8 +173,9 @@ grpc::ServerUnaryReactor* CellServiceImpl::RenameTaughtPoint(
     grpc::CallbackServerContext* ctx,
     const v1::RenameTaughtPointRequest* request,
     v1::RenameTaughtPointResponse* response) {
-  return internal::Unary(
-      ctx, sc_, "RenameTaughtPoint", *request, response, [&]() -> absl::Status {
+  return internal::UnaryOnce(
+      ctx, sc_, "RenameTaughtPoint", *request, response, /*persisted=*/true,
+      [&]() -> absl::Status {
         absl::StatusOr<TaughtPointRecord> p =
             store_->RenamePoint(request->point_id(), request->new_point_id());
         if (!p.ok()) return p.status();
@@ -185,17 +188,18 @@ grpc::ServerUnaryReactor* CellServiceImpl::DeleteTaughtPoint(
     grpc::CallbackServerContext* ctx,
     const v1::DeleteTaughtPointRequest* request,
     v1::DeleteTaughtPointResponse* response) {
-  return internal::Unary(ctx, sc_, "DeleteTaughtPoint", *request, response,
-                         [&]() -> absl::Status {
-                           return store_->DeletePoint(request->point_id());
-                         });
+  return internal::UnaryOnce(ctx, sc_, "DeleteTaughtPoint", *request, response,
+                             /*persisted=*/true, [&]() -> absl::Status {
+                               return store_->DeletePoint(request->point_id());
+                             });
 }
 
 grpc::ServerUnaryReactor* CellServiceImpl::CreateWorkFrame(
     grpc::CallbackServerContext* ctx, const v1::CreateWorkFrameRequest* request,
     v1::CreateWorkFrameResponse* response) {
-  return internal::Unary(
-      ctx, sc_, "CreateWorkFrame", *request, response, [&]() -> absl::Status {
+  return internal::UnaryOnce(
+      ctx, sc_, "CreateWorkFrame", *request, response, /*persisted=*/true,
+      [&]() -> absl::Status {
         const v1::WorkFrame& w = request->frame();
         const bool exists = store_->Snapshot()->frames.count(w.frame_id()) != 0;
         if (exists && request->replace()) {
@@ -237,8 +241,9 @@ grpc::ServerUnaryReactor* CellServiceImpl::ListWorkFrames(
 grpc::ServerUnaryReactor* CellServiceImpl::DeleteWorkFrame(
     grpc::CallbackServerContext* ctx, const v1::DeleteWorkFrameRequest* request,
     v1::DeleteWorkFrameResponse* response) {
-  return internal::Unary(
-      ctx, sc_, "DeleteWorkFrame", *request, response, [&]() -> absl::Status {
+  return internal::UnaryOnce(
+      ctx, sc_, "DeleteWorkFrame", *request, response, /*persisted=*/true,
+      [&]() -> absl::Status {
         // An unknown name is NOT_FOUND whether or not the robot moves.
         if (store_->Snapshot()->frames.count(request->frame_id()) != 0) {
           if (absl::Status s = NotWhileMoving(*sc_.motion, "a work frame");
@@ -266,8 +271,9 @@ grpc::ServerUnaryReactor* CellServiceImpl::UpdateToolOffset(
     grpc::CallbackServerContext* ctx,
     const v1::UpdateToolOffsetRequest* request,
     v1::UpdateToolOffsetResponse* response) {
-  return internal::Unary(
-      ctx, sc_, "UpdateToolOffset", *request, response, [&]() -> absl::Status {
+  return internal::UnaryOnce(
+      ctx, sc_, "UpdateToolOffset", *request, response, /*persisted=*/true,
+      [&]() -> absl::Status {
         if (absl::Status s = NotWhileMoving(*sc_.motion, "the tool offset");
             !s.ok()) {
           return s;

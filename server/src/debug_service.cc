@@ -2,9 +2,11 @@
 // capability (on by default only when the backend has one).
 
 #include "absl/strings/str_cat.h"
+#include "d2delta/server/reply_delays.h"
 #include "d2delta/server/runtime_names.h"
 #include "d2delta/server/services.h"
 #include "d2delta/server/status_mapping.h"
+#include "motion_convert.h"
 #include "unary.h"
 
 namespace d2delta::server {
@@ -49,6 +51,29 @@ grpc::ServerUnaryReactor* DebugServiceImpl::InjectFault(
         sc_.log->Warning(
             "debug", absl::StrCat("fault=", request->fault(), " clear=", clear,
                                   " peer=", ctx->peer()));
+        return absl::OkStatus();
+      });
+}
+
+grpc::ServerUnaryReactor* DebugServiceImpl::DelayReplies(
+    grpc::CallbackServerContext* ctx, const v1::DelayRepliesRequest* request,
+    v1::DelayRepliesResponse* response) {
+  return internal::Unary(
+      ctx, sc_, "DelayReplies", *request, response, [&]() -> absl::Status {
+        if (sc_.reply_delays == nullptr) {
+          return util::WithErrorInfo(
+              absl::FailedPreconditionError("this server has no reply delays"),
+              util::kReasonNotSupported);
+        }
+        const int64_t ns = internal::DurationToNs(request->delay());
+        if (ns < 0 || ns > 60'000'000'000) {
+          return InvalidField("delay", "delay must be in [0, 60] s");
+        }
+        sc_.reply_delays->Set(request->method(), ns, request->count());
+        sc_.log->Warning(
+            "debug", absl::StrCat("delay_replies method=", request->method(),
+                                  " delay_s=", static_cast<double>(ns) * 1e-9,
+                                  " count=", request->count()));
         return absl::OkStatus();
       });
 }

@@ -12,6 +12,7 @@
 #include "d2delta/server/runtime_names.h"
 #include "d2delta/server/services.h"
 #include "d2delta/server/status_mapping.h"
+#include "jog_common.h"
 #include "motion_calls.h"
 #include "motion_convert.h"
 #include "reactors.h"
@@ -93,46 +94,19 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
 
  private:
   absl::Status StartLocked() {
-    MotionRuntime& rt = *sc_.motion;
-    if (absl::Status s = rt.leases().Check(request_.lease_id()); !s.ok()) {
-      return s;
-    }
-    switch (request_.mode()) {
-      case v1::JOG_MODE_JOINT:
-        mode_ = core::JogMode::kJoint;
-        break;
-      case v1::JOG_MODE_CARTESIAN:
-        mode_ = core::JogMode::kCartesian;
-        break;
-      default:
-        return InvalidField(
-            "mode",
-            absl::StrCat("mode = ", request_.mode(),
-                         " must be JOG_MODE_JOINT or JOG_MODE_CARTESIAN"));
-    }
-    if (mode_ == core::JogMode::kCartesian) {
-      absl::StatusOr<core::WorkFrame> frame =
-          sc_.cell->Snapshot()->Frame("frame", request_.frame());
-      if (!frame.ok()) return frame.status();
-      frame_ = *frame;
-    } else if (!request_.frame().empty()) {
-      return InvalidField("frame", "a joint jog has no frame");
-    }
+    absl::StatusOr<internal::CheckedJogStart> start = internal::CheckJogStart(
+        sc_, request_.lease_id(), request_.mode(), request_.frame(),
+        request_.axis1_fraction(), request_.axis2_fraction());
+    if (!start.ok()) return start.status();
+    mode_ = start->request.mode;
+    frame_ = start->frame;
     lease_id_ = request_.lease_id();
-    double f[2] = {0.0, 0.0};
-    if (absl::Status s = Fractions(f); !s.ok()) return s;
-    JogRequest start;
-    start.mode = mode_;
-    start.fraction1 = f[0];
-    start.fraction2 = f[1];
-    start.geometry = sc_.geometry->Get();
-    start.margins = sc_.settings->default_margins;
-    start.lease_id = lease_id_;
     starting_ = true;
-    rt.StartJog(std::move(start), handover_,
-                [this](absl::StatusOr<std::shared_ptr<core::JogSession>> jog) {
-                  OnJogStarted(std::move(jog));
-                });
+    sc_.motion->StartJog(
+        std::move(start->request), handover_,
+        [this](absl::StatusOr<std::shared_ptr<core::JogSession>> jog) {
+          OnJogStarted(std::move(jog));
+        });
     return absl::OkStatus();
   }
 
@@ -165,33 +139,16 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
 
   absl::Status CommandLocked() {
     double f[2] = {0.0, 0.0};
-    if (absl::Status s = Fractions(f); !s.ok()) return s;
+    if (absl::Status s =
+            internal::JogFractions(mode_, frame_, request_.axis1_fraction(),
+                                   request_.axis2_fraction(), f);
+        !s.ok()) {
+      return s;
+    }
     MotionRuntime& rt = *sc_.motion;
     (void)rt.leases().Renew(lease_id_);  // a lapsed lease ends the jog
     jog_->Command(f[0], f[1], rt.clock().NowNs());
     ++commands_;
-    return absl::OkStatus();
-  }
-
-  // The request's fractions, checked, as robot-frame axes.
-  absl::Status Fractions(double* f) const {
-    const double a = request_.axis1_fraction(), b = request_.axis2_fraction();
-    const char* names[2] = {"axis1_fraction", "axis2_fraction"};
-    const double v[2] = {a, b};
-    for (int i = 0; i < 2; ++i) {
-      if (!std::isfinite(v[i]) || v[i] < -1.0 || v[i] > 1.0) {
-        return InvalidField(names[i], absl::StrCat(names[i], " = ", v[i],
-                                                   " must be in [-1, 1]"));
-      }
-    }
-    if (mode_ == core::JogMode::kCartesian) {
-      const core::Point2Mm r = frame_.VectorToRobot({a, b});
-      f[0] = r.x_mm;
-      f[1] = r.y_mm;
-    } else {
-      f[0] = a;
-      f[1] = b;
-    }
     return absl::OkStatus();
   }
 
@@ -209,48 +166,8 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
 
   absl::Status EndStatus() {
     if (!pending_error_.ok()) return pending_error_;
-    const core::JogEndReason reason = jog_->end_reason();
-    MotionRuntime& rt = *sc_.motion;
-    const core::ControllerSnapshot snap = rt.controller().Snapshot();
-    response_->set_end_reason(core::ToString(reason));
-    response_->set_limit_holds(jog_->hold_count());
-    response_->set_last_limit(jog_->last_hold());
-    *response_->mutable_final_joints() = ToProto(snap.commanded);
-    if (absl::StatusOr<core::Configuration> c =
-            core::ForwardKinematics(*sc_.geometry->Get(), snap.commanded);
-        c.ok()) {
-      *response_->mutable_final_tool() = ToProto(c->tool);
-    }
-    response_->set_commands(commands_);
-    *response_->mutable_duration() = internal::SecondsToDuration(
-        static_cast<double>(rt.clock().NowNs() - start_ns_) * 1e-9);
-    if (reason == core::JogEndReason::kClientEnded && client_ended_) {
-      return absl::OkStatus();
-    }
-    std::string why = core::ToString(reason);
-    const char* code = util::kReasonInterrupted;
-    std::vector<std::pair<absl::string_view, std::string>> facts = {
-        {util::kMetaJogId, absl::StrCat(jog_->id())}};
-    const double timeout_ms =
-        static_cast<double>(rt.settings().jog_timeout_ns) * 1e-6;
-    if (reason == core::JogEndReason::kDeadman) {
-      why = absl::StrCat(why, " (", timeout_ms, " ms)");
-      code = util::kReasonDeadmanTimeout;
-      facts.emplace_back(util::kMetaLimit, absl::StrCat(timeout_ms));
-    } else if (reason == core::JogEndReason::kFault) {
-      why = absl::StrCat(why, ": ", core::ToString(snap.fault));
-      code = util::kReasonControllerFault;
-      facts.emplace_back(util::kMetaFault, core::ToString(snap.fault));
-    } else if (reason == core::JogEndReason::kLeaseLapsed) {
-      code = util::kReasonLeaseExpired;
-    }
-    absl::Status ended = util::WithErrorInfo(
-        absl::AbortedError(absl::StrCat("jog ", jog_->id(), " ended: ", why)),
-        code);
-    for (const auto& [key, value] : facts) {
-      ended = util::WithErrorMetadata(std::move(ended), key, value);
-    }
-    return ended;
+    internal::FillJogSummary(sc_, *jog_, commands_, start_ns_, response_);
+    return internal::JogEndStatus(sc_, *jog_, client_ended_);
   }
 
   // Called from a reaction or a ticker task: OnDone cannot run before a

@@ -56,8 +56,7 @@ class MotionWatch final
     }
     fired_ = fired;
     next_ns_ = now_ns + interval_ns_;
-    *message->mutable_motion() =
-        internal::ToProto(entry_, sc_.motion->clock());
+    *message->mutable_motion() = internal::ToProto(entry_, sc_.motion->clock());
     // The outcome read by ToProto decides: a status that shows the end is
     // the last one.
     const v1::MotionOutcome o = message->motion().outcome();
@@ -114,8 +113,7 @@ grpc::ServerUnaryReactor* MotionServiceImpl::ListMotions(
         std::vector<MotionEntry> motions = rt.Motions();  // newest first
         std::string next;
         if (absl::Status s = internal::TakePage(
-                &motions,
-                [](const MotionEntry& e) { return e.motion->id(); },
+                &motions, [](const MotionEntry& e) { return e.motion->id(); },
                 /*descending=*/true, request->page_size(),
                 request->page_token(), "motions", &next);
             !s.ok()) {

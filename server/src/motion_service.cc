@@ -12,12 +12,14 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "d2delta/server/reply_delays.h"
 #include "d2delta/server/runtime_names.h"
 #include "d2delta/server/services.h"
 #include "d2delta/server/status_mapping.h"
 #include "motion_calls.h"
 #include "motion_convert.h"
 #include "reactors.h"
+#include "request_id.h"
 #include "unary.h"
 
 namespace d2delta::server {
@@ -48,9 +50,28 @@ absl::Status InMoveRequest(const absl::Status& s) {
   return WithFieldPrefix(s, "move");
 }
 
+// Answers a move: at once, or `delay_ns` later from the ticker (the test
+// hook DebugService.DelayReplies; the move has started either way).
+void AnswerMove(internal::DeferredUnaryReactor* reactor,
+                internal::Ticker* ticker, int64_t delay_ns,
+                const absl::Status& status) {
+  if (delay_ns <= 0) {
+    reactor->Answer(status);
+    return;
+  }
+  const auto until =
+      std::chrono::steady_clock::now() + std::chrono::nanoseconds(delay_ns);
+  ticker->Add(reactor, [reactor, until, status](int64_t) {
+    if (std::chrono::steady_clock::now() < until) return true;
+    reactor->Answer(status);
+    return false;
+  });
+}
+
 template <typename Request, typename Response, typename ToSpec>
 grpc::ServerUnaryReactor* Move(grpc::CallbackServerContext* ctx,
-                               const ServiceContext& sc, const char* method,
+                               const ServiceContext& sc,
+                               internal::Ticker* ticker, const char* method,
                                const Request* request, Response* response,
                                ToSpec to_spec) {
   return internal::DeferredUnary(
@@ -58,11 +79,22 @@ grpc::ServerUnaryReactor* Move(grpc::CallbackServerContext* ctx,
       [&](const Caller&, internal::DeferredUnaryReactor* reactor)
           -> std::optional<absl::Status> {
         MotionRuntime& rt = *sc.motion;
-        if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok()) {
+        // A retry of a move that started gets its answer; it never moves
+        // again (docs/api.md "Retries").
+        auto once = std::make_shared<internal::RequestIdCall>(
+            ctx, sc, method, *request, response, /*persisted=*/false);
+        if (once->answer().has_value()) return *once->answer();
+        // Refusals before the hand-over: the id is free for a retry.
+        auto refuse = [&](absl::Status s) {
+          once->Done(s);
           return s;
+        };
+        if (absl::Status s = rt.leases().Check(request->lease_id()); !s.ok()) {
+          return refuse(s);
         }
-        if (!request->has_move())
-          return InvalidField("move", "move is required");
+        if (!request->has_move()) {
+          return refuse(InvalidField("move", "move is required"));
+        }
         StartRequest start;
         // One snapshot of the geometry and the cell data for the whole call.
         start.geometry = sc.geometry->Get();
@@ -70,24 +102,31 @@ grpc::ServerUnaryReactor* Move(grpc::CallbackServerContext* ctx,
         absl::StatusOr<MoveSpec> spec =
             to_spec(request->move(),
                     internal::CellTargets{cell.get(), start.geometry.get()});
-        if (!spec.ok()) return spec.status();
+        if (!spec.ok()) return refuse(spec.status());
         absl::StatusOr<core::MotionLimits> limits =
             Limits(request->limits(), rt);
-        if (!limits.ok()) return limits.status();
+        if (!limits.ok()) return refuse(limits.status());
         start.spec = *std::move(spec);
         start.limits = *limits;
         start.margins = sc.settings->default_margins;
         start.preempt = request->preempt();
         start.start_deadline_ns = StartDeadlineNs(ctx, rt.clock());
         start.lease_id = request->lease_id();
-        rt.StartMotion(std::move(start), reactor->handover(),
-                       [reactor, response, &rt](absl::StatusOr<MotionEntry> e) {
-                         if (e.ok()) {
-                           *response->mutable_motion() =
-                               internal::ToProto(*e, rt.clock());
-                         }
-                         reactor->Answer(InMoveRequest(e.status()));
-                       });
+        rt.StartMotion(
+            std::move(start), reactor->handover(),
+            [reactor, response, &rt, &sc, ticker, method,
+             once](absl::StatusOr<MotionEntry> e) {
+              if (e.ok()) {
+                *response->mutable_motion() = internal::ToProto(*e, rt.clock());
+              }
+              const absl::Status status = InMoveRequest(e.status());
+              once->Done(status);  // before any delay: a retry finds it
+              AnswerMove(reactor, ticker,
+                         sc.reply_delays == nullptr || !status.ok()
+                             ? 0
+                             : sc.reply_delays->Take(method),
+                         status);
+            });
         return std::nullopt;
       });
 }
@@ -161,6 +200,24 @@ grpc::ServerUnaryReactor* MotionServiceImpl::AcquireLease(
       });
 }
 
+grpc::ServerUnaryReactor* MotionServiceImpl::TakeOverLease(
+    grpc::CallbackServerContext* ctx, const v1::TakeOverLeaseRequest* request,
+    v1::TakeOverLeaseResponse* response) {
+  return internal::Unary(
+      ctx, sc_, "TakeOverLease", *request, response, [&]() -> absl::Status {
+        MotionRuntime& rt = *sc_.motion;
+        const int64_t ttl = request->has_ttl() ? DurationToNs(request->ttl())
+                                               : rt.settings().lease_ttl_ns;
+        std::string previous;
+        absl::StatusOr<core::LeaseInfo> lease =
+            rt.TakeOverLease(request->holder(), ttl, &previous);
+        if (!lease.ok()) return lease.status();
+        *response->mutable_lease() = internal::ToProto(*lease, rt.clock());
+        response->set_previous_holder(previous);
+        return absl::OkStatus();
+      });
+}
+
 grpc::ServerUnaryReactor* MotionServiceImpl::RenewLease(
     grpc::CallbackServerContext* ctx, const v1::RenewLeaseRequest* request,
     v1::RenewLeaseResponse* response) {
@@ -228,7 +285,7 @@ grpc::ServerUnaryReactor* MotionServiceImpl::ResetFaults(
 grpc::ServerUnaryReactor* MotionServiceImpl::MoveJoints(
     grpc::CallbackServerContext* ctx, const v1::MoveJointsRequest* request,
     v1::MoveJointsResponse* response) {
-  return Move(ctx, sc_, "MoveJoints", request, response,
+  return Move(ctx, sc_, ticker_, "MoveJoints", request, response,
               [](const v1::JointMove& m, const internal::CellTargets& c) {
                 return internal::FromProto(m, c);
               });
@@ -237,7 +294,7 @@ grpc::ServerUnaryReactor* MotionServiceImpl::MoveJoints(
 grpc::ServerUnaryReactor* MotionServiceImpl::MoveLinear(
     grpc::CallbackServerContext* ctx, const v1::MoveLinearRequest* request,
     v1::MoveLinearResponse* response) {
-  return Move(ctx, sc_, "MoveLinear", request, response,
+  return Move(ctx, sc_, ticker_, "MoveLinear", request, response,
               [](const v1::LinearMove& m, const internal::CellTargets& c) {
                 return internal::FromProto(m, c);
               });
@@ -246,7 +303,7 @@ grpc::ServerUnaryReactor* MotionServiceImpl::MoveLinear(
 grpc::ServerUnaryReactor* MotionServiceImpl::MoveArc(
     grpc::CallbackServerContext* ctx, const v1::MoveArcRequest* request,
     v1::MoveArcResponse* response) {
-  return Move(ctx, sc_, "MoveArc", request, response,
+  return Move(ctx, sc_, ticker_, "MoveArc", request, response,
               [](const v1::ArcMove& m, const internal::CellTargets& c) {
                 return internal::FromProto(m, c);
               });
@@ -257,7 +314,7 @@ grpc::ServerUnaryReactor* MotionServiceImpl::MovePath(
     v1::MovePathResponse* response) {
   const int max_points = sc_.settings->max_batch_points;
   return Move(
-      ctx, sc_, "MovePath", request, response,
+      ctx, sc_, ticker_, "MovePath", request, response,
       [max_points](const v1::PathMove& m, const internal::CellTargets& c) {
         return internal::FromProto(m, max_points, c);
       });

@@ -63,9 +63,9 @@ absl::Status TakePage(std::vector<T>* items, KeyOf key_of, bool descending,
   next_page_token->clear();
   if (page_size < 0) {
     return util::Error(
-        absl::InvalidArgumentError(absl::StrCat(
-            "page_size = ", page_size, " must be >= 0 (0: up to ",
-            kMaxPageSize, ")")),
+        absl::InvalidArgumentError(absl::StrCat("page_size = ", page_size,
+                                                " must be >= 0 (0: up to ",
+                                                kMaxPageSize, ")")),
         util::kReasonInvalidValue,
         {{util::kMetaValue, absl::StrCat(page_size)}, {util::kMetaLimit, "0"}},
         "page_size");
@@ -106,8 +106,7 @@ absl::Status TakePage(std::vector<T>* items, KeyOf key_of, bool descending,
     *next_page_token = absl::WebSafeBase64Escape(
         absl::StrCat(text, "/", PageTokenCheck(text)));
   }
-  items->erase(items->begin() + static_cast<std::ptrdiff_t>(end),
-               items->end());
+  items->erase(items->begin() + static_cast<std::ptrdiff_t>(end), items->end());
   items->erase(items->begin(),
                items->begin() + static_cast<std::ptrdiff_t>(begin));
   return absl::OkStatus();

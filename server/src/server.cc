@@ -94,6 +94,18 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   s->audit_ = *std::move(audit_log);
   s->context_.audit = s->audit_.get();
   s->context_.metrics = &s->rpc_metrics_;
+  // Safe retries: the persisted methods' answers survive a restart.
+  RequestIds::Options ids;
+  if (!s->settings_.state_dir.empty()) {
+    ids.path = s->settings_.state_dir + "/request_ids.txt";
+  }
+  s->request_ids_ = std::make_unique<RequestIds>(ids);
+  if (absl::Status st = s->request_ids_->Load(absl::ToUnixNanos(absl::Now()));
+      !st.ok()) {
+    return st;
+  }
+  s->context_.request_ids = s->request_ids_.get();
+  s->context_.reply_delays = &s->reply_delays_;
   s->kinematics_service_ = std::make_unique<KinematicsServiceImpl>(s->context_);
   s->workspace_service_ = std::make_unique<WorkspaceServiceImpl>(s->context_);
   // The cell data first: a damaged file stops the start before the drives

@@ -3,7 +3,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <string>
 #include <vector>
+
+#include "d2delta/util/error_info.h"
 
 namespace d2delta::core {
 namespace {
@@ -32,6 +35,38 @@ TEST_F(LeaseTest, OneHolderAtATimeAndOthersAreToldWho) {
   EXPECT_THAT(std::string(c.message()), HasSubstr("held by 'cell-hmi'"));
   ASSERT_EQ(deadlines_.size(), 1u);
   EXPECT_EQ(deadlines_[0], 1000 + 500'000'000);
+}
+
+// An admin's take-over: a new lease and generation at once (the old
+// holder's motion stops), the old id told who took it; with nobody holding
+// it, a plain acquire.
+TEST_F(LeaseTest, ATakeOverEndsTheOldLeaseAndNamesWhoTookIt) {
+  auto a = leases_.Acquire("cell-hmi", 500'000'000).value();
+  std::string previous;
+  auto b = leases_.TakeOver("admin@cell3", 500'000'000, &previous).value();
+  EXPECT_EQ(previous, "cell-hmi");
+  EXPECT_EQ(b.holder, "admin@cell3");
+  EXPECT_NE(b.lease_id, a.lease_id);
+  EXPECT_GT(b.generation, a.generation);
+  ASSERT_EQ(generations_.size(), 2u);
+  EXPECT_EQ(generations_.back(), b.generation);
+  EXPECT_TRUE(leases_.Check(b.lease_id).ok());
+  for (const absl::Status& s :
+       {leases_.Check(a.lease_id), leases_.Renew(a.lease_id).status(),
+        leases_.Release(a.lease_id)}) {
+    EXPECT_EQ(s.code(), absl::StatusCode::kFailedPrecondition);
+    EXPECT_EQ(util::ErrorReason(s), util::kReasonLeaseTaken);
+    EXPECT_EQ(util::ErrorMetadata(s).at(util::kMetaHolder), "admin@cell3");
+    EXPECT_THAT(std::string(s.message()), HasSubstr("taken over by"));
+  }
+  // The new holder is untouched by the old one's attempts.
+  EXPECT_TRUE(leases_.Check(b.lease_id).ok());
+  ASSERT_TRUE(leases_.Release(b.lease_id).ok());
+  auto c = leases_.TakeOver("admin@cell3", 500'000'000, &previous).value();
+  EXPECT_EQ(previous, "");
+  EXPECT_TRUE(leases_.Check(c.lease_id).ok());
+  EXPECT_EQ(leases_.TakeOver("", 500'000'000, &previous).status().code(),
+            absl::StatusCode::kInvalidArgument);
 }
 
 TEST_F(LeaseTest, HeartbeatsKeepItLapseFreesIt) {

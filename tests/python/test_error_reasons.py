@@ -9,6 +9,7 @@ import math
 import pathlib
 import threading
 import time
+import uuid
 
 import grpc
 import pytest
@@ -152,6 +153,12 @@ def test_lease_reasons(tight_server, walk):
         walk.expect(grpc.StatusCode.FAILED_PRECONDITION, R.LEASE_EXPIRED,
                     b.enable, holder="carol")
         b._lease_id = ""
+        # Taken over: the old id names who took it.
+        with a.lease("dave") as old:
+            with b.take_over_lease("erin"):
+                a._lease_id = old.lease_id
+                walk.expect(grpc.StatusCode.FAILED_PRECONDITION,
+                            R.LEASE_TAKEN, a.enable, holder="erin")
 
 
 def test_controller_and_motion_reasons(tight_server, walk):
@@ -184,6 +191,27 @@ def test_controller_and_motion_reasons(tight_server, walk):
                         motion_id=str(first.motion_id))
             robot.stop()
             robot.wait(first.motion_id, check=False)
+            # Request ids: a retry while the first call still waits (a
+            # preempting start waits for the slow motion to brake, 1.5 s),
+            # then the same id with another request.
+            robot.move_line(-50, -150)
+            robot.move_line(50, -150, tool_speed_mm_per_s=40,
+                            tool_acceleration_mm_per_s2=20, wait=False)
+            time.sleep(1.5)
+            rid = str(uuid.uuid4())
+            preempting = m.MoveLinearRequest(
+                lease_id=robot._lease_id, request_id=rid, preempt=True,
+                move=m.LinearMove(target={"x_mm": 0, "y_mm": -150}))
+            waiting = stub.MoveLinear.future(preempting, timeout=20)
+            time.sleep(0.3)
+            walk.expect(grpc.StatusCode.ABORTED, R.REQUEST_IN_PROGRESS,
+                        lambda: robot._call(stub.MoveLinear, preempting),
+                        field="request_id", value=rid)
+            started = waiting.result()
+            walk.expect(grpc.StatusCode.INVALID_ARGUMENT, R.REQUEST_ID_REUSED,
+                        lambda: robot.move_line(5, -150, request_id=rid),
+                        field="request_id")
+            robot.wait(started.motion.motion_id)
             # An arc "as specified" that does not start where the tool is.
             walk.expect(grpc.StatusCode.FAILED_PRECONDITION,
                         R.NOT_AT_PATH_START,

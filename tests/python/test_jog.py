@@ -319,3 +319,123 @@ def test_d2ctl_interactive_jog_through_a_terminal(patient_server, tmp_path):
     finally:
         subprocess.run(["tmux", "-L", session, "kill-server"], env=env)
         robot.close()
+
+
+# --- unary jog sessions (StartJog, UpdateJog, EndJog) ------------------------
+
+class UnaryJog:
+    """A jog session driven by unary calls, as a browser would."""
+
+    def __init__(self, robot, mode, frame="", fractions=(0.0, 0.0)):
+        from d2delta.v1 import motion_service_pb2 as m
+        self.m, self.robot = m, robot
+        self.stub = robot._motion
+        started = self.stub.StartJog(m.StartJogRequest(
+            lease_id=robot._lease_id, mode=mode, frame=frame,
+            axis1_fraction=fractions[0], axis2_fraction=fractions[1]),
+            timeout=5)
+        self.jog_id = started.jog_id
+        self.deadman_s = started.deadman_timeout.ToNanoseconds() * 1e-9
+
+    def update(self, a, b):
+        return self.stub.UpdateJog(self.m.UpdateJogRequest(
+            lease_id=self.robot._lease_id, jog_id=self.jog_id,
+            axis1_fraction=a, axis2_fraction=b), timeout=5)
+
+    def feed(self, a, b, seconds, period_s=0.05):
+        end = time.monotonic() + seconds
+        replies = []
+        while time.monotonic() < end:
+            replies.append(self.update(a, b))
+            time.sleep(period_s)
+        return replies
+
+    def end(self):
+        return self.stub.EndJog(self.m.EndJogRequest(
+            lease_id=self.robot._lease_id, jog_id=self.jog_id), timeout=10)
+
+
+def test_a_unary_jog_session_moves_at_the_jog_speed_while_fed(enabled):
+    from d2delta.v1 import motion_service_pb2 as m
+    robot = enabled
+    x0, y0 = tool(robot)
+    jog = UnaryJog(robot, m.JOG_MODE_CARTESIAN)
+    assert jog.deadman_s == pytest.approx(0.2)
+    first = jog.feed(1.0, 0.0, 0.3)
+    xa, _, ta = tool_at(robot)
+    replies = jog.feed(1.0, 0.0, 0.4)
+    xb, yb, tb = tool_at(robot)
+    assert robot.state().active_jog_id == jog.jog_id
+    result = jog.end()
+    assert result.end_reason == "client ended the jog"
+    speed = (xb - xa) / (tb - ta)
+    assert speed == pytest.approx(JOG_SPEED_MM_PER_S, rel=0.1)
+    assert yb == pytest.approx(y0, abs=0.05)
+    s = wait_at_rest(robot)
+    assert s.tool.x_mm > x0 + 10
+    assert result.final_tool.x_mm == pytest.approx(s.tool.x_mm, abs=0.05)
+    # StartJog's command and every UpdateJog.
+    assert result.commands == 1 + len(first) + len(replies)
+    # Ended: a further update says how it ended; EndJog again answers the
+    # same summary.
+    with pytest.raises(grpc.RpcError) as e:
+        jog.update(0.5, 0.0)
+    assert e.value.code() == grpc.StatusCode.ABORTED
+    assert jog.end().final_tool == result.final_tool
+
+
+def test_the_deadman_stops_a_unary_session_whose_client_goes_quiet(enabled):
+    import d2delta
+    from d2delta.v1 import motion_service_pb2 as m
+    robot = enabled
+    jog = UnaryJog(robot, m.JOG_MODE_JOINT, fractions=(1.0, 0.0))
+    time.sleep(0.6)  # no UpdateJog for three deadman timeouts
+    with pytest.raises(grpc.RpcError) as e:
+        jog.update(1.0, 0.0)
+    err = d2delta.D2DeltaError.from_rpc_error(e.value)
+    assert err.code == grpc.StatusCode.ABORTED
+    assert err.reason is d2delta.ErrorReason.DEADMAN_TIMEOUT
+    assert err.metadata["jog_id"] == str(jog.jog_id)
+    assert err.metadata["limit"] == "200"
+    wait_at_rest(robot)
+    assert jog.end().end_reason.startswith("deadman")
+
+
+def test_a_unary_session_holds_at_the_edge_and_checks_its_input(enabled):
+    import d2delta
+    from d2delta.v1 import motion_service_pb2 as m
+    robot = enabled
+    jog = UnaryJog(robot, m.JOG_MODE_CARTESIAN)
+    limit = ""
+    end = time.monotonic() + 8
+    while time.monotonic() < end and not limit:
+        limit = jog.update(0.0, -1.0).limit  # straight down, past the edge
+        time.sleep(0.05)
+    assert limit, "the jog never reached an edge"
+    # Bad commands are refused by field and leave the session running.
+    for a, field in ((2.0, "axis1_fraction"), (math.nan, "axis1_fraction")):
+        with pytest.raises(grpc.RpcError) as e:
+            jog.update(a, 0.0)
+        err = d2delta.D2DeltaError.from_rpc_error(e.value)
+        assert err.code == grpc.StatusCode.INVALID_ARGUMENT
+        assert err.field == field
+    assert jog.update(0.0, 0.0).limit_holds >= 1
+    # A move while it runs names the jog.
+    with pytest.raises(d2delta.D2DeltaError) as e:
+        robot.move_line(0, -150)
+    assert e.value.reason is d2delta.ErrorReason.JOG_RUNNING
+    assert e.value.metadata["jog_id"] == str(jog.jog_id)
+    result = jog.end()
+    assert result.limit_holds >= 1 and result.last_limit == limit
+    held = wait_at_rest(robot)
+    assert robot.reach(held.tool.x_mm, held.tool.y_mm).reachable
+    # Unknown sessions and other leases.
+    with pytest.raises(grpc.RpcError) as e:
+        robot._motion.UpdateJog(m.UpdateJogRequest(
+            lease_id=robot._lease_id, jog_id=10**9), timeout=5)
+    assert d2delta.D2DeltaError.from_rpc_error(e.value).reason is \
+        d2delta.ErrorReason.UNKNOWN_ID
+    with pytest.raises(grpc.RpcError) as e:
+        robot._motion.EndJog(m.EndJogRequest(
+            lease_id="forged", jog_id=jog.jog_id), timeout=5)
+    assert e.value.code() == grpc.StatusCode.FAILED_PRECONDITION

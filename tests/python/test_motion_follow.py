@@ -223,3 +223,62 @@ def test_stop_categories_are_named_and_a_stop_is_never_refused(robot):
         assert robot.wait(moving.motion_id, check=False).outcome == \
             m.MOTION_OUTCOME_STOPPED
         wait_state(robot, m.CONTROLLER_STATE_DISABLED)
+
+
+def test_going_where_the_tool_already_is_succeeds_at_once(robot):
+    """A line, a path of one point and a joint move to the current pose are
+    motions of length 0 that succeed, with a record; a full circle from
+    there still runs."""
+    with robot.lease("pytest-stay"):
+        robot.enable()
+        robot.move_line(12, -150)
+        wait_state(robot, m.CONTROLLER_STATE_IDLE)
+        q = robot.state().commanded_joints
+        # Exactly the tool point the next plan starts from (FK of the
+        # commanded joints, the server's own kinematics).
+        here = robot.fk(q.theta1_rad, q.theta4_rad).tool
+        for move in (lambda: robot.move_line(here.x_mm, here.y_mm),
+                     lambda: robot.move_line(here.x_mm + 1e-4, here.y_mm),
+                     lambda: robot.move_path([(here.x_mm, here.y_mm)]),
+                     lambda: robot.move_joints(q.theta1_rad, q.theta4_rad)):
+            done = move()
+            assert done.outcome == m.MOTION_OUTCOME_SUCCEEDED
+            assert done.progress.length_total == 0.0
+            assert done.progress.fraction == 1.0
+            record = robot.record(done.motion_id)
+            assert record.motion.motion_id == done.motion_id
+            after = robot.state().commanded_joints
+            assert after.theta1_rad == q.theta1_rad
+            assert after.theta4_rad == q.theta4_rad
+        circle = robot.move_circle((here.x_mm, here.y_mm + 5), radius_mm=5,
+                                   start_angle_rad=-math.pi / 2, turns=1)
+        assert circle.outcome == m.MOTION_OUTCOME_SUCCEEDED
+        assert circle.progress.length_total == pytest.approx(
+            2 * math.pi * 5, rel=1e-9)
+
+
+def test_an_admin_takes_the_lease_over_and_the_holder_is_told(server):
+    """Without authentication every caller may take it over (with tokens it
+    is admin-only: test_security's role walk)."""
+    with d2delta.connect(server.target) as operator, \
+            d2delta.connect(server.target) as admin:
+        with operator.lease("cell-plc"):
+            operator.enable()
+            operator.move_line(-20, -150)
+            moving = operator.move_line(20, -150, tool_speed_mm_per_s=20,
+                                        wait=False)
+            time.sleep(0.3)
+            with admin.take_over_lease("integrator") as taken:
+                assert taken.previous_holder == "cell-plc"
+                done = admin.wait(moving.motion_id, check=False)
+                assert done.outcome == m.MOTION_OUTCOME_STOPPED
+                assert done.end_reason == "lease taken"
+                wait_state(admin, m.CONTROLLER_STATE_IDLE)  # category 2
+                assert admin.state().lease_holder == "integrator"
+                with pytest.raises(d2delta.D2DeltaError) as e:
+                    operator.move_line(0, -150)
+                assert e.value.reason is d2delta.ErrorReason.LEASE_TAKEN
+                assert e.value.metadata["holder"] == "integrator"
+                # The new holder moves.
+                assert admin.move_line(0, -150).outcome == \
+                    m.MOTION_OUTCOME_SUCCEEDED

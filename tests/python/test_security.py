@@ -37,7 +37,7 @@ OPERATOR = {
     "MotionService": {"AcquireLease", "RenewLease", "ReleaseLease", "Enable",
                       "Disable", "ResetFaults", "MoveJoints", "MoveLinear",
                       "MoveArc", "MovePath", "SetSpeedOverride", "Jog",
-                      "CancelMotion"},
+                      "CancelMotion", "StartJog", "UpdateJog", "EndJog"},
     "CalibrationService": {"CreateCalibrationJob", "CancelCalibrationJob"},
     "CellService": {"CreateTaughtPoint", "RenameTaughtPoint",
                     "DeleteTaughtPoint"},
@@ -45,7 +45,8 @@ OPERATOR = {
 ADMIN = {
     "CalibrationService": {"ApplyCalibration", "RollbackCalibration"},
     "CellService": {"CreateWorkFrame", "DeleteWorkFrame", "UpdateToolOffset"},
-    "DebugService": {"InjectFault"},
+    "DebugService": {"InjectFault", "DelayReplies"},
+    "MotionService": {"TakeOverLease"},
 }
 MODULES = [robot_service_pb2, kinematics_service_pb2, workspace_service_pb2,
            motion_service_pb2, debug_service_pb2, calibration_service_pb2,

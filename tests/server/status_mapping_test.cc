@@ -20,47 +20,28 @@ namespace {
 // would make the server send a reason no client knows.
 const std::vector<std::string>& CodeReasons() {
   static const auto* reasons = new std::vector<std::string>{
-      util::kReasonNotFinite,
-      util::kReasonInvalidValue,
-      util::kReasonBeyondReach,
-      util::kReasonJointLimit,
-      util::kReasonAssemblyMode,
-      util::kReasonDoesNotAssemble,
-      util::kReasonSingularity,
-      util::kReasonInvalidGeometry,
-      util::kReasonNameTaken,
-      util::kReasonUnknownName,
-      util::kReasonLimitExceeded,
-      util::kReasonUnknownId,
-      util::kReasonLeaseRequired,
-      util::kReasonLeaseHeld,
-      util::kReasonLeaseExpired,
-      util::kReasonNotEnabled,
-      util::kReasonControllerFault,
-      util::kReasonControllerStopping,
-      util::kReasonMotionRunning,
-      util::kReasonJogRunning,
-      util::kReasonNotAtPathStart,
-      util::kReasonNotReferenced,
-      util::kReasonEmergencyStopActive,
-      util::kReasonFaultPersists,
-      util::kReasonNoFault,
-      util::kReasonBackendRefused,
-      util::kReasonStateChangeTimeout,
-      util::kReasonChangeUnderMotion,
-      util::kReasonFeedbackLost,
-      util::kReasonInterrupted,
-      util::kReasonDeadmanTimeout,
-      util::kReasonDeadlinePassed,
-      util::kReasonCallerCancelled,
-      util::kReasonShuttingDown,
-      util::kReasonTooManyStreams,
-      util::kReasonResourceLimit,
-      util::kReasonNotSupported,
-      util::kReasonTokenMissing,
-      util::kReasonTokenInvalid,
-      util::kReasonRoleInsufficient,
-      util::kReasonCalibrationNotApplicable,
+      util::kReasonNotFinite,          util::kReasonInvalidValue,
+      util::kReasonBeyondReach,        util::kReasonJointLimit,
+      util::kReasonAssemblyMode,       util::kReasonDoesNotAssemble,
+      util::kReasonSingularity,        util::kReasonInvalidGeometry,
+      util::kReasonNameTaken,          util::kReasonUnknownName,
+      util::kReasonLimitExceeded,      util::kReasonUnknownId,
+      util::kReasonLeaseRequired,      util::kReasonLeaseHeld,
+      util::kReasonLeaseExpired,       util::kReasonLeaseTaken,
+      util::kReasonNotEnabled,         util::kReasonControllerFault,
+      util::kReasonControllerStopping, util::kReasonMotionRunning,
+      util::kReasonJogRunning,         util::kReasonNotAtPathStart,
+      util::kReasonNotReferenced,      util::kReasonEmergencyStopActive,
+      util::kReasonFaultPersists,      util::kReasonNoFault,
+      util::kReasonBackendRefused,     util::kReasonStateChangeTimeout,
+      util::kReasonChangeUnderMotion,  util::kReasonFeedbackLost,
+      util::kReasonInterrupted,        util::kReasonDeadmanTimeout,
+      util::kReasonRequestIdReused,    util::kReasonRequestInProgress,
+      util::kReasonDeadlinePassed,     util::kReasonCallerCancelled,
+      util::kReasonShuttingDown,       util::kReasonTooManyStreams,
+      util::kReasonResourceLimit,      util::kReasonNotSupported,
+      util::kReasonTokenMissing,       util::kReasonTokenInvalid,
+      util::kReasonRoleInsufficient,   util::kReasonCalibrationNotApplicable,
       util::kReasonInternalError,
   };
   return *reasons;
@@ -101,8 +82,8 @@ TEST(StatusMappingTest, AReasonAndItsFactsReachTheErrorInfo) {
   EXPECT_EQ(info.metadata().at("holder"), "alice");
   EXPECT_EQ(info.metadata().at("field"), "lease_id");
   // Kept through a field prefix and a new message.
-  const absl::Status moved = util::WithMessage(
-      util::WithFieldPrefix(s, "request"), "another message");
+  const absl::Status moved =
+      util::WithMessage(util::WithFieldPrefix(s, "request"), "another message");
   const google::rpc::ErrorInfo again = InfoOf(moved);
   EXPECT_EQ(again.reason(), "LEASE_HELD");
   EXPECT_EQ(again.metadata().at("holder"), "alice");
@@ -116,8 +97,8 @@ TEST(StatusMappingTest, EveryCodeGetsAnApiReasonNeverItsOwnName) {
   for (int c = 1; c <= 16; ++c) {
     const auto code = static_cast<absl::StatusCode>(c);
     const std::string code_name = absl::StatusCodeToString(code);
-    for (const std::string& attached : {std::string(), code_name,
-                                        std::string("NOT_A_REASON")}) {
+    for (const std::string& attached :
+         {std::string(), code_name, std::string("NOT_A_REASON")}) {
       absl::Status s(code, "something failed");
       if (!attached.empty()) s = util::WithErrorInfo(s, attached);
       const std::string reason = InfoOf(s).reason();

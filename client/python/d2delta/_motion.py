@@ -121,12 +121,21 @@ class Lease:
     """The motion lease, kept alive by a heartbeat thread. A context manager:
     leaving the block releases it (which stops a running motion)."""
 
-    def __init__(self, robot, holder, ttl_s):
+    def __init__(self, robot, holder, ttl_s, take_over=False):
         self._robot = robot
-        request = _m.AcquireLeaseRequest(holder=holder)
-        if ttl_s is not None:
-            request.ttl.CopyFrom(_duration(ttl_s))
-        self.info = robot._call(robot._motion.AcquireLease, request).lease
+        self.previous_holder = ""
+        if take_over:
+            request = _m.TakeOverLeaseRequest(holder=holder)
+            if ttl_s is not None:
+                request.ttl.CopyFrom(_duration(ttl_s))
+            answer = robot._call(robot._motion.TakeOverLease, request)
+            self.previous_holder = answer.previous_holder
+            self.info = answer.lease
+        else:
+            request = _m.AcquireLeaseRequest(holder=holder)
+            if ttl_s is not None:
+                request.ttl.CopyFrom(_duration(ttl_s))
+            self.info = robot._call(robot._motion.AcquireLease, request).lease
         self.lease_id = self.info.lease_id
         self._ttl_s = self.info.ttl.ToNanoseconds() * 1e-9
         self._stop = threading.Event()
@@ -196,6 +205,12 @@ class MotionMixin:
         """Acquires the lease (use as a context manager)."""
         return Lease(self, holder, ttl_s)
 
+    def take_over_lease(self, holder, ttl_s=None):
+        """Takes the lease from its holder (admin role; audited): the old
+        holder's motion stops and its next call raises LEASE_TAKEN. A Lease
+        like lease()'s; its previous_holder says from whom."""
+        return Lease(self, holder, ttl_s, take_over=True)
+
     def enable(self):
         """Powers the drives (bumpless); returns the RobotState."""
         return self._call(self._motion.Enable,
@@ -211,8 +226,12 @@ class MotionMixin:
 
     # --- moves ---------------------------------------------------------------
     def _move(self, method, request_type, move, preempt, wait, limits):
+        # request_id= (any move): a retry with the same id gets the first
+        # call's motion and never moves again (docs/api.md "Retries").
+        request_id = limits.pop("request_id", "")
         request = request_type(lease_id=self._lease_id, move=move,
-                               limits=_limits(limits), preempt=preempt)
+                               limits=_limits(limits), preempt=preempt,
+                               request_id=request_id)
         status = self._call(method, request).motion
         return self.wait(status.motion_id) if wait else status
 

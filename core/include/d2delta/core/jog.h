@@ -49,7 +49,8 @@ enum class JogEndReason : uint8_t {
   kStopRequested,  ///< A stop (any category).
   kLeaseLapsed,
   kFault,
-  kNotReady,  ///< Not IDLE, not referenced, a stop after it was made.
+  kNotReady,    ///< Not IDLE, not referenced, a stop after it was made.
+  kLeaseTaken,  ///< An admin took the lease over.
 };
 const char* ToString(JogEndReason reason);
 

@@ -9,6 +9,7 @@
 /// on by the loop within one cycle, not when someone next asks).
 
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <mutex>
 #include <optional>
@@ -46,6 +47,14 @@ class LeaseManager {
   ///   exists (also for the same holder name: holding is proven by the id,
   ///   so a client renews with its id rather than acquiring again).
   absl::StatusOr<LeaseInfo> Acquire(const std::string& holder, int64_t ttl_ns);
+  /// Takes the lease from its holder, if one holds it (an admin's call): a
+  /// new lease for `holder` and a new generation, so the old holder's
+  /// motion stops; the old lease id is remembered (the last 16), and a call
+  /// with it is told LEASE_TAKEN naming `holder`. Without a live lease, as
+  /// Acquire. `*previous_holder`: who held it ("" if nobody).
+  /// @return INVALID_ARGUMENT as Acquire.
+  absl::StatusOr<LeaseInfo> TakeOver(const std::string& holder, int64_t ttl_ns,
+                                     std::string* previous_holder);
   /// Extends the lease by its ttl from now. @return FAILED_PRECONDITION if
   ///   `lease_id` is not the live lease (lapsed, released or never held);
   ///   the message names the holder, if any.
@@ -65,6 +74,8 @@ class LeaseManager {
  private:
   bool LiveLocked() const;  // mu_ held
   absl::Status NotHeldLocked(const std::string& lease_id) const;
+  static absl::Status CheckRequest(const std::string& holder, int64_t ttl_ns);
+  LeaseInfo GrantLocked(const std::string& holder, int64_t ttl_ns);
 
   const Clock* clock_;
   std::function<void(int64_t, uint64_t)> on_change_;
@@ -72,6 +83,8 @@ class LeaseManager {
   std::optional<LeaseInfo> lease_;
   uint64_t counter_ = 0;
   uint64_t generation_ = 0;
+  // Lease ids taken over, and by whom (oldest first, at most 16).
+  std::deque<std::pair<std::string, std::string>> taken_;
 };
 
 }  // namespace d2delta::core

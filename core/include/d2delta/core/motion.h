@@ -50,7 +50,8 @@ enum class MotionEndReason : uint8_t {
   kPreempted,
   kFault,
   kDeadlineExceeded,
-  kNotReady,  ///< Not idle, not referenced, or not at the start.
+  kNotReady,    ///< Not idle, not referenced, or not at the start.
+  kLeaseTaken,  ///< An admin took the lease over (LeaseManager::TakeOver).
 };
 const char* ToString(MotionEndReason reason);
 

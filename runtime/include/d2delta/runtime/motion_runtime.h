@@ -28,6 +28,7 @@
 #include "d2delta/core/motion.h"
 #include "d2delta/core/trajectory.h"
 #include "d2delta/runtime/config.h"
+#include "d2delta/runtime/jog_sessions.h"
 #include "d2delta/runtime/log.h"
 
 namespace d2delta::runtime {
@@ -178,6 +179,14 @@ class MotionRuntime {
   void ResetFaults(std::shared_ptr<HandOver> handover, StatusAnswer answer);
 
   std::optional<MotionEntry> Find(uint64_t motion_id) const;
+  /// The jog sessions driven by unary calls (StartJog, UpdateJog, EndJog).
+  JogSessions& jog_sessions() { return jog_sessions_; }
+  /// An admin takes the lease over (core::LeaseManager::TakeOver): the
+  /// running motion or jog brakes on its path with end reason "lease
+  /// taken". `*previous_holder`: who held it ("" if nobody).
+  absl::StatusOr<core::LeaseInfo> TakeOverLease(const std::string& holder,
+                                                int64_t ttl_ns,
+                                                std::string* previous_holder);
   /// The motions remembered (the last settings().records_kept), newest
   /// first.
   std::vector<MotionEntry> Motions() const;
@@ -235,6 +244,7 @@ class MotionRuntime {
   std::shared_ptr<core::JogSession> last_jog_;
   MotionStart* preempting_ = nullptr;  // the start waiting for a stop
   uint64_t next_jog_id_ = 0;
+  JogSessions jog_sessions_;
   mutable std::mutex registry_mu_;
   std::deque<MotionEntry> registry_;
   uint64_t next_id_ = 0;

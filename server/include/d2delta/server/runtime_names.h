@@ -17,6 +17,7 @@
 #include "d2delta/runtime/log.h"
 #include "d2delta/runtime/motion_config.h"
 #include "d2delta/runtime/motion_runtime.h"
+#include "d2delta/runtime/request_ids.h"
 #include "d2delta/runtime/ticker.h"
 
 namespace d2delta::server {
@@ -41,6 +42,8 @@ using runtime::GeometryVersions;
 using runtime::HandOver;
 using runtime::IsLoopbackAddress;
 using runtime::JogRequest;
+using runtime::JogSessionEntry;
+using runtime::JogSessions;
 using runtime::KinematicsSelfTest;
 using runtime::kStateGeometryFile;
 using runtime::LoadConfigFile;
@@ -54,6 +57,7 @@ using runtime::MotionSettings;
 using runtime::MoveSpec;
 using runtime::ParseConfigYaml;
 using runtime::ParseLogLevel;
+using runtime::RequestIds;
 using runtime::ResolveSettings;
 using runtime::ServerSettings;
 using runtime::StartRequest;

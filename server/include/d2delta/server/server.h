@@ -15,6 +15,7 @@
 #include "absl/time/time.h"
 #include "d2delta/server/access.h"
 #include "d2delta/server/metrics_endpoint.h"
+#include "d2delta/server/reply_delays.h"
 #include "d2delta/server/rpc_metrics.h"
 #include "d2delta/server/runtime_names.h"
 #include "d2delta/server/service_context.h"
@@ -76,6 +77,10 @@ class Server {
   const Logger* log_;
   GeometryStore geometry_;
   ServiceContext context_;
+  // The answers of calls with a request_id, and the test hook's reply
+  // delays; before the services (they outlive them).
+  std::unique_ptr<RequestIds> request_ids_;
+  ReplyDelays reply_delays_;
   // Decides every call; declared before the services (it outlives them).
   std::unique_ptr<Authorizer> access_;
   std::unique_ptr<StreamBudget> streams_;

@@ -19,6 +19,7 @@ namespace d2delta::server {
 class Authorizer;
 class StreamBudget;
 class RpcMetrics;
+class ReplyDelays;
 
 struct ServiceContext {
   const ServerSettings* settings = nullptr;
@@ -35,6 +36,11 @@ struct ServiceContext {
   AuditLog* audit = nullptr;
   /// Call counts and latencies; null: not counted.
   RpcMetrics* metrics = nullptr;
+  /// The answers of calls with a request_id (safe retries); null: request
+  /// ids are ignored (tests that build contexts by hand).
+  RequestIds* request_ids = nullptr;
+  /// DebugService.DelayReplies' delays; null: none.
+  ReplyDelays* reply_delays = nullptr;
   /// The full name of the service this copy serves ("d2delta.v1.X"), for
   /// the access check.
   const char* service = "";

@@ -140,6 +140,10 @@ class MotionServiceImpl final : public v1::MotionService::CallbackService {
   D2DELTA_UNARY(GetExecutionRecord)
   D2DELTA_UNARY(SetSpeedOverride)
   D2DELTA_UNARY(CancelMotion)
+  D2DELTA_UNARY(TakeOverLease)
+  D2DELTA_UNARY(StartJog)
+  D2DELTA_UNARY(UpdateJog)
+  D2DELTA_UNARY(EndJog)
   D2DELTA_UNARY(ListMotions)
   D2DELTA_UNARY(GetRobotState)
   grpc::ServerWriteReactor<v1::WatchMotionResponse>* WatchMotion(
@@ -164,6 +168,9 @@ class DebugServiceImpl final : public v1::DebugService::CallbackService {
   grpc::ServerUnaryReactor* InjectFault(
       grpc::CallbackServerContext* ctx, const v1::InjectFaultRequest* request,
       v1::InjectFaultResponse* response) override;
+  grpc::ServerUnaryReactor* DelayReplies(
+      grpc::CallbackServerContext* ctx, const v1::DelayRepliesRequest* request,
+      v1::DelayRepliesResponse* response) override;
 
  private:
   ServiceContext sc_;
