@@ -335,9 +335,18 @@ void Controller::RunCycle() {
   // take (Motion::RequestCancel): it cannot reach a motion that replaced it.
   int stop = stop_request_.exchange(-1, std::memory_order_acq_rel);
   if (active_ != nullptr) {
-    if (const int cancel = active_->TakeCancel();
-        cancel >= 0 && (stop < 0 || cancel < (stop & 0xff))) {
-      stop = cancel | static_cast<int>(MotionEndReason::kStopRequested) << 8;
+    if (const int cancel = active_->TakeCancel(); cancel >= 0) {
+      // The stronger category of the two; the pending stop's reason, but a
+      // preemption's: a cancelled motion reports STOPPED.
+      int reason = static_cast<int>(MotionEndReason::kStopRequested);
+      int category = cancel;
+      if (stop >= 0) {
+        category = std::min(cancel, stop & 0xff);
+        if ((stop >> 8) != static_cast<int>(MotionEndReason::kPreempted)) {
+          reason = stop >> 8;
+        }
+      }
+      stop = category | reason << 8;
     }
   }
   if (reset_request_.exchange(false, std::memory_order_acq_rel) &&
@@ -679,13 +688,24 @@ void Controller::EnterWriteFault(const JointState& js, bool have_js,
   // write. Read once more so the fault is named by its cause (the drive's
   // fault word), not by the refusal it caused: the operator then sees
   // "drive theta4 fault" whichever side of the read the drive faulted on.
+  // Classified as step 1 of RunCycle would next cycle.
   JointState again;
-  if (backend_->ReadState(&again) == absl::StatusCode::kOk &&
-      again.fault_word != 0) {
+  const bool read = backend_->ReadState(&again) == absl::StatusCode::kOk &&
+                    std::isfinite(again.position.theta1_rad) &&
+                    std::isfinite(again.position.theta4_rad);
+  if (backend_->emergency_stop_active() ||
+      (read && (again.fault_word & kFaultEmergencyStop) != 0)) {
+    backend_->QuickStop();
+    enabled_ = false;
+    EnterFault(ControllerFault::kEmergencyStop, read ? again : js,
+               read || have_js, now_ns);
+  } else if (read && again.fault_word != 0) {
     EnterFault(ControllerFault::kBackendFault, again, true, now_ns);
-    return;
+  } else if (read && enabled_ && !again.enabled) {
+    EnterFault(ControllerFault::kDrivesDropped, again, true, now_ns);
+  } else {
+    EnterFault(ControllerFault::kWriteFailed, js, have_js, now_ns);
   }
-  EnterFault(ControllerFault::kWriteFailed, js, have_js, now_ns);
 }
 
 void Controller::Publish(int64_t now_ns, const JointState& js, bool have_js) {

@@ -237,10 +237,15 @@ core::AxisLimits MotionRuntime::JogLimits(core::JogMode mode) const {
 
 absl::StatusOr<core::LeaseInfo> MotionRuntime::TakeOverLease(
     const std::string& holder, int64_t ttl_ns, std::string* previous_holder) {
-  const bool held = leases_.Current().has_value();
+  // A bad request stops nothing.
+  if (absl::Status s = core::LeaseManager::CheckRequest(holder, ttl_ns);
+      !s.ok()) {
+    return s;
+  }
   // First the stop, named: the new generation would stop the old holder's
-  // motion too, but as "lease lapsed".
-  if (held) {
+  // motion too, but as "lease lapsed". (A lease taken meanwhile by someone
+  // else is taken over all the same; its motion then reports the lapse.)
+  if (leases_.Current().has_value()) {
     controller_->RequestStop(core::StopCategory::kCategory2,
                              core::MotionEndReason::kLeaseTaken);
   }

@@ -73,14 +73,7 @@ RequestIds::Found RequestIds::Begin(const std::string& key,
   ExpireLocked(now_unix_ns);
   auto it = entries_.find(key);
   if (it == entries_.end()) {
-    if (entries_.size() >= options_.capacity) {
-      // The oldest answer goes first (a full table must not refuse calls).
-      auto oldest = std::min_element(
-          entries_.begin(), entries_.end(), [](const auto& a, const auto& b) {
-            return a.second.time_unix_ns < b.second.time_unix_ns;
-          });
-      if (oldest != entries_.end()) entries_.erase(oldest);
-    }
+    if (entries_.size() >= options_.capacity) EvictOneLocked();
     Entry e;
     e.fingerprint = fingerprint;
     e.time_unix_ns = now_unix_ns;
@@ -94,13 +87,47 @@ RequestIds::Found RequestIds::Begin(const std::string& key,
   return Found::kDone;
 }
 
+void RequestIds::EvictOneLocked() {
+  // A full table must not refuse calls: the oldest finished move or job
+  // answer goes first, then the oldest persisted one; a call still running
+  // is never dropped (its retry would run it twice).
+  for (const bool persisted : {false, true}) {
+    auto oldest = entries_.end();
+    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+      if (!it->second.done || it->second.persisted != persisted) continue;
+      if (oldest == entries_.end() ||
+          it->second.time_unix_ns < oldest->second.time_unix_ns) {
+        oldest = it;
+      }
+    }
+    if (oldest != entries_.end()) {
+      entries_.erase(oldest);
+      return;
+    }
+  }
+}
+
 absl::Status RequestIds::Finish(const std::string& key, std::string response) {
-  std::lock_guard<std::mutex> lock(mu_);
-  auto it = entries_.find(key);
-  if (it == entries_.end()) return absl::OkStatus();  // expired meanwhile
-  it->second.response = std::move(response);
-  it->second.done = true;
-  return it->second.persisted ? SaveLocked() : absl::OkStatus();
+  std::string text;
+  uint64_t generation = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = entries_.find(key);
+    if (it == entries_.end()) return absl::OkStatus();  // expired meanwhile
+    it->second.response = std::move(response);
+    it->second.done = true;
+    if (!it->second.persisted || options_.path.empty()) {
+      return absl::OkStatus();
+    }
+    text = TextLocked();
+    generation = ++generation_;
+  }
+  // The disk outside the table's lock: no call waits for a write. A newer
+  // snapshot is never overwritten by an older one.
+  std::lock_guard<std::mutex> lock(file_mu_);
+  if (generation <= written_generation_) return absl::OkStatus();
+  written_generation_ = generation;
+  return internal::WriteFileAtomically(options_.path, text);
 }
 
 void RequestIds::Forget(const std::string& key) {
@@ -126,8 +153,7 @@ void RequestIds::ExpireLocked(int64_t now_unix_ns) {
   }
 }
 
-absl::Status RequestIds::SaveLocked() const {
-  if (options_.path.empty()) return absl::OkStatus();
+std::string RequestIds::TextLocked() const {
   std::string text = absl::StrCat(kHeader, "\n");
   for (const auto& [key, e] : entries_) {
     if (!e.persisted || !e.done) continue;
@@ -136,7 +162,7 @@ absl::Status RequestIds::SaveLocked() const {
                     e.time_unix_ns, "\t", absl::WebSafeBase64Escape(e.response),
                     "\n");
   }
-  return internal::WriteFileAtomically(options_.path, text);
+  return text;
 }
 
 }  // namespace d2delta::runtime

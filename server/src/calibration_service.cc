@@ -77,13 +77,16 @@ absl::StatusOr<std::pair<core::GeometrySpec, std::string>> FittedGeometry(
   absl::StatusOr<int64_t> id = internal::ParseJobName(name, "job");
   if (!id.ok()) return id.status();
   absl::StatusOr<CalibrationJobInfo> job = jobs.Get(*id);
-  if (!job.ok()) return job.status();
+  if (!job.ok()) {  // in ApplyCalibrationRequest the job's field is "job"
+    return util::WithErrorInfo(job.status(), util::ErrorReason(job.status()),
+                               "job");
+  }
   if (job->state != CalibrationJobState::kSucceeded) {
     return util::Error(absl::FailedPreconditionError(absl::StrCat(
                            name, " is ", ToString(job->state),
                            ": only a succeeded job's result can be applied")),
                        util::kReasonCalibrationNotApplicable,
-                       {{util::kMetaState, ToString(job->state)}}, "name");
+                       {{util::kMetaState, ToString(job->state)}}, "job");
   }
   const calibration::CalibrationReport& r = job->result->report;
   if (r.verdict != calibration::Verdict::kOk) {
@@ -92,7 +95,7 @@ absl::StatusOr<std::pair<core::GeometrySpec, std::string>> FittedGeometry(
             name, " has the verdict ", calibration::ToString(r.verdict),
             ": only a result with the verdict ok can be applied")),
         util::kReasonCalibrationNotApplicable,
-        {{"verdict", calibration::ToString(r.verdict)}}, "name");
+        {{"verdict", calibration::ToString(r.verdict)}}, "job");
   }
   std::string source = absl::StrCat(name, ": ", r.sample_count,
                                     " samples, rms ", r.after.rms_mm, " mm");

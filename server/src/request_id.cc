@@ -1,6 +1,7 @@
 #include "request_id.h"
 
 #include <memory>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
@@ -84,14 +85,20 @@ RequestIdCall::RequestIdCall(const grpc::CallbackServerContext* ctx,
   }
 }
 
+RequestIdCall::~RequestIdCall() {
+  if (!key_.empty()) sc_.request_ids->Forget(key_);
+}
+
 void RequestIdCall::Done(const absl::Status& status) {
   if (key_.empty()) return;
+  const std::string key = std::move(key_);
+  key_.clear();  // done: the destructor leaves it
   if (!status.ok()) {
-    sc_.request_ids->Forget(key_);
+    sc_.request_ids->Forget(key);
     return;
   }
   if (absl::Status s =
-          sc_.request_ids->Finish(key_, response_->SerializeAsString());
+          sc_.request_ids->Finish(key, response_->SerializeAsString());
       !s.ok()) {
     sc_.log->Error("retry", s.message());
   }

@@ -35,6 +35,10 @@ class RequestIdCall {
   /// After running it: remembers `status`'s answer (the response) if OK,
   /// else forgets the id (a failed call had no effect: a retry runs it).
   void Done(const absl::Status& status);
+  /// A call that never got to Done (a handler that threw) frees its id.
+  ~RequestIdCall();
+  RequestIdCall(const RequestIdCall&) = delete;
+  RequestIdCall& operator=(const RequestIdCall&) = delete;
 
  private:
   const ServiceContext& sc_;

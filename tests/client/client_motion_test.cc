@@ -27,6 +27,7 @@
 #include "d2delta/client/record_csv.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/server/server.h"
+#include "d2delta/util/error_info.h"
 #include "tests/tracking_tolerance.h"
 
 namespace d2delta::client {
@@ -175,6 +176,10 @@ TEST_F(ClientMotionTest, MovesNeedTheLeaseAndReleasingItStopsTheMotion) {
   Client& c = *client_;
   const absl::Status no_lease = c.Move(LineTo(20, -155)).status();
   EXPECT_EQ(no_lease.code(), absl::StatusCode::kFailedPrecondition);
+  // The server's reason, typed.
+  EXPECT_EQ(ReasonOf(no_lease), v1::ERROR_REASON_LEASE_REQUIRED);
+  EXPECT_EQ(ReasonName(ReasonOf(no_lease)), "LEASE_REQUIRED");
+  EXPECT_EQ(ReasonOf(absl::OkStatus()), v1::ERROR_REASON_UNSPECIFIED);
   EXPECT_EQ(c.Stop(3).status().code(), absl::StatusCode::kInvalidArgument);
 
   std::unique_ptr<Lease> lease = c.TakeLease("first").value();
@@ -182,8 +187,10 @@ TEST_F(ClientMotionTest, MovesNeedTheLeaseAndReleasingItStopsTheMotion) {
   ClientOptions other_options;
   other_options.target = server_->address();
   Client other(other_options);
-  EXPECT_THAT(std::string(other.TakeLease("second").status().message()),
-              HasSubstr("first"));
+  const absl::Status held = other.TakeLease("second").status();
+  EXPECT_THAT(std::string(held.message()), HasSubstr("first"));
+  EXPECT_EQ(ReasonOf(held), v1::ERROR_REASON_LEASE_HELD);
+  EXPECT_EQ(util::ErrorMetadata(held).at("holder"), "first");
   ASSERT_TRUE(c.Enable().ok());
   MoveOptions slow;
   slow.limits.set_tool_speed_mm_per_s(10);

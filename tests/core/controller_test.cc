@@ -672,6 +672,20 @@ TEST_F(ControllerTest, ACancelStopsOnlyTheMotionItNames) {
   EXPECT_NEAR(m2->progress_s(), m2->trajectory().length(), 1e-9);
   EXPECT_EQ(State(), ControllerState::kIdle);
 
+  // A cancel taken in the same cycle as a preemption's stop: the motion
+  // reports the cancel (STOPPED), not the preemption.
+  auto m4 = Line({40, -150});
+  ASSERT_TRUE(controller_->Submit(m4).ok());
+  Cycle(20);
+  controller_->RequestStop(StopCategory::kCategory2,
+                           MotionEndReason::kPreempted);
+  m4->RequestCancel(StopCategory::kCategory2);
+  RunToEnd(*m4);
+  EXPECT_EQ(m4->outcome(), MotionOutcome::kStopped);
+  EXPECT_EQ(m4->end_reason(), MotionEndReason::kStopRequested);
+  Cycle(5);
+  ASSERT_EQ(State(), ControllerState::kIdle);
+
   // Cancelled before the loop took it: rejected, never moved.
   auto m3 = Line({0, -150});
   m3->RequestCancel(StopCategory::kCategory2);

@@ -862,6 +862,7 @@ TEST_F(ModbusBackendTest, FailedHomingFailsEnable) {
   ASSERT_NO_FATAL_FAILURE(Open());
   const absl::Status s = backend_->Enable();
   EXPECT_EQ(s.code(), absl::StatusCode::kFailedPrecondition) << s;
+  EXPECT_EQ(util::ErrorReason(s), util::kReasonBackendRefused);
   EXPECT_THAT(std::string(s.message()),
               HasSubstr("theta1 homing failed (method 1"));
   EXPECT_FALSE(backend_->referenced());

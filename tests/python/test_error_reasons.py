@@ -43,9 +43,8 @@ ELSEWHERE = {
                          "ACancelledWaitIsAnsweredAndStartsNothing"),
     "RESOURCE_LIMIT": ("tests/runtime/calibration_jobs_test.cc",
                        "JobsRunInOrderAndTheQueueIsBounded"),
-    "BACKEND_REFUSED": ("tests/python/test_modbus_fake.py",
-                        "test_a_dropped_drive_reconnects_only_disabled_after_"
-                        "reset"),
+    "BACKEND_REFUSED": ("tests/modbus/modbus_backend_test.cc",
+                        "FailedHomingFailsEnable"),
     "NOT_SUPPORTED": ("tests/python/test_modbus_fake.py",
                       "test_debug_service_on_a_backend_without_faults"),
     # The paper's distal links are long enough to close the loop at any

@@ -194,11 +194,19 @@ def test_the_speed_override_slows_the_running_move_smoothly(enabled, server):
     m = robot.move_line(-40, -155, wait=False, tool_speed_mm_per_s=20)
     time.sleep(0.2)
     assert robot.set_speed_override(50) == 50
-    time.sleep(0.3)  # the scale reaches 50 % within 0.2 s
-    s = robot.state()
-    assert s.active_motion_id == m.motion_id
-    assert s.speed_override_percent == 50
-    assert s.effective_speed_override_percent == pytest.approx(50, abs=1e-6)
+    # The scale ramps to 50 % (in 0.2 s of the loop's time; on a loaded
+    # machine a state call may come before that): it gets there, exactly,
+    # while the motion still runs. How fast it ramps is the controller
+    # test's (stepped clock).
+    end = time.monotonic() + 1.0
+    while True:
+        s = robot.state()
+        assert s.active_motion_id == m.motion_id
+        assert s.speed_override_percent == 50
+        if s.effective_speed_override_percent == pytest.approx(50, abs=1e-6):
+            break
+        assert time.monotonic() < end, s.effective_speed_override_percent
+        time.sleep(0.02)
     xa, _, ta = tool_at(robot)
     time.sleep(0.2)
     xb, _, tb = tool_at(robot)

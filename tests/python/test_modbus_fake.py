@@ -247,7 +247,7 @@ def test_a_dropped_drive_reconnects_only_disabled_after_reset(split_rig):
         with pytest.raises(d2delta.D2DeltaError) as refused:
             robot.reset_faults()
         assert refused.value.code.name == "FAILED_PRECONDITION"
-        assert refused.value.reason is d2delta.ErrorReason.BACKEND_REFUSED
+        assert refused.value.reason is d2delta.ErrorReason.FAULT_PERSISTS
         assert "theta4" in refused.value.message
         assert "cannot reconnect" in refused.value.message
         state = robot.state()

@@ -268,6 +268,12 @@ def test_an_admin_takes_the_lease_over_and_the_holder_is_told(server):
             moving = operator.move_line(20, -150, tool_speed_mm_per_s=20,
                                         wait=False)
             time.sleep(0.3)
+            # A bad take-over request stops nothing.
+            with pytest.raises(d2delta.D2DeltaError) as e:
+                admin.take_over_lease("")
+            assert e.value.code == grpc.StatusCode.INVALID_ARGUMENT
+            assert operator.motion(moving.motion_id).outcome == \
+                m.MOTION_OUTCOME_RUNNING
             with admin.take_over_lease("integrator") as taken:
                 assert taken.previous_holder == "cell-plc"
                 done = admin.wait(moving.motion_id, check=False)
@@ -282,3 +288,30 @@ def test_an_admin_takes_the_lease_over_and_the_holder_is_told(server):
                 # The new holder moves.
                 assert admin.move_line(0, -150).outcome == \
                     m.MOTION_OUTCOME_SUCCEEDED
+
+
+def test_d2ctl_lists_cancels_and_prints_reasons(server, robot):
+    import json
+    import subprocess
+    from conftest import BUILD
+
+    def d2ctl(*args):
+        return subprocess.run([str(BUILD / "bin" / "d2ctl"), *args,
+                               "--target", server.target],
+                              capture_output=True, text=True, timeout=30)
+
+    with robot.lease("pytest-d2ctl"):
+        robot.enable()
+        done = robot.move_line(3, -150)
+    out = d2ctl("motions", "--json")
+    assert out.returncode == 0, out.stderr
+    listed = json.loads(out.stdout)["motions"]
+    assert int(listed[0]["motion_id"]) == done.motion_id
+    assert listed[0]["outcome"] == "MOTION_OUTCOME_SUCCEEDED"
+    out = d2ctl("cancel", str(done.motion_id))
+    assert out.returncode == 0, out.stderr
+    assert "had already ended (MOTION_OUTCOME_SUCCEEDED)" in out.stdout
+    out = d2ctl("cancel", "987654321")
+    assert out.returncode == 5
+    assert "(reason UNKNOWN_ID; field=motion_id; value=987654321)" in \
+        out.stderr, out.stderr

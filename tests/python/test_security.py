@@ -512,3 +512,15 @@ def test_the_audit_trail_names_who_did_what_and_the_result(auth_server):
     # The role walk's unauthenticated calls are there too.
     assert find("d2delta.v1.CalibrationService/ApplyCalibration",
                 code="UNAUTHENTICATED")
+
+
+def test_the_method_table_in_the_api_docs_is_current():
+    """docs/api.md "Every method" is what scripts/api_table.py makes of the
+    protos: a new method or a changed role cannot leave it behind."""
+    import importlib.util
+    root = pathlib.Path(__file__).resolve().parents[2]
+    spec = importlib.util.spec_from_file_location(
+        "api_table", root / "scripts" / "api_table.py")
+    api_table = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(api_table)
+    assert api_table.table() in (root / "docs" / "api.md").read_text()

@@ -67,6 +67,29 @@ TEST(RequestIdsTest, AFailedCallIsForgottenAndOldAnswersExpire) {
   EXPECT_LE(ids.size(), 3u);
 }
 
+// A full table drops the oldest finished move first, then persisted
+// answers, and never a call still running (its retry would run it twice).
+TEST(RequestIdsTest, AFullTableKeepsRunningCallsAndPersistedAnswersLongest) {
+  RequestIds::Options o;
+  o.capacity = 3;
+  RequestIds ids(o);
+  std::string answer;
+  const std::string running = RequestIds::Key("a", "MoveLinear", "running");
+  const std::string applied = RequestIds::Key("a", "ApplyCalibration", "v");
+  ASSERT_EQ(ids.Begin(running, "fp", false, 0, &answer), Found::kNew);
+  ASSERT_EQ(ids.Begin(applied, "fp", true, 1, &answer), Found::kNew);
+  ASSERT_TRUE(ids.Finish(applied, "v1").ok());
+  for (int i = 0; i < 5; ++i) {
+    const std::string k = RequestIds::Key("a", "MoveLinear", std::to_string(i));
+    ASSERT_EQ(ids.Begin(k, "fp", false, 10 + i, &answer), Found::kNew);
+    ASSERT_TRUE(ids.Finish(k, "m").ok());
+  }
+  EXPECT_EQ(ids.size(), 3u);
+  EXPECT_EQ(ids.Begin(running, "fp", false, 20, &answer), Found::kPending);
+  EXPECT_EQ(ids.Begin(applied, "fp", true, 20, &answer), Found::kDone);
+  EXPECT_EQ(answer, "v1");
+}
+
 TEST(RequestIdsTest, PersistedAnswersSurviveARestartOthersDoNot) {
   const std::string path = TempPath("ids.txt");
   std::filesystem::remove(path);

@@ -109,11 +109,20 @@ MotionCommands AddMotionCommands(CLI::App& app, MotionArgs& m) {
   c.disable = app.add_subcommand("disable", "category 1 stop, power off");
   c.reset_faults =
       app.add_subcommand("reset-faults", "clear latched faults (lease)");
+  auto add_category = [&m](CLI::App* command) {
+    command
+        ->add_option("--category", m.category,
+                     "0 power off, 1 stop then off, 2 stop (default)")
+        ->check(CLI::Range(0, 2));
+  };
   c.stop = app.add_subcommand("stop", "stop now (no lease)");
-  c.stop
-      ->add_option("--category", m.category,
-                   "0 power off, 1 stop then off, 2 stop (default)")
-      ->check(CLI::Range(0, 2));
+  add_category(c.stop);
+  c.cancel = app.add_subcommand(
+      "cancel", "stop one motion by id, and no other (no lease)");
+  c.cancel->add_option("motion_id", m.motion_id)->required();
+  add_category(c.cancel);
+  c.motions = app.add_subcommand(
+      "motions", "the motions the server remembers, newest first");
   c.watch = app.add_subcommand("watch", "live state, one line per message");
   c.watch->add_option("--interval-ms", m.interval_ms, "between messages")
       ->check(CLI::Range(1, 3600000));
@@ -559,6 +568,47 @@ std::optional<int> RunMotionCommand(Client& client, const MotionCommands& c,
                    s.request_cycle());
       return 0;
     });
+  }
+  if (c.cancel->parsed()) {
+    v1::CancelMotionRequest request;
+    request.set_motion_id(m.motion_id);
+    request.set_category(m.category == 0 ? v1::STOP_CATEGORY_IMMEDIATE_POWER_OFF
+                         : m.category == 1
+                             ? v1::STOP_CATEGORY_CONTROLLED_POWER_OFF
+                             : v1::STOP_CATEGORY_CONTROLLED_HOLD);
+    absl::StatusOr<v1::CancelMotionResponse> r = client.CancelMotion(request);
+    return Show(r, [](const v1::CancelMotionResponse& answer) {
+      absl::PrintF(answer.cancelled()
+                       ? "motion %d cancelled at cycle %d\n"
+                       : "motion %d had already ended (%s): nothing done\n",
+                   answer.motion().motion_id(),
+                   answer.cancelled()
+                       ? absl::StrCat(answer.request_cycle())
+                       : v1::MotionOutcome_Name(answer.motion().outcome()));
+      return 0;
+    });
+  }
+  if (c.motions->parsed()) {
+    v1::ListMotionsResponse all;
+    v1::ListMotionsRequest request;
+    request.set_page_size(100);
+    do {
+      absl::StatusOr<v1::ListMotionsResponse> page =
+          client.ListMotions(request);
+      if (!page.ok()) return Fail(page.status());
+      for (const v1::MotionStatus& s : page->motions()) *all.add_motions() = s;
+      request.set_page_token(page->next_page_token());
+    } while (!request.page_token().empty());
+    if (g_json) {
+      PrintJson(all);
+      return 0;
+    }
+    for (const v1::MotionStatus& s : all.motions()) {
+      absl::PrintF("%6d %-7s %-26s %5.1f %% %s\n", s.motion_id(), s.kind(),
+                   v1::MotionOutcome_Name(s.outcome()),
+                   100.0 * s.progress().fraction(), s.end_reason());
+    }
+    return 0;
   }
   if (c.watch->parsed()) return Watch(client, m);
   if (c.record->parsed()) return Record(client, m);

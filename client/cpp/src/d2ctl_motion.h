@@ -56,6 +56,8 @@ struct MotionCommands {
   CLI::App* disable = nullptr;
   CLI::App* reset_faults = nullptr;
   CLI::App* stop = nullptr;
+  CLI::App* cancel = nullptr;
+  CLI::App* motions = nullptr;
   CLI::App* watch = nullptr;
   CLI::App* record = nullptr;
   CLI::App* move = nullptr;

@@ -13,6 +13,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "d2delta/modbus/cia402.h"
+#include "d2delta/util/error_info.h"
 #include "modbus_backend_impl.h"
 
 namespace d2delta::modbus::internal {
@@ -385,7 +386,12 @@ void ModbusBackend::FinishResetIfDue(int64_t now_ns) {
     if (!job_.reconnect_error.empty()) {
       absl::StrAppend(&message, " (", job_.reconnect_error, ")");
     }
-    reset_result_ = absl::FailedPreconditionError(message);
+    reset_result_ =
+        util::Error(absl::FailedPreconditionError(message),
+                    (latched_ & core::kFaultEmergencyStop) != 0
+                        ? util::kReasonEmergencyStopActive
+                        : util::kReasonFaultPersists,
+                    {{util::kMetaFaultWord, absl::StrCat(latched_)}});
   }
   reset_done_ = job_.seq;
   job_.active = false;

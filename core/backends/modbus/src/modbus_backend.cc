@@ -353,18 +353,25 @@ absl::Status ModbusBackend::Enable() {
     const int64_t t = clock_->NowNs();
     if (latched_ != 0) {
       goal_ = Goal::kDisabled;
-      return absl::FailedPreconditionError(absl::StrCat(
-          "enable failed: fault ", core::FaultWordToString(latched_), ": ",
-          DescribeProblems(t)));
+      return util::Error(
+          absl::FailedPreconditionError(absl::StrCat(
+              "enable failed: fault ", core::FaultWordToString(latched_), ": ",
+              DescribeProblems(t))),
+          (latched_ & core::kFaultEmergencyStop) != 0
+              ? util::kReasonEmergencyStopActive
+              : util::kReasonControllerFault,
+          {{util::kMetaFaultWord, absl::StrCat(latched_)}});
     }
     for (int i = 0; i < 2; ++i) {
       if (view_[i].homing_failures != homing_failures[i]) {
         goal_ = Goal::kDisabled;
-        return absl::FailedPreconditionError(absl::StrFormat(
-            "%s homing failed (method %d; state %s, statusword 0x%04X)",
-            io_[i].name, io_[i].options->homing_method,
-            cia402::ToString(cia402::Decode(view_[i].statusword)),
-            view_[i].statusword));
+        return util::WithErrorInfo(
+            absl::FailedPreconditionError(absl::StrFormat(
+                "%s homing failed (method %d; state %s, statusword 0x%04X)",
+                io_[i].name, io_[i].options->homing_method,
+                cia402::ToString(cia402::Decode(view_[i].statusword)),
+                view_[i].statusword)),
+            util::kReasonBackendRefused);
       }
     }
     if (goal_ != Goal::kEnabled) {
@@ -382,12 +389,17 @@ absl::Status ModbusBackend::Enable() {
             view_[i].homing == HomingState::kNeeded) {
           homing_note = absl::StrCat(", ", ToString(view_[i].homing));
         }
-        return absl::DeadlineExceededError(absl::StrCat(
-            io_[i].name, " did not reach operation enabled within ",
-            Ms(timeout_ns), " (state ", cia402::ToString(s), homing_note, ")"));
+        return util::WithErrorInfo(
+            absl::DeadlineExceededError(absl::StrCat(
+                io_[i].name, " did not reach operation enabled within ",
+                Ms(timeout_ns), " (state ", cia402::ToString(s), homing_note,
+                ")")),
+            util::kReasonStateChangeTimeout);
       }
-      return absl::DeadlineExceededError(absl::StrCat(
-          "the drives did not report enabled within ", Ms(timeout_ns)));
+      return util::WithErrorInfo(
+          absl::DeadlineExceededError(absl::StrCat(
+              "the drives did not report enabled within ", Ms(timeout_ns))),
+          util::kReasonStateChangeTimeout);
     }
   }
 }

@@ -55,6 +55,9 @@ class LeaseManager {
   /// @return INVALID_ARGUMENT as Acquire.
   absl::StatusOr<LeaseInfo> TakeOver(const std::string& holder, int64_t ttl_ns,
                                      std::string* previous_holder);
+  /// What Acquire and TakeOver refuse before anything else: INVALID_ARGUMENT
+  /// for an empty holder or a ttl outside (0, kMaxTtlNs].
+  static absl::Status CheckRequest(const std::string& holder, int64_t ttl_ns);
   /// Extends the lease by its ttl from now. @return FAILED_PRECONDITION if
   ///   `lease_id` is not the live lease (lapsed, released or never held);
   ///   the message names the holder, if any.
@@ -74,7 +77,6 @@ class LeaseManager {
  private:
   bool LiveLocked() const;  // mu_ held
   absl::Status NotHeldLocked(const std::string& lease_id) const;
-  static absl::Status CheckRequest(const std::string& holder, int64_t ttl_ns);
   LeaseInfo GrantLocked(const std::string& holder, int64_t ttl_ns);
 
   const Clock* clock_;

@@ -74,11 +74,15 @@ class RequestIds {
     bool done = false;
   };
   void ExpireLocked(int64_t now_unix_ns);
-  absl::Status SaveLocked() const;
+  void EvictOneLocked();
+  std::string TextLocked() const;  // the persisted answers, as the file
 
   const Options options_;
   mutable std::mutex mu_;
   std::map<std::string, Entry> entries_;
+  uint64_t generation_ = 0;  // of the persisted answers, under mu_
+  std::mutex file_mu_;       // the file's writer
+  uint64_t written_generation_ = 0;
 };
 
 }  // namespace d2delta::runtime
