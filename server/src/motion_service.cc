@@ -12,6 +12,7 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_replace.h"
 #include "d2delta/server/reply_delays.h"
 #include "d2delta/server/runtime_names.h"
 #include "d2delta/server/services.h"
@@ -66,6 +67,26 @@ void AnswerMove(internal::DeferredUnaryReactor* reactor,
     reactor->Answer(status);
     return false;
   });
+}
+
+// PlanMotion's move is a oneof ("linear", "arc", ...), where the moves'
+// requests have "move": the same errors, named by PlanMotion's fields.
+absl::Status InPlanRequest(const absl::Status& s, absl::string_view oneof) {
+  std::string field = util::ErrorField(s);
+  if (field.empty() || absl::StartsWith(field, "limits") ||
+      absl::StartsWith(field, "start") ||
+      absl::StartsWith(field, "sample_interval")) {
+    return s;
+  }
+  if (field == "move" || absl::StartsWith(field, "move.")) {
+    field = field.substr(std::min<size_t>(field.size(), 5));
+  }
+  const std::string path =
+      field.empty() ? std::string(oneof) : absl::StrCat(oneof, ".", field);
+  const std::string message =
+      absl::StrReplaceAll(s.message(), {{"move.", absl::StrCat(oneof, ".")}});
+  return util::WithErrorInfo(util::WithMessage(s, message),
+                             util::ErrorReason(s), path);
 }
 
 template <typename Request, typename Response, typename ToSpec>
@@ -349,7 +370,11 @@ grpc::ServerUnaryReactor* MotionServiceImpl::PlanMotion(
             return InvalidField("move",
                                 "one of joints, linear, arc, path is required");
         }
-        if (!spec.ok()) return spec.status();
+        const std::string oneof(
+            v1::PlanMotionRequest::descriptor()
+                ->FindFieldByNumber(static_cast<int>(request->move_case()))
+                ->name());
+        if (!spec.ok()) return InPlanRequest(spec.status(), oneof);
         absl::StatusOr<core::MotionLimits> limits =
             Limits(request->limits(), rt);
         if (!limits.ok()) return limits.status();
@@ -371,7 +396,7 @@ grpc::ServerUnaryReactor* MotionServiceImpl::PlanMotion(
         core::PlanReport report;
         absl::StatusOr<std::shared_ptr<const core::Trajectory>> t =
             rt.Plan(*spec, from, *limits, geometry, options, &report);
-        if (!t.ok()) return t.status();
+        if (!t.ok()) return InPlanRequest(t.status(), oneof);
         *response->mutable_duration() =
             internal::SecondsToDuration(report.duration_s);
         response->set_length(report.length);

@@ -116,6 +116,17 @@ def test_request_and_kinematics_reasons(tight_server, walk):
                     field="joints.theta1_rad")
         walk.expect(grpc.StatusCode.OUT_OF_RANGE, R.BEYOND_REACH,
                     lambda: robot.ik(1000.0, 0.0))
+        # PlanMotion names the fields by its oneof (linear, arc, joints),
+        # the moves by "move".
+        e = walk.expect(grpc.StatusCode.INVALID_ARGUMENT, R.INVALID_VALUE,
+                        lambda: robot.plan(line=(math.inf, -150)),
+                        field="linear.target.x_mm")
+        assert e.message.startswith("linear.target.x_mm = inf")
+        walk.expect(grpc.StatusCode.OUT_OF_RANGE, R.JOINT_LIMIT,
+                    lambda: robot.plan(joints=(10.0, 0.0)),
+                    field="joints.target.theta1_rad")
+        walk.expect(grpc.StatusCode.OUT_OF_RANGE, R.JOINT_LIMIT,
+                    lambda: robot.plan(line=(0, -400)), field="linear.path")
         with robot.lease("reasons"):
             robot.enable()
             e = walk.expect(grpc.StatusCode.OUT_OF_RANGE, R.LIMIT_EXCEEDED,
