@@ -266,6 +266,18 @@ std::vector<MotionEntry> MotionRuntime::Motions() const {
 absl::StatusOr<MotionEntry> MotionRuntime::Cancel(uint64_t motion_id,
                                                   core::StopCategory category,
                                                   bool* cancelled) {
+  absl::StatusOr<MotionEntry> e = Get(motion_id);
+  if (!e.ok()) return e.status();
+  *cancelled = !core::IsFinal(e->motion->outcome());
+  if (*cancelled) {
+    e->motion->RequestCancel(category);
+    log_->Info("cancel", absl::StrCat("motion=", motion_id, " category=",
+                                      static_cast<int>(category)));
+  }
+  return *e;
+}
+
+absl::StatusOr<MotionEntry> MotionRuntime::Get(uint64_t motion_id) const {
   std::optional<MotionEntry> e = Find(motion_id);
   if (!e) {
     return util::Error(absl::NotFoundError(absl::StrCat(
@@ -275,12 +287,6 @@ absl::StatusOr<MotionEntry> MotionRuntime::Cancel(uint64_t motion_id,
                        util::kReasonUnknownId,
                        {{util::kMetaValue, absl::StrCat(motion_id)}},
                        "motion_id");
-  }
-  *cancelled = !core::IsFinal(e->motion->outcome());
-  if (*cancelled) {
-    e->motion->RequestCancel(category);
-    log_->Info("cancel", absl::StrCat("motion=", motion_id, " category=",
-                                      static_cast<int>(category)));
   }
   return *e;
 }

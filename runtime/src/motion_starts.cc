@@ -86,6 +86,12 @@ absl::StatusOr<std::vector<core::OutputEvent>> ResolveEvents(
   return out;
 }
 
+// FAULT and DISABLED take no motion and no jog (NotPowered says why).
+bool Unpowered(const core::ControllerSnapshot& snap) {
+  return snap.state == ControllerState::kFault ||
+         snap.state == ControllerState::kDisabled;
+}
+
 // Why the controller cannot take a motion or a jog in FAULT or DISABLED.
 absl::Status NotPowered(const core::ControllerSnapshot& snap) {
   if (snap.state == ControllerState::kFault) {
@@ -127,8 +133,7 @@ absl::Status FromEndReason(const core::Motion& m,
     default:
       break;
   }
-  if (snap.state == ControllerState::kFault ||
-      snap.state == ControllerState::kDisabled) {
+  if (Unpowered(snap)) {
     const absl::Status s = NotPowered(snap);
     return util::WithErrorMetadata(
         util::WithMessage(s, absl::StrCat(what, ": ", s.message())), id.first,
@@ -306,14 +311,9 @@ bool MotionRuntime::PollMotionStart(MotionStart& op, int64_t now_ns) {
     return reply(util::Error(
         absl::FailedPreconditionError(absl::StrCat(
             "after preempting, the controller is ", core::ToString(snap.state),
-            snap.state == ControllerState::kFault ||
-                    snap.state == ControllerState::kDisabled
-                ? absl::StrCat(": ", s.message())
-                : "")),
-        snap.state == ControllerState::kFault ||
-                snap.state == ControllerState::kDisabled
-            ? util::ErrorReason(s)
-            : util::kReasonControllerStopping,
+            Unpowered(snap) ? absl::StrCat(": ", s.message()) : "")),
+        Unpowered(snap) ? util::ErrorReason(s)
+                        : util::kReasonControllerStopping,
         {{util::kMetaState, core::ToString(snap.state)}}));
   }
   return PlanAndSubmit(op, now_ns);
@@ -332,8 +332,7 @@ bool MotionRuntime::BeginMotionStart(MotionStart& op, int64_t now_ns) {
   // A stop after this point cancels the motion (the loop compares epochs).
   op.stop_epoch = controller_->stop_epoch();
   const core::ControllerSnapshot snap = controller_->Snapshot();
-  if (snap.state == ControllerState::kFault ||
-      snap.state == ControllerState::kDisabled) {
+  if (Unpowered(snap)) {
     return reply(NotPowered(snap));
   }
   const absl::Status busy =
@@ -438,8 +437,7 @@ void MotionRuntime::StartJog(JogRequest request,
     if (!lease.ok()) return reply(lease.status());
     const uint64_t stop_epoch = controller_->stop_epoch();
     const core::ControllerSnapshot snap = controller_->Snapshot();
-    if (snap.state == ControllerState::kFault ||
-        snap.state == ControllerState::kDisabled) {
+    if (Unpowered(snap)) {
       return reply(NotPowered(snap));
     }
     if (absl::Status busy = Busy(snap, nullptr, ": wait for it or stop it");
@@ -485,9 +483,7 @@ bool MotionRuntime::PollJogStart(JogStart& op, int64_t now_ns) {
                 ? absl::StrCat(" (start is outside: ",
                                jog.motion().hold().constraint, ")")
                 : "")),
-        snap.state == ControllerState::kFault ||
-                snap.state == ControllerState::kDisabled
-            ? util::ErrorReason(powered)
+        Unpowered(snap)    ? util::ErrorReason(powered)
         : !snap.referenced ? util::kReasonNotReferenced
         : jog.finished()   ? util::kReasonInterrupted
                            : util::kReasonStateChangeTimeout,

@@ -210,17 +210,11 @@ CalibrationServiceImpl::WatchCalibrationJob(
   if (absl::Status s = jobs_->Get(*id).status(); !s.ok()) {
     return new RefuseWatch(s);
   }
-  int64_t interval_ns = kDefaultWatchIntervalNs;
-  if (request->has_min_interval()) {
-    interval_ns = internal::DurationToNs(request->min_interval());
-  }
-  if (interval_ns < 1'000'000 || interval_ns > 60'000'000'000) {
-    return new RefuseWatch(InvalidField(
-        "min_interval",
-        absl::StrCat("min_interval = ", static_cast<double>(interval_ns) * 1e-9,
-                     " s is outside [1 ms, 60 s]")));
-  }
-  return new JobWatch(jobs_, ticker_, *id, interval_ns, request->view(),
+  absl::StatusOr<int64_t> interval_ns = internal::IntervalNs(
+      request->has_min_interval(), request->min_interval(),
+      kDefaultWatchIntervalNs, 1'000'000, "min_interval", "1 ms");
+  if (!interval_ns.ok()) return new RefuseWatch(interval_ns.status());
+  return new JobWatch(jobs_, ticker_, *id, *interval_ns, request->view(),
                       std::move(opened->ticket), sc_);
 }
 

@@ -6,7 +6,6 @@
 
 #include "absl/strings/str_cat.h"
 #include "d2delta/server/runtime_names.h"
-#include "d2delta/util/error_info.h"
 #include "motion_convert.h"
 
 namespace d2delta::server::internal {
@@ -25,19 +24,6 @@ int64_t StartDeadlineNs(const grpc::CallbackServerContext* ctx,
           deadline - std::chrono::system_clock::now())
           .count();
   return clock.NowNs() + remaining_ns;
-}
-
-absl::StatusOr<MotionEntry> FindMotion(const MotionRuntime& rt, uint64_t id) {
-  std::optional<MotionEntry> e = rt.Find(id);
-  if (!e) {
-    return util::Error(
-        absl::NotFoundError(absl::StrCat(
-            "motion_id ", id, " is not known (the server keeps the last ",
-            rt.settings().records_kept, " motions)")),
-        util::kReasonUnknownId, {{util::kMetaValue, absl::StrCat(id)}},
-        "motion_id");
-  }
-  return *e;
 }
 
 v1::RobotState StateNow(const ServiceContext& sc, const std::string& frame_id,

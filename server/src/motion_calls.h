@@ -25,9 +25,6 @@ bool HasDeadline(const grpc::CallbackServerContext* ctx);
 int64_t StartDeadlineNs(const grpc::CallbackServerContext* ctx,
                         const core::Clock& clock);
 
-/// The motion `id`, or NOT_FOUND saying how many the server keeps.
-absl::StatusOr<MotionEntry> FindMotion(const MotionRuntime& rt, uint64_t id);
-
 /// The robot state now: the controller's snapshot, the tool by FK, the TCP
 /// in `frame` (named `frame_id`; default: the robot frame), the lease and
 /// the backend's bus counters.

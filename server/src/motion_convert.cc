@@ -325,6 +325,30 @@ v1::MotionStatus ToProto(const MotionEntry& entry, const core::Clock& clock) {
   return out;
 }
 
+core::StopCategory FromProto(v1::StopCategory category) {
+  switch (category) {
+    case v1::STOP_CATEGORY_IMMEDIATE_POWER_OFF:
+      return core::StopCategory::kCategory0;
+    case v1::STOP_CATEGORY_CONTROLLED_POWER_OFF:
+      return core::StopCategory::kCategory1;
+    default:
+      return core::StopCategory::kCategory2;
+  }
+}
+
+absl::StatusOr<int64_t> IntervalNs(bool has,
+                                   const google::protobuf::Duration& interval,
+                                   int64_t default_ns, int64_t min_ns,
+                                   const char* field, const char* min_text) {
+  const int64_t ns = has ? DurationToNs(interval) : default_ns;
+  if (ns < min_ns || ns > 60'000'000'000) {
+    return InvalidField(
+        field, absl::StrCat(field, " = ", static_cast<double>(ns) * 1e-9,
+                            " s is outside [", min_text, ", 60 s]"));
+  }
+  return ns;
+}
+
 v1::MotionProgress ProgressOf(const core::Motion& m,
                               core::MotionOutcome outcome) {
   v1::MotionProgress p;

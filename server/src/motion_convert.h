@@ -49,6 +49,18 @@ v1::ControllerState ToProto(core::ControllerState s);
 v1::MotionOutcome ToProto(core::MotionOutcome o);
 v1::Lease ToProto(const core::LeaseInfo& lease, const core::Clock& clock);
 v1::MotionStatus ToProto(const MotionEntry& entry, const core::Clock& clock);
+
+/// A requested stop category; unset and unknown values are the mildest
+/// stop, a controlled hold (a stop is never refused).
+core::StopCategory FromProto(v1::StopCategory category);
+
+/// A stream's interval: `interval` if set, else `default_ns`; it must be in
+/// [min_ns, 60 s] (`min_text` says the lower bound in words).
+/// @return INVALID_ARGUMENT naming `field`.
+absl::StatusOr<int64_t> IntervalNs(bool has,
+                                   const google::protobuf::Duration& interval,
+                                   int64_t default_ns, int64_t min_ns,
+                                   const char* field, const char* min_text);
 /// How far motion `m` got, given its outcome read once before (so that a
 /// final outcome and its progress agree).
 v1::MotionProgress ProgressOf(const core::Motion& m,

@@ -20,17 +20,6 @@
 namespace d2delta::server {
 namespace {
 
-core::StopCategory CategoryOf(v1::StopCategory c) {
-  switch (c) {
-    case v1::STOP_CATEGORY_IMMEDIATE_POWER_OFF:
-      return core::StopCategory::kCategory0;
-    case v1::STOP_CATEGORY_CONTROLLED_POWER_OFF:
-      return core::StopCategory::kCategory1;
-    default:
-      return core::StopCategory::kCategory2;  // unspecified: the mildest
-  }
-}
-
 // One WatchMotion call: the status at once, then when the interval has
 // passed or an output event fired, and last the final status.
 class MotionWatch final
@@ -90,8 +79,9 @@ grpc::ServerUnaryReactor* MotionServiceImpl::CancelMotion(
       ctx, sc_, "CancelMotion", *request, response, [&]() -> absl::Status {
         MotionRuntime& rt = *sc_.motion;
         bool cancelled = false;
-        absl::StatusOr<MotionEntry> e = rt.Cancel(
-            request->motion_id(), CategoryOf(request->category()), &cancelled);
+        absl::StatusOr<MotionEntry> e =
+            rt.Cancel(request->motion_id(),
+                      internal::FromProto(request->category()), &cancelled);
         if (!e.ok()) return e.status();
         response->set_cancelled(cancelled);
         // Read after the request, as Stop's: the cycle that takes it is
@@ -135,20 +125,13 @@ MotionServiceImpl::WatchMotion(grpc::CallbackServerContext* ctx,
   absl::StatusOr<internal::OpenedStream> opened =
       internal::OpenStream(ctx, sc_, "WatchMotion");
   if (!opened.ok()) return new RefusedWatch(opened.status());
-  int64_t interval_ns = 100'000'000;
-  if (request->has_interval()) {
-    interval_ns = internal::DurationToNs(request->interval());
-  }
-  if (interval_ns < 10'000'000 || interval_ns > 60'000'000'000) {
-    return new RefusedWatch(InvalidField(
-        "interval",
-        absl::StrCat("interval = ", static_cast<double>(interval_ns) * 1e-9,
-                     " s is outside [10 ms, 60 s]")));
-  }
-  absl::StatusOr<MotionEntry> e =
-      internal::FindMotion(*sc_.motion, request->motion_id());
+  absl::StatusOr<int64_t> interval_ns =
+      internal::IntervalNs(request->has_interval(), request->interval(),
+                           100'000'000, 10'000'000, "interval", "10 ms");
+  if (!interval_ns.ok()) return new RefusedWatch(interval_ns.status());
+  absl::StatusOr<MotionEntry> e = sc_.motion->Get(request->motion_id());
   if (!e.ok()) return new RefusedWatch(e.status());
-  return new MotionWatch(sc_, ticker_, ctx, interval_ns, *std::move(e),
+  return new MotionWatch(sc_, ticker_, ctx, *interval_ns, *std::move(e),
                          *std::move(opened));
 }
 

@@ -27,7 +27,6 @@ namespace d2delta::server {
 namespace {
 
 using internal::DurationToNs;
-using internal::FindMotion;
 using internal::HasDeadline;
 using internal::StartDeadlineNs;
 using internal::StateNow;
@@ -441,17 +440,7 @@ grpc::ServerUnaryReactor* MotionServiceImpl::Stop(
     return reactor;
   }
   core::Controller& c = sc_.motion->controller();
-  core::StopCategory category = core::StopCategory::kCategory2;
-  switch (request->category()) {
-    case v1::STOP_CATEGORY_IMMEDIATE_POWER_OFF:
-      category = core::StopCategory::kCategory0;
-      break;
-    case v1::STOP_CATEGORY_CONTROLLED_POWER_OFF:
-      category = core::StopCategory::kCategory1;
-      break;
-    default:
-      break;  // unspecified, 2, and unknown values: the mildest stop
-  }
+  const core::StopCategory category = internal::FromProto(request->category());
   c.RequestStop(category);
   // Read after the request: the cycle that takes it is this one or the
   // next (Controller::started_cycle), however long this thread was
@@ -473,7 +462,7 @@ grpc::ServerUnaryReactor* MotionServiceImpl::WaitMotion(
     grpc::CallbackServerContext* ctx, const v1::WaitMotionRequest* request,
     v1::WaitMotionResponse* response) {
   MotionRuntime& rt = *sc_.motion;
-  absl::StatusOr<MotionEntry> entry = FindMotion(rt, request->motion_id());
+  absl::StatusOr<MotionEntry> entry = rt.Get(request->motion_id());
   // Denied calls, unknown motions and finished ones: answered at once.
   if (!internal::Authorize(ctx, sc_, "WaitMotion").ok() || !entry.ok() ||
       core::IsFinal(entry->motion->outcome())) {
@@ -524,15 +513,14 @@ grpc::ServerUnaryReactor* MotionServiceImpl::WaitMotion(
 grpc::ServerUnaryReactor* MotionServiceImpl::GetMotion(
     grpc::CallbackServerContext* ctx, const v1::GetMotionRequest* request,
     v1::GetMotionResponse* response) {
-  return internal::Unary(ctx, sc_, "GetMotion", *request, response,
-                         [&]() -> absl::Status {
-                           absl::StatusOr<MotionEntry> e =
-                               FindMotion(*sc_.motion, request->motion_id());
-                           if (!e.ok()) return e.status();
-                           *response->mutable_motion() =
-                               internal::ToProto(*e, sc_.motion->clock());
-                           return absl::OkStatus();
-                         });
+  return internal::Unary(
+      ctx, sc_, "GetMotion", *request, response, [&]() -> absl::Status {
+        absl::StatusOr<MotionEntry> e = sc_.motion->Get(request->motion_id());
+        if (!e.ok()) return e.status();
+        *response->mutable_motion() =
+            internal::ToProto(*e, sc_.motion->clock());
+        return absl::OkStatus();
+      });
 }
 
 grpc::ServerUnaryReactor* MotionServiceImpl::GetExecutionRecord(
@@ -543,7 +531,7 @@ grpc::ServerUnaryReactor* MotionServiceImpl::GetExecutionRecord(
                          [&]() -> absl::Status {
                            MotionRuntime& rt = *sc_.motion;
                            absl::StatusOr<MotionEntry> e =
-                               FindMotion(rt, request->motion_id());
+                               rt.Get(request->motion_id());
                            if (!e.ok()) return e.status();
                            internal::FillRecord(*e, rt.controller().period_s(),
                                                 rt.clock(), response);

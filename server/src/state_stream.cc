@@ -68,18 +68,14 @@ MotionServiceImpl::StreamState(grpc::CallbackServerContext* ctx,
   absl::StatusOr<internal::OpenedStream> opened =
       internal::OpenStream(ctx, sc_, "StreamState");
   if (!opened.ok()) return new RefusedStream(opened.status());
-  int64_t interval_ns = 10'000'000;
-  if (request->has_interval()) interval_ns = DurationToNs(request->interval());
-  if (interval_ns < 1'000'000 || interval_ns > 60'000'000'000) {
-    return new RefusedStream(InvalidField(
-        "interval",
-        absl::StrCat("interval = ", static_cast<double>(interval_ns) * 1e-9,
-                     " s is outside [1 ms (1 kHz), 60 s]")));
-  }
+  absl::StatusOr<int64_t> interval_ns =
+      internal::IntervalNs(request->has_interval(), request->interval(),
+                           10'000'000, 1'000'000, "interval", "1 ms (1 kHz)");
+  if (!interval_ns.ok()) return new RefusedStream(interval_ns.status());
   absl::StatusOr<core::WorkFrame> frame =
       sc_.cell->Snapshot()->Frame("frame", request->frame());
   if (!frame.ok()) return new RefusedStream(frame.status());
-  return new StateStream(sc_, ticker_, ctx, interval_ns, request->frame(),
+  return new StateStream(sc_, ticker_, ctx, *interval_ns, request->frame(),
                          *frame, *std::move(opened));
 }
 

@@ -758,22 +758,25 @@ absl::StatusOr<v1::PlanMotionResponse> Client::Plan(
   return PlanMotion(request);
 }
 
-absl::StatusOr<v1::StopResponse> Client::Stop(int category) {
-  v1::StopRequest request;
+absl::StatusOr<v1::StopCategory> StopCategoryOf(int category) {
   switch (category) {
     case 0:
-      request.set_category(v1::STOP_CATEGORY_IMMEDIATE_POWER_OFF);
-      break;
+      return v1::STOP_CATEGORY_IMMEDIATE_POWER_OFF;
     case 1:
-      request.set_category(v1::STOP_CATEGORY_CONTROLLED_POWER_OFF);
-      break;
+      return v1::STOP_CATEGORY_CONTROLLED_POWER_OFF;
     case 2:
-      request.set_category(v1::STOP_CATEGORY_CONTROLLED_HOLD);
-      break;
+      return v1::STOP_CATEGORY_CONTROLLED_HOLD;
     default:
       return absl::InvalidArgumentError(
           absl::StrCat("stop category ", category, " is not one of 0, 1, 2"));
   }
+}
+
+absl::StatusOr<v1::StopResponse> Client::Stop(int category) {
+  v1::StopRequest request;
+  absl::StatusOr<v1::StopCategory> c = StopCategoryOf(category);
+  if (!c.ok()) return c.status();
+  request.set_category(*c);
   return Stop(request);
 }
 

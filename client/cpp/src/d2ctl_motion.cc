@@ -572,10 +572,9 @@ std::optional<int> RunMotionCommand(Client& client, const MotionCommands& c,
   if (c.cancel->parsed()) {
     v1::CancelMotionRequest request;
     request.set_motion_id(m.motion_id);
-    request.set_category(m.category == 0 ? v1::STOP_CATEGORY_IMMEDIATE_POWER_OFF
-                         : m.category == 1
-                             ? v1::STOP_CATEGORY_CONTROLLED_POWER_OFF
-                             : v1::STOP_CATEGORY_CONTROLLED_HOLD);
+    absl::StatusOr<v1::StopCategory> category = StopCategoryOf(m.category);
+    if (!category.ok()) return Fail(category.status());
+    request.set_category(*category);
     absl::StatusOr<v1::CancelMotionResponse> r = client.CancelMotion(request);
     return Show(r, [](const v1::CancelMotionResponse& answer) {
       absl::PrintF(answer.cancelled()

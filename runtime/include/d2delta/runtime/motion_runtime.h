@@ -179,6 +179,9 @@ class MotionRuntime {
   void ResetFaults(std::shared_ptr<HandOver> handover, StatusAnswer answer);
 
   std::optional<MotionEntry> Find(uint64_t motion_id) const;
+  /// Find, or NOT_FOUND (UNKNOWN_ID, field motion_id) saying how many
+  /// motions the server keeps.
+  absl::StatusOr<MotionEntry> Get(uint64_t motion_id) const;
   /// The jog sessions driven by unary calls (StartJog, UpdateJog, EndJog).
   JogSessions& jog_sessions() { return jog_sessions_; }
   /// An admin takes the lease over (core::LeaseManager::TakeOver): the

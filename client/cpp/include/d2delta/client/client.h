@@ -102,6 +102,11 @@ v1::ErrorReason ReasonOf(const absl::Status& status);
 /// "LEASE_HELD" for v1::ERROR_REASON_LEASE_HELD: the ErrorInfo.reason text.
 std::string ReasonName(v1::ErrorReason reason);
 
+/// IEC 60204-1 stop category 0, 1 or 2 as the API's StopCategory (whose
+/// wire numbers are not the category numbers). @return INVALID_ARGUMENT
+/// for another number.
+absl::StatusOr<v1::StopCategory> StopCategoryOf(int category);
+
 /// Builders of the moves (for Client::Move and Client::Plan).
 v1::JointMove JointsTo(double theta1_rad, double theta4_rad);
 v1::LinearMove LineTo(double x_mm, double y_mm);
