@@ -541,11 +541,20 @@ TEST_P(FakeDriveCspTest, PositionWrapsLikeA32BitCounter) {
     unwrap.Update(c->Read32Ok(m.position_actual, GetParam()));
     return drive->position_counts() == target;
   }));
-  const uint32_t raw = c->Read32Ok(m.position_actual, GetParam());
+  // A reading the drive did not move across (its servo may still settle by
+  // a count after reaching the target, CI run of 2eb3fe3 under ASan).
+  uint32_t raw = 0;
+  int64_t before = 0, after = 0;
+  do {
+    before = drive->position_counts();
+    raw = c->Read32Ok(m.position_actual, GetParam());
+    after = drive->position_counts();
+  } while (before != after);
   EXPECT_LT(static_cast<int32_t>(raw), 0);  // the register wrapped
+  EXPECT_LE(std::abs(after - target), 1);
   // Seen from the client, unwrapped from the first reading.
   EXPECT_EQ(unwrap.Update(raw) - static_cast<int32_t>(WrapCounts(start)),
-            target - start);
+            after - start);
 }
 
 INSTANTIATE_TEST_SUITE_P(WordOrders, FakeDriveCspTest,
