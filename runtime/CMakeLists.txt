@@ -10,6 +10,7 @@ add_library(d2delta_runtime
   src/config.cc
   src/motion_config.cc
   src/security_config.cc
+  src/http_config.cc
   src/hand_overs.cc
   src/motion_runtime.cc
   src/jog_sessions.cc

@@ -41,6 +41,11 @@ add_library(d2delta_server
   src/calibration_service.cc
   src/calibration_convert.cc
   src/calibration_job_service.cc
+  src/http/connect_protocol.cc
+  src/http/connect_bridge.cc
+  src/http/elastic_pool.cc
+  src/http/tls_context.cc
+  src/http/http_endpoint.cc
   src/server.cc)
 add_library(d2delta::server ALIAS d2delta_server)
 set_target_properties(d2delta_server PROPERTIES EXPORT_NAME server)
@@ -49,11 +54,16 @@ target_include_directories(d2delta_server
   PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(d2delta_server
   PUBLIC d2delta::runtime d2delta::proto gRPC::grpc++ absl::time
-  PRIVATE gRPC::grpc++_reflection OpenSSL::Crypto PkgConfig::HTTPLIB)
+  PRIVATE gRPC::grpc++_reflection OpenSSL::SSL OpenSSL::Crypto
+          PkgConfig::HTTPLIB)
 d2delta_target_warnings(d2delta_server)
 
 add_executable(d2deltad src/d2deltad_main.cc)
 target_include_directories(d2deltad PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+# Where the HMI is when d2deltad runs from the build tree (the install tree's
+# share/d2delta/web is tried first).
+target_compile_definitions(d2deltad PRIVATE
+  D2DELTA_BUILD_WEB_ROOT="${PROJECT_BINARY_DIR}/web")
 target_link_libraries(d2deltad PRIVATE d2delta::server CLI11::CLI11)
 d2delta_target_warnings(d2deltad)
 

@@ -141,6 +141,10 @@ absl::StatusOr<ServerSettings> ResolveSettings(
   if (overrides.metrics_listen_address) {
     s.metrics_listen_address = *overrides.metrics_listen_address;
   }
+  if (absl::Status st = ResolveHttpSettings(config, overrides, source, &s);
+      !st.ok()) {
+    return st;
+  }
 
   if (!config.backend().empty()) s.backend = config.backend();
   if (overrides.backend) s.backend = *overrides.backend;

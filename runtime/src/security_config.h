@@ -20,6 +20,15 @@ absl::Status ResolveSecuritySettings(const config::v1::ServerConfig& config,
                                      absl::string_view source,
                                      ServerSettings* settings);
 
+/// Fills settings->http from config `http` and the overrides (--http-listen,
+/// --web-root), after ResolveSecuritySettings: the same plaintext rule
+/// applies to the HTTP listener. @return INVALID_ARGUMENT naming the key,
+/// the value and the rule.
+absl::Status ResolveHttpSettings(const config::v1::ServerConfig& config,
+                                 const ConfigOverrides& overrides,
+                                 absl::string_view source,
+                                 ServerSettings* settings);
+
 }  // namespace d2delta::runtime
 
 #endif  // D2DELTA_RUNTIME_SRC_SECURITY_CONFIG_H_

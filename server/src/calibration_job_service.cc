@@ -25,14 +25,15 @@ class JobWatch final
  public:
   JobWatch(CalibrationJobs* jobs, internal::Ticker* ticker, int64_t id,
            int64_t interval_ns, v1::CalibrationJobView view,
-           StreamBudget::Ticket ticket, const ServiceContext& sc)
+           StreamBudget::Ticket ticket, const ServiceContext& sc,
+           const grpc::CallbackServerContext* ctx)
       : jobs_(jobs),
         ticker_(ticker),
         id_(id),
         interval_ns_(interval_ns),
         view_(view),
         ticket_(std::move(ticket)),
-        record_(sc, "WatchCalibrationJob") {
+        record_(ctx, sc, "WatchCalibrationJob") {
     ticker_->Add(this, [this](int64_t now_ns) { return Tick(now_ns); });
   }
   void OnWriteDone(bool ok) override {
@@ -215,7 +216,7 @@ CalibrationServiceImpl::WatchCalibrationJob(
       kDefaultWatchIntervalNs, 1'000'000, "min_interval", "1 ms");
   if (!interval_ns.ok()) return new RefuseWatch(interval_ns.status());
   return new JobWatch(jobs_, ticker_, *id, *interval_ns, request->view(),
-                      std::move(opened->ticket), sc_);
+                      std::move(opened->ticket), sc_, ctx);
 }
 
 }  // namespace d2delta::server

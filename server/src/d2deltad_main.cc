@@ -2,9 +2,11 @@
 //
 //   d2deltad [--config FILE] [--listen ADDR] [--state-dir DIR]
 //            [--log-level LEVEL] [--backend NAME] [--metrics ADDR]
+//            [--http-listen ADDR] [--web-root DIR]
 //
 // Prints "d2deltad listening on HOST:PORT" on stdout once it serves (with
-// --listen 127.0.0.1:0 the port is the one the kernel chose). SIGINT/SIGTERM:
+// --listen 127.0.0.1:0 the port is the one the kernel chose), and with HTTP
+// on "d2deltad http listening on http://HOST:PORT/". SIGINT/SIGTERM:
 // health goes NOT_SERVING, calls in flight get 2 s, then the server exits.
 // SIGHUP: the tokens file is read again (docs/security.md).
 
@@ -12,7 +14,9 @@
 
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <string>
+#include <system_error>
 #include <thread>
 
 #include "CLI/CLI.hpp"
@@ -21,6 +25,29 @@
 #include "d2delta/server/runtime_names.h"
 #include "d2delta/server/server.h"
 #include "version.h"
+
+namespace {
+
+// The HMI next to an installed binary (PREFIX/bin -> PREFIX/share/d2delta/
+// web), else the build tree's; "" when neither exists.
+std::string DefaultWebRoot() {
+  std::error_code error;
+  const std::filesystem::path exe =
+      std::filesystem::read_symlink("/proc/self/exe", error);
+  if (!error) {
+    const std::filesystem::path installed =
+        exe.parent_path().parent_path() / "share" / "d2delta" / "web";
+    if (std::filesystem::is_directory(installed, error)) {
+      return installed.string();
+    }
+  }
+  if (std::filesystem::is_directory(D2DELTA_BUILD_WEB_ROOT, error)) {
+    return D2DELTA_BUILD_WEB_ROOT;
+  }
+  return "";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace d2delta::server;  // NOLINT: the binary's entry point.
@@ -35,6 +62,13 @@ int main(int argc, char** argv) {
   std::string metrics;
   app.add_option("--metrics", metrics,
                  "serve GET /metrics on host:port (port 0: any free)");
+  std::string http_listen, web_root;
+  app.add_option("--http-listen", http_listen,
+                 "serve HTTP/JSON (Connect) and the HMI on host:port (port 0: "
+                 "any free)");
+  app.add_option("--web-root", web_root,
+                 "directory of the HMI's files (default: the installed or "
+                 "built ones)");
   app.set_version_flag("--version", kVersion);
   CLI11_PARSE(app, argc, argv);
 
@@ -65,6 +99,8 @@ int main(int argc, char** argv) {
   if (!log_level.empty()) overrides.log_level = log_level;
   if (!backend.empty()) overrides.backend = backend;
   if (!metrics.empty()) overrides.metrics_listen_address = metrics;
+  if (!http_listen.empty()) overrides.http_listen_address = http_listen;
+  if (!web_root.empty()) overrides.web_root = web_root;
   absl::StatusOr<ServerSettings> settings =
       ResolveSettings(config, overrides, source);
   if (!settings.ok()) {
@@ -73,6 +109,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   log.set_level(settings->log_level);
+  if (settings->http.web_root.empty()) {
+    settings->http.web_root = DefaultWebRoot();
+  }
 
   absl::StatusOr<std::unique_ptr<Server>> server =
       Server::Start(*settings, &log);
@@ -95,8 +134,18 @@ int main(int argc, char** argv) {
           " auth=", (*server)->auth_enabled() ? settings->tokens_file : "off",
           " metrics=",
           (*server)->metrics_address().empty() ? std::string("off")
-                                               : (*server)->metrics_address()));
+                                               : (*server)->metrics_address(),
+          " http=",
+          (*server)->http_url().empty() ? std::string("off")
+                                        : (*server)->http_url(),
+          " web_root=",
+          settings->http.web_root.empty() ? "(none)"
+                                          : settings->http.web_root));
   std::printf("d2deltad listening on %s\n", (*server)->address().c_str());
+  if (!(*server)->http_url().empty()) {
+    std::printf("d2deltad http listening on %s\n",
+                (*server)->http_url().c_str());
+  }
   std::fflush(stdout);
 
   std::thread stopper([&] {

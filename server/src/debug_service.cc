@@ -50,7 +50,7 @@ grpc::ServerUnaryReactor* DebugServiceImpl::InjectFault(
         faults->SetFault(fault, !clear);
         sc_.log->Warning(
             "debug", absl::StrCat("fault=", request->fault(), " clear=", clear,
-                                  " peer=", ctx->peer()));
+                                  " peer=", internal::PeerOf(ctx)));
         return absl::OkStatus();
       });
 }

@@ -202,7 +202,7 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
   v1::JogResponse* const response_;
   const std::string caller_;
   StreamBudget::Ticket ticket_;
-  internal::CallRecord record_{sc_, "Jog"};
+  internal::CallRecord record_{ctx_, sc_, "Jog"};
   v1::JogRequest first_request_;
   std::mutex mu_;
   v1::JogRequest request_;

@@ -74,11 +74,12 @@ class StreamIkReactor final
     : public grpc::ServerBidiReactor<v1::StreamInverseKinematicsRequest,
                                      v1::StreamInverseKinematicsResponse> {
  public:
-  StreamIkReactor(const ServiceContext& sc, StreamBudget::Ticket ticket)
+  StreamIkReactor(const grpc::CallbackServerContext* ctx,
+                  const ServiceContext& sc, StreamBudget::Ticket ticket)
       : sc_(sc),
         geometry_(sc.geometry->Get()),
         ticket_(std::move(ticket)),
-        record_(sc, "StreamInverseKinematics") {
+        record_(ctx, sc, "StreamInverseKinematics") {
     StartRead(&request_);
   }
 
@@ -312,7 +313,7 @@ KinematicsServiceImpl::StreamInverseKinematics(
                                 v1::StreamInverseKinematicsResponse>>(
         opened.status());
   }
-  return new StreamIkReactor(sc_, std::move(opened->ticket));
+  return new StreamIkReactor(ctx, sc_, std::move(opened->ticket));
 }
 
 }  // namespace d2delta::server

@@ -196,8 +196,9 @@ grpc::ServerUnaryReactor* MotionServiceImpl::SetSpeedOverride(
           return s;
         }
         response->set_speed_override_percent(p);
-        sc_.log->Info("override",
-                      absl::StrCat("percent=", p, " peer=", ctx->peer()));
+        sc_.log->Info(
+            "override",
+            absl::StrCat("percent=", p, " peer=", internal::PeerOf(ctx)));
         return absl::OkStatus();
       });
 }
@@ -215,7 +216,7 @@ grpc::ServerUnaryReactor* MotionServiceImpl::AcquireLease(
         if (!lease.ok()) return lease.status();
         *response->mutable_lease() = internal::ToProto(*lease, rt.clock());
         sc_.log->Info("lease", absl::StrCat("acquired holder=\"", lease->holder,
-                                            "\" peer=", ctx->peer()));
+                                            "\" peer=", internal::PeerOf(ctx)));
         return absl::OkStatus();
       });
 }
@@ -430,13 +431,15 @@ grpc::ServerUnaryReactor* MotionServiceImpl::Stop(
   const auto start = std::chrono::steady_clock::now();
   absl::StatusOr<Caller> caller = internal::Authorize(ctx, sc_, "Stop");
   if (!caller.ok()) {
-    sc_.log->Warning("stop", absl::StrCat("refused peer=", ctx->peer(), " ",
-                                          caller.status().message()));
+    sc_.log->Warning("stop",
+                     absl::StrCat("refused peer=", internal::PeerOf(ctx), " ",
+                                  caller.status().message()));
     grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
     reactor->Finish(ToGrpcStatus(caller.status()));
     internal::AuditCall(ctx, sc_, "Stop", "", caller.status(), request,
                         nullptr);
-    internal::CountCall(sc_, "Stop", caller.status().code(), start);
+    internal::CountCall(sc_, "Stop", internal::ProtocolOf(ctx),
+                        caller.status().code(), start);
     return reactor;
   }
   core::Controller& c = sc_.motion->controller();
@@ -448,13 +451,14 @@ grpc::ServerUnaryReactor* MotionServiceImpl::Stop(
   response->set_request_cycle(c.started_cycle());
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   reactor->Finish(grpc::Status::OK);
-  sc_.log->Info("stop",
-                absl::StrCat("category=", static_cast<int>(category),
-                             " caller=", caller->name, " peer=", ctx->peer()));
+  sc_.log->Info("stop", absl::StrCat("category=", static_cast<int>(category),
+                                     " caller=", caller->name,
+                                     " peer=", internal::PeerOf(ctx)));
   // After the reply: the trail never delays a stop.
   internal::AuditCall(ctx, sc_, "Stop", caller->name, absl::OkStatus(), request,
                       response);
-  internal::CountCall(sc_, "Stop", absl::StatusCode::kOk, start);
+  internal::CountCall(sc_, "Stop", internal::ProtocolOf(ctx),
+                      absl::StatusCode::kOk, start);
   return reactor;
 }
 
@@ -484,8 +488,10 @@ grpc::ServerUnaryReactor* MotionServiceImpl::WaitMotion(
                 std::chrono::nanoseconds(sc_.settings->default_wait_timeout_ns);
   const auto start = std::chrono::steady_clock::now();
   const ServiceContext& sc = sc_;
-  ticker_->Add(reactor, [ctx, reactor, response, e, &rt, deadline, start,
-                         &sc](int64_t) {
+  // Read now: the call may be gone once Finish returns.
+  const absl::string_view protocol = internal::ProtocolOf(ctx);
+  ticker_->Add(reactor, [ctx, reactor, response, e, &rt, deadline, start, &sc,
+                         protocol](int64_t) {
     absl::Status end;
     if (core::IsFinal(e.motion->outcome())) {
       *response->mutable_motion() = internal::ToProto(e, rt.clock());
@@ -503,8 +509,8 @@ grpc::ServerUnaryReactor* MotionServiceImpl::WaitMotion(
     } else {
       return true;
     }
+    internal::CountCall(sc, "WaitMotion", protocol, end.code(), start);
     reactor->Finish(ToGrpcStatus(end));
-    internal::CountCall(sc, "WaitMotion", end.code(), start);
     return false;
   });
   return reactor;

@@ -26,6 +26,7 @@
 #include "d2delta/server/service_context.h"
 #include "d2delta/server/status_mapping.h"
 #include "d2delta/server/stream_budget.h"
+#include "peer.h"
 
 namespace d2delta::server::internal {
 
@@ -39,7 +40,8 @@ inline absl::StatusOr<Caller> Authorize(const grpc::CallbackServerContext* ctx,
   for (auto it = range.first; it != range.second; ++it) {
     values.emplace_back(it->second.data(), it->second.size());
   }
-  return sc.access->Authorize(sc.service, method, values, ctx->peer());
+  return sc.access->Authorize(sc.service, method, values,
+                              internal::PeerOf(ctx));
 }
 
 /// Short text of a message for the audit trail (at most 400 bytes).
@@ -61,7 +63,7 @@ inline void AuditCall(const grpc::CallbackServerContext* ctx,
   AuditEntry e;
   e.time = absl::Now();
   e.caller = caller.empty() ? "(refused)" : std::string(caller);
-  e.peer = ctx->peer();
+  e.peer = internal::PeerOf(ctx);
   e.method = absl::StrCat(sc.service, "/", method);
   e.code = status.code();
   e.message = std::string(status.message());
@@ -73,12 +75,13 @@ inline void AuditCall(const grpc::CallbackServerContext* ctx,
 }
 
 /// Counts one call in the metrics (d2delta_rpc_*), timed from `start`.
+/// `protocol`: ProtocolOf(ctx).
 inline void CountCall(const ServiceContext& sc, absl::string_view method,
-                      absl::StatusCode code,
+                      absl::string_view protocol, absl::StatusCode code,
                       std::chrono::steady_clock::time_point start) {
   if (sc.metrics == nullptr) return;
   sc.metrics->Record(
-      absl::StrCat(sc.service, "/", method), code,
+      absl::StrCat(sc.service, "/", method), protocol, code,
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count());
 }
@@ -88,9 +91,13 @@ inline void CountCall(const ServiceContext& sc, absl::string_view method,
 /// OK) and its lifetime.
 class CallRecord {
  public:
-  CallRecord(const ServiceContext& sc, absl::string_view method)
-      : sc_(sc), method_(method), start_(std::chrono::steady_clock::now()) {}
-  ~CallRecord() { CountCall(sc_, method_, code_, start_); }
+  CallRecord(const grpc::ServerContextBase* ctx, const ServiceContext& sc,
+             absl::string_view method)
+      : sc_(sc),
+        method_(method),
+        protocol_(ProtocolOf(ctx)),
+        start_(std::chrono::steady_clock::now()) {}
+  ~CallRecord() { CountCall(sc_, method_, protocol_, code_, start_); }
   CallRecord(const CallRecord&) = delete;
   CallRecord& operator=(const CallRecord&) = delete;
   void set_code(absl::StatusCode code) { code_ = code; }
@@ -101,6 +108,7 @@ class CallRecord {
  private:
   const ServiceContext& sc_;  // the service's, which outlives its calls
   const std::string method_;
+  const absl::string_view protocol_;  // a literal
   const std::chrono::steady_clock::time_point start_;
   absl::StatusCode code_ = absl::StatusCode::kOk;
 };
@@ -132,17 +140,17 @@ inline absl::StatusOr<OpenedStream> OpenStream(
   absl::StatusOr<Caller> caller = Authorize(ctx, sc, method);
   if (!caller.ok()) {
     AuditCall(ctx, sc, method, "", caller.status(), nullptr, nullptr);
-    CountCall(sc, method, caller.status().code(), start);
+    CountCall(sc, method, ProtocolOf(ctx), caller.status().code(), start);
     return caller.status();
   }
   absl::StatusOr<StreamBudget::Ticket> ticket = sc.streams->Acquire(
-      ClientKey(*caller, ctx->peer(), sc.access->enabled()));
+      ClientKey(*caller, internal::PeerOf(ctx), sc.access->enabled()));
   if (!ticket.ok()) {
-    sc.log->Warning(
-        "stream",
-        absl::StrCat("refused method=", method, " caller=", caller->name,
-                     " peer=", ctx->peer(), " ", ticket.status().message()));
-    CountCall(sc, method, ticket.status().code(), start);
+    sc.log->Warning("stream", absl::StrCat("refused method=", method,
+                                           " caller=", caller->name,
+                                           " peer=", internal::PeerOf(ctx), " ",
+                                           ticket.status().message()));
+    CountCall(sc, method, ProtocolOf(ctx), ticket.status().code(), start);
     return ticket.status();
   }
   return OpenedStream{*std::move(caller), *std::move(ticket)};

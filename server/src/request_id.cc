@@ -43,8 +43,9 @@ RequestIdCall::RequestIdCall(const grpc::CallbackServerContext* ctx,
   // address (a retry comes on a new connection, from another port).
   absl::StatusOr<Caller> caller = Authorize(ctx, sc, method);
   const std::string who =
-      caller.ok() ? ClientKey(*caller, ctx->peer(), sc.access->enabled())
-                  : ctx->peer();
+      caller.ok()
+          ? ClientKey(*caller, internal::PeerOf(ctx), sc.access->enabled())
+          : internal::PeerOf(ctx);
   // What: the request without its id.
   std::unique_ptr<google::protobuf::Message> bare(request.New());
   bare->CopyFrom(request);

@@ -10,6 +10,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "d2delta/server/runtime_names.h"
+#include "http/connect_bridge.h"
+#include "http/http_endpoint.h"
 #include "server_metrics.h"
 
 namespace d2delta::server {
@@ -182,12 +184,39 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
     if (!metrics.ok()) return metrics.status();
     s->metrics_ = *std::move(metrics);
   }
+  if (!s->settings_.http.listen_address.empty()) {
+    if (absl::Status st = s->StartHttp(); !st.ok()) return st;
+  }
   if (grpc::HealthCheckServiceInterface* health =
           s->server_->GetHealthCheckService()) {
     health->SetServingStatus(true);
     for (const char* name : kServiceNames) health->SetServingStatus(name, true);
   }
   return s;
+}
+
+absl::Status Server::StartHttp() {
+  // The bridge's calls take the server's own limits, in both directions.
+  grpc::ChannelArguments args;
+  args.SetMaxSendMessageSize(settings_.max_receive_message_bytes);
+  args.SetMaxReceiveMessageSize(settings_.max_send_message_bytes);
+  bridge_ = std::make_unique<http::ConnectBridge>(
+      server_->InProcessChannel(args), access_.get(), &rpc_metrics_);
+  http::EndpointOptions options;
+  options.http = settings_.http;
+  options.tls = settings_.tls;
+  // JSON spells a message out at up to about four times its binary size.
+  options.max_body_bytes =
+      static_cast<size_t>(settings_.max_receive_message_bytes) * 4;
+  absl::StatusOr<std::unique_ptr<http::HttpEndpoint>> endpoint =
+      http::HttpEndpoint::Start(options, bridge_.get(), log_);
+  if (!endpoint.ok()) return endpoint.status();
+  http_ = *std::move(endpoint);
+  return absl::OkStatus();
+}
+
+std::string Server::http_url() const {
+  return http_ != nullptr ? http_->url() : "";
 }
 
 void Server::Shutdown(absl::Duration grace) {
@@ -201,8 +230,13 @@ void Server::Shutdown(absl::Duration grace) {
   if (runtime_ != nullptr) runtime_->BeginShutdown();
   // Running fits end (cancelled) so their watchers see a final state.
   if (jobs_ != nullptr) jobs_->Shutdown();
+  // HTTP streams end now (they never end by themselves) and new HTTP
+  // requests are refused; HTTP unary calls get the grace like gRPC's.
+  if (http_ != nullptr) http_->BeginShutdown();
   server_->Shutdown(std::chrono::system_clock::now() +
                     absl::ToChronoMilliseconds(grace));
+  // Every call has ended: the listener's threads can be joined.
+  http_.reset();
   // After the calls: a controlled stop (category 1) of anything still
   // moving, then the backend closes.
   if (runtime_ != nullptr) runtime_->Shutdown();

@@ -33,7 +33,7 @@ class TickedWriter : public grpc::ServerWriteReactor<Response> {
         method_(method),
         caller_(std::move(opened.caller.name)),
         ticket_(std::move(opened.ticket)),
-        record_(sc_, method) {}
+        record_(ctx, sc_, method) {}
 
   void OnWriteDone(bool ok) override {
     std::lock_guard<std::mutex> lock(mu_);
@@ -79,12 +79,13 @@ class TickedWriter : public grpc::ServerWriteReactor<Response> {
     if (in_flight_ &&
         now_ns - write_started_ns_ > sc_.settings->stalled_stream_timeout_ns) {
       sc_.log->Warning(
-          "stream", absl::StrCat("dropped ", method_, " caller=", caller_,
-                                 " peer=", ctx_->peer(), ": not read for ",
-                                 static_cast<double>(
-                                     sc_.settings->stalled_stream_timeout_ns) /
-                                     1e9,
-                                 " s (limits.stalled_stream_timeout)"));
+          "stream",
+          absl::StrCat(
+              "dropped ", method_, " caller=", caller_,
+              " peer=", internal::PeerOf(ctx_), ": not read for ",
+              static_cast<double>(sc_.settings->stalled_stream_timeout_ns) /
+                  1e9,
+              " s (limits.stalled_stream_timeout)"));
       finishing_ = true;
       ctx_->TryCancel();  // the write then completes, failed: OnWriteDone
       return false;

@@ -39,7 +39,7 @@ inline void EndUnary(grpc::CallbackServerContext* ctx, const ServiceContext& sc,
   // before Finish: a call answered from another thread (a hand-over) may be
   // done, and its reactor deleted, as soon as Finish returns.
   AuditCall(ctx, sc, method, caller, status, &request, response);
-  CountCall(sc, method, status.code(), start);
+  CountCall(sc, method, ProtocolOf(ctx), status.code(), start);
   if (sc.log->Enabled(LogLevel::kDebug) ||
       status.code() == absl::StatusCode::kInternal) {
     const double us = std::chrono::duration<double, std::micro>(
@@ -50,7 +50,7 @@ inline void EndUnary(grpc::CallbackServerContext* ctx, const ServiceContext& sc,
                 "rpc",
                 absl::StrCat("method=", method,
                              " caller=", caller.empty() ? "-" : caller,
-                             " peer=", ctx->peer(),
+                             " peer=", internal::PeerOf(ctx),
                              " code=", absl::StatusCodeToString(status.code()),
                              " us=", static_cast<long>(us)));
   }

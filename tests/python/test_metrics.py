@@ -58,11 +58,13 @@ def test_calls_are_counted_by_method_and_code(metered):
         with pytest.raises(d2delta.D2DeltaError):
             robot.ik(0, -300)  # unreachable: OUT_OF_RANGE
     after, types = scrape(metered)
-    fk = value(after, "d2delta_rpc_requests_total", method=FK, code="OK")
-    fk0 = value(before, "d2delta_rpc_requests_total", method=FK, code="OK") or 0
+    fk = value(after, "d2delta_rpc_requests_total", method=FK, code="OK",
+               protocol="grpc")
+    fk0 = value(before, "d2delta_rpc_requests_total", method=FK, code="OK",
+                protocol="grpc") or 0
     assert fk - fk0 == 3
     assert value(after, "d2delta_rpc_requests_total", method=IK,
-                 code="OUT_OF_RANGE") == 1
+                 code="OUT_OF_RANGE", protocol="grpc") == 1
     assert types["d2delta_rpc_requests_total"] == "counter"
     assert types["d2delta_rpc_duration_seconds"] == "histogram"
     # The histogram is cumulative and ends at the count.
@@ -74,8 +76,9 @@ def test_calls_are_counted_by_method_and_code(metered):
     assert counts == sorted(counts)
     assert buckets[-1][0] == float("inf")
     assert counts[-1] == value(after, "d2delta_rpc_duration_seconds_count",
-                               method=FK)
-    assert value(after, "d2delta_rpc_duration_seconds_sum", method=FK) > 0
+                               method=FK, protocol="grpc")
+    assert value(after, "d2delta_rpc_duration_seconds_sum", method=FK,
+                 protocol="grpc") > 0
 
 
 def test_the_control_loop_faults_leases_and_streams(metered):

@@ -13,6 +13,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
@@ -55,6 +56,18 @@ struct TlsSettings {
   std::string client_ca_pem;
 };
 
+/// HTTP/JSON (Connect) and the HMI (config `http`; docs/http.md).
+struct HttpSettings {
+  /// host:port; empty: off.
+  std::string listen_address;
+  /// The HMI's files; empty: no HMI (the API still works).
+  std::string web_root;
+  /// Origins allowed to call from other pages (CORS); empty: none.
+  std::vector<std::string> cors_allowed_origins;
+  int max_streams = 16;
+  int max_threads = 64;
+};
+
 /// Everything the server needs, validated.
 struct ServerSettings {
   std::string listen_address = "127.0.0.1:50051";
@@ -91,6 +104,7 @@ struct ServerSettings {
   int audit_files_kept = 5;
   /// GET /metrics (config `metrics`); empty: off.
   std::string metrics_listen_address;
+  HttpSettings http;
   MotionSettings motion;
   /// Each backend's own section of the configuration file (YAML text by
   /// backend name), passed through unread: the backend checks it
@@ -116,6 +130,8 @@ struct ConfigOverrides {
   std::optional<std::string> log_level;
   std::optional<std::string> backend;
   std::optional<std::string> metrics_listen_address;
+  std::optional<std::string> http_listen_address;
+  std::optional<std::string> web_root;
 };
 
 /// Parses YAML text into the config message (config_yaml::ParseYamlInto);

@@ -24,11 +24,14 @@ class RpcMetrics {
       1e-4, 2.5e-4, 5e-4, 1e-3, 2.5e-3, 5e-3, 1e-2, 2.5e-2,
       5e-2, 0.1,    0.25, 0.5,  1.0,    2.5,  5.0,  10.0};
 
-  /// One finished call of `method` ("d2delta.v1.X/Method"). Thread-safe.
-  void Record(absl::string_view method, absl::StatusCode code, double seconds);
+  /// One finished call of `method` ("d2delta.v1.X/Method") that came in
+  /// over `protocol` ("grpc", or "connect": HTTP). Thread-safe.
+  void Record(absl::string_view method, absl::string_view protocol,
+              absl::StatusCode code, double seconds);
 
-  /// d2delta_rpc_requests_total{method,code} and
-  /// d2delta_rpc_duration_seconds{method} (histogram), with HELP and TYPE.
+  /// d2delta_rpc_requests_total{method,code,protocol} and
+  /// d2delta_rpc_duration_seconds{method,protocol} (histogram), with HELP
+  /// and TYPE.
   void AppendExposition(std::string* out) const;
 
  private:
@@ -38,8 +41,10 @@ class RpcMetrics {
     double sum_s = 0.0;
   };
   mutable std::mutex mu_;
-  std::map<std::pair<std::string, absl::StatusCode>, uint64_t> counts_;
-  std::map<std::string, Latency> latency_;
+  // (method, protocol) -> ...
+  using Key = std::pair<std::string, std::string>;
+  std::map<std::pair<Key, absl::StatusCode>, uint64_t> counts_;
+  std::map<Key, Latency> latency_;
 };
 
 }  // namespace d2delta::server

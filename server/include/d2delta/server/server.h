@@ -24,6 +24,11 @@
 
 namespace d2delta::server {
 
+namespace http {
+class ConnectBridge;
+class HttpEndpoint;
+}  // namespace http
+
 /// Extension points for tests and benchmarks (the binary uses none).
 struct ServerHooks {
   /// gRPC's default grpc.health.v1 service; a benchmark turns it off to
@@ -69,9 +74,13 @@ class Server {
   std::string metrics_address() const {
     return metrics_ != nullptr ? metrics_->address() : "";
   }
+  /// "http://host:port/" of the HTTP listener (Connect and the HMI), or ""
+  /// when off.
+  std::string http_url() const;
 
  private:
   Server(const ServerSettings& settings, const Logger* log);
+  absl::Status StartHttp();
 
   ServerSettings settings_;
   const Logger* log_;
@@ -102,6 +111,9 @@ class Server {
   std::unique_ptr<CellStore> cell_;
   std::unique_ptr<CellServiceImpl> cell_service_;
   std::unique_ptr<grpc::Server> server_;
+  // After the gRPC server: destroyed first (its calls go through it).
+  std::unique_ptr<http::ConnectBridge> bridge_;
+  std::unique_ptr<http::HttpEndpoint> http_;
   int port_ = 0;
   std::string address_;
   bool shut_down_ = false;
