@@ -53,9 +53,12 @@ class ServerProcess:
     same one again, to restart a server on its data); default a new
     temporary one."""
 
-    def __init__(self, *extra_args, state_dir=None, log_path=None):
+    def __init__(self, *extra_args, state_dir=None, log_path=None,
+                 http=None):
         """log_path: the server's stderr goes to this file (read it with
-        log()), for servers that log more than a pipe holds."""
+        log()), for servers that log more than a pipe holds. http: whether
+        the server serves HTTP (default: when --http-listen is given); its
+        URL is then self.http_url."""
         self.state_dir = (str(state_dir) if state_dir is not None
                           else tempfile.mkdtemp(prefix="d2delta-state-"))
         self.log_path = log_path
@@ -74,6 +77,15 @@ class ServerProcess:
             raise RuntimeError("d2deltad did not start: " + line +
                                self.log())
         self.target = line.split()[-1]
+        self.http_url = None
+        if http or (http is None and "--http-listen" in extra_args):
+            line = self.proc.stdout.readline()
+            if "http listening on" not in line:
+                self.proc.kill()
+                self.proc.wait()
+                raise RuntimeError("d2deltad did not serve HTTP: " + line +
+                                   self.log())
+            self.http_url = line.split()[-1]
 
     def log(self):
         """What the server wrote to stderr so far (all of it once it has

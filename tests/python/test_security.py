@@ -8,15 +8,20 @@ the roles below its least role, and refused to callers without a valid
 token."""
 
 import hashlib
+import json
 import os
 import pathlib
 import signal
+import ssl
 import subprocess
 import time
+import urllib.error
+import urllib.request
 
 import grpc
 import pytest
 
+import connect_http
 from conftest import BUILD, ROOT, ServerProcess, skip_or_fail
 
 import d2delta  # noqa: E402  (conftest puts the package on sys.path)
@@ -139,7 +144,9 @@ def auth_server(tmp_path_factory):
     tokens = write_config(d, "tokens.yaml", tokens_yaml(TOKENS))
     config = write_config(d, "d2deltad.yaml",
                           f"auth:\n  tokens_file: {tokens}\n")
-    s = ServerProcess("--config", config, log_path=str(d / "server.log"))
+    # HTTP on too: the role walk runs over both protocols.
+    s = ServerProcess("--config", config, "--http-listen", "127.0.0.1:0",
+                      log_path=str(d / "server.log"))
     s.tokens_file = tokens
     yield s
     if s.proc.poll() is None:
@@ -205,6 +212,71 @@ def test_each_role_is_refused_exactly_below_the_methods_role(auth_server):
                                         grpc.StatusCode.INTERNAL,
                                         grpc.StatusCode.UNKNOWN), \
                         (path, role, code)
+
+
+def http_code(url, path, client_streaming, server_streaming, token):
+    """The gRPC code name of calling `path` over HTTP (Connect) with an
+    empty request, or None when a response message arrived; for client
+    streams also the error's reason."""
+    if server_streaming or client_streaming:
+        with connect_http.Stream(url, path, {}, token=token,
+                                 timeout=10) as stream:
+            if stream.first() is not None:
+                return None, ""
+            err = stream.error()
+    else:
+        status, _, body = connect_http.post(
+            url, path, b"{}", token=token, timeout=10,
+            extra_headers={"Connect-Timeout-Ms": "5000"})
+        if status == 200:
+            return None, ""
+        err = connect_http.ConnectError(status, json.loads(body))
+    return connect_http.GRPC_NAME[err.code], err.reason
+
+
+def streaming_kinds():
+    """(client_streaming, server_streaming) per method path, from the
+    descriptors' proto form (the Python descriptor has no such flags)."""
+    from google.protobuf import descriptor_pb2
+    kinds = {}
+    for module in MODULES:
+        fd = descriptor_pb2.FileDescriptorProto()
+        module.DESCRIPTOR.CopyToProto(fd)
+        for service in fd.service:
+            for m in service.method:
+                kinds[f"/{fd.package}.{service.name}/{m.name}"] = (
+                    m.client_streaming, m.server_streaming)
+    return kinds
+
+
+def test_the_role_walk_over_http_matches_grpc(auth_server):
+    """Every method, every role, over the Connect protocol: the same
+    decisions as over gRPC (one code path); client streams, which HTTP/1.1
+    cannot carry, are refused with NOT_SUPPORTED only after the caller is
+    known to be allowed."""
+    url = auth_server.http_url
+    kinds = streaming_kinds()
+    for service, method, path in all_methods():
+        client_streaming, server_streaming = kinds[path]
+        needed = RANK[expected_role(service, method)]
+        code, _ = http_code(url, path, client_streaming, server_streaming,
+                            None)
+        assert code == "UNAUTHENTICATED", (path, code)
+        code, _ = http_code(url, path, client_streaming, server_streaming,
+                            "not-a-token")
+        assert code == "UNAUTHENTICATED", (path, code)
+        for name, (role, token) in TOKENS.items():
+            code, reason = http_code(url, path, client_streaming,
+                                     server_streaming, token)
+            if RANK[role] < needed:
+                assert code == "PERMISSION_DENIED", (path, role, code)
+            elif client_streaming:
+                assert (code, reason) == ("UNIMPLEMENTED", "NOT_SUPPORTED"), \
+                    (path, role, code, reason)
+            else:
+                assert code not in ("PERMISSION_DENIED", "UNAUTHENTICATED",
+                                    "UNIMPLEMENTED", "INTERNAL", "UNKNOWN"), \
+                    (path, role, code)
 
 
 def test_denials_name_the_caller_and_the_roles_and_are_logged(auth_server):
@@ -440,6 +512,67 @@ def test_tls_and_tokens_together_with_the_js_example(pki, tmp_path):
                               timeout=60, env=env, cwd=ROOT / "client/js")
         assert node.returncode != 0 and "UNAUTHENTICATED" in \
             node.stdout + node.stderr
+    finally:
+        s.stop()
+
+
+def https_context(pki, client=None):
+    ctx = ssl.create_default_context(cafile=str(pki / "ca.pem"))
+    if client:
+        ctx.load_cert_chain(str(pki / f"{client}.pem"),
+                            str(pki / f"{client}.key"))
+    return ctx
+
+
+def https_fk(url, ctx):
+    req = urllib.request.Request(
+        url + "d2delta.v1.KinematicsService/ForwardKinematics", data=b"{}",
+        headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(req, timeout=10, context=ctx) as r:
+        return r.status, json.loads(r.read())
+
+
+def test_https_uses_the_same_certificate_and_tls_floor(pki, tmp_path):
+    config = write_config(tmp_path, "https.yaml", tls_config(pki) +
+                          "http:\n  listen_address: 127.0.0.1:0\n")
+    s = ServerProcess("--config", config, http=True,
+                      log_path=str(tmp_path / "log"))
+    try:
+        assert s.http_url.startswith("https://127.0.0.1:")
+        url = s.http_url.replace("127.0.0.1", "localhost")
+        status, body = https_fk(url, https_context(pki))
+        assert status == 200 and "configuration" in body
+        # A client that does not trust the cell's CA refuses the server.
+        with pytest.raises(urllib.error.URLError):
+            https_fk(url, ssl.create_default_context())
+        # Plain HTTP on the HTTPS port gets no API answer.
+        with pytest.raises(Exception):
+            connect_http.call(s.http_url.replace("https", "http"),
+                              "/d2delta.v1.KinematicsService/"
+                              "ForwardKinematics", timeout=5)
+        host_port = s.http_url.split("//")[1].rstrip("/")
+        old = s_client(host_port, "-tls1_1", "-cipher", "DEFAULT@SECLEVEL=0")
+        assert "BEGIN CERTIFICATE" not in old.stdout
+        new = s_client(host_port, "-tls1_2")
+        assert "BEGIN CERTIFICATE" in new.stdout, new.stdout + new.stderr
+    finally:
+        s.stop()
+
+
+def test_https_with_mutual_tls_wants_a_client_certificate(pki, tmp_path):
+    extra = f"  client_ca_file: {pki}/ca.pem\n  require_client_cert: true\n"
+    config = write_config(tmp_path, "mhttps.yaml", tls_config(pki, extra) +
+                          "http:\n  listen_address: 127.0.0.1:0\n")
+    s = ServerProcess("--config", config, http=True,
+                      log_path=str(tmp_path / "log"))
+    try:
+        url = s.http_url.replace("127.0.0.1", "localhost")
+        status, _ = https_fk(url, https_context(pki, "client"))
+        assert status == 200
+        for client in (None, "strangerclient"):
+            with pytest.raises((urllib.error.URLError, ssl.SSLError,
+                                ConnectionError)):
+                https_fk(url, https_context(pki, client))
     finally:
         s.stop()
 

@@ -15,3 +15,8 @@ gtest_discover_tests(motion_service_test DISCOVERY_TIMEOUT 60
 d2delta_add_test(calibration_service_test calibration_service_test.cc d2delta::server)
 d2delta_add_realtime_test(cell_service_test cell_service_test.cc d2delta::server)
 d2delta_add_test(hand_over_test hand_over_test.cc d2delta::server d2delta::sim)
+# The HTTP listener's internals (server/src/http), tested on their own.
+d2delta_add_test(connect_protocol_test connect_protocol_test.cc d2delta::server)
+target_include_directories(connect_protocol_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+d2delta_add_test(elastic_pool_test elastic_pool_test.cc d2delta::server PkgConfig::HTTPLIB)
+target_include_directories(elastic_pool_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)

@@ -237,9 +237,14 @@ absl::StatusOr<std::string> DecodeMessage(Codec codec, absl::string_view body,
   const std::string json = body.empty() ? "{}" : std::string(body);
   const auto parsed = pb::util::JsonStringToMessage(json, m.get(), options);
   if (!parsed.ok()) {
+    // The parser quotes the body, which may not be UTF-8: only printable
+    // ASCII goes into the message (and from there into proto strings).
+    std::string why(parsed.message());
+    for (char& ch : why) {
+      if (ch != '\n' && (ch < 0x20 || ch > 0x7e)) ch = '?';
+    }
     return absl::InvalidArgumentError(
-        absl::StrCat("the body is not ", type->full_name(),
-                     " as JSON: ", std::string(parsed.message())));
+        absl::StrCat("the body is not ", type->full_name(), " as JSON: ", why));
   }
   return m->SerializeAsString();
 }

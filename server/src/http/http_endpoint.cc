@@ -367,13 +367,8 @@ void HttpEndpoint::Call(const httplib::Request& req, httplib::Response& res,
         "text/plain");
     return;
   }
-  if (!IdentityEncoding(req.get_header_value("Content-Encoding"))) {
-    ErrorReply(
-        res, Unsupported(absl::StrCat("Content-Encoding \"",
-                                      req.get_header_value("Content-Encoding"),
-                                      "\" is not supported (identity only)")));
-    return;
-  }
+  // A Content-Encoding (gzip, br, deflate) httplib has undone already; it
+  // answers any other with 415.
   Unary(*info, base, req.body, *codec, res);
 }
 
