@@ -12,10 +12,13 @@ services:
     # The API over TLS with tokens (docs/security.md). On the host's
     # loopback here; for the cell network write "${D2DELTA_PORT}:50051" or
     # the PC's address. Host ports from the environment (or .env): D2DELTA_PORT
-    # (default 50051), D2DELTA_METRICS_PORT (9464, GET /metrics).
+    # (default 50051), D2DELTA_METRICS_PORT (9464, GET /metrics),
+    # D2DELTA_HTTP_PORT (8080: the HMI and HTTP/JSON, HTTPS with the tls
+    # below; docs/hmi.md).
     ports:
       - "127.0.0.1:${D2DELTA_PORT:-50051}:50051"
       - "127.0.0.1:${D2DELTA_METRICS_PORT:-9464}:9464"
+      - "127.0.0.1:${D2DELTA_HTTP_PORT:-8080}:8080"
     volumes:
       - d2delta-state:/var/lib/d2delta
       - ./config/d2deltad-container.yaml:/etc/d2delta/d2deltad.yaml:ro

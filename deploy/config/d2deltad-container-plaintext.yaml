@@ -4,6 +4,8 @@
 #   podman run ... localhost/d2delta --config /etc/d2delta/d2deltad-plaintext.yaml
 listen_address: 0.0.0.0:50051
 allow_plaintext_non_loopback: true
+http:
+  listen_address: 0.0.0.0:8080
 backend: sim
 log_level: info
 state_dir: /var/lib/d2delta

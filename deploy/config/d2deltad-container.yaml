@@ -14,6 +14,8 @@ tls:
   key_file: /etc/d2delta/tls/server.key
 auth:
   tokens_file: /etc/d2delta/tokens.yaml
+http:                             # HTTPS (the tls above) for the HMI and HTTP/JSON
+  listen_address: 0.0.0.0:8080    # compose publishes it on the host's loopback
 backend: sim                      # sim | modbus (docs/backends.md)
 log_level: info
 state_dir: /var/lib/d2delta       # the volume: calibrations, taught points,

@@ -4,6 +4,8 @@
 
 listen_address: 127.0.0.1:50051   # host:port; port 0 picks a free port
 allow_plaintext_non_loopback: false  # plaintext only on loopback unless true
+http:                             # HTTP/JSON (Connect) and the HMI (docs/http.md)
+  listen_address: 127.0.0.1:8080  # plaintext on loopback only; with tls: HTTPS
 backend: sim                      # hardware backend: sim or modbus (docs/backends.md)
 log_level: info                   # debug (one line per call), info, warning, error
 state_dir: /var/lib/d2delta       # written by the server; geometry.json there
