@@ -1,6 +1,10 @@
 // d2fuzz: structure-aware fuzzing of every RPC of d2deltad, in-process.
 //
-//   d2fuzz [--iterations N] [--seed S] [--verbose]
+//   d2fuzz [--iterations N] [--seed S] [--verbose] [--http]
+//
+// With --http the same requests go over the server's HTTP listener (the
+// Connect protocol, docs/http.md) instead, in every encoding and some
+// broken ones (http_fuzz.h); HTTP 500, "internal" or no answer fail.
 //
 // Starts a server on the simulated backend (loopback, a temporary state
 // directory), then calls random methods of every service with random
@@ -52,6 +56,7 @@
 #include "d2delta/v1/robot_service.grpc.pb.h"
 #include "d2delta/v1/workspace_service.grpc.pb.h"
 #include "generator.h"
+#include "http_fuzz.h"
 #include "motion_seeds.h"
 
 namespace {
@@ -167,6 +172,9 @@ int main(int argc, char** argv) {
   app.add_option("--seeded", seeded,
                  "share of calls that are mutated valid motion requests")
       ->check(CLI::Range(0.0, 1.0));
+  bool over_http = false;
+  app.add_flag("--http", over_http,
+               "send the requests over HTTP (Connect) instead of gRPC");
   CLI11_PARSE(app, argc, argv);
 
   namespace server = d2delta::server;
@@ -177,6 +185,7 @@ int main(int argc, char** argv) {
   overrides.listen_address = "127.0.0.1:0";
   overrides.state_dir = state_dir;
   overrides.log_level = "error";
+  if (over_http) overrides.http_listen_address = "127.0.0.1:0";
   absl::StatusOr<d2delta::config::v1::ServerConfig> config =
       server::ParseConfigYaml("", "(fuzz)");
   absl::StatusOr<server::ServerSettings> settings =
@@ -201,6 +210,12 @@ int main(int argc, char** argv) {
   auto channel = grpc::CreateChannel((*srv)->address(),
                                      grpc::InsecureChannelCredentials());
   grpc::GenericStub stub(channel);
+  std::unique_ptr<d2delta::fuzz::HttpFuzzClient> http;
+  if (over_http) {
+    std::string url = (*srv)->http_url();  // "http://host:port/"
+    url = url.substr(7, url.size() - 8);
+    http = std::make_unique<d2delta::fuzz::HttpFuzzClient>(url);
+  }
   auto motion = v1::MotionService::NewStub(channel);
   auto robot = v1::RobotService::NewStub(channel);
   auto debug = v1::DebugService::NewStub(channel);
@@ -301,6 +316,35 @@ int main(int argc, char** argv) {
                         0, static_cast<int>(seeded_methods.size()) - 1))]
                   : methods[static_cast<size_t>(
                         gen.Uniform(0, static_cast<int>(methods.size()) - 1))];
+    if (http != nullptr) {
+      std::unique_ptr<Message> request;
+      if (from_seed) {
+        request = d2delta::fuzz::ValidMotionRequest(m.path, &gen, known, ik);
+        if (gen.Chance(0.5)) gen.Mutate(request.get(), known, 0.15);
+      } else {
+        request.reset(factory.GetPrototype(m.input)->New());
+        gen.Fill(request.get(), known, 0);
+      }
+      std::string code;
+      const std::string failure =
+          http->Call(m.path, m.server_streaming, m.client_streaming, *request,
+                     &gen, &code);
+      ++by_code[code];
+      ++by_method[m.path][code];
+      if (!failure.empty()) {
+        ++failures;
+        std::fprintf(stderr, "d2fuzz: %s\n", failure.c_str());
+        if (verbose) {
+          std::fprintf(stderr, "  request: %.500s\n",
+                       request->ShortDebugString().c_str());
+        }
+      }
+      if (audit->setpoint_audit().violations != 0) {
+        std::fprintf(stderr, "d2fuzz: a bad setpoint reached the drives\n");
+        return 1;
+      }
+      continue;
+    }
     std::vector<grpc::ByteBuffer> requests;
     std::vector<std::string> texts;
     const int n = m.client_streaming ? gen.Uniform(0, 4) : 1;
