@@ -35,6 +35,9 @@ packages=(
   librsvg2-bin
   # Driving the interactive `d2ctl jog` through a pseudo-terminal in tests
   tmux
+  # The web HMI's real-browser test (tests/web: playwright-core drives
+  # Debian's Chromium; npm downloads no browser)
+  chromium
 )
 
 # Node.js and npm (JavaScript example, buf lint). A machine may already carry a
