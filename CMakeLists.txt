@@ -16,6 +16,9 @@ endif()
 
 option(D2DELTA_BUILD_TESTS "Build the tests" ON)
 option(D2DELTA_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(D2DELTA_BUILD_WEB
+  "Build the web HMI and type-check the TypeScript client (node and the npm \
+packages of package-lock.json; left out with a message without them)" ON)
 option(D2DELTA_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(D2DELTA_TSAN
   "ThreadSanitizer build without gRPC (Debian's gRPC and Abseil are not \
@@ -60,6 +63,11 @@ add_subdirectory(calibration)
 add_subdirectory(runtime)
 add_subdirectory(server)
 add_subdirectory(client)
+if(D2DELTA_BUILD_WEB)
+  # Its own binary directory: ${PROJECT_BINARY_DIR}/web is the bundle
+  # (d2deltad's default web root), served and installed as it is.
+  add_subdirectory(web ${PROJECT_BINARY_DIR}/web-cmake)
+endif()
 
 if(D2DELTA_BUILD_TESTS)
   enable_testing()

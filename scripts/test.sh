@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds, and runs the whole test suite.
 #   ./scripts/test.sh          everything CI runs: format, proto lint, C++ tests,
-#                              the JS example, the Python suite against the
-#                              wheel installed in a fresh venv, the sanitizer
+#                              the JS example, the web HMI in Chromium, the
+#                              Python suite against the wheel installed in a
+#                              fresh venv, the sanitizer
 #                              build and its tests, the threaded core tests
 #                              under TSan, a load smoke run, a benchmark smoke
 #                              run with the ratio report, and the container
@@ -80,13 +81,14 @@ if [ "$quick" -eq 0 ]; then
   # per compile): the headers of gRPC, protobuf and Ceres are parsed once
   # per batch instead of once per source, 40 % less compile time; the
   # normal build compiles every source alone, so a missing include still
-  # shows there.
+  # shows there. No web HMI: the normal build's bundle is the one tested.
   # (Its own process group, like the container's preparation.)
   D2DELTA_CCACHE=off setsid nice -n 10 bash -c "source '$ROOT/scripts/common.sh' &&
     configure_and_build '$ROOT/build-asan' -DCMAKE_BUILD_TYPE=Debug \
       -DCMAKE_CXX_FLAGS_DEBUG=-g1 -DD2DELTA_SANITIZE=ON \
       -DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=16 \
-      -DD2DELTA_BUILD_BENCHMARKS=OFF -DD2DELTA_BUILD_CALIBRATION_TESTS=OFF" \
+      -DD2DELTA_BUILD_BENCHMARKS=OFF -DD2DELTA_BUILD_CALIBRATION_TESTS=OFF \
+      -DD2DELTA_BUILD_WEB=OFF" \
     >"$BUILD_DIR/asan-build.log" 2>&1 &
   asan_pid=$!
   echo "build-asan: compiling in the background at nice 10 ($BUILD_DIR/asan-build.log)"
@@ -100,6 +102,12 @@ step "JavaScript example (Node, @grpc/grpc-js)"
 start_server
 node "$ROOT/client/js/example.js" "$SERVER_TARGET"
 stop_server
+
+# Its own servers (one with tokens); the bundle of build/web (the build's
+# d2delta_web target) and its size gate. With CI=true a missing Chromium,
+# bundle or server fails instead of skipping (docs/testing.md).
+step "web HMI in a real browser (tests/web: playwright-core, Debian's Chromium)"
+(cd "$ROOT" && D2DELTA_BUILD_DIR="$BUILD_DIR" node --test tests/web/)
 
 if [ "$quick" -eq 0 ]; then
   # The whole Python suite once, against the package as users install it:
