@@ -207,7 +207,7 @@ describe("web HMI (Chromium)", { skip }, () => {
     await page.click("#motions-body tr[data-motion] button");
     await page.waitForSelector("#record-summary");
     assert.ok(Number(await page.getAttribute("#record-summary", "data-samples")) > 10);
-    assert.equal(await page.locator("#record-detail .chart").count(), 4);
+    assert.equal(await page.locator("#record-detail .chart").count(), 7);  // X, Y of p, v, a; the error
     // Downloaded as the operator would (the page's CSP allows no fetch of its blob: URL).
     const [download] = await Promise.all([page.waitForEvent("download"), page.click("#csv-link")]);
     assert.match(download.suggestedFilename(), /^motion-\d+\.csv$/);

@@ -1,6 +1,6 @@
 // The d2delta HMI: login, then the live view, the always-visible controls
 // and the pages (points and moves, records, calibration). docs/hmi.md.
-import { describeError, roleName } from "@d2delta/client";
+import { Role, describeError, roleName } from "@d2delta/client";
 import { getToken, setToken, workspace } from "./api.js";
 import { buildCalibration } from "./calibration_panel.js";
 import { buildControls } from "./controls.js";
@@ -71,6 +71,12 @@ function showRole(): void {
   r.textContent = roleName(store.role);
   r.title = store.roleSource;
   r.dataset["role"] = roleName(store.role);
+  // Said once in words too: a tooltip is not seen on a touch screen.
+  const note = byId("role-note");
+  note.hidden = store.role >= Role.ADMIN;
+  note.textContent = store.role < Role.OPERATOR
+    ? "Observer: this login may watch, plan and Stop; the other controls need an operator's token."
+    : "Operator: applying calibrations, work frames and the tool offset need an admin's token.";
 }
 
 async function login(): Promise<boolean> {

@@ -50,7 +50,8 @@ function chart(uPlot: UPlot, root: HTMLElement, title: string, unit: string, t: 
                series: [string, number[]][], dashedPlanned = true): void {
   const box = el("div", { cls: "chart" });
   root.append(box);
-  const width = Math.max(300, Math.min(720, root.clientWidth - 20));
+  // Two charts a row.
+  const width = Math.max(300, Math.min(680, root.clientWidth / 2 - 24));
   new uPlot({
     title, width, height: 200,
     scales: { x: { time: false } },
@@ -64,26 +65,26 @@ function chart(uPlot: UPlot, root: HTMLElement, title: string, unit: string, t: 
 
 async function plots(root: HTMLElement, rec: GetExecutionRecordResponse): Promise<void> {
   const uPlot = await loadUPlot();
+  const grid = el("div", { cls: "charts" });
+  root.append(grid);
   const s = rec.samples;
   const t = s.map((x) => x.timeS);
   const pick = (f: (x: (typeof s)[number]) => number | undefined) => s.map((x) => f(x) ?? NaN);
-  chart(uPlot, root, "Position", "mm", t, [
-    ["planned x", pick((x) => x.plannedTool?.position?.xMm)], ["measured x", pick((x) => x.measuredTool?.position?.xMm)],
-    ["planned y", pick((x) => x.plannedTool?.position?.yMm)], ["measured y", pick((x) => x.measuredTool?.position?.yMm)],
-  ]);
-  chart(uPlot, root, "Velocity", "mm/s", t, [
-    ["planned vx", pick((x) => x.plannedTool?.velocity?.vxMmPerS)], ["measured vx", pick((x) => x.measuredTool?.velocity?.vxMmPerS)],
-    ["planned vy", pick((x) => x.plannedTool?.velocity?.vyMmPerS)], ["measured vy", pick((x) => x.measuredTool?.velocity?.vyMmPerS)],
-  ]);
-  chart(uPlot, root, "Acceleration", "mm/s²", t, [
-    ["planned ax", pick((x) => x.plannedTool?.acceleration?.axMmPerS2)], ["measured ax", pick((x) => x.measuredTool?.acceleration?.axMmPerS2)],
-    ["planned ay", pick((x) => x.plannedTool?.acceleration?.ayMmPerS2)], ["measured ay", pick((x) => x.measuredTool?.acceleration?.ayMmPerS2)],
-  ]);
+  const pair = (title: string, unit: string, planned: (x: (typeof s)[number]) => number | undefined,
+                measured: (x: (typeof s)[number]) => number | undefined) =>
+    chart(uPlot, grid, title, unit, t, [["planned", pick(planned)], ["measured", pick(measured)]]);
+  // As the paper's Figures 7-12: X and Y of position, velocity and acceleration.
+  pair("X position", "mm", (x) => x.plannedTool?.position?.xMm, (x) => x.measuredTool?.position?.xMm);
+  pair("Y position", "mm", (x) => x.plannedTool?.position?.yMm, (x) => x.measuredTool?.position?.yMm);
+  pair("X velocity", "mm/s", (x) => x.plannedTool?.velocity?.vxMmPerS, (x) => x.measuredTool?.velocity?.vxMmPerS);
+  pair("Y velocity", "mm/s", (x) => x.plannedTool?.velocity?.vyMmPerS, (x) => x.measuredTool?.velocity?.vyMmPerS);
+  pair("X acceleration", "mm/s²", (x) => x.plannedTool?.acceleration?.axMmPerS2, (x) => x.measuredTool?.acceleration?.axMmPerS2);
+  pair("Y acceleration", "mm/s²", (x) => x.plannedTool?.acceleration?.ayMmPerS2, (x) => x.measuredTool?.acceleration?.ayMmPerS2);
   const err = s.map((x) => {
     const p = x.plannedTool?.position, m = x.measuredTool?.position;
     return p && m ? Math.hypot(p.xMm - m.xMm, p.yMm - m.yMm) : NaN;
   });
-  chart(uPlot, root, "Following error (|planned - measured| of the tool)", "mm", t, [["error", err]], false);
+  chart(uPlot, grid, "Following error |planned - measured| of the tool", "mm", t, [["error", err]], false);
 }
 
 function motionRow(m: MotionStatus, open: (id: bigint) => void): HTMLTableRowElement {
