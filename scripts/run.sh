@@ -12,6 +12,7 @@ set -euo pipefail
 source "$(dirname "$0")/common.sh"
 step "dependencies"
 ensure_deps
+ensure_npm  # the web HMI's build (docs/hmi.md)
 step "build ($BUILD_DIR)"
 configure_and_build "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo
 http=(--http-listen 127.0.0.1:8080)
