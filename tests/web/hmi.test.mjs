@@ -160,6 +160,41 @@ describe("web HMI (Chromium)", { skip }, () => {
     assert.ok(up.y - rest.y > 1, `y rose by the keyboard: ${rest.y} -> ${up.y}`);
   });
 
+  test("joint jog, the speed override", async () => {
+    await page.selectOption("#jog-mode", { label: "Joint (θ1, θ4)" });
+    const before = f(f(await atRest(server.url), "measured_joints", {}), "theta1_rad");
+    await hold(page, server.url, "#jog-right", 500);  // θ1 +
+    const after = f(f(await atRest(server.url), "measured_joints", {}), "theta1_rad");
+    assert.ok(after - before > 0.01, `theta1 rose: ${before} -> ${after}`);
+    await page.selectOption("#jog-mode", { label: "Cartesian (x, y mm)" });
+
+    await page.locator("#override").fill("50");
+    await until("override 50 %", async () => f(await robotState(server.url), "speed_override_percent") === 50);
+    await page.locator("#override").fill("100");
+    await until("override 100 %", async () => f(await robotState(server.url), "speed_override_percent") === 100);
+  });
+
+  test("taught points: teach, rename, line to (previewed), delete", async () => {
+    await page.fill("#teach-name", "pick");
+    await page.click("#btn-teach");
+    await page.waitForSelector('#points-body tr[data-point="pick"]');
+    const listed = f(await call(server.url, "CellService", "ListTaughtPoints", {}), "points", []);
+    assert.deepEqual(listed.map((p) => f(p, "point_id", "")), ["pick"]);
+    await page.fill('#points-body tr[data-point="pick"] input.rename', "pick-a");
+    await page.click('#points-body tr[data-point="pick"] button:has-text("Rename")');
+    await page.waitForSelector('#points-body tr[data-point="pick-a"]');
+    await page.click('#points-body tr[data-point="pick-a"] button:has-text("Line to")');
+    await page.waitForSelector("#plan-summary");
+    assert.match(await page.textContent("#plan-summary"), /line to pick-a/);
+    await page.click('#points-body tr[data-point="pick-a"] button:has-text("Delete")');
+    await page.waitForSelector('#points-body tr[data-point="pick-a"]', { state: "detached" });
+    // A name the server refuses: its message and reason are shown.
+    await page.fill("#teach-name", "Bad Name");
+    await page.click("#btn-teach");
+    await page.waitForFunction(() => document.getElementById("last-error").dataset.reason === "INVALID_VALUE");
+    assert.match(await page.textContent("#last-error-text"), /CreateTaughtPoint: INVALID_ARGUMENT: .*reason INVALID_VALUE/);
+  });
+
   test("a plan preview shows the server's plan, and the move runs to its end", async () => {
     await page.selectOption("#move-kind", "linear");
     await page.fill("#move-x", "20");
