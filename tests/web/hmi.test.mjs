@@ -93,7 +93,14 @@ describe("web HMI (Chromium)", { skip }, () => {
   const latencies = [];
 
   before(async () => {
-    server = await startServer({ binary: D2DELTAD, webRoot: WEB });
+    // A 1 s deadman instead of 200 ms: the page sends every 50 ms either
+    // way, and a loaded CI machine (the sanitizer build compiles beside this
+    // step) must not end a held jog by a late timer. The deadman test
+    // below still sees the deadman end the jog.
+    const dir = mkdtempSync(join(tmpdir(), "d2delta-web-config-"));
+    const config = join(dir, "d2deltad.yaml");
+    writeFileSync(config, "motion:\n  jog:\n    timeout: 1s\n");
+    server = await startServer({ binary: D2DELTAD, webRoot: WEB, args: ["--config", config] });
     browser = await launch();
     context = await browser.newContext({ viewport: { width: 1400, height: 1000 } });
   });
