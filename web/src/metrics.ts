@@ -6,6 +6,8 @@ export interface HmiMetrics {
   firstFrameMs: number | null;
   /** Date.now() at drawing minus the state's time, per drawn state, ms. */
   latenciesMs: number[];
+  /** Date.now() on arrival minus the state's time, per streamed state, ms. */
+  arrivalLatenciesMs: number[];
   framesDrawn: number;
   statesDrawn: number;
   jogId: string;
@@ -14,7 +16,7 @@ export interface HmiMetrics {
 }
 
 export const metrics: HmiMetrics = {
-  firstFrameMs: null, latenciesMs: [], framesDrawn: 0, statesDrawn: 0,
+  firstFrameMs: null, latenciesMs: [], arrivalLatenciesMs: [], framesDrawn: 0, statesDrawn: 0,
   jogId: "", leaseId: "", jogEndReason: "",
 };
 

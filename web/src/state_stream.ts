@@ -2,9 +2,10 @@
 // connections per host among all tabs, so every other panel polls by unary
 // calls. Reconnects with exponential back-off (0.25 s to 5 s) after an
 // error, and after 2 s of silence (a stalled connection that never errs).
-import { durationFromMs } from "@bufbuild/protobuf/wkt";
+import { durationFromMs, timestampMs } from "@bufbuild/protobuf/wkt";
 import { formatError, type RobotState } from "@d2delta/client";
 import { motion } from "./api.js";
+import { metrics } from "./metrics.js";
 import { store, type Connection } from "./store.js";
 
 const INTERVAL_MS = 20;  // 50 Hz: above the 30 Hz the live view draws at least
@@ -57,6 +58,9 @@ export async function runStateStream(): Promise<void> {
         last = performance.now();
         if (gen !== generation) break;
         if (!r.state) continue;
+        if (r.state.time && metrics.arrivalLatenciesMs.length < 20000) {
+          metrics.arrivalLatenciesMs.push(Date.now() - timestampMs(r.state.time));
+        }
         backoff = BACKOFF_MIN_MS;
         setConnection("live", "");
         store.state = r.state;
