@@ -249,7 +249,9 @@ describe("web HMI (Chromium)", { skip }, () => {
     await page.click("#motions-body tr[data-motion] button");
     await page.waitForSelector("#record-summary");
     assert.ok(Number(await page.getAttribute("#record-summary", "data-samples")) > 10);
-    assert.equal(await page.locator("#record-detail .chart").count(), 7);  // X, Y of p, v, a; the error
+    // X and Y of position, velocity, acceleration; the error (uPlot's chunk loads with the first).
+    await page.waitForFunction(() => document.querySelectorAll("#record-detail .chart canvas").length === 7,
+      null, { timeout: 20000 });
     // Downloaded as the operator would (the page's CSP allows no fetch of its blob: URL).
     const [download] = await Promise.all([page.waitForEvent("download"), page.click("#csv-link")]);
     assert.match(download.suggestedFilename(), /^motion-\d+\.csv$/);

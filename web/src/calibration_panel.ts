@@ -139,7 +139,7 @@ export function buildCalibration(root: HTMLElement, isOpen: () => boolean): { re
         const g = v.geometry;
         versionsBody.append(el("tr", {},
           el("td", { text: `${v.version}${v.current ? " (current)" : ""}` }), el("td", { text: v.source }),
-          el("td", { text: v.applyTime ? timestampDate(v.applyTime).toLocaleString() : "-" }),
+          el("td", { text: v.applyTime && v.applyTime.seconds !== 0n ? timestampDate(v.applyTime).toLocaleString() : "-" }),
           el("td", { text: g ? `L1 ${fmt(g.l1Mm, 3)}, L2 ${fmt(g.l2Mm, 3)}, L3 ${fmt(g.l3Mm, 3)}, L4 ${fmt(g.l4Mm, 3)}, L5 ${fmt(g.l5Mm, 3)}, L6 ${fmt(g.l6Mm, 3)}` : "" }),
           el("td", {}, rb)));
       }
