@@ -306,6 +306,23 @@ describe("web HMI (Chromium)", { skip }, () => {
     assert.match(f(end, "end_reason", ""), /deadman/);
   });
 
+  test("the network drops mid-jog: the updates stop, the deadman brakes, the lease lapses", async () => {
+    await page.bringToFront();
+    await page.click("#btn-acquire");
+    await page.waitForSelector("#btn-release:not([disabled])");
+    await page.locator("#jog-down").hover();
+    await page.mouse.down();
+    await until("jogging", async () => speed(await robotState(server.url)) > 1);
+    await context.setOffline(true);
+    await atRest(server.url);
+    await page.waitForFunction(() => /UpdateJog \(jog \d+ ended; press again\)/.test(document.getElementById("messages").textContent));
+    // No renewal gets through either: after its time to live the page lets the lease go.
+    await page.waitForFunction(() => /RenewLease \(no answer/.test(document.getElementById("messages").textContent));
+    await page.mouse.up();
+    await context.setOffline(false);
+    await page.waitForSelector("#btn-acquire:not([disabled])", { timeout: 20000 });
+  });
+
   test("two open tabs, and Stop from the other one still goes through", async () => {
     await page.bringToFront();
     await page.click("#btn-acquire");
@@ -332,6 +349,19 @@ describe("web HMI (Chromium)", { skip }, () => {
     });
     assert.equal(f(m, "outcome"), "MOTION_OUTCOME_STOPPED");
     await other.close();
+  });
+
+  test("the server restarts: the page shows it, reconnects its stream and carries on", async () => {
+    const port = new URL(server.url).port;
+    await server.stop();
+    await page.waitForFunction(() => document.getElementById("connection").dataset.connection === "reconnecting",
+      null, { timeout: 20000 });
+    server = await startServer({ binary: D2DELTAD, webRoot: WEB, httpListen: `127.0.0.1:${port}` });
+    await page.waitForFunction(() => document.getElementById("connection").dataset.connection === "live",
+      null, { timeout: 30000 });
+    // The new server's state: a fresh controller, DISABLED, nobody's lease.
+    await page.waitForFunction(() => document.getElementById("status-panel").dataset.state === "DISABLED");
+    await page.waitForSelector("#btn-acquire:not([disabled])", { timeout: 20000 });
   });
 });
 

@@ -7,10 +7,10 @@ import { tmpdir } from "node:os";
 import { join } from "node:path";
 
 /** Starts d2deltad with --http-listen 127.0.0.1:0; resolves once both listeners are up. */
-export async function startServer({ binary, webRoot, args = [] }) {
+export async function startServer({ binary, webRoot, args = [], httpListen = "127.0.0.1:0" }) {
   const stateDir = mkdtempSync(join(tmpdir(), "d2delta-web-"));
   const proc = spawn(binary, ["--listen", "127.0.0.1:0", "--state-dir", stateDir,
-    "--http-listen", "127.0.0.1:0", "--web-root", webRoot, ...args],
+    "--http-listen", httpListen, "--web-root", webRoot, ...args],
     { stdio: ["ignore", "pipe", "pipe"] });
   let out = "", err = "";
   proc.stderr.on("data", (d) => { err += d; });

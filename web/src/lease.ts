@@ -5,6 +5,7 @@
 // tab dies, the lease lapses within its ttl and the server stops the
 // robot (docs/motion.md).
 import { durationFromMs, durationMs } from "@bufbuild/protobuf/wkt";
+import { describeError } from "@d2delta/client";
 import { motion } from "./api.js";
 import { info, showError } from "./messages.js";
 import { store } from "./store.js";
@@ -31,8 +32,14 @@ async function renew(): Promise<void> {
     if (store.lease?.leaseId === lease.leaseId && r.lease) store.lease = r.lease;
     lastRenew = performance.now();
   } catch (error) {
-    if (store.lease?.leaseId === lease.leaseId) {
-      showError("RenewLease (the lease is lost)", error);
+    // The server's answer (a reason: LEASE_EXPIRED, LEASE_TAKEN, ...) ends
+    // the lease; a renewal that did not get through (the network) is tried
+    // again until the lease's time to live has passed since the last good
+    // one: then the server has let it lapse and stopped the robot.
+    const answered = describeError(error).reasonName !== "";
+    const lapsed = performance.now() - lastRenew > ttlMs();
+    if (store.lease?.leaseId === lease.leaseId && (answered || lapsed)) {
+      showError(answered ? "RenewLease (the lease is lost)" : "RenewLease (no answer within the lease's time to live: it has lapsed)", error);
       drop();
     }
   } finally {
