@@ -141,6 +141,13 @@ describe("web HMI (Chromium)", { skip }, () => {
     const name = f(s, "controller_state", "").replace("CONTROLLER_STATE_", "");
     await page.waitForFunction((n) => document.getElementById("status-panel").dataset.state === n, name);
     assert.equal(await page.textContent("#role"), "admin");  // authentication off: everyone is admin
+    const rate = await page.evaluate(async () => {
+      const m = window.__d2hmi, f0 = m.framesDrawn, s0 = m.statesDrawn, t0 = performance.now();
+      await new Promise((r) => setTimeout(r, 1000));
+      const dt = (performance.now() - t0) / 1000;
+      return { fps: (m.framesDrawn - f0) / dt, sps: (m.statesDrawn - s0) / dt };
+    });
+    console.log(`live view: ${rate.fps.toFixed(0)} frames/s drawing ${rate.sps.toFixed(0)} new states/s (not gated)`);
     await shot(page, "live");
   });
 
@@ -303,6 +310,7 @@ describe("web HMI (Chromium)", { skip }, () => {
     await atRest(server.url);
     // The session's summary, asked for after the fact: how it ended.
     const end = await call(server.url, "MotionService", "EndJog", { lease_id: leaseId, jog_id: jogId });
+    console.log(`closed tab's jog: ${f(end, "end_reason", "")}`);
     assert.match(f(end, "end_reason", ""), /deadman/);
   });
 
