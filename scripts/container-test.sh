@@ -139,6 +139,8 @@ fi
 # --- build ---------------------------------------------------------------------
 step "image build (deploy/Containerfile; the apt layer is cached)"
 build_start=$SECONDS
+# The HMI bundle the host built (the build stage has no npm of ours).
+"$ROOT/scripts/stage-web.sh"
 # The host build's compiler cache (scripts/common.sh): the build stage's
 # compile reuses its objects. The mount is not part of any layer.
 mkdir -p "$CCACHE_DIR"
@@ -189,6 +191,7 @@ TARGET=127.0.0.1:$PORT
 D2CTL="$BUILD_DIR/bin/d2ctl"
 pm volume create "$VOLUME" >/dev/null
 MPORT=$("$PYTHON" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+HPORT=$("$PYTHON" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 # The image's config (0.0.0.0:50051 and 0.0.0.0:9464) on the host's network
 # would take the host's ports: listen on free loopback ports instead.
 # CAP_SYS_NICE and an rtprio limit give the loop SCHED_FIFO.
@@ -197,7 +200,7 @@ run_container() {
   local common=(-d --name "$NAME" --network host "${SECRET_MOUNTS[@]}"
                 -v "$VOLUME:/var/lib/d2delta" -e D2DELTA_HEALTH_TARGET="$TARGET")
   local args=(--config /etc/d2delta/d2deltad.yaml --listen "$TARGET"
-              --metrics "127.0.0.1:$MPORT")
+              --metrics "127.0.0.1:$MPORT" --http-listen "127.0.0.1:$HPORT")
   pm run "${common[@]}" --cap-add SYS_NICE --ulimit rtprio=99:99 \
     "$IMAGE" "${args[@]}" >/dev/null 2>&1 ||
   { pm rm -f "$NAME" >/dev/null 2>&1 || true
@@ -240,6 +243,31 @@ echo "plaintext: refused; no token: UNAUTHENTICATED"
 step "FK and IK through d2ctl from the host"
 "$D2CTL" --target "$TARGET" fk 0.2 -0.1
 "$D2CTL" --target "$TARGET" ik 10 -150
+
+step "the HMI and HTTP/JSON over HTTPS (the same certificate and tokens)"
+HPORT=$HPORT "$PYTHON" - <<'EOF'
+import json, os, ssl, urllib.error, urllib.request
+ctx = ssl.create_default_context(cafile=os.environ["D2DELTA_TLS_CA"])
+base = f"https://localhost:{os.environ['HPORT']}/"
+page = urllib.request.urlopen(base, timeout=10, context=ctx).read().decode()
+assert "<script" in page and "app.js" in page, page[:300]
+def fk(token):
+    req = urllib.request.Request(
+        base + "d2delta.v1.KinematicsService/ForwardKinematics",
+        data=json.dumps({"joints": {"theta1_rad": 0.2, "theta4_rad": -0.1}}).encode(),
+        headers={"Content-Type": "application/json",
+                 **({"Authorization": f"Bearer {token}"} if token else {})})
+    return json.loads(urllib.request.urlopen(req, timeout=10, context=ctx).read())
+tool = fk(os.environ["D2DELTA_TOKEN"])["configuration"]["tool"]
+# paper-notes' reference: FK(0.2, -0.1) = (-4.801082059, -124.382498598) mm
+assert abs(tool["x_mm"] + 4.801082059) < 1e-6 and abs(tool["y_mm"] + 124.382498598) < 1e-6, tool
+try:
+    fk(None)
+    raise SystemExit("HTTP without a token was served")
+except urllib.error.HTTPError as e:
+    assert e.code == 401, e.code
+print(f"HMI page served ({len(page)} bytes); FK over HTTPS {tool}; no token: 401")
+EOF
 
 step "a calibration applied, then the container restarted"
 D2DELTA_TARGET=$TARGET "$PYTHON" - <<'EOF'

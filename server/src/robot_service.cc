@@ -12,7 +12,8 @@ grpc::ServerUnaryReactor* RobotServiceImpl::GetRobotInfo(
     grpc::CallbackServerContext* ctx, const v1::GetRobotInfoRequest* request,
     v1::GetRobotInfoResponse* response) {
   return internal::Unary(
-      ctx, sc_, "GetRobotInfo", *request, response, [&]() -> absl::Status {
+      ctx, sc_, "GetRobotInfo", *request, response,
+      [&](const Caller& caller) -> absl::Status {
         *response->mutable_geometry() = ToProto(sc_.geometry->Get()->spec());
         *response->mutable_nominal_geometry() =
             ToProto(sc_.settings->nominal_geometry.spec());
@@ -34,6 +35,10 @@ grpc::ServerUnaryReactor* RobotServiceImpl::GetRobotInfo(
           response->set_realtime_scheduler(
               sc_.motion->controller().realtime_report());
         }
+        response->set_caller_name(caller.name);
+        // Role and v1::Role share their numbering (observer 1 ... admin 3).
+        response->set_caller_role(static_cast<v1::Role>(caller.role));
+        response->set_authentication_enabled(sc_.access->enabled());
         return absl::OkStatus();
       });
 }

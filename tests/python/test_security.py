@@ -25,6 +25,7 @@ import connect_http
 from conftest import BUILD, ROOT, ServerProcess, skip_or_fail
 
 import d2delta  # noqa: E402  (conftest puts the package on sys.path)
+from d2delta.v1 import access_pb2
 from d2delta.v1 import calibration_service_pb2
 from d2delta.v1 import cell_service_pb2
 from d2delta.v1 import debug_service_pb2
@@ -277,6 +278,32 @@ def test_the_role_walk_over_http_matches_grpc(auth_server):
                 assert code not in ("PERMISSION_DENIED", "UNAUTHENTICATED",
                                     "UNIMPLEMENTED", "INTERNAL", "UNKNOWN"), \
                     (path, role, code)
+
+
+def test_robot_info_names_the_caller_and_its_role(auth_server):
+    role_value = {"observer": access_pb2.ROLE_OBSERVER,
+                  "operator": access_pb2.ROLE_OPERATOR,
+                  "admin": access_pb2.ROLE_ADMIN}
+    for name, (role, token) in TOKENS.items():
+        with d2delta.connect(auth_server.target, token=token) as robot:
+            info = robot.info()
+        assert info.caller_name == name
+        assert info.caller_role == role_value[role], (name, role)
+        assert info.authentication_enabled
+        # The same over HTTP.
+        body = connect_http.call(auth_server.http_url,
+                                 "/d2delta.v1.RobotService/GetRobotInfo",
+                                 token=token)
+        assert body["caller_role"] == access_pb2.Role.Name(role_value[role])
+    s = ServerProcess()
+    try:
+        with d2delta.connect(s.target) as robot:
+            info = robot.info()
+        assert (info.caller_name, info.caller_role,
+                info.authentication_enabled) == (
+                    "anonymous", access_pb2.ROLE_ADMIN, False)
+    finally:
+        s.stop()
 
 
 def test_denials_name_the_caller_and_the_roles_and_are_logged(auth_server):

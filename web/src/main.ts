@@ -12,7 +12,7 @@ import "./metrics.js";
 import { buildMoves } from "./moves.js";
 import { buildPoints, refreshPoints } from "./points.js";
 import { buildRecords } from "./records.js";
-import { checkLogin, discoverRole, LoginError } from "./role.js";
+import { checkLogin, LoginError, roleOf } from "./role.js";
 import { onState, runStateStream, stopStateStream } from "./state_stream.js";
 import { buildStatusPanel } from "./status_panel.js";
 import { store } from "./store.js";
@@ -95,10 +95,8 @@ async function login(): Promise<boolean> {
     // state); the role and the workspace follow, and until the role is
     // known every gated control stays disabled.
     startApp();
-    const [answer] = await Promise.all([
-      discoverRole(),
-      loadWorkspace().catch((e: unknown) => showError("GetWorkspaceBoundary", e)),
-    ]);
+    const answer = roleOf(info);
+    void loadWorkspace().catch((e: unknown) => showError("GetWorkspaceBoundary", e));
     store.role = answer.role;
     store.roleSource = answer.source;
     showRole();

@@ -39,6 +39,8 @@ constexpr char kAllowedHeaders[] =
     "Authorization, X-User-Agent, X-Grpc-Web, Connect-Accept-Encoding, "
     "Connect-Content-Encoding";
 
+constexpr char kJsonUtf8[] = "application/json; charset=utf-8";
+
 void ErrorReply(httplib::Response& res, const grpc::Status& status) {
   res.status = HttpStatusOf(status.error_code());
   res.set_content(ErrorJson(status), "application/json");
@@ -261,8 +263,14 @@ void HttpEndpoint::Route() {
   });
   const std::string& root = options_.http.web_root;
   std::error_code ignored;
-  if (!root.empty() && std::filesystem::is_directory(root, ignored)) {
+  if (!root.empty() &&
+      std::filesystem::is_regular_file(root + "/index.html", ignored)) {
     h.set_mount_point("/", root);
+    // Not "application/javascript", which cpp-httplib brotli-compresses on
+    // every request at its slowest quality (about 0.3 s for the bundle: most
+    // of the first frame's time).
+    h.set_file_extension_and_mimetype_mapping(
+        "js", "application/javascript; charset=utf-8");
   } else {
     h.Get("/", [](const httplib::Request&, httplib::Response& res) {
       res.set_content(kNoHmiPage, "text/html; charset=utf-8");
@@ -396,8 +404,12 @@ void HttpEndpoint::Unary(const MethodInfo& info, const CallRequest& base,
     return;
   }
   res.status = 200;
-  res.set_content(
-      *out, codec == Codec::kJson ? "application/json" : "application/proto");
+  // With a charset, which Connect allows: cpp-httplib then leaves the body
+  // uncompressed (it compresses "application/json" exactly, with brotli at
+  // its slowest quality when the browser accepts it: 100+ ms for a large
+  // batch answer).
+  res.set_content(*out,
+                  codec == Codec::kJson ? kJsonUtf8 : "application/proto");
 }
 
 void HttpEndpoint::Stream(const MethodInfo& info, const CallRequest& base,
