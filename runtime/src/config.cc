@@ -1,5 +1,6 @@
 #include "d2delta/runtime/config.h"
 
+#include <arpa/inet.h>
 #include <google/protobuf/util/json_util.h>
 #include <yaml-cpp/yaml.h>
 
@@ -114,7 +115,12 @@ bool IsLoopbackAddress(const std::string& listen_address) {
   if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
     host = host.substr(1, host.size() - 2);
   }
-  return host == "localhost" || host == "::1" || absl::StartsWith(host, "127.");
+  if (host == "localhost" || host == "::1") return true;
+  // An IPv4 address in 127.0.0.0/8, parsed: "127.0.0.1.example.com" is a
+  // name anyone can point elsewhere.
+  in_addr v4{};
+  return inet_pton(AF_INET, host.c_str(), &v4) == 1 &&
+         (ntohl(v4.s_addr) >> 24) == 127;
 }
 
 absl::StatusOr<ServerSettings> ResolveSettings(

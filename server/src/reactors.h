@@ -19,6 +19,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/string_view.h"
+#include "absl/strings/strip.h"
 #include "absl/time/clock.h"
 #include "d2delta/server/access.h"
 #include "d2delta/server/rpc_metrics.h"
@@ -119,9 +120,12 @@ class CallRecord {
 inline std::string ClientKey(const Caller& caller, const std::string& peer,
                              bool authenticated) {
   if (authenticated) return "caller " + caller.name;
-  if (absl::StartsWith(peer, "unix:")) return peer;
-  const size_t colon = peer.rfind(':');
-  return colon == std::string::npos ? peer : peer.substr(0, colon);
+  // A machine is one client over gRPC and HTTP alike (PeerOf: "http:...").
+  absl::string_view p = peer;
+  absl::ConsumePrefix(&p, "http:");
+  if (absl::StartsWith(p, "unix:")) return std::string(p);
+  const size_t colon = p.rfind(':');
+  return std::string(colon == absl::string_view::npos ? p : p.substr(0, colon));
 }
 
 /// A streaming call that may start: its caller, and its place in the

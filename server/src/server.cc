@@ -212,11 +212,8 @@ absl::Status Server::StartHttp() {
       http::HttpEndpoint::Start(options, bridge_.get(), log_);
   if (!endpoint.ok()) return endpoint.status();
   http_ = *std::move(endpoint);
+  http_url_ = http_->url();
   return absl::OkStatus();
-}
-
-std::string Server::http_url() const {
-  return http_ != nullptr ? http_->url() : "";
 }
 
 void Server::Shutdown(absl::Duration grace) {
@@ -235,11 +232,22 @@ void Server::Shutdown(absl::Duration grace) {
   if (http_ != nullptr) http_->BeginShutdown();
   server_->Shutdown(std::chrono::system_clock::now() +
                     absl::ToChronoMilliseconds(grace));
-  // Every call has ended: the listener's threads can be joined.
-  http_.reset();
   // After the calls: a controlled stop (category 1) of anything still
-  // moving, then the backend closes.
+  // moving, then the backend closes (before the HTTP threads are joined:
+  // nothing there may delay the robot).
   if (runtime_ != nullptr) runtime_->Shutdown();
+  // Every call has ended: the listener's threads can be joined, for at most
+  // 1 s (kept-alive connections end within their 1 s timeout). A client
+  // trickling a request could hold its thread longer: then the endpoint
+  // and its bridge are left to the exiting process.
+  if (http_ != nullptr && !http_->Stop(std::chrono::milliseconds(1000))) {
+    log_->Warning("http",
+                  "a connection was still busy 1 s after shutdown: "
+                  "its thread is left to the exiting process");
+    (void)http_.release();
+    (void)bridge_.release();
+  }
+  http_.reset();
 }
 
 void Server::Wait() {

@@ -165,14 +165,13 @@ def test_unknown_methods_content_types_and_sizes(web):
     # A server stream wants the streaming content type.
     status, _, raw = ch.post(web.http_url, STATE, b"{}")
     assert status == 415 and b"application/connect+json" in raw
-    # Bodies may be compressed with gzip (or br, deflate); others: 415.
+    # Request bodies are not compressed: cpp-httplib would inflate them
+    # without a bound (a gzip bomb). Refused before the body is read.
     body = gzip.compress(b'{"tool": {"x_mm": 0, "y_mm": -160}}')
-    status, _, raw = ch.post(web.http_url, IK, body,
-                             extra_headers={"Content-Encoding": "gzip"})
-    assert status == 200 and json.loads(raw)["solutions"]
-    status, _, raw = ch.post(web.http_url, IK, b"{}",
-                             extra_headers={"Content-Encoding": "zstd"})
-    assert status in (400, 415)  # cpp-httplib's answer
+    for encoding in ("gzip", "br", "zstd"):
+        status, _, raw = ch.post(web.http_url, IK, body,
+                                 extra_headers={"Content-Encoding": encoding})
+        assert status == 415 and b"identity only" in raw, (encoding, raw)
     # Larger than the limit (4 x limits.max_receive_message_bytes, 32 MiB):
     # refused before it is parsed.
     huge = b'{"points": [' + b"{}," * (12 << 20) + b"{}]}"
@@ -185,6 +184,29 @@ def test_unknown_methods_content_types_and_sizes(web):
         pass  # the server may close the connection while we still send
     # Still serving.
     assert ch.call(web.http_url, FK, {"joints": {}})["configuration"]
+
+
+def raw_exchange(url, request):
+    port = port_of(url)
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as c:
+        c.sendall(request)
+        reply = b""
+        while chunk := c.recv(65536):
+            reply += chunk
+    return reply
+
+
+def test_bodies_need_a_length(web):
+    # Without Content-Length cpp-httplib would read a body of any size.
+    chunked = (f"POST {IK} HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+               "Content-Type: application/json\r\n"
+               "Transfer-Encoding: chunked\r\n\r\n"
+               "2\r\n{}\r\n0\r\n\r\n").encode()
+    assert raw_exchange(web.http_url, chunked).startswith(b"HTTP/1.1 501")
+    unsized = (f"POST {IK} HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+               "Content-Type: application/json\r\nConnection: close\r\n"
+               "\r\n{}").encode()
+    assert raw_exchange(web.http_url, unsized).startswith(b"HTTP/1.1 411")
 
 
 def test_timeouts_come_from_connect_timeout_ms(web):
@@ -366,6 +388,14 @@ def test_a_foreign_host_name_is_refused_on_loopback(web):
         urllib.request.urlopen(req, timeout=5)
     assert e.value.code == 421
     port = port_of(web.http_url)
+    # A name that only starts like a loopback address is a name.
+    req = urllib.request.Request(
+        web.http_url.rstrip("/") + FK, data=b"{}",
+        headers={"Content-Type": "application/json",
+                 "Host": f"127.0.0.1.evil.example:{port}"})
+    with pytest.raises(urllib.error.HTTPError) as e:
+        urllib.request.urlopen(req, timeout=5)
+    assert e.value.code == 421
     for host in (f"localhost:{port}", f"127.0.0.1:{port}"):
         req = urllib.request.Request(web.http_url.rstrip("/") + FK,
                                      data=b"{}", headers={
@@ -443,6 +473,13 @@ def test_stream_limit_and_stop_always_finds_a_thread(tmp_path):
         assert err.reason == "TOO_MANY_STREAMS"
         assert err.metadata["limit"] == "2"
         third.close()
+        # A long poll (WaitMotion) holds a thread like a stream: it counts.
+        status, _, raw = ch.post(s.http_url,
+                                 "/d2delta.v1.MotionService/WaitMotion",
+                                 {"motion_id": "1"})
+        assert status == 429, raw
+        assert ch.ConnectError(status, json.loads(raw)).reason == \
+            "TOO_MANY_STREAMS"
         # Stalled clients: 30 connections that never send a request, each
         # holding a thread until the read timeout. Stop still gets one.
         port = port_of(s.http_url)
@@ -514,6 +551,13 @@ def test_sigterm_ends_open_http_streams_and_exits_in_time(tmp_path):
                       log_path=str(tmp_path / "server.log"))
     stream = ch.Stream(s.http_url, STATE, {})
     assert stream.first() is not None
+    # And a kept-alive connection, idle after a call, as browsers keep them.
+    import http.client
+    idle = http.client.HTTPConnection("127.0.0.1", port_of(s.http_url),
+                                      timeout=10)
+    idle.request("POST", FK, body=b"{}",
+                 headers={"Content-Type": "application/json"})
+    assert idle.getresponse().read()
     code, seconds = s.stop(timeout=10)
     assert code == 0
     # The stream was told why it ended.
@@ -522,3 +566,4 @@ def test_sigterm_ends_open_http_streams_and_exits_in_time(tmp_path):
     assert stream.error().code == "unavailable"
     assert stream.error().reason == "SHUTTING_DOWN"
     assert 0.0 <= shutdown_seconds(s.log()) < 3.0
+    idle.close()

@@ -316,7 +316,9 @@ TEST(ConfigTest, PlaintextOffLoopbackNeedsTheExplicitAllowance) {
     EXPECT_TRUE(IsLoopbackAddress(loopback)) << loopback;
   }
   for (const char* open : {"0.0.0.0:1", "[::]:50051", "192.168.1.5:50051",
-                           "cell-pc:50051", "128.0.0.1:1"}) {
+                           "cell-pc:50051", "128.0.0.1:1",
+                           // Names that only look like loopback addresses.
+                           "127.0.0.1.example.com:50051", "127.cell:1"}) {
     EXPECT_FALSE(IsLoopbackAddress(open)) << open;
   }
 }

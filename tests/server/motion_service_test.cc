@@ -371,9 +371,13 @@ TEST_F(MotionServiceTest, OutputEventsFireWhereThePathPassesThem) {
     EXPECT_GE(s_fire, expected_s[i] - 1e-6);
     // At 50 mm/s a cycle (or a late one: at most 5 periods) moves <= 0.25 mm.
     EXPECT_LE(s_fire, expected_s[i] + 0.25 + 1e-6);
+    // The cycle before had not passed it yet, to the resolution of the
+    // record's positions: at the sharp corner (s = 20) the tool creeps to a
+    // stop, so that cycle may lie within 1e-12 mm of it (failed once in CI
+    // with a strict comparison: 20 vs 20).
     if (k > 0) {
       EXPECT_LT(arc_length(rec.samples(k - 1).planned_tool().position()),
-                expected_s[i]);
+                expected_s[i] + 1e-9);
     }
   }
   // Bad events: named, nothing moves.

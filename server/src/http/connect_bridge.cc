@@ -227,7 +227,10 @@ void ConnectStream::OnReadDone(bool ok) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     queue_.push_back(std::move(message));
-    if (queue_.size() < kQueued) {
+    if (closed_) {
+      // Close is ending the call: no read, no hold (Close has looked at
+      // paused_ already and would never release a new one).
+    } else if (queue_.size() < kQueued) {
       more = true;
     } else {
       // Next resumes reading; the hold keeps the call from ending while no
@@ -257,7 +260,7 @@ ConnectStream::Event ConnectStream::Next(std::chrono::milliseconds wait,
     if (queue_.empty()) return done_ ? Event::kEnd : Event::kIdle;
     *message = std::move(queue_.front());
     queue_.pop_front();
-    if (paused_) {
+    if (paused_ && !closed_) {
       paused_ = false;
       resume = true;
     }
@@ -275,15 +278,17 @@ grpc::Status ConnectStream::status() {
 }
 
 void ConnectStream::Close() {
-  ctx_.TryCancel();
   bool release = false;
   {
+    // closed_ and paused_ in one critical section: a read finishing now
+    // either saw closed_ (and starts nothing) or paused already (and its
+    // hold is released here).
     std::lock_guard<std::mutex> lock(mu_);
-    if (paused_) {
-      paused_ = false;
-      release = true;
-    }
+    closed_ = true;
+    release = paused_;
+    paused_ = false;
   }
+  ctx_.TryCancel();
   if (release) RemoveHold();
   std::unique_lock<std::mutex> lock(mu_);
   cv_.wait(lock, [&] { return done_; });

@@ -145,7 +145,7 @@ class ConnectStream final
   std::condition_variable cv_;
   std::deque<std::string> queue_;  // guarded by mu_
   bool paused_ = false;            // guarded by mu_: no read outstanding
-  bool reads_ended_ = false;       // guarded by mu_
+  bool closed_ = false;            // guarded by mu_: Close was called
   bool done_ = false;              // guarded by mu_
   bool tracked_ = false;
   grpc::Status status_;  // guarded by mu_

@@ -1,6 +1,7 @@
 #include "http/elastic_pool.h"
 
 #include <algorithm>
+#include <system_error>
 #include <utility>
 
 namespace d2delta::server::http {
@@ -19,7 +20,11 @@ void ElasticPool::enqueue(std::function<void()> fn) {
   jobs_.push_back(std::move(fn));
   // One idle thread per queued job; if there are fewer, a new thread.
   if (idle_ < jobs_.size() && threads_.size() < max_threads_ && !shutdown_) {
-    threads_.emplace_back([this] { Work(); });
+    try {
+      threads_.emplace_back([this] { Work(); });
+    } catch (const std::system_error&) {
+      // No thread to be had (a pids limit): the job waits for a busy one.
+    }
   }
   cv_.notify_one();
 }

@@ -43,7 +43,7 @@ constexpr char kJsonUtf8[] = "application/json; charset=utf-8";
 
 void ErrorReply(httplib::Response& res, const grpc::Status& status) {
   res.status = HttpStatusOf(status.error_code());
-  res.set_content(ErrorJson(status), "application/json");
+  res.set_content(ErrorJson(status), kJsonUtf8);
 }
 
 // A stream that fails before its first message: HTTP 200 and the error in
@@ -100,10 +100,26 @@ HttpEndpoint::HttpEndpoint(const EndpointOptions& options,
       loopback_(runtime::IsLoopbackAddress(options.http.listen_address)) {}
 
 HttpEndpoint::~HttpEndpoint() {
+  if (!stopped_) Stop(std::chrono::milliseconds::max());
+}
+
+bool HttpEndpoint::Stop(std::chrono::milliseconds max_wait) {
+  stopped_ = true;
   BeginShutdown();
   bridge_->CancelAll();
   if (http_ != nullptr) http_->stop();
-  if (thread_.joinable()) thread_.join();
+  if (!thread_.joinable()) return true;
+  bool done;
+  {
+    std::unique_lock<std::mutex> lock(mu_);
+    done = cv_.wait_for(lock, max_wait, [&] { return listen_done_; });
+  }
+  if (!done) {
+    thread_.detach();
+    return false;
+  }
+  thread_.join();
+  return true;
 }
 
 std::string HttpEndpoint::url() const {
@@ -160,8 +176,13 @@ absl::StatusOr<std::unique_ptr<HttpEndpoint>> HttpEndpoint::Start(
   e->address_ = absl::StrCat(
       host.find(':') != std::string::npos ? absl::StrCat("[", host, "]") : host,
       ":", bound);
-  e->thread_ =
-      std::thread([http = e->http_.get()] { http->listen_after_bind(); });
+  e->thread_ = std::thread([self = e.get()] {
+    // Returns once every connection's thread has ended (the pool joins).
+    self->http_->listen_after_bind();
+    std::lock_guard<std::mutex> lock(self->mu_);
+    self->listen_done_ = true;
+    self->cv_.notify_all();
+  });
   // stop() stops only a running server: wait until it runs, so that a
   // just-started endpoint can be destroyed without hanging.
   for (int i = 0; i < 5000 && !e->http_->is_running(); ++i) {
@@ -181,7 +202,7 @@ bool HttpEndpoint::HostAllowed(const std::string& host_header) const {
     host = host.substr(0, host.rfind(':'));
   }
   return host == "localhost" || host == "[::1]" ||
-         absl::StartsWith(host, "127.");
+         runtime::IsLoopbackAddress(host + ":0");
 }
 
 bool HttpEndpoint::PreRoute(const httplib::Request& req,
@@ -219,6 +240,38 @@ bool HttpEndpoint::PreRoute(const httplib::Request& req,
     }
     return true;
   }
+  // Bodies only with a length, and not compressed: cpp-httplib 0.11.4
+  // enforces set_payload_max_length only on a Content-Length, and would
+  // inflate a compressed body without any bound (a gzip bomb). This runs
+  // after the headers, before the body is read.
+  if (req.method == "POST" || req.method == "PUT" || req.method == "PATCH" ||
+      req.method == "DELETE") {
+    if (req.has_header("Transfer-Encoding")) {
+      res.status = 501;
+      res.set_header("Connection", "close");
+      res.set_content(
+          "a request body must come with Content-Length, not "
+          "Transfer-Encoding\n",
+          "text/plain");
+      return true;
+    }
+    if (!req.has_header("Content-Length")) {
+      res.status = 411;
+      res.set_header("Connection", "close");
+      res.set_content("a request body needs Content-Length\n", "text/plain");
+      return true;
+    }
+    if (!IdentityEncoding(req.get_header_value("Content-Encoding"))) {
+      res.status = 415;
+      res.set_header("Connection", "close");
+      res.set_content(absl::StrCat("Content-Encoding \"",
+                                   req.get_header_value("Content-Encoding"),
+                                   "\": request bodies are not compressed "
+                                   "(identity only)\n"),
+                      "text/plain");
+      return true;
+    }
+  }
   if (closing_) {
     ErrorReply(res, ToGrpcStatus(util::WithErrorInfo(
                         absl::UnavailableError("the server is shutting down"),
@@ -234,9 +287,10 @@ void HttpEndpoint::Route() {
   h.new_task_queue = [max_threads] { return new ElasticPool(4, max_threads); };
   h.set_payload_max_length(options_.max_body_bytes);
   // Jog updates arrive every ~100 ms on one connection for minutes: keep
-  // it open for many requests; an idle one gives its thread back after 5 s.
+  // it open for many requests; an idle one gives its thread back after 1 s
+  // (also the longest a kept-alive connection delays shutdown).
   h.set_keep_alive_max_count(100000);
-  h.set_keep_alive_timeout(5);
+  h.set_keep_alive_timeout(1);
   h.set_read_timeout(5, 0);
   // A stream whose browser stops reading ends after 2 s of blocked writes
   // (its thread is freed, and shutdown is never held longer).
@@ -276,6 +330,26 @@ void HttpEndpoint::Route() {
       res.set_content(kNoHmiPage, "text/html; charset=utf-8");
     });
   }
+}
+
+std::shared_ptr<void> HttpEndpoint::TakeStreamSlot() {
+  if (streams_.fetch_add(1) >= options_.http.max_streams) {
+    streams_.fetch_sub(1);
+    return nullptr;
+  }
+  // Given back when the last holder lets go (a stream's releaser).
+  return std::shared_ptr<void>(static_cast<void*>(this),
+                               [this](void*) { streams_.fetch_sub(1); });
+}
+
+grpc::Status HttpEndpoint::TooManyStreams() const {
+  return ToGrpcStatus(util::Error(
+      absl::ResourceExhaustedError(absl::StrCat(
+          "the HTTP listener has http.max_streams = ",
+          options_.http.max_streams,
+          " streams and waits open; close one (a browser tab needs one)")),
+      util::kReasonTooManyStreams,
+      {{util::kMetaLimit, absl::StrCat(options_.http.max_streams)}}));
 }
 
 void HttpEndpoint::Call(const httplib::Request& req, httplib::Response& res,
@@ -325,7 +399,7 @@ void HttpEndpoint::Call(const httplib::Request& req, httplib::Response& res,
           absl::StrCat(req.path,
                        " changes the robot or the cell (or streams): call it "
                        "with POST; GET is for side-effect-free methods only"));
-      res.set_content(ErrorJson(s), "application/json");
+      res.set_content(ErrorJson(s), kJsonUtf8);
       return;
     }
     const std::string encoding = req.get_param_value("encoding");
@@ -375,8 +449,7 @@ void HttpEndpoint::Call(const httplib::Request& req, httplib::Response& res,
         "text/plain");
     return;
   }
-  // A Content-Encoding (gzip, br, deflate) httplib has undone already; it
-  // answers any other with 415.
+  // (A Content-Encoding was refused before the body was read: PreRoute.)
   Unary(*info, base, req.body, *codec, res);
 }
 
@@ -392,6 +465,15 @@ void HttpEndpoint::Unary(const MethodInfo& info, const CallRequest& base,
   }
   CallRequest call = base;
   call.message = *std::move(message);
+  // A long poll holds its thread like a stream: it counts as one.
+  std::shared_ptr<void> slot;
+  if (info.method->full_name() == "d2delta.v1.MotionService.WaitMotion") {
+    slot = TakeStreamSlot();
+    if (slot == nullptr) {
+      ErrorReply(res, TooManyStreams());
+      return;
+    }
+  }
   UnaryResult result = bridge_->Unary(call);
   if (!result.status.ok()) {
     ErrorReply(res, result.status);
@@ -460,18 +542,9 @@ void HttpEndpoint::Stream(const MethodInfo& info, const CallRequest& base,
   }
   // Each HTTP stream holds a thread: bounded, so that unary calls (Stop)
   // always find one.
-  if (streams_.fetch_add(1) >= options_.http.max_streams) {
-    streams_.fetch_sub(1);
-    StreamErrorReply(
-        res,
-        ToGrpcStatus(util::Error(
-            absl::ResourceExhaustedError(absl::StrCat(
-                "the HTTP listener has http.max_streams = ",
-                options_.http.max_streams,
-                " streams open; close one (a browser tab needs one)")),
-            util::kReasonTooManyStreams,
-            {{util::kMetaLimit, absl::StrCat(options_.http.max_streams)}})),
-        *codec);
+  std::shared_ptr<void> slot = TakeStreamSlot();
+  if (slot == nullptr) {
+    StreamErrorReply(res, TooManyStreams(), *codec);
     return;
   }
   CallRequest call = base;
@@ -479,17 +552,34 @@ void HttpEndpoint::Stream(const MethodInfo& info, const CallRequest& base,
   std::shared_ptr<ConnectStream> stream = bridge_->OpenStream(call);
   const google::protobuf::Descriptor* type = info.method->output_type();
   const Codec c = *codec;
+  // The last message, written again after kResendAfter without one: a
+  // watch that has nothing new (a queued calibration job) would otherwise
+  // never notice that its browser has gone. Watch messages are whole
+  // snapshots, so the copy says nothing new.
+  struct Written {
+    std::string envelope;
+    std::chrono::steady_clock::time_point at;
+  };
+  auto written = std::make_shared<Written>();
   res.status = 200;
   res.set_chunked_content_provider(
       c == Codec::kJson ? "application/connect+json"
                         : "application/connect+proto",
-      [this, stream, type, c](size_t, httplib::DataSink& sink) {
+      [this, stream, type, c, written](size_t, httplib::DataSink& sink) {
+        constexpr auto kResendAfter = std::chrono::seconds(15);
         std::string next;
         // Blocks on the stream's condition variable; the timeout only lets
         // httplib check the socket and its own shutdown between waits.
         switch (stream->Next(std::chrono::milliseconds(250), &next)) {
-          case ConnectStream::Event::kIdle:
-            return true;
+          case ConnectStream::Event::kIdle: {
+            const auto now = std::chrono::steady_clock::now();
+            if (written->envelope.empty() || now - written->at < kResendAfter) {
+              return true;
+            }
+            written->at = now;
+            return sink.write(written->envelope.data(),
+                              written->envelope.size());
+          }
           case ConnectStream::Event::kMessage: {
             absl::StatusOr<std::string> out = EncodeMessage(c, next, type);
             if (!out.ok()) {
@@ -499,8 +589,10 @@ void HttpEndpoint::Stream(const MethodInfo& info, const CallRequest& base,
               sink.done();
               return true;
             }
-            const std::string env = Envelope(0, *out);
-            return sink.write(env.data(), env.size());
+            written->envelope = Envelope(0, *out);
+            written->at = std::chrono::steady_clock::now();
+            return sink.write(written->envelope.data(),
+                              written->envelope.size());
           }
           case ConnectStream::Event::kEnd: {
             grpc::Status status = stream->status();
@@ -519,10 +611,10 @@ void HttpEndpoint::Stream(const MethodInfo& info, const CallRequest& base,
         }
         return false;
       },
-      [this, stream](bool) {
-        // The response ended or the browser went away: the call ends too.
+      [stream, slot](bool) {
+        // The response ended or the browser went away: the call ends too
+        // (and the slot is given back with the last copy of `slot`).
         stream->Close();
-        streams_.fetch_sub(1);
       });
 }
 

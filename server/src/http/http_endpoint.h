@@ -8,7 +8,10 @@
 // Host check on loopback, and a shutdown that wakes every stream.
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -48,8 +51,15 @@ class HttpEndpoint {
   /// "http://host:port/" or "https://...".
   std::string url() const;
   /// Refuses new requests (503) and ends every stream now; the listener
-  /// stays up until destruction.
+  /// stays up until Stop.
   void BeginShutdown();
+  /// Cancels what is left, stops the listener and joins its threads,
+  /// waiting at most `max_wait`. @return false when a thread was still busy
+  /// then (a client trickling its request, which cpp-httplib's per-read
+  /// timeout does not bound): the listener thread is detached, and the
+  /// caller must then leak the endpoint and its bridge (the process is
+  /// exiting). Called by the destructor (without bound) if not before.
+  bool Stop(std::chrono::milliseconds max_wait);
 
  private:
   HttpEndpoint(const EndpointOptions& options, ConnectBridge* bridge,
@@ -61,6 +71,9 @@ class HttpEndpoint {
   void Stream(const MethodInfo& info, const CallRequest& base,
               const httplib::Request& req, httplib::Response& res);
   bool PreRoute(const httplib::Request& req, httplib::Response& res);
+  /// A place among http.max_streams (streams and long polls), or null.
+  std::shared_ptr<void> TakeStreamSlot();
+  grpc::Status TooManyStreams() const;
   bool HostAllowed(const std::string& host) const;
 
   const EndpointOptions options_;
@@ -69,6 +82,10 @@ class HttpEndpoint {
   const bool loopback_;
   std::unique_ptr<httplib::Server> http_;
   std::thread thread_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool listen_done_ = false;  // guarded by mu_
+  bool stopped_ = false;
   std::string address_;
   std::atomic<bool> closing_{false};
   std::atomic<int> streams_{0};

@@ -1,6 +1,7 @@
 #include "http/tls_context.h"
 
 #include <openssl/bio.h>
+#include <openssl/err.h>
 #include <openssl/pem.h>
 #include <openssl/x509.h>
 
@@ -26,9 +27,18 @@ std::unique_ptr<BIO, BioFree> Bio(const std::string& pem) {
 
 }  // namespace
 
+// Never asks for a passphrase on the terminal (the key must be unencrypted:
+// ResolveSettings checked it).
+static int NoPassphrase(char*, int, int, void*) { return 0; }
+
 bool ConfigureTls(SSL_CTX& ctx, const runtime::TlsSettings& tls,
                   std::string* error) {
   SSL_CTX_set_min_proto_version(&ctx, TLS1_2_VERSION);
+  // Without it OpenSSL refuses TLS 1.2 session resumption whenever client
+  // certificates are verified ("session id context uninitialized").
+  static constexpr unsigned char kSessionContext[] = "d2deltad";
+  SSL_CTX_set_session_id_context(&ctx, kSessionContext,
+                                 sizeof(kSessionContext) - 1);
   // The chain: the server's certificate first, then its intermediates.
   auto chain = Bio(tls.cert_pem);
   std::unique_ptr<X509, X509Free> leaf(
@@ -46,9 +56,11 @@ bool ConfigureTls(SSL_CTX& ctx, const runtime::TlsSettings& tls,
       return false;
     }
   }
+  // The loops end on "no start line": not an error for the next caller.
+  ERR_clear_error();
   auto key_bio = Bio(tls.key_pem);
   std::unique_ptr<EVP_PKEY, KeyFree> key(
-      PEM_read_bio_PrivateKey(key_bio.get(), nullptr, nullptr, nullptr));
+      PEM_read_bio_PrivateKey(key_bio.get(), nullptr, NoPassphrase, nullptr));
   if (key == nullptr || SSL_CTX_use_PrivateKey(&ctx, key.get()) != 1 ||
       SSL_CTX_check_private_key(&ctx) != 1) {
     *error = "tls.key_file: the key does not load or does not match";
@@ -67,6 +79,7 @@ bool ConfigureTls(SSL_CTX& ctx, const runtime::TlsSettings& tls,
     SSL_CTX_add_client_CA(&ctx, ca);
     ++loaded;
   }
+  ERR_clear_error();
   if (loaded == 0) {
     *error = "tls.client_ca_file: no certificate loads";
     return false;

@@ -76,7 +76,7 @@ class Server {
   }
   /// "http://host:port/" of the HTTP listener (Connect and the HMI), or ""
   /// when off.
-  std::string http_url() const;
+  std::string http_url() const { return http_url_; }
 
  private:
   Server(const ServerSettings& settings, const Logger* log);
@@ -114,6 +114,7 @@ class Server {
   // After the gRPC server: destroyed first (its calls go through it).
   std::unique_ptr<http::ConnectBridge> bridge_;
   std::unique_ptr<http::HttpEndpoint> http_;
+  std::string http_url_;  // set once at start: read without a lock
   int port_ = 0;
   std::string address_;
   bool shut_down_ = false;
