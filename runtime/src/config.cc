@@ -18,6 +18,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "config_error.h"
 #include "d2delta/backends/builtin_backends.h"
 #include "d2delta/config_yaml/yaml_message.h"
 #include "d2delta/core/kinematics.h"
@@ -32,13 +33,6 @@ namespace d2delta::runtime {
 namespace {
 
 using util::JsonQuote;
-
-absl::Status ConfigError(absl::string_view source, absl::string_view key,
-                         absl::string_view reason) {
-  return util::WithErrorInfo(
-      absl::InvalidArgumentError(absl::StrCat(source, ": ", key, ": ", reason)),
-      util::kReasonInvalidValue, std::string(key));
-}
 
 int OrDefault(int value, int fallback) { return value == 0 ? fallback : value; }
 

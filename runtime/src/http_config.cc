@@ -2,18 +2,12 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "config_error.h"
 #include "d2delta/util/error_info.h"
 #include "security_config.h"
 
 namespace d2delta::runtime {
 namespace {
-
-absl::Status HttpError(absl::string_view source, absl::string_view key,
-                       absl::string_view reason) {
-  return util::WithErrorInfo(
-      absl::InvalidArgumentError(absl::StrCat(source, ": ", key, ": ", reason)),
-      util::kReasonInvalidValue, std::string(key));
-}
 
 // An origin as browsers send it: scheme://host[:port], nothing after.
 bool IsOrigin(const std::string& origin) {
@@ -44,18 +38,18 @@ absl::Status ResolveHttpSettings(const config::v1::ServerConfig& config,
   if (overrides.web_root) h.web_root = *overrides.web_root;
   if (h.listen_address.empty()) return absl::OkStatus();
   if (h.listen_address.find(':') == std::string::npos) {
-    return HttpError(source, "http.listen_address",
-                     absl::StrCat("\"", h.listen_address,
-                                  "\" must be host:port (port 0: any free)"));
+    return ConfigError(source, "http.listen_address",
+                       absl::StrCat("\"", h.listen_address,
+                                    "\" must be host:port (port 0: any free)"));
   }
   if (absl::StartsWith(h.listen_address, "unix:")) {
-    return HttpError(
+    return ConfigError(
         source, "http.listen_address",
         absl::StrCat("\"", h.listen_address, "\": HTTP listens on TCP only"));
   }
   if (!settings->tls && !IsLoopbackAddress(h.listen_address) &&
       !settings->allow_plaintext_non_loopback) {
-    return HttpError(
+    return ConfigError(
         source, "http.listen_address",
         absl::StrCat("\"", h.listen_address,
                      "\" is not a loopback address: plaintext HTTP there "
@@ -68,7 +62,7 @@ absl::Status ResolveHttpSettings(const config::v1::ServerConfig& config,
   for (int i = 0; i < c.cors_allowed_origins_size(); ++i) {
     const std::string& origin = c.cors_allowed_origins(i);
     if (!IsOrigin(origin)) {
-      return HttpError(
+      return ConfigError(
           source, absl::StrCat("http.cors_allowed_origins[", i, "]"),
           absl::StrCat("\"", origin,
                        "\" must be an origin: scheme://host[:port] with "
@@ -77,14 +71,14 @@ absl::Status ResolveHttpSettings(const config::v1::ServerConfig& config,
     h.cors_allowed_origins.push_back(origin);
   }
   if (c.max_streams() < 0 || c.max_streams() > 1024) {
-    return HttpError(
+    return ConfigError(
         source, "http.max_streams",
         absl::StrCat(c.max_streams(), " must be in [1, 1024] (0: default 16)"));
   }
   if (c.max_streams() > 0) h.max_streams = c.max_streams();
   if (c.max_threads() != 0 &&
       (c.max_threads() < h.max_streams + 8 || c.max_threads() > 4096)) {
-    return HttpError(
+    return ConfigError(
         source, "http.max_threads",
         absl::StrCat(c.max_threads(),
                      " must be in [http.max_streams + 8 = ", h.max_streams + 8,

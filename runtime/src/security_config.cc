@@ -9,6 +9,7 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
+#include "config_error.h"
 #include "d2delta/runtime/audit_log.h"
 #include "d2delta/util/error_info.h"
 #include "d2delta/util/file_text.h"
@@ -16,18 +17,11 @@
 namespace d2delta::runtime {
 namespace {
 
-absl::Status SecurityError(absl::string_view source, absl::string_view key,
-                           absl::string_view reason) {
-  return util::WithErrorInfo(
-      absl::InvalidArgumentError(absl::StrCat(source, ": ", key, ": ", reason)),
-      util::kReasonInvalidValue, std::string(key));
-}
-
 absl::StatusOr<std::string> ReadPem(absl::string_view source,
                                     absl::string_view key,
                                     const std::string& path) {
   absl::StatusOr<std::string> text = util::ReadFileText(path, "file");
-  if (!text.ok()) return SecurityError(source, key, text.status().message());
+  if (!text.ok()) return ConfigError(source, key, text.status().message());
   return text;
 }
 
@@ -63,20 +57,19 @@ absl::Status CheckCertificate(absl::string_view source, absl::string_view key,
   std::unique_ptr<X509, X509Free> cert(
       PEM_read_bio_X509(bio.get(), nullptr, nullptr, nullptr));
   if (cert == nullptr) {
-    return SecurityError(
-        source, key,
-        absl::StrCat("\"", path, "\" holds no PEM certificate (",
-                     OpenSslError(), ")"));
+    return ConfigError(source, key,
+                       absl::StrCat("\"", path, "\" holds no PEM certificate (",
+                                    OpenSslError(), ")"));
   }
   if (X509_cmp_current_time(X509_get0_notAfter(cert.get())) < 0) {
-    return SecurityError(source, key,
-                         absl::StrCat("the certificate in \"", path,
-                                      "\" has expired: renew it"));
+    return ConfigError(source, key,
+                       absl::StrCat("the certificate in \"", path,
+                                    "\" has expired: renew it"));
   }
   if (X509_cmp_current_time(X509_get0_notBefore(cert.get())) > 0) {
-    return SecurityError(source, key,
-                         absl::StrCat("the certificate in \"", path,
-                                      "\" is not valid yet (clock?)"));
+    return ConfigError(source, key,
+                       absl::StrCat("the certificate in \"", path,
+                                    "\" is not valid yet (clock?)"));
   }
   if (out != nullptr) *out = std::move(cert);
   return absl::OkStatus();
@@ -85,7 +78,7 @@ absl::Status CheckCertificate(absl::string_view source, absl::string_view key,
 absl::Status ResolveTls(const config::v1::Tls& tls, absl::string_view source,
                         TlsSettings* out) {
   if (tls.cert_file().empty() || tls.key_file().empty()) {
-    return SecurityError(
+    return ConfigError(
         source, tls.cert_file().empty() ? "tls.cert_file" : "tls.key_file",
         "TLS needs both cert_file and key_file (PEM)");
   }
@@ -109,15 +102,15 @@ absl::Status ResolveTls(const config::v1::Tls& tls, absl::string_view source,
   std::unique_ptr<EVP_PKEY, KeyFree> pkey(
       PEM_read_bio_PrivateKey(key_bio.get(), nullptr, nullptr, nullptr));
   if (pkey == nullptr) {
-    return SecurityError(source, "tls.key_file",
-                         absl::StrCat("\"", out->key_file,
-                                      "\" holds no unencrypted PEM private "
-                                      "key (",
-                                      OpenSslError(), ")"));
+    return ConfigError(source, "tls.key_file",
+                       absl::StrCat("\"", out->key_file,
+                                    "\" holds no unencrypted PEM private "
+                                    "key (",
+                                    OpenSslError(), ")"));
   }
   if (X509_check_private_key(x509.get(), pkey.get()) != 1) {
     ERR_clear_error();
-    return SecurityError(
+    return ConfigError(
         source, "tls.key_file",
         absl::StrCat("the key in \"", out->key_file,
                      "\" does not belong to the certificate in \"",
@@ -126,9 +119,9 @@ absl::Status ResolveTls(const config::v1::Tls& tls, absl::string_view source,
   out->cert_pem = *std::move(cert);
   out->key_pem = *std::move(key);
   if (out->require_client_cert && out->client_ca_file.empty()) {
-    return SecurityError(source, "tls.require_client_cert",
-                         "requiring client certificates needs "
-                         "tls.client_ca_file to check them against");
+    return ConfigError(source, "tls.require_client_cert",
+                       "requiring client certificates needs "
+                       "tls.client_ca_file to check them against");
   }
   if (!out->client_ca_file.empty()) {
     absl::StatusOr<std::string> ca =
@@ -158,9 +151,9 @@ absl::Status ResolveSecuritySettings(const config::v1::ServerConfig& config,
   }
   if (config.has_auth()) {
     if (config.auth().tokens_file().empty()) {
-      return SecurityError(source, "auth.tokens_file",
-                           "authentication needs a tokens file (or leave "
-                           "auth out to turn it off)");
+      return ConfigError(source, "auth.tokens_file",
+                         "authentication needs a tokens file (or leave "
+                         "auth out to turn it off)");
     }
     settings->tokens_file = config.auth().tokens_file();
   }
@@ -180,13 +173,13 @@ absl::Status ResolveSecuritySettings(const config::v1::ServerConfig& config,
   audit.max_file_bytes = settings->audit_max_file_bytes;
   audit.files_kept = settings->audit_files_kept;
   if (std::string why; !audit.IsValid(&why)) {
-    return SecurityError(source, why.substr(0, why.find(' ')), why);
+    return ConfigError(source, why.substr(0, why.find(' ')), why);
   }
   settings->allow_plaintext_non_loopback =
       config.allow_plaintext_non_loopback();
   if (!settings->tls && !IsLoopbackAddress(settings->listen_address) &&
       !settings->allow_plaintext_non_loopback) {
-    return SecurityError(
+    return ConfigError(
         source, "listen_address",
         absl::StrCat("\"", settings->listen_address,
                      "\" is not a loopback address: plaintext gRPC there lets "

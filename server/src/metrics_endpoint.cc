@@ -7,24 +7,17 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "listen_address.h"
 
 namespace d2delta::server {
 
 absl::StatusOr<std::unique_ptr<MetricsEndpoint>> MetricsEndpoint::Start(
     const std::string& listen_address, std::function<std::string()> render) {
-  const size_t colon = listen_address.rfind(':');
-  int port = -1;
-  if (colon == std::string::npos ||
-      !absl::SimpleAtoi(listen_address.substr(colon + 1), &port) || port < 0 ||
-      port > 65535) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("metrics.listen_address \"", listen_address,
-                     "\" must be host:port (port 0: any free)"));
-  }
-  std::string host = listen_address.substr(0, colon);
-  if (host.size() >= 2 && host.front() == '[') {
-    host = host.substr(1, host.size() - 2);
-  }
+  absl::StatusOr<internal::HostPort> hp =
+      internal::ParseListenAddress(listen_address, "metrics.listen_address");
+  if (!hp.ok()) return hp.status();
+  const std::string& host = hp->host;
+  const int port = hp->port;
   std::unique_ptr<MetricsEndpoint> m(new MetricsEndpoint());
   m->http_ = std::make_unique<httplib::Server>();
   // Two threads are plenty for a scraper or two (the default is eight).
@@ -41,9 +34,7 @@ absl::StatusOr<std::unique_ptr<MetricsEndpoint>> MetricsEndpoint::Start(
         absl::StrCat("metrics: cannot listen on ", listen_address,
                      " (address in use, or not a local address?)"));
   }
-  m->address_ = absl::StrCat(
-      host.find(':') != std::string::npos ? absl::StrCat("[", host, "]") : host,
-      ":", bound);
+  m->address_ = internal::FormatHostPort(host, bound);
   m->thread_ =
       std::thread([http = m->http_.get()] { http->listen_after_bind(); });
   // stop() only stops a server that is running: wait until it is, so that

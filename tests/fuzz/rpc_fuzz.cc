@@ -307,6 +307,20 @@ int main(int argc, char** argv) {
   std::map<std::string, int> by_code;
   std::map<std::string, std::map<std::string, int>> by_method;
   int failures = 0;
+  // A request of `m`: a mutated valid motion request, or one built from
+  // nothing.
+  auto make_request = [&](const Method& m, bool from_seed) {
+    std::unique_ptr<Message> request;
+    if (from_seed) {
+      request = d2delta::fuzz::ValidMotionRequest(m.path, &gen, known, ik);
+      // Most stay valid; the others have one or two values made wrong.
+      if (gen.Chance(0.5)) gen.Mutate(request.get(), known, 0.15);
+    } else {
+      request.reset(factory.GetPrototype(m.input)->New());
+      gen.Fill(request.get(), known, 0);
+    }
+    return request;
+  };
   const auto start = std::chrono::steady_clock::now();
   for (int i = 0; i < iterations; ++i) {
     if (i % 4 == 0) keep_usable();
@@ -317,14 +331,7 @@ int main(int argc, char** argv) {
                   : methods[static_cast<size_t>(
                         gen.Uniform(0, static_cast<int>(methods.size()) - 1))];
     if (http != nullptr) {
-      std::unique_ptr<Message> request;
-      if (from_seed) {
-        request = d2delta::fuzz::ValidMotionRequest(m.path, &gen, known, ik);
-        if (gen.Chance(0.5)) gen.Mutate(request.get(), known, 0.15);
-      } else {
-        request.reset(factory.GetPrototype(m.input)->New());
-        gen.Fill(request.get(), known, 0);
-      }
+      const std::unique_ptr<Message> request = make_request(m, from_seed);
       std::string code;
       const std::string failure =
           http->Call(m.path, m.server_streaming, m.client_streaming, *request,
@@ -349,15 +356,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> texts;
     const int n = m.client_streaming ? gen.Uniform(0, 4) : 1;
     for (int k = 0; k < n; ++k) {
-      std::unique_ptr<Message> request;
-      if (from_seed) {
-        request = d2delta::fuzz::ValidMotionRequest(m.path, &gen, known, ik);
-        // Most stay valid; the others have one or two values made wrong.
-        if (gen.Chance(0.5)) gen.Mutate(request.get(), known, 0.15);
-      } else {
-        request.reset(factory.GetPrototype(m.input)->New());
-        gen.Fill(request.get(), known, 0);
-      }
+      const std::unique_ptr<Message> request = make_request(m, from_seed);
       requests.push_back(ToBuffer(*request));
       if (verbose) texts.push_back(request->ShortDebugString());
     }

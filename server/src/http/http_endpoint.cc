@@ -16,6 +16,7 @@
 #include "d2delta/util/error_info.h"
 #include "http/elastic_pool.h"
 #include "http/tls_context.h"
+#include "listen_address.h"
 
 namespace d2delta::server::http {
 namespace {
@@ -65,6 +66,16 @@ grpc::Status Invalid(absl::string_view message, absl::string_view field) {
 grpc::Status Unsupported(absl::string_view message) {
   return ToGrpcStatus(util::WithErrorInfo(absl::UnimplementedError(message),
                                           util::kReasonNotSupported));
+}
+
+// 415: the content type does not fit the method (`takes` says what does).
+void WrongContentType(const httplib::Request& req, httplib::Response& res,
+                      absl::string_view takes) {
+  res.status = 415;
+  res.set_content(
+      absl::StrCat("Content-Type \"", req.get_header_value("Content-Type"),
+                   "\": ", req.path, " ", takes, "\n"),
+      "text/plain");
 }
 
 bool Printable(const std::string& s) {
@@ -134,19 +145,11 @@ void HttpEndpoint::BeginShutdown() {
 absl::StatusOr<std::unique_ptr<HttpEndpoint>> HttpEndpoint::Start(
     const EndpointOptions& options, ConnectBridge* bridge, const Logger* log) {
   const std::string& listen = options.http.listen_address;
-  const size_t colon = listen.rfind(':');
-  int port = -1;
-  if (colon == std::string::npos ||
-      !absl::SimpleAtoi(listen.substr(colon + 1), &port) || port < 0 ||
-      port > 65535) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("http.listen_address \"", listen,
-                     "\" must be host:port (port 0: any free)"));
-  }
-  std::string host = listen.substr(0, colon);
-  if (host.size() >= 2 && host.front() == '[') {
-    host = host.substr(1, host.size() - 2);
-  }
+  absl::StatusOr<internal::HostPort> hp =
+      internal::ParseListenAddress(listen, "http.listen_address");
+  if (!hp.ok()) return hp.status();
+  const std::string& host = hp->host;
+  const int port = hp->port;
   // A browser tab closed mid-write must not kill the server: writes to a
   // closed socket fail with EPIPE instead of raising SIGPIPE.
   std::signal(SIGPIPE, SIG_IGN);
@@ -173,9 +176,7 @@ absl::StatusOr<std::unique_ptr<HttpEndpoint>> HttpEndpoint::Start(
         absl::StrCat("http: cannot listen on ", listen,
                      " (address in use, or not a local address?)"));
   }
-  e->address_ = absl::StrCat(
-      host.find(':') != std::string::npos ? absl::StrCat("[", host, "]") : host,
-      ":", bound);
+  e->address_ = internal::FormatHostPort(host, bound);
   e->thread_ = std::thread([self = e.get()] {
     // Returns once every connection's thread has ended (the pool joins).
     self->http_->listen_after_bind();
@@ -441,12 +442,7 @@ void HttpEndpoint::Call(const httplib::Request& req, httplib::Response& res,
   const std::optional<Codec> codec =
       UnaryCodecOf(req.get_header_value("Content-Type"));
   if (!codec) {
-    res.status = 415;
-    res.set_content(
-        absl::StrCat("Content-Type \"", req.get_header_value("Content-Type"),
-                     "\": ", req.path,
-                     " takes application/json or application/proto\n"),
-        "text/plain");
+    WrongContentType(req, res, "takes application/json or application/proto");
     return;
   }
   // (A Content-Encoding was refused before the body was read: PreRoute.)
@@ -499,14 +495,10 @@ void HttpEndpoint::Stream(const MethodInfo& info, const CallRequest& base,
   const std::optional<Codec> codec =
       StreamCodecOf(req.get_header_value("Content-Type"));
   if (!codec) {
-    res.status = 415;
-    res.set_content(
-        absl::StrCat("Content-Type \"", req.get_header_value("Content-Type"),
-                     "\": ", req.path,
-                     " is a server stream: it takes application/connect+json "
-                     "or application/connect+proto with one enveloped "
-                     "message (docs/http.md)\n"),
-        "text/plain");
+    WrongContentType(req, res,
+                     "is a server stream: it takes application/connect+json "
+                     "or application/connect+proto with one enveloped message "
+                     "(docs/http.md)");
     return;
   }
   if (!IdentityEncoding(req.get_header_value("Connect-Content-Encoding"))) {
