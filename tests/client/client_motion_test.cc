@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -267,7 +268,9 @@ TEST_F(ClientMotionTest, JogStreamAndSpeedOverride) {
   Client& c = *client_;
   std::unique_ptr<Lease> lease = c.TakeLease("client_jog_test").value();
   ASSERT_TRUE(c.Enable().ok());
-  const double q0 = c.State().value().commanded_joints().theta1_rad();
+  const v1::RobotState before = c.State().value();
+  const auto window_start = std::chrono::steady_clock::now();
+  const double q0 = before.commanded_joints().theta1_rad();
   // A command every 20 ms against the 200 ms deadman: a stall of this
   // thread would have to last nine feeds to end the jog early.
   constexpr int kFeeds = 50;  // about 1 s
@@ -277,6 +280,10 @@ TEST_F(ClientMotionTest, JogStreamAndSpeedOverride) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   const absl::StatusOr<v1::JogResponse> done = jog->Finish();
+  const uint64_t cycles_run = c.State().value().cycle() - before.cycle();
+  const double window_s = std::chrono::duration<double>(
+                              std::chrono::steady_clock::now() - window_start)
+                              .count();
   ASSERT_TRUE(done.ok()) << done.status();
   EXPECT_EQ(done->end_reason(), "client ended the jog");
   EXPECT_EQ(done->commands(), kFeeds + 1);
@@ -303,10 +310,17 @@ TEST_F(ClientMotionTest, JogStreamAndSpeedOverride) {
   // than its period (late cycles are skipped, not caught up): no more than
   // v (duration - brake), give or take a cycle at each end.
   EXPECT_LE(travel, v * (duration_s - brake_s) + 0.002);
-  // The latencies are milliseconds; skipped cycles (VM pauses of up to
-  // ~30 ms: the loop runs under SCHED_FIFO) lose travel too. 0.1 s of them
-  // holds by construction; a jog much slower than v, or cut short, fails.
-  EXPECT_GE(travel, v * (duration_s - brake_s - 0.1));
+  // Skipped cycles (VM pauses, a loaded machine) lose travel: counted, not
+  // guessed. At most window - cycles run x period of the jog's time had no
+  // cycle (the window holds the jog). The latencies at either end are
+  // milliseconds; 0.1 s of them holds by construction; a jog much slower
+  // than v, or cut short, fails. (A fixed 0.1 s for both failed once in CI
+  // on a loaded machine: 0.4024 vs 0.4030 rad.)
+  const double skipped_s =
+      std::max(0.0, window_s - static_cast<double>(cycles_run) /
+                                   settings.controller.cycle_hz);
+  EXPECT_GE(travel, v * (duration_s - brake_s - skipped_s - 0.1));
+  RecordProperty("jog_skipped_s", std::to_string(skipped_s));
   RecordProperty("jog_duration_s", std::to_string(duration_s));
   RecordProperty("jog_travel_rad", std::to_string(travel));
   EXPECT_NEAR(c.State().value().commanded_joints().theta1_rad(),

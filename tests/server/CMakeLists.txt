@@ -20,3 +20,12 @@ d2delta_add_test(connect_protocol_test connect_protocol_test.cc d2delta::server)
 target_include_directories(connect_protocol_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
 d2delta_add_test(elastic_pool_test elastic_pool_test.cc d2delta::server PkgConfig::HTTPLIB)
 target_include_directories(elastic_pool_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+# A Close that leaves a hold behind would hang: these fail in 2 minutes.
+add_executable(connect_bridge_test connect_bridge_test.cc)
+target_link_libraries(connect_bridge_test PRIVATE GTest::gtest_main d2delta::server)
+target_include_directories(connect_bridge_test PRIVATE ${PROJECT_SOURCE_DIR}
+                           ${PROJECT_SOURCE_DIR}/server/src)
+d2delta_target_warnings(connect_bridge_test)
+gtest_discover_tests(connect_bridge_test DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 120 SKIP_REGULAR_EXPRESSION
+                                "${D2DELTA_GTEST_SKIP_REGEX}")
