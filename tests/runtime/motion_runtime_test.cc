@@ -15,6 +15,8 @@
 #include <string>
 #include <thread>
 
+#include "absl/status/status.h"
+#include "absl/strings/cord.h"
 #include "absl/strings/str_cat.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/util/error_info.h"
@@ -26,20 +28,34 @@ namespace {
 constexpr auto kHangGuard = std::chrono::seconds(30);
 
 // One call's answer, awaited.
+// A copy of `s` that shares no representation with it. The answering
+// thread drops its copy after the callback returns, maybe after the test
+// has read and dropped ours; absl's reference counts live in a library
+// ThreadSanitizer does not see, so a shared representation freed there
+// looks like a race with our earlier reads (it failed once in CI).
+inline absl::Status Unshared(const absl::Status& s) {
+  absl::Status out(s.code(), std::string(s.message()));
+  s.ForEachPayload([&](absl::string_view url, const absl::Cord& payload) {
+    out.SetPayload(url, absl::Cord(std::string(payload)));
+  });
+  return out;
+}
+
 template <typename T>
 class Awaited {
  public:
   Answer<T> Callback() {
     return [this](absl::StatusOr<T> r) {
       std::lock_guard<std::mutex> lock(mu_);
-      result_ = std::move(r);
+      result_ = r.ok() ? std::move(r) : absl::StatusOr<T>(Unshared(r.status()));
       cv_.notify_all();
     };
   }
   StatusAnswer StatusCallback() {
     return [this](absl::Status s) {
       std::lock_guard<std::mutex> lock(mu_);
-      result_ = s.ok() ? absl::StatusOr<T>(T{}) : absl::StatusOr<T>(s);
+      result_ =
+          s.ok() ? absl::StatusOr<T>(T{}) : absl::StatusOr<T>(Unshared(s));
       cv_.notify_all();
     };
   }
