@@ -229,18 +229,23 @@ describe("web HMI (Chromium)", { skip }, () => {
     assert.ok(Math.hypot(at.x - 20, at.y + 160) < 0.1, `arrived: ${at.x}, ${at.y}`);
   });
 
-  test("Stop ends a running move", async () => {
-    await page.fill("#move-x", "-40");
-    await page.fill("#move-y", "-150");
-    await page.fill("#move-speed", "15");
-    await page.click("#btn-preview");
-    await page.waitForSelector("#plan-summary");
-    await page.click("#btn-execute");
+  // Fills the move form, previews, executes; the running motion's id.
+  async function executeLineFromForm(p, x, y, speed) {
+    await p.fill("#move-x", x);
+    await p.fill("#move-y", y);
+    await p.fill("#move-speed", speed);
+    await p.click("#btn-preview");
+    await p.waitForSelector("#plan-summary");
+    await p.click("#btn-execute");
     const s = await until("a motion running", async () => {
       const st = await robotState(server.url);
       return Number(f(st, "active_motion_id", "0")) !== 0 && st;
     });
-    const id = f(s, "active_motion_id");
+    return f(s, "active_motion_id");
+  }
+
+  test("Stop ends a running move", async () => {
+    const id = await executeLineFromForm(page, "-40", "-150", "15");
     await page.click("#btn-stop");
     const m = await until("the motion's end", async () => {
       const r = f(await call(server.url, "MotionService", "GetMotion", { motion_id: id }), "motion", {});
@@ -338,17 +343,7 @@ describe("web HMI (Chromium)", { skip }, () => {
     const other = await openHmi(context, `${server.url}/`);
     await waitLive(other);
     await page.bringToFront();
-    await page.fill("#move-x", "30");
-    await page.fill("#move-y", "-170");
-    await page.fill("#move-speed", "15");
-    await page.click("#btn-preview");
-    await page.waitForSelector("#plan-summary");
-    await page.click("#btn-execute");
-    const s = await until("a motion running", async () => {
-      const st = await robotState(server.url);
-      return Number(f(st, "active_motion_id", "0")) !== 0 && st;
-    });
-    const id = f(s, "active_motion_id");
+    const id = await executeLineFromForm(page, "30", "-170", "15");
     await other.bringToFront();
     await other.click("#btn-stop");
     const m = await until("the motion's end", async () => {
