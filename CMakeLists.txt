@@ -1,5 +1,9 @@
 cmake_minimum_required(VERSION 3.22)
-project(d2delta VERSION 0.1.0 LANGUAGES CXX)
+# One version for everything we ship (docs/releasing.md): CMake's package,
+# d2deltad --version, the Python wheel and the npm package read VERSION.
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/VERSION D2DELTA_VERSION LIMIT_COUNT 1)
+project(d2delta VERSION ${D2DELTA_VERSION} LANGUAGES CXX)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS VERSION)
 
 # Every executable lands in build/bin, every library in build/lib.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
