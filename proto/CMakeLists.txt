@@ -87,15 +87,45 @@ list(FILTER _health_sources INCLUDE REGEX "/grpc/health/")
 set(_rpc_sources ${_external_sources})
 list(FILTER _rpc_sources EXCLUDE REGEX "/grpc/health/")
 
-add_library(d2delta_proto_messages ${D2DELTA_PROTOS} ${_rpc_sources})
+# Installed headers: ours under include/ (d2delta/v1/*.pb.h next to the
+# libraries' headers), the third-party messages each under their own
+# directory, so that a consumer with its own google/rpc (googleapis) never
+# finds ours first (docs/getting-started-cpp.md, "Your own google.rpc").
+set(D2DELTA_GOOGLEAPIS_INCLUDEDIR
+    ${CMAKE_INSTALL_INCLUDEDIR}/d2delta/third_party/googleapis)
+set(D2DELTA_GRPC_HEALTH_INCLUDEDIR
+    ${CMAKE_INSTALL_INCLUDEDIR}/d2delta/third_party/grpc-health)
+
+# google.rpc's Status and ErrorInfo, in a library of their own:
+# d2delta::google_rpc_copy is our copy, d2delta::google_rpc what our
+# messages link. The installed package config lets a consumer point the
+# latter at its own google.rpc library (D2DELTA_GOOGLE_RPC_TARGET): two
+# copies of google/rpc/status.proto in one process abort at start-up
+# ("File already exists in database").
+add_library(d2delta_google_rpc_copy ${_rpc_sources})
+add_library(d2delta::google_rpc_copy ALIAS d2delta_google_rpc_copy)
+set_target_properties(d2delta_google_rpc_copy PROPERTIES
+  UNITY_BUILD OFF EXPORT_NAME google_rpc_copy)
+target_link_libraries(d2delta_google_rpc_copy PUBLIC protobuf::libprotobuf)
+target_include_directories(d2delta_google_rpc_copy SYSTEM PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}>
+  $<INSTALL_INTERFACE:${D2DELTA_GOOGLEAPIS_INCLUDEDIR}>)
+add_library(d2delta_google_rpc INTERFACE)
+add_library(d2delta::google_rpc ALIAS d2delta_google_rpc)
+set_target_properties(d2delta_google_rpc PROPERTIES EXPORT_NAME google_rpc)
+target_link_libraries(d2delta_google_rpc INTERFACE d2delta::google_rpc_copy)
+
+add_library(d2delta_proto_messages ${D2DELTA_PROTOS})
 add_library(d2delta::proto_messages ALIAS d2delta_proto_messages)
 # Generated files each define the same file-level statics (schemas,
 # file_default_instances): never merged into one unity source.
 set_target_properties(d2delta_proto_messages PROPERTIES
   UNITY_BUILD OFF EXPORT_NAME proto_messages)
-target_link_libraries(d2delta_proto_messages PUBLIC protobuf::libprotobuf)
+target_link_libraries(d2delta_proto_messages
+  PUBLIC protobuf::libprotobuf d2delta::google_rpc)
 target_include_directories(d2delta_proto_messages SYSTEM PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 protobuf_generate(TARGET d2delta_proto_messages LANGUAGE cpp
   IMPORT_DIRS ${D2DELTA_PROTO_IMPORT_DIRS}
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
@@ -106,6 +136,8 @@ add_library(d2delta::proto ALIAS d2delta_proto)
 set_target_properties(d2delta_proto PROPERTIES
   UNITY_BUILD OFF EXPORT_NAME proto)
 target_link_libraries(d2delta_proto PUBLIC d2delta::proto_messages gRPC::grpc++)
+target_include_directories(d2delta_proto SYSTEM PUBLIC
+  $<INSTALL_INTERFACE:${D2DELTA_GRPC_HEALTH_INCLUDEDIR}>)
 protobuf_generate(TARGET d2delta_proto LANGUAGE grpc
   PROTOS ${D2DELTA_SERVICE_PROTOS}
   GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
@@ -143,9 +175,18 @@ add_custom_command(
   COMMENT "Generating Python stubs in ${D2DELTA_PYTHON_DIR}")
 add_custom_target(d2delta_python_stubs ALL DEPENDS ${_py_outputs})
 
-install(TARGETS d2delta_proto_messages d2delta_proto EXPORT d2deltaTargets
+install(TARGETS d2delta_google_rpc_copy d2delta_google_rpc
+                d2delta_proto_messages d2delta_proto EXPORT d2deltaTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/d2delta
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.pb.h")
+install(DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/google
+        DESTINATION ${D2DELTA_GOOGLEAPIS_INCLUDEDIR}
+        FILES_MATCHING PATTERN "*.pb.h")
+install(DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/grpc
+        DESTINATION ${D2DELTA_GRPC_HEALTH_INCLUDEDIR}
+        FILES_MATCHING PATTERN "*.pb.h")
 install(DIRECTORY d2delta DESTINATION ${CMAKE_INSTALL_DATADIR}/d2delta/proto
         FILES_MATCHING PATTERN "*.proto")
 endif()

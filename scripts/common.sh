@@ -96,13 +96,15 @@ ensure_npm() {
   cp "$ROOT/package-lock.json" "$stamp"
 }
 
-# start_server [d2deltad args...]: starts build/bin/d2deltad on a free
-# loopback port; sets SERVER_PID and SERVER_TARGET. stop_server ends it.
+# start_server [d2deltad args...]: starts build/bin/d2deltad (or
+# $D2DELTA_SERVER_BIN) on a free loopback port; sets SERVER_PID and
+# SERVER_TARGET. stop_server ends it.
 start_server() {
   local out
   out="$(mktemp)"
   SERVER_STATE="$(mktemp -d)"
-  "$BUILD_DIR/bin/d2deltad" --listen 127.0.0.1:0 --state-dir "$SERVER_STATE" \
+  "${D2DELTA_SERVER_BIN:-$BUILD_DIR/bin/d2deltad}" --listen 127.0.0.1:0 \
+    --state-dir "$SERVER_STATE" \
     "$@" >"$out" 2>"$out.err" &
   SERVER_PID=$!
   for _ in $(seq 100); do

@@ -98,6 +98,13 @@ step "C++ tests"
 # Skipped tests are listed at the end (SKIP_REGULAR_EXPRESSION: tests/).
 (cd "$BUILD_DIR" && ctest --output-on-failure -j"$JOBS")
 
+# The C++ package as users get it: cmake --install into a temporary prefix,
+# a project of theirs with find_package(d2delta) (tests/consumer), built
+# with d2delta's google.rpc and with its own, run against the installed
+# d2deltad.
+step "C++ package: install, find_package(d2delta) consumer against a server"
+"$ROOT/scripts/consumer-test.sh"
+
 step "JavaScript example (Node, @grpc/grpc-js)"
 start_server
 node "$ROOT/client/js/example.js" "$SERVER_TARGET"

@@ -3,11 +3,16 @@ add_library(d2delta_client src/client.cc src/record_csv.cc src/workspace_svg.cc)
 add_library(d2delta::client ALIAS d2delta_client)
 set_target_properties(d2delta_client PROPERTIES EXPORT_NAME client)
 target_include_directories(d2delta_client
-  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(d2delta_client PUBLIC d2delta::proto d2delta::util
   gRPC::grpc++ absl::status absl::statusor absl::time absl::str_format
   absl::strings)
 d2delta_target_warnings(d2delta_client)
+install(TARGETS d2delta_client EXPORT d2deltaTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 add_executable(d2ctl src/d2ctl_main.cc src/d2ctl_common.cc src/d2ctl_motion.cc
   src/d2ctl_calibration.cc src/d2ctl_calibration_job.cc src/d2ctl_capture.cc
@@ -19,5 +24,6 @@ add_executable(d2ctl src/d2ctl_main.cc src/d2ctl_common.cc src/d2ctl_motion.cc
 find_package(OpenSSL REQUIRED)
 target_link_libraries(d2ctl PRIVATE d2delta::client
   d2delta::calibration_result CLI11::CLI11 OpenSSL::Crypto)
+target_compile_definitions(d2ctl PRIVATE D2DELTA_VERSION="${PROJECT_VERSION}")
 d2delta_target_warnings(d2ctl)
 install(TARGETS d2ctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

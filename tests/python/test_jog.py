@@ -285,7 +285,7 @@ def test_d2ctl_interactive_jog_through_a_terminal(patient_server, tmp_path):
     session = f"d2jog{os.getpid()}"
     log = tmp_path / "jog.out"
     cmd = (f"{BUILD / 'bin' / 'd2ctl'} --target {server.target} jog cartesian"
-           f" --speed 100 > {log} 2>&1; echo EXIT=$? >> {log}; sleep 30")
+           f" --fraction 1 > {log} 2>&1; echo EXIT=$? >> {log}; sleep 30")
     env = {**os.environ, "TMUX": ""}
     subprocess.run(["tmux", "-L", session, "new-session", "-d", "-s", session,
                     "-x", "120", "-y", "20", cmd], check=True, env=env)

@@ -164,7 +164,7 @@ int Interactive(Client& client, JogStream* jog, const JogArgs& a,
   JogKeyDecoder decoder;
   KeyHold left(kFirstRepeatNs, kRepeatNs), right(kFirstRepeatNs, kRepeatNs),
       up(kFirstRepeatNs, kRepeatNs), down(kFirstRepeatNs, kRepeatNs);
-  double speed = a.speed_percent / 100.0;
+  double speed = a.fraction;
   while (!quit && feeder.alive()) {
     pollfd pfd{STDIN_FILENO, POLLIN, 0};
     if (poll(&pfd, 1, 20) > 0) {
@@ -232,10 +232,18 @@ JogCommands AddJogCommands(CLI::App& app, JogArgs& a) {
   c.jog->add_option("mode", a.mode, "joint | cartesian (default)")
       ->check(CLI::IsMember({"joint", "cartesian"}));
   c.jog->add_option("--frame", a.frame, "cartesian axes of this work frame");
+  CLI::Option* fraction =
+      c.jog
+          ->add_option("--fraction", a.fraction,
+                       "interactive: speed while a key is held, fraction of "
+                       "the jog limit in (0, 1] (default 0.5)")
+          ->check(CLI::Range(1e-3, 1.0));
   c.jog
-      ->add_option("--speed", a.speed_percent,
-                   "interactive: percent of the jog limit (default 50)")
-      ->check(CLI::Range(1.0, 100.0));
+      ->add_option("--speed", a.deprecated_speed_percent,
+                   "deprecated (removed in 2.0): percent of the jog limit; "
+                   "use --fraction")
+      ->check(CLI::Range(1.0, 100.0))
+      ->excludes(fraction);
   CLI::Option* a1 = c.jog->add_option(
       "--axis1", a.axis1, "non-interactive: theta1 or x fraction, [-1, 1]");
   CLI::Option* a2 = c.jog->add_option(
@@ -268,6 +276,15 @@ std::optional<int> RunJogCommand(Client& client, const JogCommands& c,
                 });
   }
   if (!c.jog->parsed()) return std::nullopt;
+  JogArgs args = a;
+  if (a.deprecated_speed_percent) {
+    args.fraction = *a.deprecated_speed_percent / 100.0;
+    std::fprintf(stderr,
+                 "d2ctl jog: --speed %g is deprecated (--speed is a tool "
+                 "speed in mm/s everywhere else) and goes in 2.0: use "
+                 "--fraction %g\n",
+                 *a.deprecated_speed_percent, args.fraction);
+  }
   absl::StatusOr<std::unique_ptr<Lease>> lease = client.TakeLease(holder);
   if (!lease.ok()) return Fail(lease.status());
   const bool cartesian = a.mode == "cartesian";
@@ -278,7 +295,7 @@ std::optional<int> RunJogCommand(Client& client, const JogCommands& c,
       cartesian ? v1::JOG_MODE_CARTESIAN : v1::JOG_MODE_JOINT;
   if (!a.for_s) {
     std::unique_ptr<JogStream> jog = client.Jog(mode, a.frame, 0.0, 0.0);
-    return Interactive(client, jog.get(), a, cartesian);
+    return Interactive(client, jog.get(), args, cartesian);
   }
   // Non-interactive: the fractions for the given time, then brake to rest.
   std::unique_ptr<JogStream> jog =

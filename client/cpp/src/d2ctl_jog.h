@@ -15,7 +15,12 @@ namespace d2delta::client::cli {
 struct JogArgs {
   std::string mode = "cartesian";  ///< joint | cartesian
   std::string frame;
-  double speed_percent = 50.0;  ///< of the jog limit, interactive
+  /// Interactive: the speed while a key is held, as a fraction of the jog
+  /// limit, (0, 1].
+  double fraction = 0.5;
+  /// Deprecated spelling of `fraction` in percent (--speed; every other
+  /// --speed is a tool speed in mm/s). Removed in 2.0 (docs/releasing.md).
+  std::optional<double> deprecated_speed_percent;
   std::optional<double> axis1, axis2, for_s;
   double percent = 100.0;  ///< override
 };

@@ -185,6 +185,8 @@ int main(int argc, char** argv) {
   app.footer(
       "Global options (--target, --timeout, --token, --tls*, --json, "
       "--holder; d2ctl --help) may come before or after any command.");
+  // The one version of the project (VERSION; docs/releasing.md).
+  app.set_version_flag("--version", D2DELTA_VERSION);
   d2delta::client::ClientOptions options;
   double timeout_s = 10.0;
   app.add_option("--target", options.target, "d2deltad address host:port")
