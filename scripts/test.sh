@@ -110,6 +110,11 @@ start_server
 node "$ROOT/client/js/example.js" "$SERVER_TARGET"
 stop_server
 
+# Its own servers; the package and the tarball of build/ts (the build's
+# d2delta_ts_package target): the helpers over Connect and gRPC.
+step "TypeScript client (tests/ts: @d2delta/client, Connect and gRPC)"
+(cd "$ROOT" && D2DELTA_BUILD_DIR="$BUILD_DIR" node --test tests/ts/)
+
 # Its own servers (one with tokens); the bundle of build/web (the build's
 # d2delta_web target) and its size gate. With CI=true a missing Chromium,
 # bundle or server fails instead of skipping (docs/testing.md).

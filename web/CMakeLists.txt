@@ -1,10 +1,13 @@
 # The web HMI and the TypeScript client (issue 18; docs/hmi.md):
 #   1. scripts/gen-ts.sh: the TypeScript of d2delta.v1 (buf + protoc-gen-es)
 #      into ${CMAKE_BINARY_DIR}/ts/gen (never committed);
-#   2. tsc --noEmit (strict) of client/ts and web/ against that code;
+#   2. tsc --noEmit (strict) of client/ts (its browser part without Node's
+#      types, then all of it with them) and web/ against that code;
 #   3. web/build.mjs: esbuild bundles the HMI into ${CMAKE_BINARY_DIR}/web
 #      (index.html, app.js and its chunks, app.css), d2deltad's default web
-#      root; installed to share/d2delta/web.
+#      root; installed to share/d2delta/web;
+#   4. client/ts/package.cmake: the npm package @d2delta/client and its
+#      compiled examples.
 # Each step reruns only when its inputs changed. Needs node and the npm
 # packages of package-lock.json (scripts/common.sh ensure_npm runs npm ci);
 # without them the HMI is left out with a message (the container's build
@@ -45,15 +48,20 @@ add_custom_command(
 
 # The committed tsconfigs point "@d2delta/gen/*" at build/ts/gen; these,
 # written only when they change, point it at this build's.
-foreach(project client web)
-  if(project STREQUAL "client")
-    set(_dir ${PROJECT_SOURCE_DIR}/client/ts)
-  else()
+foreach(project client client-node web)
+  if(project STREQUAL "web")
     set(_dir ${PROJECT_SOURCE_DIR}/web)
+  else()
+    set(_dir ${PROJECT_SOURCE_DIR}/client/ts)
+  endif()
+  if(project STREQUAL "client-node")
+    set(_base ${_dir}/tsconfig.node.json)
+  else()
+    set(_base ${_dir}/tsconfig.json)
   endif()
   file(CONFIGURE OUTPUT ${CMAKE_BINARY_DIR}/ts/tsconfig.${project}.json CONTENT
 "{
-  \"extends\": \"${_dir}/tsconfig.json\",
+  \"extends\": \"${_base}\",
   \"compilerOptions\": {
     \"paths\": {
       \"@d2delta/client\": [\"${PROJECT_SOURCE_DIR}/client/ts/src/index.ts\"],
@@ -70,11 +78,13 @@ file(GLOB _web_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.ts)
 add_custom_command(
   OUTPUT ${CMAKE_BINARY_DIR}/ts/typecheck.stamp
   COMMAND ${_tsc} -p ${CMAKE_BINARY_DIR}/ts/tsconfig.client.json
+  COMMAND ${_tsc} -p ${CMAKE_BINARY_DIR}/ts/tsconfig.client-node.json
   COMMAND ${_tsc} -p ${CMAKE_BINARY_DIR}/ts/tsconfig.web.json
   COMMAND ${CMAKE_COMMAND} -E touch ${CMAKE_BINARY_DIR}/ts/typecheck.stamp
   DEPENDS ${_gen}/stamp ${_client_sources} ${_web_sources}
-          ${PROJECT_SOURCE_DIR}/client/ts/tsconfig.json ${CMAKE_CURRENT_SOURCE_DIR}/tsconfig.json
-          ${CMAKE_BINARY_DIR}/ts/tsconfig.client.json ${CMAKE_BINARY_DIR}/ts/tsconfig.web.json
+          ${PROJECT_SOURCE_DIR}/client/ts/tsconfig.json ${PROJECT_SOURCE_DIR}/client/ts/tsconfig.node.json
+          ${CMAKE_CURRENT_SOURCE_DIR}/tsconfig.json ${CMAKE_BINARY_DIR}/ts/tsconfig.client.json
+          ${CMAKE_BINARY_DIR}/ts/tsconfig.client-node.json ${CMAKE_BINARY_DIR}/ts/tsconfig.web.json
   COMMENT "Type-checking client/ts and web (tsc --strict --noEmit)"
   VERBATIM)
 add_custom_target(d2delta_ts_typecheck DEPENDS ${CMAKE_BINARY_DIR}/ts/typecheck.stamp)
@@ -90,5 +100,7 @@ add_custom_command(
   VERBATIM)
 add_custom_target(d2delta_web ALL
   DEPENDS ${_web_out}/index.html ${_web_out}/app.js ${_web_out}/app.css)
+
+include(${PROJECT_SOURCE_DIR}/client/ts/package.cmake)
 
 install(DIRECTORY ${_web_out}/ DESTINATION ${CMAKE_INSTALL_DATADIR}/d2delta/web)

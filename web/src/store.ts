@@ -2,7 +2,7 @@
 // lease, the plan preview. Panels subscribe to a topic and redraw.
 import {
   Role,
-  type GetRobotInfoResponse, type Lease, type RobotState, type TaughtPoint,
+  type GetRobotInfoResponse, type LeaseMessage, type RobotState, type TaughtPoint,
   type ToolPoint,
 } from "@d2delta/client";
 
@@ -29,7 +29,7 @@ class Store {
   info: GetRobotInfoResponse | undefined;
   workspace: Workspace | undefined;
   state: RobotState | undefined;
-  lease: Lease | null = null;
+  lease: LeaseMessage | null = null;
   connection: Connection = "connecting";
   connectionDetail = "";
   preview: Preview | null = null;

@@ -11,7 +11,8 @@ import {
 /** The ErrorInfo domain of every d2delta error. */
 export const ERROR_DOMAIN = "d2delta.v1";
 
-export interface D2DeltaError {
+/** What an error says, as plain data (toD2DeltaError makes it a typed Error). */
+export interface ErrorDescription {
   code: Code;
   /** The gRPC name of the code: "FAILED_PRECONDITION". */
   codeName: string;
@@ -25,6 +26,11 @@ export interface D2DeltaError {
   metadata: Record<string, string>;
   /** The request fields a google.rpc.BadRequest names. */
   badFields: string[];
+  /** metadata.field (the request field path: "limits.tool_speed_mm_per_s"), or "". */
+  field: string;
+  /** metadata.value and metadata.limit (decimal text), or "". */
+  value: string;
+  limit: string;
   cause: unknown;
 }
 
@@ -57,8 +63,17 @@ export function reasonFromName(name: string): ErrorReason {
   return typeof value === "number" ? (value as ErrorReason) : ErrorReason.UNSPECIFIED;
 }
 
-/** Whatever was thrown, as a D2DeltaError (ConnectError.from wraps non-Connect errors as UNKNOWN). */
-export function describeError(error: unknown): D2DeltaError {
+/**
+ * The key under which a typed error (error_classes.ts) keeps its
+ * description, so that describeError of one returns what it was made from
+ * instead of wrapping it as UNKNOWN.
+ */
+export const DESCRIPTION: unique symbol = Symbol.for("@d2delta/client.ErrorDescription");
+
+/** Whatever was thrown, described (ConnectError.from wraps non-Connect errors as UNKNOWN). */
+export function describeError(error: unknown): ErrorDescription {
+  const own = (error as { [DESCRIPTION]?: ErrorDescription } | null)?.[DESCRIPTION];
+  if (own !== undefined) return own;
   const ce = ConnectError.from(error);
   let reasonName = "";
   let metadata: Record<string, string> = {};
@@ -78,6 +93,9 @@ export function describeError(error: unknown): D2DeltaError {
     reasonName,
     metadata,
     badFields,
+    field: metadata["field"] ?? badFields[0] ?? "",
+    value: metadata["value"] ?? "",
+    limit: metadata["limit"] ?? "",
     cause: error,
   };
 }
@@ -89,7 +107,10 @@ export function reasonOf(error: unknown): ErrorReason {
 
 /** As d2ctl prints it: "FAILED_PRECONDITION: ... (reason LEASE_HELD; holder=cell-hmi)". */
 export function formatError(error: unknown): string {
-  const e = describeError(error);
+  return formatDescription(describeError(error));
+}
+
+export function formatDescription(e: ErrorDescription): string {
   const facts = Object.entries(e.metadata).map(([k, v]) => `${k}=${v}`);
   const tail = e.reasonName !== ""
     ? ` (reason ${e.reasonName}${facts.length ? "; " + facts.join(", ") : ""})`

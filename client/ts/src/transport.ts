@@ -32,10 +32,17 @@ export function bearerInterceptor(token: TokenSource): Interceptor {
   };
 }
 
-export function createTransport(options: TransportOptions): Transport {
+/** The token's interceptor, then the caller's. */
+export function interceptorsOf(options: { token?: TokenSource; interceptors?: Interceptor[] }): Interceptor[] {
   const interceptors: Interceptor[] = [];
   if (options.token !== undefined) interceptors.push(bearerInterceptor(options.token));
   interceptors.push(...(options.interceptors ?? []));
+  return interceptors;
+}
+
+/** The Connect transport over fetch (browsers, Node 18+); @d2delta/client/node adds gRPC. */
+export function createTransport(options: TransportOptions): Transport {
+  const interceptors = interceptorsOf(options);
   return createConnectTransport({
     baseUrl: options.baseUrl,
     useBinaryFormat: options.binary ?? false,

@@ -1,0 +1,87 @@
+// @d2delta/client/node: everything of @d2delta/client plus transports over
+// Node's http2 (@connectrpc/connect-node), the native gRPC protocol among
+// them, with the defaults of d2ctl: D2DELTA_TARGET (gRPC, else
+// 127.0.0.1:50051), D2DELTA_HTTP_URL (Connect, else http://127.0.0.1:8080),
+// D2DELTA_TOKEN, and for gRPC over TLS D2DELTA_TLS_CA, D2DELTA_TLS_CERT,
+// D2DELTA_TLS_KEY, D2DELTA_TLS_SERVER_NAME (docs/security.md). A module of
+// its own so that a browser bundle never pulls node:http2.
+import { readFileSync } from "node:fs";
+import type { Interceptor, Transport } from "@connectrpc/connect";
+import { createGrpcTransport } from "@connectrpc/connect-node";
+import { createTransport as createFetchTransport, interceptorsOf, type TokenSource } from "./transport.js";
+
+export * from "./index.js";
+
+export type Protocol = "connect" | "grpc";
+
+export interface TlsOptions {
+  /** PEM CA bundle the server's certificate is checked against. */
+  ca?: string | Buffer;
+  /** Client certificate and key (mutual TLS). */
+  cert?: string | Buffer;
+  key?: string | Buffer;
+  /** The name checked in the server's certificate (default: the target's host). */
+  serverName?: string;
+}
+
+export interface NodeTransportOptions {
+  /** "connect" (default; d2deltad's HTTP port) or "grpc" (its gRPC port, HTTP/2). */
+  protocol?: Protocol;
+  /** Connect: the HTTP origin (default D2DELTA_HTTP_URL, else http://127.0.0.1:8080). */
+  baseUrl?: string;
+  /** gRPC: HOST:PORT (default D2DELTA_TARGET, else 127.0.0.1:50051). */
+  target?: string;
+  /** Default D2DELTA_TOKEN; empty: no Authorization header. */
+  token?: TokenSource;
+  /** gRPC over TLS (default from D2DELTA_TLS_*; none set: plaintext). */
+  tls?: TlsOptions;
+  /** Connect: application/proto instead of JSON (default false). */
+  binary?: boolean;
+  interceptors?: Interceptor[];
+}
+
+export const DEFAULT_HTTP_URL = "http://127.0.0.1:8080";
+export const DEFAULT_TARGET = "127.0.0.1:50051";
+
+function env(name: string): string | undefined {
+  const v = process.env[name];
+  return v === undefined || v === "" ? undefined : v;
+}
+
+function tlsFromEnv(): TlsOptions | undefined {
+  const file = (name: string) => { const p = env(name); return p === undefined ? undefined : readFileSync(p); };
+  const [ca, cert, key, serverName] = [file("D2DELTA_TLS_CA"), file("D2DELTA_TLS_CERT"),
+    file("D2DELTA_TLS_KEY"), env("D2DELTA_TLS_SERVER_NAME")];
+  if (!ca && !cert) return undefined;
+  return { ...(ca ? { ca } : {}), ...(cert ? { cert } : {}), ...(key ? { key } : {}),
+    ...(serverName ? { serverName } : {}) };
+}
+
+/**
+ * A transport to d2deltad from Node: Connect (default) or gRPC over HTTP/2.
+ * Connect goes through Node's fetch, as in a browser: connect-node's own
+ * HTTP/1.1 transport streams request bodies chunked, which d2deltad's HTTP
+ * listener refuses (501: a body needs its Content-Length, docs/http.md).
+ */
+export function createTransport(options: NodeTransportOptions = {}): Transport {
+  const token = options.token ?? env("D2DELTA_TOKEN") ?? "";
+  const extra = options.interceptors ? { interceptors: options.interceptors } : {};
+  const protocol = options.protocol ?? "connect";
+  if (protocol === "connect") {
+    return createFetchTransport({
+      baseUrl: options.baseUrl ?? env("D2DELTA_HTTP_URL") ?? DEFAULT_HTTP_URL,
+      token, binary: options.binary ?? false, ...extra,
+    });
+  }
+  if (protocol !== "grpc") {
+    throw new RangeError(`protocol = ${JSON.stringify(protocol)} must be "connect" or "grpc"`);
+  }
+  const target = options.target ?? env("D2DELTA_TARGET") ?? DEFAULT_TARGET;
+  const tls = options.tls ?? tlsFromEnv();
+  return createGrpcTransport({
+    baseUrl: `${tls ? "https" : "http"}://${target}`,
+    interceptors: interceptorsOf({ token, ...extra }),
+    ...(tls ? { nodeOptions: { ca: tls.ca, cert: tls.cert, key: tls.key,
+      ...(tls.serverName ? { servername: tls.serverName } : {}) } } : {}),
+  });
+}
