@@ -83,9 +83,9 @@ configure_and_build() {
   cmake --build "$dir" -j"$JOBS"
 }
 
-# npm packages of package-lock.json (buf, @grpc/grpc-js, @grpc/proto-loader;
-# for the web HMI protoc-gen-es, @bufbuild/protobuf, @connectrpc/connect(-web),
-# esbuild, typescript, uplot, playwright-core) into node_modules; skipped when
+# npm packages of package-lock.json (buf; for the TypeScript client and the
+# web HMI protoc-gen-es, @bufbuild/protobuf, @connectrpc/connect(-web, -node),
+# esbuild, typescript, @types/node, uplot, playwright-core) into node_modules; skipped when
 # the lock file has not changed since.
 ensure_npm() {
   local stamp="$ROOT/node_modules/.d2delta-lock"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds, and runs the whole test suite.
 #   ./scripts/test.sh          everything CI runs: format, proto lint, C++ tests,
-#                              the JS example, the web HMI in Chromium, the
+#                              the TypeScript client, the web HMI in Chromium, the
 #                              Python suite against the wheel installed in a
 #                              fresh venv, the sanitizer
 #                              build and its tests, the threaded core tests
@@ -105,14 +105,10 @@ step "C++ tests"
 step "C++ package: install, find_package(d2delta) consumer against a server"
 "$ROOT/scripts/consumer-test.sh"
 
-step "JavaScript example (Node, @grpc/grpc-js)"
-start_server
-node "$ROOT/client/js/example.js" "$SERVER_TARGET"
-stop_server
-
 # Its own servers; the package and the tarball of build/ts (the build's
-# d2delta_ts_package target): the helpers over Connect and gRPC.
-step "TypeScript client (tests/ts: @d2delta/client, Connect and gRPC)"
+# d2delta_ts_package target): the helpers over Connect and gRPC, the
+# examples compiled in a project that installed the tarball.
+step "TypeScript client (tests/ts: @d2delta/client, Connect and gRPC, the examples)"
 (cd "$ROOT" && D2DELTA_BUILD_DIR="$BUILD_DIR" node --test tests/ts/)
 
 # Its own servers (one with tokens); the bundle of build/web (the build's

@@ -519,24 +519,28 @@ def test_mutual_tls_refuses_missing_foreign_and_expired_certs(
         assert error.value.code == grpc.StatusCode.UNAVAILABLE
 
 
-def test_tls_and_tokens_together_with_the_js_example(pki, tmp_path):
+def test_tls_and_tokens_together_with_the_ts_example(pki, tmp_path):
+    """The TypeScript example (client/ts/examples/fk_ik.ts, compiled by the
+    build against @d2delta/client) over gRPC with TLS and a token from the
+    environment, as d2ctl takes them."""
+    example = BUILD / "ts" / "examples" / "fk_ik.js"
+    if not example.exists():
+        skip_or_fail(f"{example} not built (the build's d2delta_ts_package target)")
     tokens = write_config(tmp_path, "tokens.yaml", tokens_yaml(TOKENS))
     config = write_config(tmp_path, "c.yaml", tls_config(pki) +
                           f"auth:\n  tokens_file: {tokens}\n")
     s = ServerProcess("--config", config, log_path=str(tmp_path / "log"))
     try:
         env = dict(os.environ, D2DELTA_TLS_CA=str(pki / "ca.pem"),
-                   D2DELTA_TOKEN=TOKENS["watcher"][1])
-        node = subprocess.run(["node", str(ROOT / "client/js/example.js"),
-                               s.target], capture_output=True, text=True,
-                              timeout=60, env=env, cwd=ROOT / "client/js")
-        if node.returncode != 0 and "Cannot find module" in node.stderr:
-            skip_or_fail("node modules not installed (scripts/test.sh does)")
+                   D2DELTA_TOKEN=TOKENS["watcher"][1], D2DELTA_TARGET=s.target)
+        node = subprocess.run(["node", str(example), "grpc"],
+                              capture_output=True, text=True, timeout=60,
+                              env=env)
         assert node.returncode == 0, node.stdout + node.stderr
         del env["D2DELTA_TOKEN"]
-        node = subprocess.run(["node", str(ROOT / "client/js/example.js"),
-                               s.target], capture_output=True, text=True,
-                              timeout=60, env=env, cwd=ROOT / "client/js")
+        node = subprocess.run(["node", str(example), "grpc"],
+                              capture_output=True, text=True, timeout=60,
+                              env=env)
         assert node.returncode != 0 and "UNAUTHENTICATED" in \
             node.stdout + node.stderr
     finally:

@@ -7,21 +7,22 @@
 import { after, before, describe, test } from "node:test";
 import assert from "node:assert/strict";
 import { existsSync, readFileSync } from "node:fs";
-import { createRequire } from "node:module";
 import { dirname, join, resolve } from "node:path";
-import { fileURLToPath } from "node:url";
+import { fileURLToPath, pathToFileURL } from "node:url";
 import { sleep, startServer } from "./server.mjs";
 
-const require = createRequire(import.meta.url);
 const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), "..", "..");
 const BUILD = resolve(process.env.D2DELTA_BUILD_DIR ?? join(ROOT, "build"));
 const D2DELTAD = process.env.D2DELTA_D2DELTAD ?? join(BUILD, "bin", "d2deltad");
 const WEB = join(BUILD, "web");
+// @d2delta/client's Node entry (the build's d2delta_ts_package target): its gRPC transport.
+const CLIENT = join(BUILD, "ts", "package", "dist", "node.js");
 const CHROMIUM = process.env.D2DELTA_CHROMIUM ?? "/usr/bin/chromium";
 const STREAMS = 4;
 const WINDOW_MS = 4000;
 
-const missing = [[CHROMIUM, "chromium"], [D2DELTAD, "d2deltad (the build)"], [join(WEB, "index.html"), "the HMI bundle"]]
+const missing = [[CHROMIUM, "chromium"], [D2DELTAD, "d2deltad (the build)"], [join(WEB, "index.html"), "the HMI bundle"],
+  [CLIENT, "the npm package @d2delta/client"]]
   .filter(([p]) => !existsSync(p)).map(([, what]) => what);
 if (missing.length && process.env.CI === "true") {
   throw new Error(`missing: ${missing.join(", ")} (CI=true: failing instead of skipping)`);
@@ -44,13 +45,21 @@ async function cpuOver(pid, ms) {
 const pct = (sorted, p) => sorted.length ? sorted[Math.min(sorted.length - 1, Math.floor(p * sorted.length))] : NaN;
 const ms = (t) => Number(t.seconds) * 1000 + t.nanos / 1e6;
 
-function grpcMotion(target) {
-  const grpc = require("@grpc/grpc-js");
-  const loader = require("@grpc/proto-loader");
-  const def = loader.loadSync(join(ROOT, "proto", "d2delta", "v1", "motion_service.proto"),
-    { includeDirs: [join(ROOT, "proto"), "/usr/include"], keepCase: true, longs: String, defaults: true });
-  const v1 = grpc.loadPackageDefinition(def).d2delta.v1;
-  return new v1.MotionService(target, grpc.credentials.createInsecure());
+/** `n` gRPC state streams at `intervalS` calling onState(state); returns their stop function. */
+async function grpcStreams(target, n, intervalS, onState) {
+  const d2 = await import(pathToFileURL(CLIENT).href);
+  const robot = new d2.Robot(d2.createTransport({ protocol: "grpc", target }));
+  const abort = new AbortController();
+  const done = [];
+  for (let i = 0; i < n; i++) {
+    done.push((async () => {
+      for await (const s of robot.watchState({ intervalS, signal: abort.signal })) onState(s);
+    })());
+  }
+  return async () => {
+    abort.abort();
+    await Promise.all(done);
+  };
 }
 
 describe("stream cost: browser (Connect) against gRPC", { skip }, () => {
@@ -72,21 +81,14 @@ describe("stream cost: browser (Connect) against gRPC", { skip }, () => {
     const idle = await cpuOver(pid, WINDOW_MS);
 
     // gRPC: the same request as the HMI's (20 ms).
-    const client = grpcMotion(server.grpc);
     const grpcLatencies = [];
-    const calls = [];
-    for (let i = 0; i < STREAMS; i++) {
-      const call = client.StreamState({ interval: { seconds: 0, nanos: 20e6 } });
-      call.on("data", (r) => grpcLatencies.push(Date.now() - ms(r.state.time)));
-      call.on("error", () => {});
-      calls.push(call);
-    }
+    const stopGrpc = await grpcStreams(server.grpc, STREAMS, 0.02,
+      (state) => grpcLatencies.push(Date.now() - ms(state.time)));
     await sleep(1000);
     grpcLatencies.length = 0;
     const withGrpc = await cpuOver(pid, WINDOW_MS);
     const grpcCount = grpcLatencies.length;
-    for (const c of calls) c.cancel();
-    client.close();
+    await stopGrpc();
     await sleep(500);
 
     // Browsers: one HMI page each (one StreamState each, nothing else once loaded).
