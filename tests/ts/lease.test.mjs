@@ -44,6 +44,18 @@ for (const protocol of ["connect", "grpc"]) {
       assert.deepEqual(lost, []);
     });
 
+    test("disposing of a lease releases it (await using)", async () => {
+      const robot = new d2.Robot(transport);
+      const lease = await robot.lease("ts-dispose");
+      assert.equal(robot.currentLease, lease);
+      assert.equal((await robot.state()).leaseHolder, "ts-dispose");
+      await lease[Symbol.asyncDispose]();
+      assert.equal((await robot.state()).leaseHolder, "");
+      assert.equal(robot.currentLease, null);
+      // Without a lease the next move is refused by the server, not by a stale id.
+      await assert.rejects(robot.moveLine(0, -150), (e) => e.reason === d2.ErrorReason.LEASE_REQUIRED);
+    });
+
     test("a lease taken over by another client is reported and refuses the next call", async () => {
       const robot = new d2.Robot(transport);
       const lost = [];
