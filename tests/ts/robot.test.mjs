@@ -168,5 +168,27 @@ for (const protocol of ["connect", "grpc"]) {
         await lease.release();
       }
     });
+
+    test("a jog fed less often than its deadman brakes; the session then rejects with DEADMAN_TIMEOUT", async () => {
+      const lease = await robot.lease(`ts-${protocol}`);
+      try {
+        await robot.enable();
+        // A keep-alive every 5 s against the 200 ms deadman: a stalled client.
+        const jog = await robot.jog({ fractions: [0.3, 0], periodMs: 5000 });
+        assert.ok(jog.deadmanTimeoutS > 0 && jog.deadmanTimeoutS < 5, `deadman ${jog.deadmanTimeoutS} s`);
+        await until("the deadman to end the jog", async () => (await robot.state()).activeJogId === 0n);
+        await assert.rejects(jog.set(0.3, 0), (e) => {
+          assert.ok(e instanceof d2.InterruptedError, e.message);
+          assert.equal(e.reason, d2.ErrorReason.DEADMAN_TIMEOUT);
+          assert.equal(Number(e.limit), jog.deadmanTimeoutS * 1000);
+          return true;
+        });
+        assert.equal(jog.error?.reason, d2.ErrorReason.DEADMAN_TIMEOUT);
+        const summary = await jog.end();
+        assert.match(summary.endReason, /deadman/);
+      } finally {
+        await lease.release();
+      }
+    });
   });
 }
