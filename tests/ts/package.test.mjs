@@ -16,7 +16,8 @@ test("package.json: the version is VERSION's, the licence the repository's", () 
   assert.equal(manifest.license, "Apache-2.0");
   assert.match(readFileSync(join(ROOT, "LICENSE"), "utf8"), /Apache License\s+Version 2\.0/);
   assert.equal(manifest.name, "@d2delta/client");
-  assert.ok(manifest.description && manifest.repository?.url, "description and repository");
+  // No repository URL: the project has no public address yet.
+  assert.ok(manifest.description, "description");
   // The browser entry point must not be the Node one (node:http2 in a bundle).
   assert.equal(manifest.exports["."].default, "./dist/index.js");
   assert.equal(manifest.exports["./node"].node, "./dist/node.js");
