@@ -28,22 +28,26 @@ absl::Status ArmReachError(const char* arm, const char* pivot,
                            ToolPoint tool,
                            const internal::CircleIntersection& c) {
   if (c.too_far_mm > 0.0) {
-    return util::WithErrorInfo(
+    return util::Error(
         absl::OutOfRangeError(absl::StrCat(
             "tool point ", PointText(tool), " is beyond the ", arm,
             " arm's reach: |", joint, " - ", pivot, "| = ", Num(c.distance_mm),
             " mm exceeds arm + distal link = ", Num(arm_mm + distal_mm),
             " mm by ", Num(c.too_far_mm), " mm")),
-        util::kReasonBeyondReach);
+        util::kReasonBeyondReach,
+        {{util::kMetaValue, Num(c.distance_mm)},
+         {util::kMetaLimit, Num(arm_mm + distal_mm)}});
   }
-  return util::WithErrorInfo(
+  return util::Error(
       absl::OutOfRangeError(absl::StrCat(
           "tool point ", PointText(tool), " is too close to the ", arm,
           " arm's pivot: |", joint, " - ", pivot, "| = ", Num(c.distance_mm),
           " mm is below |arm - distal link| = ",
           Num(std::fabs(arm_mm - distal_mm)), " mm by ", Num(c.too_close_mm),
           " mm")),
-      util::kReasonBeyondReach);
+      util::kReasonBeyondReach,
+      {{util::kMetaValue, Num(c.distance_mm)},
+       {util::kMetaLimit, Num(std::fabs(arm_mm - distal_mm))}});
 }
 
 absl::Status CheckFinitePoint(ToolPoint tool) {

@@ -24,6 +24,23 @@ TEST(ErrorInfoTest, RoundTripsReasonAndField) {
   EXPECT_TRUE(util::WithErrorInfo(absl::OkStatus(), "R").ok());
 }
 
+TEST(ErrorInfoTest, FieldPrefixNamesTheWholeValueWhenNoFieldIsSet) {
+  const absl::Status whole =
+      util::Error(absl::OutOfRangeError("beyond reach"),
+                  util::kReasonBeyondReach, {{util::kMetaLimit, "209.671"}});
+  const absl::Status s = util::WithFieldPrefix(whole, "tool");
+  EXPECT_EQ(util::ErrorField(s), "tool");
+  EXPECT_EQ(util::ErrorReason(s), util::kReasonBeyondReach);
+  EXPECT_EQ(util::ErrorMetadata(s).at(util::kMetaLimit), "209.671");
+  EXPECT_EQ(s.message(), "beyond reach");
+  // Nested: the path grows from the outside in.
+  EXPECT_EQ(util::ErrorField(util::WithFieldPrefix(s, "move")), "move.tool");
+  // No reason: not one of ours, left alone.
+  EXPECT_EQ(util::ErrorField(
+                util::WithFieldPrefix(absl::OutOfRangeError("x"), "tool")),
+            "");
+}
+
 TEST(ErrorInfoTest, CoreErrorsCarryReasonAndField) {
   const RobotGeometry g = PaperGeometry();
   absl::Status s = ForwardKinematics(g, {NAN, 0.0}).status();

@@ -159,6 +159,14 @@ TEST(InverseKinematicsTest, BeyondReachSaysWhichArmAndByHowMuch) {
   EXPECT_THAT(std::string(q.status().message()),
               AllOf(HasSubstr("left arm"), HasSubstr("|E - A| = 300 mm"),
                     HasSubstr("209.671"), HasSubstr("by 90.329 mm")));
+  // The same facts as metadata, for programs: the distance and the reach.
+  const std::map<std::string, std::string> meta =
+      util::ErrorMetadata(q.status());
+  EXPECT_EQ(util::ErrorReason(q.status()), util::kReasonBeyondReach);
+  ASSERT_EQ(meta.count(util::kMetaValue), 1u);
+  ASSERT_EQ(meta.count(util::kMetaLimit), 1u);
+  EXPECT_NEAR(std::stod(meta.at(util::kMetaValue)), 300.0, 1e-3);
+  EXPECT_NEAR(std::stod(meta.at(util::kMetaLimit)), 57.927 + 151.744, 1e-3);
 }
 
 TEST(InverseKinematicsTest, TooCloseToThePivotIsReported) {

@@ -82,7 +82,12 @@ absl::Status InvalidField(absl::string_view path, absl::string_view message) {
 absl::Status WithFieldPrefix(absl::Status status, absl::string_view prefix) {
   if (status.ok() || prefix.empty()) return status;
   const std::string field = ErrorField(status);
-  if (field.empty()) return status;
+  if (field.empty()) {
+    // An error about the whole value (a point beyond reach, joints that do
+    // not assemble): the value passed down is the field.
+    if (ErrorReason(status).empty()) return status;
+    return WithErrorInfo(status, ErrorReason(status), std::string(prefix));
+  }
   const std::string path = absl::StrCat(prefix, ".", field);
   std::string message(status.message());
   if (absl::StartsWith(message, field)) {

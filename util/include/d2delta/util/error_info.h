@@ -116,7 +116,8 @@ absl::Status InvalidField(absl::string_view path, absl::string_view message);
 /// Prefixes the local field name of `status` with the request path of the
 /// value that was passed down: ("joints", "theta1_rad") ->
 /// "joints.theta1_rad". The message is prefixed the same way when it starts
-/// with the field name.
+/// with the field name. A status with a reason but no field is about the
+/// whole value: its field becomes `prefix`.
 absl::Status WithFieldPrefix(absl::Status status, absl::string_view prefix);
 
 }  // namespace d2delta::util
