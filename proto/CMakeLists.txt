@@ -146,33 +146,55 @@ protobuf_generate(TARGET d2delta_proto LANGUAGE grpc
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
 
 # Python: messages and stubs into build/python (next to the hand-written
-# package, copied there by client/python).
+# package, copied there by client/python), each with its typed stub (.pyi)
+# from Debian's mypy-protobuf: protoc 3.21's own --pyi_out does not pass
+# mypy. google/rpc goes into the package privately, as d2delta/_google_rpc
+# (python_private_rpc.cmake says why).
 set(D2DELTA_PYTHON_DIR ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "")
 find_program(GRPC_PYTHON_PLUGIN grpc_python_plugin REQUIRED)
+find_program(PROTOC_GEN_MYPY protoc-gen-mypy REQUIRED)
+find_program(PROTOC_GEN_MYPY_GRPC protoc-gen-mypy_grpc REQUIRED)
 set(_py_outputs)
-foreach(proto ${D2DELTA_PROTOS} ${GOOGLE_RPC_PROTOS})
-  foreach(dir ${D2DELTA_PROTO_IMPORT_DIRS})
-    file(RELATIVE_PATH rel ${dir} ${proto})
-    if(NOT rel MATCHES "^\\.\\./")
-      break()
-    endif()
-  endforeach()
+foreach(proto ${D2DELTA_PROTOS})
+  file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${proto})
   string(REGEX REPLACE "\\.proto$" "" stem ${rel})
-  list(APPEND _py_outputs ${D2DELTA_PYTHON_DIR}/${stem}_pb2.py)
+  list(APPEND _py_outputs ${D2DELTA_PYTHON_DIR}/${stem}_pb2.py
+                          ${D2DELTA_PYTHON_DIR}/${stem}_pb2.pyi)
   if(proto IN_LIST D2DELTA_SERVICE_PROTOS)
-    list(APPEND _py_outputs ${D2DELTA_PYTHON_DIR}/${stem}_pb2_grpc.py)
+    list(APPEND _py_outputs ${D2DELTA_PYTHON_DIR}/${stem}_pb2_grpc.py
+                            ${D2DELTA_PYTHON_DIR}/${stem}_pb2_grpc.pyi)
   endif()
 endforeach()
+set(_py_rpc_tmp ${CMAKE_CURRENT_BINARY_DIR}/python_google_rpc)
+foreach(name status error_details)
+  list(APPEND _py_outputs
+    ${D2DELTA_PYTHON_DIR}/d2delta/_google_rpc/${name}_pb2.py
+    ${D2DELTA_PYTHON_DIR}/d2delta/_google_rpc/${name}_pb2.pyi)
+endforeach()
+set(_py_private_rpc ${CMAKE_CURRENT_SOURCE_DIR}/python_private_rpc.cmake)
 add_custom_command(
   OUTPUT ${_py_outputs}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${D2DELTA_PYTHON_DIR}
+  # Earlier builds staged a top-level google/ here: it must not linger.
+  COMMAND ${CMAKE_COMMAND} -E rm -rf ${_py_rpc_tmp} ${D2DELTA_PYTHON_DIR}/google
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${_py_rpc_tmp}
   COMMAND protobuf::protoc -I${CMAKE_CURRENT_SOURCE_DIR} -I${D2DELTA_GOOGLEAPIS_DIR}
           --python_out=${D2DELTA_PYTHON_DIR}
           --grpc_python_out=${D2DELTA_PYTHON_DIR}
+          --mypy_out=${D2DELTA_PYTHON_DIR}
+          --mypy_grpc_out=${D2DELTA_PYTHON_DIR}
           --plugin=protoc-gen-grpc_python=${GRPC_PYTHON_PLUGIN}
-          ${D2DELTA_PROTOS} ${GOOGLE_RPC_PROTOS}
-  DEPENDS ${D2DELTA_PROTOS} ${GOOGLE_RPC_PROTOS}
-  COMMENT "Generating Python stubs in ${D2DELTA_PYTHON_DIR}")
+          --plugin=protoc-gen-mypy=${PROTOC_GEN_MYPY}
+          --plugin=protoc-gen-mypy_grpc=${PROTOC_GEN_MYPY_GRPC}
+          ${D2DELTA_PROTOS}
+  COMMAND protobuf::protoc -I${D2DELTA_GOOGLEAPIS_DIR}
+          --python_out=${_py_rpc_tmp} --mypy_out=${_py_rpc_tmp}
+          --plugin=protoc-gen-mypy=${PROTOC_GEN_MYPY}
+          ${GOOGLE_RPC_PROTOS}
+  COMMAND ${CMAKE_COMMAND} -DGENERATED=${_py_rpc_tmp}
+          -DPACKAGE=${D2DELTA_PYTHON_DIR} -P ${_py_private_rpc}
+  DEPENDS ${D2DELTA_PROTOS} ${GOOGLE_RPC_PROTOS} ${_py_private_rpc}
+  COMMENT "Generating Python stubs and their .pyi in ${D2DELTA_PYTHON_DIR}")
 add_custom_target(d2delta_python_stubs ALL DEPENDS ${_py_outputs})
 
 install(TARGETS d2delta_google_rpc_copy d2delta_google_rpc

@@ -39,4 +39,4 @@ from ._tracking import TrackingReport, tracking
 
 __all__ = ["D2DeltaError", "ErrorReason", "Jog", "Lease", "RECORD_CSV_COLUMNS", "Robot",
            "TrackingReport", "connect", "tracking"]
-__version__ = "0.1.0"
+from ._version import __version__  # the repository's VERSION (CMake)

@@ -19,11 +19,10 @@ from ._cell import CellMixin, cell_stub
 from ._jog import JogMixin
 from ._motion import MotionMixin, motion_stubs
 
-try:  # the rich error details; optional so a bare install still works
-    from google.rpc import error_details_pb2 as _details
-    from google.rpc import status_pb2 as _status
-except ImportError:  # pragma: no cover
-    _details = _status = None
+# The environment's google.rpc if there is one, else the package's own
+# copy (_rpc.py says why).
+from ._rpc import error_details_pb2 as _details
+from ._rpc import status_pb2 as _status
 
 
 class D2DeltaError(Exception):
