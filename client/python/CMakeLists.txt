@@ -2,10 +2,16 @@
 # the generated stubs (proto/CMakeLists.txt), plus pyproject.toml, the README
 # and the LICENSE so a wheel can be built from there (scripts/test.sh), and
 # d2delta/_version.py from the repository's VERSION (the one version source).
-set(_py_sources d2delta/__init__.py d2delta/_client.py
-                d2delta/_motion.py d2delta/_calibration.py d2delta/_cell.py
-                d2delta/_jog.py d2delta/_channel.py d2delta/_tracking.py
-                d2delta/_errors.py d2delta/_rpc.py
+set(_py_sources
+  d2delta/__init__.py d2delta/py.typed d2delta/_client.py d2delta/_base.py
+  d2delta/_ops.py d2delta/_kinematics_ops.py d2delta/_motion_ops.py
+  d2delta/_cell_ops.py d2delta/_calibration_ops.py
+  d2delta/_motion.py d2delta/_lease.py d2delta/_lease_policy.py
+  d2delta/_calibration.py d2delta/_cell.py d2delta/_jog.py
+  d2delta/_channel.py d2delta/_tracking.py d2delta/_errors.py d2delta/_rpc.py
+  d2delta/aio/__init__.py d2delta/aio/_client.py d2delta/aio/_base.py
+  d2delta/aio/_motion.py d2delta/aio/_lease.py d2delta/aio/_jog.py
+  d2delta/aio/_cell.py d2delta/aio/_calibration.py
   pyproject.toml README.md)
 set(_staged)
 foreach(f ${_py_sources})

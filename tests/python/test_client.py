@@ -117,7 +117,7 @@ def test_batch_ik_matches_scalar_calls(robot):
         else:
             with pytest.raises(d2delta.D2DeltaError):
                 robot.ik(xs[i], ys[i])
-    assert statuses.count(types.POINT_STATUS_OK) > 100
+    assert (statuses == types.POINT_STATUS_OK).sum() > 100
 
 
 def test_empty_mismatched_and_oversized_batches_are_rejected(robot):
@@ -140,7 +140,7 @@ def test_stream_ik_answers_each_chunk_in_order(robot):
     answers = list(robot.stream_ik(chunks))
     assert len(answers) == 2
     assert answers[0][0][0] == pytest.approx(-0.367604772570, abs=5e-13)
-    assert answers[1][2] == [types.POINT_STATUS_UNREACHABLE]
+    assert list(answers[1].statuses) == [types.POINT_STATUS_UNREACHABLE]
 
 
 def test_workspace_queries(robot):

@@ -83,7 +83,7 @@ def test_either_import_order_works_and_errors_decode(stand_in, server, order):
             with robot.lease("stand-in-holder"):
                 try:
                     other.lease("second")
-                except d2delta.D2DeltaError as e:
+                except d2delta.LeaseError as e:
                     print(e.reason, e.metadata["holder"])
     """), stand_in, server.target)
     assert r.returncode == 0, r.stderr
@@ -100,7 +100,7 @@ def test_without_the_stand_in_the_private_copy_decodes(server, tmp_path):
         with d2delta.connect(sys.argv[1]) as robot:
             try:
                 robot.ik(0, -300)
-            except d2delta.D2DeltaError as e:
+            except d2delta.BeyondReachError as e:
                 print(e.reason, e.field)
     """, tmp_path, server.target)
     assert r.returncode == 0, r.stderr

@@ -258,6 +258,7 @@ def test_the_lease_heartbeat_stops_at_once_when_the_lease_is_gone(server):
         while lease.error is None:
             assert time.monotonic() < deadline, "the heartbeat went on"
             time.sleep(0.02)
-        assert lease.error.code() != grpc.StatusCode.DEADLINE_EXCEEDED
+        assert isinstance(lease.error, d2delta.LeaseLostError)
+        assert lease.error.code != grpc.StatusCode.DEADLINE_EXCEEDED
         assert lease.renewal_retries == 0
         lease.release()

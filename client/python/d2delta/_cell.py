@@ -1,4 +1,4 @@
-"""Cell calls of the Python client (mixed into Robot): taught points, work
+"""Cell calls of the sync client (mixed into Robot): taught points, work
 frames and the tool offset, kept by the server in its state directory.
 
     robot.set_tool_offset(0, -12)                 # TCP = point o + (0, -12) mm
@@ -10,111 +10,69 @@ frames and the tool offset, kept by the server in its state directory.
         robot.move_line(point="pick")             # to the taught pose
         robot.move_line(15, 2, frame="tray")      # a TCP target in the tray
         robot.move_joints(point="home")
-    print(robot.state(frame="tray").tcp)          # the TCP in the tray
 
-Units: mm and rad. A work frame is a placement in the robot frame:
-p_robot = (x_mm, y_mm) + R(rotation_rad) p_frame, the rotation
-counter-clockwise from the robot's +x. The tool offset is the tool centre
-point (TCP) relative to point o, in the robot frame (the platform only
-translates). Cartesian targets (move_line, move_arc, move_path, teach with
-tcp=) are TCP positions in the given frame (None: the robot frame).
-A taught point is a pose: its joints are the truth; its `tool` is point o by
-the forward kinematics when it was taught. Names: 1-63 characters of a-z,
-0-9, '-' and '_', starting with a letter.
-
-Replacing or deleting a work frame and changing the tool offset are refused
-while a motion runs (FAILED_PRECONDITION).
+Units, frames and names: _cell_ops.py. Replacing or deleting a work frame
+and changing the tool offset are refused while a motion runs (StateError,
+CHANGE_UNDER_MOTION).
 """
 
+from typing import List, Optional, Tuple
+
 from d2delta.v1 import cell_service_pb2 as _c
-from d2delta.v1 import cell_service_pb2_grpc as _cg
+
+from . import _cell_ops as ops
+from ._base import SyncBase
+from ._ops import Point
 
 
-class CellMixin:
-    """Expects self._call and self._cell."""
-
+class CellMixin(SyncBase):
     # --- taught points ---------------------------------------------------
-    def teach(self, name, *, joints=None, tcp=None, frame=None, replace=False):
-        """Stores a pose under `name` and returns the TaughtPoint.
+    def teach(self, name: str, *, joints: Optional[Tuple[float, float]] = None,
+              tcp: Optional[Point] = None, frame: Optional[str] = None,
+              replace: bool = False) -> _c.TaughtPoint:
+        """Stores a pose under `name`: the current one, joints=(theta1_rad,
+        theta4_rad), or the TCP tcp=(x_mm, y_mm) in work frame `frame`
+        (through the IK; OutOfRangeError if unreachable). replace:
+        overwrite (else NameTakenError)."""
+        return self._run(ops.teach(name, joints, tcp, frame, replace))
 
-        Neither joints nor tcp: the robot's current measured pose.
-        joints=(theta1_rad, theta4_rad): that pose.
-        tcp=(x_mm, y_mm): the TCP there, in work frame `frame` (None: the
-          robot frame), through the inverse kinematics in the configured
-          modes with the current tool offset (OUT_OF_RANGE if unreachable).
-        replace: overwrite a point of that name (else ALREADY_EXISTS).
-        """
-        if joints is not None and tcp is not None:
-            raise TypeError("give joints or tcp, not both")
-        if frame is not None and tcp is None:
-            raise TypeError("frame applies to tcp= only")
-        request = _c.CreateTaughtPointRequest(point_id=name, frame=frame or "",
-                                              replace=replace)
-        if joints is not None:
-            request.joints.theta1_rad, request.joints.theta4_rad = joints
-        elif tcp is not None:
-            request.tcp.x_mm, request.tcp.y_mm = tcp
-        return self._call(self._cell.CreateTaughtPoint, request).point
-
-    def points(self):
+    def points(self) -> List[_c.TaughtPoint]:
         """Every TaughtPoint, by name."""
-        return list(self._call(self._cell.ListTaughtPoints,
-                               _c.ListTaughtPointsRequest()).points)
+        return self._run(ops.points())
 
-    def point(self, name):
-        """The TaughtPoint `name` (NOT_FOUND naming the known ones)."""
-        return self._call(self._cell.GetTaughtPoint,
-                          _c.GetTaughtPointRequest(point_id=name)).point
+    def point(self, name: str) -> _c.TaughtPoint:
+        """The TaughtPoint `name` (NotFoundError naming the known ones)."""
+        return self._run(ops.point(name))
 
-    def rename_point(self, old, new):
-        """Renames a taught point; returns it under its new name
-        (ALREADY_EXISTS if `new` is taken)."""
-        return self._call(self._cell.RenameTaughtPoint,
-                          _c.RenameTaughtPointRequest(point_id=old,
-                                                      new_point_id=new)).point
+    def rename_point(self, old: str, new: str) -> _c.TaughtPoint:
+        """Renames a taught point; returns it under its new name."""
+        return self._run(ops.rename_point(old, new))
 
-    def delete_point(self, name):
-        self._call(self._cell.DeleteTaughtPoint,
-                   _c.DeleteTaughtPointRequest(point_id=name))
+    def delete_point(self, name: str) -> None:
+        self._run(ops.delete_point(name))
 
     # --- work frames -----------------------------------------------------
-    def set_frame(self, name, x_mm, y_mm, rotation_rad=0.0, *, replace=False):
-        """Creates work frame `name` with its origin at (x_mm, y_mm) in the
-        robot frame and its x axis turned rotation_rad counter-clockwise from
-        the robot's +x; returns the WorkFrame. replace: overwrite one of that
-        name (else ALREADY_EXISTS; refused while a motion runs)."""
-        frame = _c.WorkFrame(frame_id=name, x_mm=x_mm, y_mm=y_mm,
-                             rotation_rad=rotation_rad)
-        return self._call(self._cell.CreateWorkFrame,
-                          _c.CreateWorkFrameRequest(frame=frame,
-                                                    replace=replace)).frame
+    def set_frame(self, name: str, x_mm: float, y_mm: float,
+                  rotation_rad: float = 0.0, *, replace: bool = False
+                  ) -> _c.WorkFrame:
+        """Work frame `name`: origin (x_mm, y_mm) in the robot frame, x axis
+        turned rotation_rad counter-clockwise from the robot's +x."""
+        return self._run(ops.set_frame(name, x_mm, y_mm, rotation_rad,
+                                       replace))
 
-    def frames(self):
+    def frames(self) -> List[_c.WorkFrame]:
         """Every WorkFrame, by name."""
-        return list(self._call(self._cell.ListWorkFrames,
-                               _c.ListWorkFramesRequest()).frames)
+        return self._run(ops.frames())
 
-    def delete_frame(self, name):
+    def delete_frame(self, name: str) -> None:
         """Deletes a work frame (refused while a motion runs)."""
-        self._call(self._cell.DeleteWorkFrame,
-                   _c.DeleteWorkFrameRequest(frame_id=name))
+        self._run(ops.delete_frame(name))
 
     # --- tool offset -----------------------------------------------------
-    def tool_offset(self):
+    def tool_offset(self) -> Tuple[float, float]:
         """The TCP relative to point o, robot frame: (x_mm, y_mm)."""
-        t = self._call(self._cell.GetToolOffset,
-                       _c.GetToolOffsetRequest()).tool_offset
-        return t.x_mm, t.y_mm
+        return self._run(ops.tool_offset())
 
-    def set_tool_offset(self, x_mm, y_mm):
-        """Sets the TCP relative to point o (robot frame, mm); returns it as
-        (x_mm, y_mm). Refused while a motion runs (FAILED_PRECONDITION)."""
-        request = _c.UpdateToolOffsetRequest(
-            tool_offset=_c.ToolOffset(x_mm=x_mm, y_mm=y_mm))
-        t = self._call(self._cell.UpdateToolOffset, request).tool_offset
-        return t.x_mm, t.y_mm
-
-
-def cell_stub(channel):
-    return _cg.CellServiceStub(channel)
-
+    def set_tool_offset(self, x_mm: float, y_mm: float) -> Tuple[float, float]:
+        """Sets the TCP relative to point o (robot frame, mm); returns it."""
+        return self._run(ops.set_tool_offset(x_mm, y_mm))

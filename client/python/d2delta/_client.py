@@ -1,238 +1,206 @@
-"""The wrapper around the generated stubs (see the package docstring)."""
+"""d2delta.Robot, the sync client (see the package docstring), and
+connect(). Robot info, kinematics and workspace live here; motion, jog,
+cell and calibration calls come from the mixins of _motion.py, _jog.py,
+_cell.py and _calibration.py. Requests are built by the *_ops modules,
+which d2delta.aio shares."""
 
 import math
+from typing import Iterable, Iterator, List, Optional, Tuple
 
-import grpc
+import numpy.typing as npt
 
 from d2delta.v1 import kinematics_service_pb2 as _k
-from d2delta.v1 import kinematics_service_pb2_grpc as _kg
 from d2delta.v1 import robot_service_pb2 as _r
-from d2delta.v1 import robot_service_pb2_grpc as _rg
 from d2delta.v1 import types_pb2 as types
 from d2delta.v1 import workspace_service_pb2 as _w
-from d2delta.v1 import workspace_service_pb2_grpc as _wg
 
+from . import _kinematics_ops as ops
+from . import _ops
+from ._calibration import CalibrationMixin
+from ._cell import CellMixin
 from ._channel import make_channel
-from ._errors import ErrorReason, reason_of
-from ._calibration import CalibrationMixin, calibration_stub
-from ._cell import CellMixin, cell_stub
+from ._errors import D2DeltaError
 from ._jog import JogMixin
-from ._motion import MotionMixin, motion_stubs
+from ._kinematics_ops import FkBatch, IkBatch, WorkspaceGrid
+from ._motion import MotionMixin
+from ._ops import Margins, Point
 
-# The environment's google.rpc if there is one, else the package's own
-# copy (_rpc.py says why).
-from ._rpc import error_details_pb2 as _details
-from ._rpc import status_pb2 as _status
-
-
-class D2DeltaError(Exception):
-    """A failed call: gRPC code, message, and the server's ErrorInfo:
-    `reason` (an ErrorReason; UNSPECIFIED for statuses of the gRPC library
-    itself), `field` and `metadata` (holder, motion_id, value, limit, ...:
-    docs/api.md "Errors")."""
-
-    def __init__(self, code, message, reason="", field="", metadata=None):
-        reason = reason_of(reason) if reason else ErrorReason.UNSPECIFIED
-        super().__init__(f"{code.name}: {message}" +
-                         (f" [{reason.value}]" if reason.value !=
-                          "UNSPECIFIED" else ""))
-        self.code = code
-        self.message = message
-        self.reason = reason
-        self.field = field
-        self.metadata = dict(metadata or {})
-
-    @classmethod
-    def from_rpc_error(cls, error):
-        reason = field = ""
-        metadata = {}
-        if _status is not None:
-            for key, value in error.trailing_metadata() or ():
-                if key != "grpc-status-details-bin":
-                    continue
-                status = _status.Status.FromString(value)
-                for any_detail in status.details:
-                    info = _details.ErrorInfo()
-                    if any_detail.Unpack(info):
-                        reason = info.reason
-                        metadata = dict(info.metadata)
-                        field = metadata.get("field", "")
-        return cls(error.code(), error.details(), reason, field, metadata)
-
-
-def _elbow(mode):
-    if mode is None:
-        return types.ELBOW_MODE_UNSPECIFIED
-    return {"out": types.ELBOW_MODE_OUT, "in": types.ELBOW_MODE_IN}[mode]
+# Kept importable from here, where earlier releases defined it.
+__all__ = ["D2DeltaError", "Robot", "connect"]
 
 
 class Robot(MotionMixin, JogMixin, CalibrationMixin, CellMixin):
     """A connection to d2deltad. Use connect(); close() or use `with`.
-    Motion methods (lease, enable, move_*, plan, stop, watch, record) come
-    from MotionMixin (_motion.py); taught points, work frames and the tool
-    offset (teach, points, set_frame, set_tool_offset, ...) from CellMixin
-    (_cell.py)."""
 
-    def __init__(self, channel, timeout, closable=None):
-        self._channel = channel
-        self._closable = closable if closable is not None else channel
-        self._timeout = timeout
-        self._robot = _rg.RobotServiceStub(channel)
-        self._kin = _kg.KinematicsServiceStub(channel)
-        self._ws = _wg.WorkspaceServiceStub(channel)
-        self._motion, self._debug = motion_stubs(channel)
-        self._calibration = calibration_stub(channel)
-        self._cell = cell_stub(channel)
-        self._lease_id = ""
+    Unary calls have a per-call timeout (connect's `timeout`, s); streams
+    (stream_ik, watch, follow, watch_calibration) have none unless given
+    `timeout_s`. Units: mm, rad, s. Every failure raises a D2DeltaError
+    subclass (d2delta._errors)."""
 
-    def __enter__(self):
+    def __enter__(self) -> "Robot":
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def close(self):
+    def close(self) -> None:
         self._closable.close()
 
-    def _call(self, method, request):
-        try:
-            return method(request, timeout=self._timeout)
-        except grpc.RpcError as error:
-            raise D2DeltaError.from_rpc_error(error) from None
-
     # --- robot -----------------------------------------------------------
-    def info(self):
-        """GetRobotInfoResponse: geometry in use, limits, modes, version."""
-        return self._call(self._robot.GetRobotInfo, _r.GetRobotInfoRequest())
+    def info(self) -> _r.GetRobotInfoResponse:
+        """Geometry in use (mm, rad), limits, modes, margins, the server's
+        version (`build.version`) and build."""
+        return self._run(ops.info())
 
-    def health(self, service=""):
-        """'SERVING', 'NOT_SERVING', ... of the server (or one service)."""
-        request = b"" if not service else _health_request(service)
-        try:
-            raw = self._channel.unary_unary(
-                "/grpc.health.v1.Health/Check",
-                request_serializer=lambda r: r,
-                response_deserializer=lambda b: b,
-            )(request, timeout=self._timeout)
-        except grpc.RpcError as error:
-            raise D2DeltaError.from_rpc_error(error) from None
-        # HealthCheckResponse { ServingStatus status = 1; } as a varint.
-        status = raw[1] if len(raw) >= 2 and raw[0] == 0x08 else 0
-        return {0: "UNKNOWN", 1: "SERVING", 2: "NOT_SERVING",
-                3: "SERVICE_UNKNOWN"}.get(status, "UNKNOWN")
+    def health(self, service: str = "") -> str:
+        """'SERVING', 'NOT_SERVING', 'SERVICE_UNKNOWN' or 'UNKNOWN' of the
+        server (or of one service, by its full name)."""
+        raw: bytes = self._call(self._channel.unary_unary(
+            _ops.HEALTH_METHOD, request_serializer=_ops.raw_bytes,
+            response_deserializer=_ops.raw_bytes), _ops.health_request(service))
+        return _ops.health_status(raw)
 
     # --- kinematics ------------------------------------------------------
-    def fk(self, theta1_rad, theta4_rad, assembly_mode=None):
-        """Forward kinematics: the whole Configuration (tool, elbows, ...)."""
-        request = _k.ForwardKinematicsRequest(
-            joints=types.JointAngles(theta1_rad=theta1_rad,
-                                     theta4_rad=theta4_rad))
-        if assembly_mode is not None:
-            request.assembly_mode = {"down": types.ASSEMBLY_MODE_DOWN,
-                                     "up": types.ASSEMBLY_MODE_UP}[assembly_mode]
-        return self._call(self._kin.ForwardKinematics, request).configuration
+    def fk(self, theta1_rad: float, theta4_rad: float,
+           assembly_mode: Optional[str] = None) -> types.Configuration:
+        """Forward kinematics of (theta1_rad, theta4_rad), rad: the whole
+        Configuration (tool point and elbows, mm). assembly_mode: "down" or
+        "up" (None: the configured one). Joint limits are not checked: see
+        forward_kinematics()."""
+        return self.forward_kinematics(theta1_rad, theta4_rad,
+                                       assembly_mode).configuration
 
-    def ik(self, x_mm, y_mm, left=None, right=None):
-        """Checked IK in the configured modes (JointAngles); with left/right
-        ("out" or "in") that working mode, reach checked only (IkSolution)."""
-        request = _k.InverseKinematicsRequest(
-            tool=types.ToolPoint(x_mm=x_mm, y_mm=y_mm),
-            working_mode=types.WorkingMode(left=_elbow(left),
-                                           right=_elbow(right)))
-        solution = self._call(self._kin.InverseKinematics, request).solutions[0]
-        return solution.joints if left is None and right is None else solution
+    def forward_kinematics(self, theta1_rad: float, theta4_rad: float,
+                           assembly_mode: Optional[str] = None
+                           ) -> _k.ForwardKinematicsResponse:
+        """Like fk() (joints in rad, tool in mm), with `within_limits`
+        (whether the joints lie inside their limits) and `limit_violation`
+        (which joint, by how much in rad)."""
+        return self._run(ops.forward_kinematics(theta1_rad, theta4_rad,
+                                                assembly_mode))
 
-    def ik_all(self, x_mm, y_mm):
-        """All four working modes: a list of IkSolution."""
-        request = _k.InverseKinematicsRequest(
-            tool=types.ToolPoint(x_mm=x_mm, y_mm=y_mm), all_solutions=True)
-        return list(self._call(self._kin.InverseKinematics, request).solutions)
+    def ik(self, x_mm: float, y_mm: float) -> types.JointAngles:
+        """Checked IK of the tool point (x_mm, y_mm), mm, in the configured
+        modes: joint angles in rad (BeyondReachError, OutOfRangeError if it
+        cannot be reached within the limits and modes)."""
+        return self._run(ops.ik(x_mm, y_mm, None, None)).joints
 
-    def jacobian(self, theta1_rad, theta4_rad):
-        """ComputeJacobianResponse: tool Jacobian, J_o, J_q, singularity."""
-        return self._call(self._kin.ComputeJacobian, _k.ComputeJacobianRequest(
-            joints=types.JointAngles(theta1_rad=theta1_rad,
-                                     theta4_rad=theta4_rad)))
+    def ik_mode(self, x_mm: float, y_mm: float, left: str, right: str
+                ) -> _k.IkSolution:
+        """IK in one working mode, left and right elbow "out" or "in"; reach
+        checked only (the solution's within_limits says the rest)."""
+        return self._run(ops.ik(x_mm, y_mm, left, right))
 
-    def forward_motion(self, joint_motion):
-        return self._call(self._kin.ForwardMotion, _k.ForwardMotionRequest(
-            joint_motion=joint_motion)).tool_motion
+    def ik_all(self, x_mm: float, y_mm: float) -> List[_k.IkSolution]:
+        """All four working modes of the tool point (mm)."""
+        return self._run(ops.ik_all(x_mm, y_mm))
 
-    def inverse_motion(self, tool_motion):
-        return self._call(self._kin.InverseMotion, _k.InverseMotionRequest(
-            tool_motion=tool_motion)).joint_motion
+    def jacobian(self, theta1_rad: float, theta4_rad: float, *,
+                 margins: Optional[Margins] = None
+                 ) -> _k.ComputeJacobianResponse:
+        """Tool Jacobian (mm/rad), J_o (mm), J_q (mm^2/rad) and singularity
+        measures at the joints (rad); margins (type1_rad, type2_rad) for
+        the classification (None: the server's)."""
+        return self._run(ops.jacobian(theta1_rad, theta4_rad, margins))
 
-    def batch_ik(self, x_mm, y_mm):
-        """Checked IK of many points: (theta1_rad, theta4_rad, statuses) as
-        lists (statuses are d2delta.v1.PointStatus values)."""
-        r = self._call(self._kin.BatchInverseKinematics,
-                       _k.BatchInverseKinematicsRequest(x_mm=list(x_mm),
-                                                        y_mm=list(y_mm)))
-        return list(r.theta1_rad), list(r.theta4_rad), list(r.statuses)
+    def forward_motion(self, joint_motion: types.JointMotion
+                       ) -> types.ToolMotion:
+        """Joint position/rate/acceleration (rad, rad/s, rad/s^2) to the
+        tool's (mm, mm/s, mm/s^2)."""
+        return self._run(ops.forward_motion(joint_motion))
 
-    def batch_fk(self, theta1_rad, theta4_rad):
-        r = self._call(self._kin.BatchForwardKinematics,
-                       _k.BatchForwardKinematicsRequest(
-                           theta1_rad=list(theta1_rad),
-                           theta4_rad=list(theta4_rad)))
-        return list(r.x_mm), list(r.y_mm), list(r.statuses)
+    def inverse_motion(self, tool_motion: types.ToolMotion
+                       ) -> types.JointMotion:
+        """Tool position/velocity/acceleration (mm, mm/s, mm/s^2) to the
+        joints' (rad, rad/s, rad/s^2)."""
+        return self._run(ops.inverse_motion(tool_motion))
 
-    def stream_ik(self, chunks):
-        """IK over a stream: `chunks` yields (x_mm list, y_mm list); yields
-        (theta1_rad, theta4_rad, statuses) per chunk, in order."""
-        requests = (_k.StreamInverseKinematicsRequest(x_mm=list(x),
-                                                      y_mm=list(y))
-                    for x, y in chunks)
-        try:
-            for r in self._kin.StreamInverseKinematics(requests,
-                                                       timeout=self._timeout):
-                yield list(r.theta1_rad), list(r.theta4_rad), list(r.statuses)
-        except grpc.RpcError as error:
-            raise D2DeltaError.from_rpc_error(error) from None
+    def batch_ik(self, x_mm: npt.ArrayLike, y_mm: npt.ArrayLike) -> IkBatch:
+        """Checked IK of many points (lists or numpy arrays, mm): an
+        IkBatch of numpy arrays (theta1_rad, theta4_rad: float64, rad;
+        statuses: int32 PointStatus values)."""
+        return self._run(ops.batch_ik(x_mm, y_mm))
+
+    def batch_fk(self, theta1_rad: npt.ArrayLike, theta4_rad: npt.ArrayLike
+                 ) -> FkBatch:
+        """FK of many joint pairs (lists or numpy arrays, rad): an FkBatch
+        of numpy arrays (x_mm, y_mm: float64; statuses: int32)."""
+        return self._run(ops.batch_fk(theta1_rad, theta4_rad))
+
+    def stream_ik(self, chunks: Iterable[Tuple[npt.ArrayLike, npt.ArrayLike]],
+                  *, timeout_s: Optional[float] = None) -> Iterator[IkBatch]:
+        """IK over one stream: `chunks` yields (x_mm, y_mm) arrays; yields
+        an IkBatch per chunk, in order. No total timeout unless timeout_s."""
+        requests = (ops.stream_ik_request(x, y) for x, y in chunks)
+        for r in self._stream(self._stubs.kin.StreamInverseKinematics,
+                              requests, timeout_s):
+            yield ops.ik_batch(r)
 
     # --- workspace -------------------------------------------------------
-    def reach(self, x_mm, y_mm):
-        """CheckReachabilityResponse: reachable, failure, excess, message."""
-        return self._call(self._ws.CheckReachability,
-                          _w.CheckReachabilityRequest(
-                              tool=types.ToolPoint(x_mm=x_mm, y_mm=y_mm)))
+    def reach(self, x_mm: float, y_mm: float, *,
+              margins: Optional[Margins] = None
+              ) -> _w.CheckReachabilityResponse:
+        """Whether the tool point (mm) is reachable; if not, the first rule
+        it breaks (`failure`) and by how much (`excess` in `excess_unit`)."""
+        return self._run(ops.reach(x_mm, y_mm, margins))
 
-    def workspace_boundary(self, vertex_spacing_mm=0.0):
-        return self._call(self._ws.GetWorkspaceBoundary,
-                          _w.GetWorkspaceBoundaryRequest(
-                              vertex_spacing_mm=vertex_spacing_mm))
+    def workspace_boundary(self, vertex_spacing_mm: float = 0.0, *,
+                           ignore_margins: bool = False,
+                           margins: Optional[Margins] = None
+                           ) -> _w.GetWorkspaceBoundaryResponse:
+        """The boundary polygon (mm; vertices at most vertex_spacing_mm
+        apart, 0: 1 mm), area_mm2 and bounding box. ignore_margins: the
+        joint-limited workspace without the singularity margins; margins
+        (type1_rad, type2_rad): other margins than the server's."""
+        return self._run(ops.workspace_boundary(vertex_spacing_mm,
+                                                ignore_margins, margins))
 
-    def workspace_extremes(self):
-        return list(self._call(self._ws.GetWorkspaceExtremes,
-                               _w.GetWorkspaceExtremesRequest()).corners)
+    def workspace_extremes(self) -> List[_w.CornerExtreme]:
+        """The four corners of the joint-limit box (the paper's A-D)."""
+        return self._run(ops.workspace_extremes())
 
-    def inscribed_rectangle(self):
-        return self._call(self._ws.GetInscribedRectangle,
-                          _w.GetInscribedRectangleRequest()).rectangle
+    def inscribed_rectangle(self, cell_mm: float = 0.0, *,
+                            margins: Optional[Margins] = None
+                            ) -> _w.GetInscribedRectangleResponse:
+        """The largest axis-aligned rectangle inside the workspace
+        (`rectangle`, mm) and its `area_mm2`; cell_mm: the search's raster
+        cell (0: 0.5 mm)."""
+        return self._run(ops.inscribed_rectangle(cell_mm, margins))
 
-    def check_segment(self, start, end):
-        """PathCheckResult of the segment start -> end ((x, y) tuples)."""
-        return self._call(self._ws.CheckSegment, _w.CheckSegmentRequest(
-            start=types.ToolPoint(x_mm=start[0], y_mm=start[1]),
-            end=types.ToolPoint(x_mm=end[0], y_mm=end[1]))).result
+    def sample_workspace_grid(self, region: Tuple[float, float, float, float],
+                              cell_mm: float, *,
+                              margins: Optional[Margins] = None
+                              ) -> WorkspaceGrid:
+        """Cells of cell_mm over region (x_min_mm, y_min_mm, x_max_mm,
+        y_max_mm) with reachability, failure, condition number and
+        singularity distances: a WorkspaceGrid of numpy arrays (rows,
+        columns)."""
+        return self._run(ops.sample_workspace_grid(region, cell_mm, margins))
 
-    def check_arc(self, center, radius_mm, start_angle_rad=0.0,
-                  sweep_rad=2 * math.pi):
-        return self._call(self._ws.CheckArc, _w.CheckArcRequest(
-            center=types.ToolPoint(x_mm=center[0], y_mm=center[1]),
-            radius_mm=radius_mm, start_angle_rad=start_angle_rad,
-            sweep_rad=sweep_rad)).result
+    def check_segment(self, start: Point, end: Point, *,
+                      margins: Optional[Margins] = None) -> _w.PathCheckResult:
+        """Certified check that the segment start -> end ((x_mm, y_mm))
+        stays inside the workspace."""
+        return self._run(ops.check_segment(start, end, margins))
+
+    def check_arc(self, center: Point, radius_mm: float,
+                  start_angle_rad: float = 0.0, sweep_rad: float = 2 * math.pi,
+                  *, margins: Optional[Margins] = None) -> _w.PathCheckResult:
+        """Certified check that the arc about center (mm) of radius_mm from
+        start_angle_rad by sweep_rad (signed, counter-clockwise positive)
+        stays inside."""
+        return self._run(ops.check_arc(center, radius_mm, start_angle_rad,
+                                       sweep_rad, margins))
 
 
-def _health_request(service):
-    data = service.encode()
-    return bytes([0x0A, len(data)]) + data  # field 1, length-delimited
-
-
-def connect(target="127.0.0.1:50051", timeout=10.0, *, token=None,
-            tls=None, tls_ca=None, tls_cert=None, tls_key=None,
-            tls_server_name=None):
-    """Opens a channel to d2deltad at `target` (host:port).
+def connect(target: Optional[str] = None, timeout: float = 10.0, *,
+            token: Optional[str] = None, tls: Optional[bool] = None,
+            tls_ca: Optional[str] = None, tls_cert: Optional[str] = None,
+            tls_key: Optional[str] = None,
+            tls_server_name: Optional[str] = None) -> Robot:
+    """Opens a channel to d2deltad at `target` (host:port; None: the
+    D2DELTA_TARGET environment variable, else 127.0.0.1:50051, as d2ctl).
+    timeout: the per-call timeout of unary calls, s.
 
     token: sent as "authorization: Bearer TOKEN" with every call.
     tls: TLS with the system's roots; tls_ca: a CA bundle (PEM file) for
@@ -241,6 +209,6 @@ def connect(target="127.0.0.1:50051", timeout=10.0, *, token=None,
     the server's certificate. Unset ones come from D2DELTA_TOKEN,
     D2DELTA_TLS_CA, D2DELTA_TLS_CERT, D2DELTA_TLS_KEY,
     D2DELTA_TLS_SERVER_NAME (docs/security.md)."""
-    channel, closable = make_channel(target, token, tls, tls_ca, tls_cert,
-                                     tls_key, tls_server_name)
+    channel, closable = make_channel(target, token, tls, tls_ca,
+                                     tls_cert, tls_key, tls_server_name)
     return Robot(channel, timeout, closable)

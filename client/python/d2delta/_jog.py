@@ -1,8 +1,8 @@
-"""Jogging and the speed override of the Python client (mixed into Robot).
+"""Jogging and the speed override of the sync client (mixed into Robot).
 
     with robot.lease("hmi"):
         robot.enable()
-        with robot.jog("cartesian", frame="tray") as jog:
+        with robot.jog(frame="tray") as jog:   # Cartesian, as d2ctl's
             jog.set(0.5, 0.0)     # +x of the tray at half the jog speed
             time.sleep(1.0)
             jog.set(0.0, 0.0)     # brake (the stream stays open)
@@ -10,7 +10,7 @@
         robot.set_speed_override(25)   # programmed motions at 25 %
 
 A jog moves the robot only while its stream is alive: the context manager
-sends the current command every `period_s` (default 50 ms) from a thread,
+sends the current command every `period_s` (default 0.05 s) from a thread,
 so the server's deadman (200 ms by default) stops the robot if this process
 stalls or dies. Leaving the block half-closes the stream; the server brakes
 to rest and answers. Fractions are of the jog limits (default 10 % of the
@@ -22,47 +22,49 @@ state feed names the edge (RobotState.jog_limit).
 
 import queue
 import threading
+from typing import Any, Iterator, Optional, Tuple
 
 import grpc
 
 from d2delta.v1 import motion_service_pb2 as _m
 
-# How long jog() waits for a refusal before it returns a running jog.
-_START_CHECK_S = 0.1
+from . import _motion_ops as ops
+from ._base import SyncBase
+from ._errors import D2DeltaError
 
-_MODES = {"joint": _m.JOG_MODE_JOINT, "cartesian": _m.JOG_MODE_CARTESIAN}
+# How long jog() waits for a refusal before it returns a running jog, s.
+START_CHECK_S = 0.1
+#: The defaults of jog(), as d2ctl's.
+DEFAULT_JOG_MODE = "cartesian"
+DEFAULT_JOG_PERIOD_S = 0.05
 
 
 class Jog:
     """A running jog (use as a context manager). `result` is the server's
     JogResponse once it has ended."""
 
-    def __init__(self, robot, mode, frame, period_s, fractions):
-        from ._client import D2DeltaError
-        self._error_type = D2DeltaError
-        if mode not in _MODES:
-            raise ValueError(f"mode = {mode!r} must be one of {sorted(_MODES)}")
+    def __init__(self, robot: SyncBase, mode: str, frame: Optional[str],
+                 period_s: float, fractions: Tuple[float, float]) -> None:
         self._period_s = period_s
-        self._command = tuple(float(f) for f in fractions)
+        self._command = (float(fractions[0]), float(fractions[1]))
+        first = ops.jog_first(robot._lease_for_call(), mode, frame,
+                              self._command)
         self._lock = threading.Lock()
         self._closed = threading.Event()
-        self._wake = queue.Queue()
-        self.result = None
-        first = _m.JogRequest(lease_id=robot._lease_id, mode=_MODES[mode],
-                              frame=frame or "",
-                              axis1_fraction=self._command[0],
-                              axis2_fraction=self._command[1])
-        self._future = robot._motion.Jog.future(self._requests(first))
+        self._wake: "queue.Queue[None]" = queue.Queue()
+        self.result: Optional[_m.JogResponse] = None
+        self._future: Any = robot._stubs.motion.Jog.future(
+            self._requests(first))
         # A refused jog (lease, state) answers at once: raise it here.
         try:
-            self._future.result(timeout=_START_CHECK_S)
+            self._future.result(timeout=START_CHECK_S)
         except grpc.FutureTimeoutError:
             pass  # running
         except grpc.RpcError as error:
             self._closed.set()
             raise D2DeltaError.from_rpc_error(error) from None
 
-    def _requests(self, first):
+    def _requests(self, first: _m.JogRequest) -> Iterator[_m.JogRequest]:
         yield first
         while True:
             try:  # a new command at once, else a keep-alive every period
@@ -72,63 +74,61 @@ class Jog:
             if self._closed.is_set():
                 return  # half-close: the server brakes to rest and answers
             with self._lock:
-                a, b = self._command
-            yield _m.JogRequest(axis1_fraction=a, axis2_fraction=b)
+                command = self._command
+            yield ops.jog_command(command)
 
-    def set(self, axis1_fraction, axis2_fraction):
+    def set(self, axis1_fraction: float, axis2_fraction: float) -> None:
         """The wanted velocity of both axes, fractions of the jog limit."""
         with self._lock:
             self._command = (float(axis1_fraction), float(axis2_fraction))
         self._wake.put(None)
 
-    def stop(self):
+    def stop(self) -> None:
         """Brakes to rest; the jog stays open."""
         self.set(0.0, 0.0)
 
     @property
-    def running(self):
+    def running(self) -> bool:
         return not self._future.done()
 
-    def close(self, timeout_s=10.0):
+    def close(self, timeout_s: float = 10.0) -> _m.JogResponse:
         """Ends the jog (after braking to rest) and returns the JogResponse.
         Raises D2DeltaError if something else ended it (deadman, stop, lease
         lapse, fault: ABORTED) or it could not start."""
         self._closed.set()
         self._wake.put(None)
         try:
-            self.result = self._future.result(timeout=timeout_s)
+            result: _m.JogResponse = self._future.result(timeout=timeout_s)
         except grpc.RpcError as error:
-            raise self._error_type.from_rpc_error(error) from None
-        return self.result
+            raise D2DeltaError.from_rpc_error(error) from None
+        self.result = result
+        return result
 
-    def __enter__(self):
+    def __enter__(self) -> "Jog":
         return self
 
-    def __exit__(self, exc_type, *exc):
+    def __exit__(self, exc_type: object, *exc: object) -> None:
         if exc_type is None:
             self.close()
         else:  # keep the original error; still end the jog
             try:
                 self.close()
-            except self._error_type:
+            except D2DeltaError:
                 pass
 
 
-class JogMixin:
-    """Jog and override methods; expects self._call, self._motion,
-    self._lease_id (inside robot.lease)."""
+class JogMixin(SyncBase):
+    """Jog and override methods (inside robot.lease)."""
 
-    def jog(self, mode="joint", frame=None, *, period_s=0.05,
-            fractions=(0.0, 0.0)):
-        """Starts a jog; see the module docstring. Raises D2DeltaError
-        (FAILED_PRECONDITION, INVALID_ARGUMENT) if it cannot start."""
+    def jog(self, mode: str = DEFAULT_JOG_MODE, frame: Optional[str] = None,
+            *, period_s: float = DEFAULT_JOG_PERIOD_S,
+            fractions: Tuple[float, float] = (0.0, 0.0)) -> Jog:
+        """Starts a jog: mode "cartesian" (default, as d2ctl's) or "joint";
+        commands resent every period_s, s. Raises D2DeltaError if it cannot
+        start; see the module docstring."""
         return Jog(self, mode, frame, period_s, fractions)
 
-    def set_speed_override(self, percent):
+    def set_speed_override(self, percent: float) -> float:
         """Speed override of programmed motions, 0-100 %; the running motion
-        follows it smoothly. Needs the lease."""
-        return self._call(
-            self._motion.SetSpeedOverride,
-            _m.SetSpeedOverrideRequest(lease_id=self._lease_id,
-                                       speed_override_percent=percent)
-        ).speed_override_percent
+        follows it smoothly. Raising it needs the lease."""
+        return self._run(ops.set_speed_override(self._lease_id, percent))

@@ -1,4 +1,4 @@
-"""Motion calls of the Python client (mixed into Robot).
+"""Motion calls of the sync client (mixed into Robot).
 
     with robot.lease("my-script"):          # heartbeat runs in the background
         robot.enable()
@@ -8,436 +8,217 @@
         robot.record_csv(m.motion_id, "circle.csv")
 
 Moves wait for their end by default (wait=False returns once started) and
-raise D2DeltaError when the motion does not succeed (code ABORTED with the
-outcome in the message), so a script stops at the first surprise.
-
-Cartesian targets (move_line, move_arc/move_circle, move_path, plan) are
-tool centre point (TCP) positions, mm: point o plus the tool offset
-(set_tool_offset), in the work frame `frame` (set_frame; None: the robot
-frame). With no tool offset and no frame that is point o in the robot frame,
-as before. move_joints(point=...) and move_line(point=...) go to a taught
-point (teach): its joints, or the point o of that pose along a line.
+raise MotionFailedError (with the final MotionStatus) when the motion does
+not succeed, so a script stops at the first surprise. Requests are built
+in _motion_ops.py (shared with d2delta.aio). Units: mm, rad, s; limits
+(tool_speed_mm_per_s=..., ...) are MotionLimits fields.
 """
 
 import csv
-import threading
-import time
+import os
+from typing import (Any, Dict, Iterable, Iterator, List, Optional, Sequence,
+                    Tuple, Union)
 
-import grpc
-from google.protobuf import duration_pb2
-
-from d2delta.v1 import debug_service_pb2 as _d
-from d2delta.v1 import debug_service_pb2_grpc as _dg
 from d2delta.v1 import motion_service_pb2 as _m
-from d2delta.v1 import motion_service_pb2_grpc as _mg
-from d2delta.v1 import types_pb2 as types
 
-_LIMIT_FIELDS = ("tool_speed_mm_per_s", "tool_acceleration_mm_per_s2",
-                 "tool_jerk_mm_per_s3", "joint_velocity_rad_per_s",
-                 "joint_acceleration_rad_per_s2", "joint_jerk_rad_per_s3")
+from . import _motion_ops as ops
+from ._base import SyncBase
+from ._lease import Lease
+from ._lease_policy import OnLost
+from ._motion_ops import RECORD_CSV_COLUMNS, Event
+from ._ops import Point, Unary
 
-_FAULTS = {
-    "drive_theta1": _d.SIMULATED_FAULT_DRIVE_THETA1,
-    "drive_theta4": _d.SIMULATED_FAULT_DRIVE_THETA4,
-    "encoder_dropout": _d.SIMULATED_FAULT_ENCODER_DROPOUT,
-    "comm_timeout": _d.SIMULATED_FAULT_COMM_TIMEOUT,
-    "emergency_stop": _d.SIMULATED_FAULT_EMERGENCY_STOP,
-}
-
-#: Columns of the execution-record CSV (same as `d2ctl record --csv`).
-RECORD_CSV_COLUMNS = (
-    "time_s", "braking",
-    "planned_x_mm", "planned_y_mm", "planned_vx_mm_per_s", "planned_vy_mm_per_s",
-    "planned_ax_mm_per_s2", "planned_ay_mm_per_s2",
-    "measured_x_mm", "measured_y_mm", "measured_vx_mm_per_s",
-    "measured_vy_mm_per_s", "measured_ax_mm_per_s2", "measured_ay_mm_per_s2",
-    "commanded_theta1_rad", "commanded_theta4_rad",
-    "measured_theta1_rad", "measured_theta4_rad")
+__all__ = ["Lease", "MotionMixin", "RECORD_CSV_COLUMNS"]
 
 
-def _stop_category(category):
-    """IEC 60204-1 category 0, 1 or 2 -> the StopCategory named by what it
-    does (the enum's wire numbers are not the category numbers)."""
-    return {0: _m.STOP_CATEGORY_IMMEDIATE_POWER_OFF,
-            1: _m.STOP_CATEGORY_CONTROLLED_POWER_OFF,
-            2: _m.STOP_CATEGORY_CONTROLLED_HOLD}[category]
-
-
-def _duration(seconds):
-    d = duration_pb2.Duration()
-    d.FromNanoseconds(int(round(seconds * 1e9)))
-    return d
-
-
-def _point(p):
-    return types.ToolPoint(x_mm=p[0], y_mm=p[1])
-
-
-def _joint_move(theta1_rad, theta4_rad, point):
-    """A JointMove to the joints or the taught point (both given: both are
-    sent, and the server refuses them)."""
-    move = _m.JointMove(taught_point=point or "")
-    if theta1_rad is not None or theta4_rad is not None or point is None:
-        if theta1_rad is None or theta4_rad is None:
-            raise TypeError("give theta1_rad and theta4_rad, or point=")
-        move.target.CopyFrom(types.JointAngles(theta1_rad=theta1_rad,
-                                               theta4_rad=theta4_rad))
-    return move
-
-
-def _linear_move(x_mm, y_mm, frame, point):
-    """A LinearMove to the TCP target in `frame` or to the taught point."""
-    move = _m.LinearMove(taught_point=point or "", frame=frame or "")
-    if x_mm is not None or y_mm is not None or point is None:
-        if x_mm is None or y_mm is None:
-            raise TypeError("give x_mm and y_mm, or point=")
-        move.target.CopyFrom(types.ToolPoint(x_mm=x_mm, y_mm=y_mm))
-    return move
-
-
-def _events(events):
-    """OutputEvent messages from (output, value, at) tuples: `at` is an
-    arc length in mm (float) or ("waypoint", i)."""
-    out = []
-    for output, value, at in events or ():
-        e = _m.OutputEvent(output=output, value=value)
-        if isinstance(at, tuple) and len(at) == 2 and at[0] == "waypoint":
-            e.waypoint = at[1]
-        else:
-            e.arc_length_mm = float(at)
-        out.append(e)
-    return out
-
-
-def _limits(kwargs):
-    unknown = set(kwargs) - set(_LIMIT_FIELDS)
-    if unknown:
-        raise TypeError(f"unknown limit(s): {sorted(unknown)}; "
-                        f"known: {_LIMIT_FIELDS}")
-    return _m.MotionLimits(**kwargs)
-
-
-class Lease:
-    """The motion lease, kept alive by a heartbeat thread. A context manager:
-    leaving the block releases it (which stops a running motion)."""
-
-    def __init__(self, robot, holder, ttl_s, take_over=False):
-        self._robot = robot
-        self.previous_holder = ""
-        if take_over:
-            request = _m.TakeOverLeaseRequest(holder=holder)
-            if ttl_s is not None:
-                request.ttl.CopyFrom(_duration(ttl_s))
-            answer = robot._call(robot._motion.TakeOverLease, request)
-            self.previous_holder = answer.previous_holder
-            self.info = answer.lease
-        else:
-            request = _m.AcquireLeaseRequest(holder=holder)
-            if ttl_s is not None:
-                request.ttl.CopyFrom(_duration(ttl_s))
-            self.info = robot._call(robot._motion.AcquireLease, request).lease
-        self.lease_id = self.info.lease_id
-        self._ttl_s = self.info.ttl.ToNanoseconds() * 1e-9
-        self._stop = threading.Event()
-        self.error = None
-        # Renewals that timed out or found the server unavailable and were
-        # tried again (a stalled machine, a restarting proxy).
-        self.renewal_retries = 0
-        self._thread = threading.Thread(target=self._beat,
-                                        args=(time.monotonic(),),
-                                        daemon=True)
-        self._thread.start()
-        robot._lease_id = self.lease_id
-
-    def _beat(self, renewed_at):
-        """Renews every ttl/3. A renewal that times out or finds the server
-        unavailable is tried again, each try with all the time the lease has
-        left, until the lease would have lapsed (counted from when the last
-        successful renewal was sent: never later than the server's own
-        count): one slow call on a loaded machine must not lose the lease.
-        Any other error (the lease is gone) ends the heartbeat at once."""
-        period = self._ttl_s / 3.0
-        while not self._stop.wait(period):
-            sent = time.monotonic()
-            while True:
-                left = renewed_at + self._ttl_s - time.monotonic()
-                try:
-                    self._robot._motion.RenewLease(
-                        _m.RenewLeaseRequest(lease_id=self.lease_id),
-                        timeout=max(left, 0.05))
-                    renewed_at = sent
-                    break
-                except grpc.RpcError as e:
-                    retry = e.code() in (grpc.StatusCode.DEADLINE_EXCEEDED,
-                                         grpc.StatusCode.UNAVAILABLE)
-                    if not retry or self._stop.is_set() or \
-                            time.monotonic() >= renewed_at + self._ttl_s:
-                        self.error = e  # lapsed, or the server is gone
-                        return
-                    self.renewal_retries += 1
-                    if self._stop.wait(0.01):
-                        return
-                sent = time.monotonic()
-
-    def release(self):
-        self._stop.set()
-        self._thread.join()
-        if self._robot._lease_id == self.lease_id:
-            self._robot._lease_id = ""
-        try:
-            self._robot._motion.ReleaseLease(
-                _m.ReleaseLeaseRequest(lease_id=self.lease_id), timeout=5)
-        except grpc.RpcError:
-            pass  # already lapsed
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.release()
-
-
-class MotionMixin:
-    """Motion methods; expects self._call, self._motion, self._lease_id."""
+class MotionMixin(SyncBase):
+    """Lease, power, moves, stop, wait, status streams and records."""
 
     # --- lease and power ---------------------------------------------------
-    def lease(self, holder, ttl_s=None):
-        """Acquires the lease (use as a context manager)."""
-        return Lease(self, holder, ttl_s)
+    def lease(self, holder: str, ttl_s: Optional[float] = None, *,
+              on_lost: Optional[OnLost] = None) -> Lease:
+        """Acquires the lease (use as a context manager); ttl_s: its time to
+        live, s (None: the server's, 0.5 s by default). on_lost(error) is
+        called from the heartbeat thread if the lease is lost (lapsed or
+        taken over); the next call that needs it raises that
+        LeaseLostError."""
+        return Lease(self, holder, ttl_s, on_lost=on_lost)
 
-    def take_over_lease(self, holder, ttl_s=None):
+    def take_over_lease(self, holder: str, ttl_s: Optional[float] = None, *,
+                        on_lost: Optional[OnLost] = None) -> Lease:
         """Takes the lease from its holder (admin role; audited): the old
-        holder's motion stops and its next call raises LEASE_TAKEN. A Lease
-        like lease()'s; its previous_holder says from whom."""
-        return Lease(self, holder, ttl_s, take_over=True)
+        holder's motion stops and its next call raises LeaseLostError
+        (LEASE_TAKEN). A Lease like lease()'s; previous_holder says from
+        whom."""
+        return Lease(self, holder, ttl_s, take_over=True, on_lost=on_lost)
 
-    def enable(self):
+    def enable(self) -> _m.RobotState:
         """Powers the drives (bumpless); returns the RobotState."""
-        return self._call(self._motion.Enable,
-                          _m.EnableRequest(lease_id=self._lease_id)).state
+        return self._run(ops.enable(self._lease_for_call()))
 
-    def disable(self):
+    def disable(self) -> None:
         """Category 1 stop (no lease needed)."""
-        self._call(self._motion.Disable, _m.DisableRequest())
+        self._run(ops.disable())
 
-    def reset_faults(self):
-        return self._call(self._motion.ResetFaults,
-                          _m.ResetFaultsRequest(lease_id=self._lease_id)).state
+    def reset_faults(self) -> _m.RobotState:
+        """Clears a fault once its cause has gone (needs the lease)."""
+        return self._run(ops.reset_faults(self._lease_for_call()))
 
     # --- moves ---------------------------------------------------------------
-    def _move(self, method, request_type, move, preempt, wait, limits):
-        # request_id= (any move): a retry with the same id gets the first
-        # call's motion and never moves again (docs/api.md "Retries").
-        request_id = limits.pop("request_id", "")
-        request = request_type(lease_id=self._lease_id, move=move,
-                               limits=_limits(limits), preempt=preempt,
-                               request_id=request_id)
-        status = self._call(method, request).motion
+    def _move(self, kind: str, move: Any, preempt: bool, wait: bool,
+              limits: Dict[str, Any]) -> _m.MotionStatus:
+        status = self._run(ops.move(kind, self._lease_for_call(), move,
+                                    preempt, limits))
         return self.wait(status.motion_id) if wait else status
 
-    def move_joints(self, theta1_rad=None, theta4_rad=None, *, point=None,
-                    preempt=False, wait=True, **limits):
+    def move_joints(self, theta1_rad: Optional[float] = None,
+                    theta4_rad: Optional[float] = None, *,
+                    point: Optional[str] = None, preempt: bool = False,
+                    wait: bool = True, **limits: Any) -> _m.MotionStatus:
         """Synchronised joint move to (theta1_rad, theta4_rad), rad, or to
         the taught point `point` (its joints)."""
-        return self._move(self._motion.MoveJoints, _m.MoveJointsRequest,
-                          _joint_move(theta1_rad, theta4_rad, point),
+        return self._move("joints", ops.joint_move(theta1_rad, theta4_rad,
+                                                   point),
                           preempt, wait, limits)
 
-    def move_line(self, x_mm=None, y_mm=None, *, frame=None, point=None,
-                  events=None, preempt=False, wait=True, **limits):
+    def move_line(self, x_mm: Optional[float] = None,
+                  y_mm: Optional[float] = None, *, frame: Optional[str] = None,
+                  point: Optional[str] = None,
+                  events: Optional[Iterable[Event]] = None,
+                  preempt: bool = False, wait: bool = True,
+                  **limits: Any) -> _m.MotionStatus:
         """Straight line of the tool to the TCP target (x_mm, y_mm) in work
         frame `frame` (None: the robot frame), or to the taught point
-        `point` (the point o of its pose; `frame` must then be None).
-        events: path-synchronised outputs [(output, value, arc_length_mm),
-        ...]; the returned status's output_events say when each fired."""
-        move = _linear_move(x_mm, y_mm, frame, point)
-        move.events.extend(_events(events))
-        return self._move(self._motion.MoveLinear, _m.MoveLinearRequest,
-                          move, preempt, wait, limits)
+        `point`. events: path-synchronised outputs [(output, value,
+        arc_length_mm), ...]; the status's output_events say when each
+        fired."""
+        move = ops.linear_move(x_mm, y_mm, frame, point)
+        move.events.extend(ops.events(events))
+        return self._move("linear", move, preempt, wait, limits)
 
-    @staticmethod
-    def _arc(center, sweep_rad, turns, radius_mm, start_angle_rad, frame=None):
-        move = _m.ArcMove(center=_point(center), sweep_rad=sweep_rad or 0.0,
-                          turns=turns or 0.0, frame=frame or "")
-        if radius_mm is not None:
-            move.radius_mm = radius_mm
-        if start_angle_rad is not None:
-            move.start_angle_rad = start_angle_rad
-        return move
-
-    def move_arc(self, center, sweep_rad=None, *, turns=None, radius_mm=None,
-                 start_angle_rad=None, frame=None, events=None, preempt=False,
-                 wait=True, **limits):
+    def move_arc(self, center: Point, sweep_rad: Optional[float] = None, *,
+                 turns: Optional[float] = None,
+                 radius_mm: Optional[float] = None,
+                 start_angle_rad: Optional[float] = None,
+                 frame: Optional[str] = None,
+                 events: Optional[Iterable[Event]] = None,
+                 preempt: bool = False, wait: bool = True,
+                 **limits: Any) -> _m.MotionStatus:
         """Arc of the TCP about `center` (x_mm, y_mm) from where it is, by
-        sweep_rad (signed, counter-clockwise positive) or turns. `center`
-        and start_angle_rad are in work frame `frame` (None: the robot
-        frame; the angle from the frame's x axis)."""
-        move = self._arc(center, sweep_rad, turns, radius_mm, start_angle_rad,
-                         frame)
-        move.events.extend(_events(events))
-        return self._move(self._motion.MoveArc, _m.MoveArcRequest, move,
-                          preempt, wait, limits)
+        sweep_rad (signed, counter-clockwise positive) or turns; with
+        radius_mm and start_angle_rad, the arc as specified."""
+        move = ops.arc_move(center, sweep_rad, turns, radius_mm,
+                            start_angle_rad, frame)
+        move.events.extend(ops.events(events))
+        return self._move("arc", move, preempt, wait, limits)
 
-    def move_circle(self, center, radius_mm, start_angle_rad=0.0, turns=1.0,
-                    **kwargs):
-        """A circle as specified (centre, radius mm, start angle rad, turns;
-        frame= as in move_arc); the TCP must be at its start point."""
+    def move_circle(self, center: Point, radius_mm: float,
+                    start_angle_rad: float = 0.0, turns: float = 1.0,
+                    **kwargs: Any) -> _m.MotionStatus:
+        """A circle as specified (centre mm, radius mm, start angle rad,
+        turns); the TCP must be at its start point."""
         return self.move_arc(center, turns=turns, radius_mm=radius_mm,
                              start_angle_rad=start_angle_rad, **kwargs)
 
-    def move_path(self, waypoints, blend_mm=0.0, *, frame=None, events=None,
-                  preempt=False, wait=True, **limits):
-        """Straight lines of the TCP through `waypoints` [(x_mm, y_mm), ...]
-        in work frame `frame` (None: the robot frame), inner corners rounded
-        by blend_mm (0: sharp corners, where the motion stops). events:
-        [(output, value, arc_length_mm or ("waypoint", i)), ...], set when
-        the path passes there (docs/operating.md)."""
-        move = _m.PathMove(waypoints=[_point(p) for p in waypoints],
-                           blend_mm=blend_mm, frame=frame or "",
-                           events=_events(events))
-        return self._move(self._motion.MovePath, _m.MovePathRequest, move,
-                          preempt, wait, limits)
+    def move_path(self, waypoints: Iterable[Point], blend_mm: float = 0.0, *,
+                  frame: Optional[str] = None,
+                  events: Optional[Iterable[Event]] = None,
+                  preempt: bool = False, wait: bool = True,
+                  **limits: Any) -> _m.MotionStatus:
+        """Straight lines of the TCP through `waypoints` [(x_mm, y_mm), ...],
+        inner corners rounded by blend_mm (0: sharp corners, where the
+        motion stops). events: [(output, value, arc_length_mm or
+        ("waypoint", i)), ...]."""
+        move = ops.path_move(waypoints, blend_mm, frame)
+        move.events.extend(ops.events(events))
+        return self._move("path", move, preempt, wait, limits)
 
-    def plan(self, *, joints=None, line=None, arc=None, path=None, blend_mm=0.0,
-             frame=None, start=None, sample_interval_s=0.01, **limits):
-        """Dry run. Give one of joints=(t1, t4) or a taught point's name,
-        line=(x, y) or a taught point's name, arc=dict(center=...,
+    def plan(self, *, joints: Union[None, str, Tuple[float, float]] = None,
+             line: Union[None, str, Point] = None,
+             arc: Optional[Dict[str, Any]] = None,
+             path: Optional[Sequence[Point]] = None, blend_mm: float = 0.0,
+             frame: Optional[str] = None,
+             start: Optional[Tuple[float, float]] = None,
+             sample_interval_s: float = 0.01,
+             **limits: float) -> _m.PlanMotionResponse:
+        """Dry run: one of joints=(theta1_rad, theta4_rad) or a taught
+        point's name, line=(x_mm, y_mm) or a name, arc=dict(center=...,
         sweep_rad=... | turns=..., radius_mm=..., start_angle_rad=...),
-        path=[(x, y), ...]. Cartesian targets are TCP positions in work
-        frame `frame` (None: the robot frame)."""
-        request = _m.PlanMotionRequest(limits=_limits(limits))
-        request.sample_interval.CopyFrom(_duration(sample_interval_s))
-        if joints is not None:
-            if isinstance(joints, str):
-                request.joints.CopyFrom(_joint_move(None, None, joints))
-            else:
-                request.joints.CopyFrom(_joint_move(*joints, None))
-        elif line is not None:
-            if isinstance(line, str):
-                request.linear.CopyFrom(_linear_move(None, None, frame, line))
-            else:
-                request.linear.CopyFrom(_linear_move(*line, frame, None))
-        elif arc is not None:
-            request.arc.CopyFrom(self._arc(arc["center"], arc.get("sweep_rad"),
-                                           arc.get("turns"), arc.get("radius_mm"),
-                                           arc.get("start_angle_rad"), frame))
-        elif path is not None:
-            request.path.CopyFrom(_m.PathMove(
-                waypoints=[_point(p) for p in path], blend_mm=blend_mm,
-                frame=frame or ""))
-        if start is not None:
-            request.start.theta1_rad, request.start.theta4_rad = start
-        return self._call(self._motion.PlanMotion, request)
+        path=[(x_mm, y_mm), ...]; samples every sample_interval_s, s."""
+        return self._run(ops.plan(joints, line, arc, path, blend_mm, frame,
+                                  start, sample_interval_s, limits))
 
     # --- stop, wait, status --------------------------------------------------
-    def stop(self, category=2):
+    def stop(self, category: int = 2) -> _m.StopResponse:
         """Stops now: category 0 (power off), 1 (stop, then off), 2 (stop)."""
-        return self._call(self._motion.Stop,
-                          _m.StopRequest(category=_stop_category(category)))
+        return self._run(ops.stop(category))
 
-    def wait(self, motion_id, timeout_s=None, check=True):
-        """Waits until the motion ends; raises D2DeltaError (ABORTED) unless
+    def wait(self, motion_id: int, timeout_s: Optional[float] = None,
+             check: bool = True) -> _m.MotionStatus:
+        """Waits until the motion ends (at most timeout_s, s; None: an
+        hour) and returns its MotionStatus; raises MotionFailedError unless
         it succeeded (check=False returns the status whatever happened)."""
-        from ._client import D2DeltaError  # noqa: circular at import time
-        try:
-            status = self._motion.WaitMotion(
-                _m.WaitMotionRequest(motion_id=motion_id),
-                timeout=timeout_s if timeout_s is not None else 3600.0).motion
-        except grpc.RpcError as error:
-            raise D2DeltaError.from_rpc_error(error) from None
-        if check and status.outcome != _m.MOTION_OUTCOME_SUCCEEDED:
-            raise D2DeltaError(
-                grpc.StatusCode.ABORTED,
-                f"motion {motion_id} {_m.MotionOutcome.Name(status.outcome)}: "
-                f"{status.end_reason}")
-        return status
+        status = self._run(Unary("motion", "WaitMotion",
+                                 ops.wait_request(motion_id),
+                                 lambda r: r.motion),
+                           timeout=timeout_s if timeout_s is not None
+                           else ops.WAIT_FOREVER_S)
+        return ops.checked(status, check)
 
-    def motion(self, motion_id):
-        return self._call(self._motion.GetMotion,
-                          _m.GetMotionRequest(motion_id=motion_id)).motion
+    def motion(self, motion_id: int) -> _m.MotionStatus:
+        """The MotionStatus of a motion by id."""
+        return self._run(ops.motion(motion_id))
 
-    def state(self, frame=None):
-        """The RobotState now (GetRobotState); its `tcp` is the TCP in work
-        frame `frame` (None: the robot frame)."""
-        return self._call(self._motion.GetRobotState,
-                          _m.GetRobotStateRequest(frame=frame or "")).state
+    def state(self, frame: Optional[str] = None) -> _m.RobotState:
+        """The RobotState now; its `tcp` in work frame `frame` (None: the
+        robot frame)."""
+        return self._run(ops.state(frame))
 
-    def cancel(self, motion_id, category=2):
-        """Stops motion `motion_id` and no other (CancelMotion), by stop
-        category 0, 1 or 2 (default: a controlled hold on its path). Returns
-        the CancelMotionResponse: `cancelled` is False when it had already
-        ended (then nothing was done)."""
-        return self._call(self._motion.CancelMotion, _m.CancelMotionRequest(
-            motion_id=motion_id, category=_stop_category(category)))
+    def cancel(self, motion_id: int, category: int = 2
+               ) -> _m.CancelMotionResponse:
+        """Stops motion `motion_id` and no other, by stop category;
+        `cancelled` is False when it had already ended."""
+        return self._run(ops.cancel(motion_id, category))
 
-    def follow(self, motion_id, interval_s=0.1):
-        """Yields MotionStatus messages of one motion (WatchMotion), with
-        its progress: at once, every `interval_s` (>= 10 ms) and when an
-        output event fires, the last one showing how it ended."""
-        from ._client import D2DeltaError  # noqa: circular at import time
-        stream = self._motion.WatchMotion(_m.WatchMotionRequest(
-            motion_id=motion_id, interval=_duration(interval_s)))
-        try:
-            for message in stream:
-                yield message.motion
-        except grpc.RpcError as error:
-            if error.code() != grpc.StatusCode.CANCELLED:
-                raise D2DeltaError.from_rpc_error(error) from None
-        finally:
-            stream.cancel()
+    def follow(self, motion_id: int, interval_s: float = 0.1, *,
+               timeout_s: Optional[float] = None) -> Iterator[_m.MotionStatus]:
+        """Yields MotionStatus messages of one motion with its progress: at
+        once, every interval_s (>= 0.01 s) and when an output event fires,
+        the last one showing how it ended. No total timeout unless
+        timeout_s."""
+        for message in self._stream(self._stubs.motion.WatchMotion,
+                                    ops.follow_request(motion_id, interval_s),
+                                    timeout_s):
+            yield message.motion
 
-    def motions(self, page_size=100):
-        """Every motion the server remembers, newest first (ListMotions,
-        page by page)."""
+    def motions(self, page_size: int = 100) -> Iterator[_m.MotionStatus]:
+        """Every motion the server remembers, newest first (page by page)."""
         token = ""
         while True:
-            page = self._call(self._motion.ListMotions, _m.ListMotionsRequest(
-                page_size=page_size, page_token=token))
+            page = self._run(ops.list_motions(page_size, token))
             yield from page.motions
             token = page.next_page_token
             if not token:
                 return
 
-    def watch(self, interval_s=0.01, frame=None):
-        """Yields RobotState messages at the requested interval (>= 1 ms),
-        `tcp` in work frame `frame` (None: the robot frame; an unknown frame
-        raises NOT_FOUND)."""
-        from ._client import D2DeltaError  # noqa: circular at import time
-        request = _m.StreamStateRequest(interval=_duration(interval_s),
-                                        frame=frame or "")
-        stream = self._motion.StreamState(request)
-        try:
-            for message in stream:
-                yield message.state
-        except grpc.RpcError as error:
-            if error.code() != grpc.StatusCode.CANCELLED:
-                raise D2DeltaError.from_rpc_error(error) from None
-        finally:
-            stream.cancel()
+    def watch(self, interval_s: float = 0.01, frame: Optional[str] = None, *,
+              timeout_s: Optional[float] = None) -> Iterator[_m.RobotState]:
+        """Yields RobotState messages every interval_s (>= 0.001 s), `tcp`
+        in work frame `frame`. No total timeout unless timeout_s."""
+        for message in self._stream(self._stubs.motion.StreamState,
+                                    ops.watch_request(interval_s, frame),
+                                    timeout_s):
+            yield message.state
 
     # --- records -------------------------------------------------------------
-    def record(self, motion_id):
-        """GetExecutionRecordResponse: planned vs measured samples."""
-        return self._call(self._motion.GetExecutionRecord,
-                          _m.GetExecutionRecordRequest(motion_id=motion_id))
+    def record(self, motion_id: int) -> _m.GetExecutionRecordResponse:
+        """Planned vs measured samples of a recent motion (mm, rad, s)."""
+        return self._run(ops.record(motion_id))
 
-    def record_csv(self, motion_id, path):
+    def record_csv(self, motion_id: int, path: Union[str, "os.PathLike[str]"]
+                   ) -> List[Tuple[float, ...]]:
         """Writes the record as CSV (RECORD_CSV_COLUMNS); returns the rows."""
-        rec = self.record(motion_id)
-        rows = []
-        for s in rec.samples:
-            p, m = s.planned_tool, s.measured_tool
-            rows.append((
-                s.time_s, int(s.braking),
-                p.position.x_mm, p.position.y_mm, p.velocity.vx_mm_per_s,
-                p.velocity.vy_mm_per_s, p.acceleration.ax_mm_per_s2,
-                p.acceleration.ay_mm_per_s2,
-                m.position.x_mm, m.position.y_mm, m.velocity.vx_mm_per_s,
-                m.velocity.vy_mm_per_s, m.acceleration.ax_mm_per_s2,
-                m.acceleration.ay_mm_per_s2,
-                s.commanded.theta1_rad, s.commanded.theta4_rad,
-                s.measured_joints.position.theta1_rad,
-                s.measured_joints.position.theta4_rad))
+        rows = ops.record_rows(self.record(motion_id))
         with open(path, "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(RECORD_CSV_COLUMNS)
@@ -445,12 +226,14 @@ class MotionMixin:
         return rows
 
     # --- debug ---------------------------------------------------------------
-    def inject_fault(self, fault, clear=False):
+    def inject_fault(self, fault: str, clear: bool = False) -> None:
         """Simulated backend only: 'drive_theta1', 'drive_theta4',
         'encoder_dropout', 'comm_timeout', 'emergency_stop'."""
-        self._call(self._debug.InjectFault,
-                   _d.InjectFaultRequest(fault=_FAULTS[fault], clear=clear))
+        self._run(ops.inject_fault(fault, clear))
 
-
-def motion_stubs(channel):
-    return _mg.MotionServiceStub(channel), _dg.DebugServiceStub(channel)
+    def delay_replies(self, method: str, delay_s: float, count: int = 1
+                      ) -> None:
+        """Test hook (admin): the next `count` answers of MotionService
+        `method` ("MoveLinear", ...) are sent delay_s late, after the call
+        took effect (docs/api.md "Retries")."""
+        self._run(ops.delay_replies(method, delay_s, count))

@@ -13,6 +13,7 @@ to SETTLE_S after it are "after a late cycle". The rest are "on time".
 
 import collections
 import math
+from typing import Any
 
 LATE_GAP_S = 1.5e-3  # a wake-up 0.5 ms or more late at 1 kHz
 SETTLE_S = 0.020     # > 3 servo time constants of the default simulator
@@ -28,13 +29,15 @@ TrackingReport = collections.namedtuple("TrackingReport", [
 ])
 
 
-def tracking(record, late_gap_s=LATE_GAP_S, settle_s=SETTLE_S):
+def tracking(record: Any, late_gap_s: float = LATE_GAP_S,
+             settle_s: float = SETTLE_S) -> "TrackingReport":
     """TrackingReport of a GetExecutionRecordResponse (robot.record()):
     |measured tool - planned tool| in mm at each sample, and which samples
     ran on time (module docstring). max_on_time_error_mm is the figure
     docs/motion.md bounds (0.2 mm on the default simulator); max_error_mm
     includes the samples after late cycles too."""
-    errors, on_time = [], []
+    errors: "list[float]" = []
+    on_time: "list[bool]" = []
     last_late_s = -math.inf
     previous_s = None
     late = 0

@@ -1,0 +1,133 @@
+"""The exception hierarchy of the Python SDK (d2delta._errors): every
+d2delta.v1.ErrorReason maps to its own class under D2DeltaError, and the
+real server's errors arrive as those classes with their facts (field,
+value, limit from the ErrorInfo metadata; the final MotionStatus of a
+failed motion). Truth: the enum in the protos, the server's documented
+contract (docs/api.md "Errors") and its configured limits (info())."""
+
+import math
+
+import grpc
+import pytest
+
+import d2delta
+from d2delta.v1 import error_reason_pb2
+from d2delta.v1 import motion_service_pb2 as m
+
+PREFIX = "ERROR_REASON_"
+
+
+def test_every_reason_of_the_enum_maps_to_a_subclass():
+    names = [v.name[len(PREFIX):]
+             for v in error_reason_pb2.ErrorReason.DESCRIPTOR.values]
+    assert len(names) > 40
+    for name in names:
+        reason = d2delta.ErrorReason(name)
+        cls = d2delta.error_class(reason, grpc.StatusCode.UNKNOWN)
+        if name == "UNSPECIFIED":
+            assert cls is d2delta.D2DeltaError
+            continue
+        assert issubclass(cls, d2delta.D2DeltaError), name
+        assert cls is not d2delta.D2DeltaError, name
+        err = cls(grpc.StatusCode.FAILED_PRECONDITION, "msg", name, "f",
+                  {"holder": "h"})
+        assert err.reason is reason and err.field == "f"
+        assert err.metadata == {"holder": "h"} and err.message == "msg"
+
+
+@pytest.mark.parametrize("name, cls", [
+    ("LEASE_HELD", d2delta.LeaseError),
+    ("LEASE_REQUIRED", d2delta.LeaseError),
+    ("LEASE_EXPIRED", d2delta.LeaseLostError),
+    ("LEASE_TAKEN", d2delta.LeaseLostError),
+    ("NOT_ENABLED", d2delta.NotEnabledError),
+    ("CONTROLLER_FAULT", d2delta.FaultError),
+    ("BEYOND_REACH", d2delta.BeyondReachError),
+    ("JOINT_LIMIT", d2delta.OutOfRangeError),
+    ("SHUTTING_DOWN", d2delta.ConnectionLostError),
+])
+def test_named_reasons_map_as_documented(name, cls):
+    got = d2delta.error_class(d2delta.ErrorReason(name),
+                              grpc.StatusCode.UNKNOWN)
+    assert got is cls
+    assert issubclass(d2delta.BeyondReachError, d2delta.OutOfRangeError)
+    assert issubclass(d2delta.LeaseLostError, d2delta.LeaseError)
+
+
+def test_statuses_without_a_reason_map_by_code():
+    none = d2delta.ErrorReason.UNSPECIFIED
+    assert d2delta.error_class(none, grpc.StatusCode.UNAVAILABLE) is \
+        d2delta.ConnectionLostError
+    assert d2delta.error_class(none, grpc.StatusCode.DEADLINE_EXCEEDED) is \
+        d2delta.DeadlineError
+    assert d2delta.error_class(none, grpc.StatusCode.ABORTED) is \
+        d2delta.D2DeltaError
+
+
+def test_a_dead_server_is_connection_lost():
+    # Port 1 on loopback: nothing listens there.
+    with d2delta.connect("127.0.0.1:1", timeout=5) as robot:
+        with pytest.raises(d2delta.ConnectionLostError) as e:
+            robot.info()
+    assert e.value.code == grpc.StatusCode.UNAVAILABLE
+
+
+def test_beyond_reach_is_an_out_of_range_error(robot):
+    with pytest.raises(d2delta.BeyondReachError) as e:
+        robot.ik(0, -300)
+    assert e.value.code == grpc.StatusCode.OUT_OF_RANGE
+    # The message names the value and the limit (arm + distal link, mm).
+    # (InverseKinematics sends no `field` here, although
+    # error_reason.proto lists one for BEYOND_REACH: reported.)
+    assert "y_mm = -300" in e.value.message and "mm" in e.value.message
+    assert isinstance(e.value, d2delta.OutOfRangeError)
+    assert isinstance(e.value, d2delta.D2DeltaError)
+
+
+def test_a_limit_above_the_configured_one_carries_value_and_limit(robot):
+    configured = robot.info()  # the configured limits are the truth
+    with robot.lease("pytest-errors"):
+        robot.enable()
+        with pytest.raises(d2delta.OutOfRangeError) as e:
+            robot.move_line(0, -150, tool_speed_mm_per_s=1e6)
+    err = e.value
+    assert err.reason is d2delta.ErrorReason.LIMIT_EXCEEDED
+    assert err.field.endswith("tool_speed_mm_per_s")
+    assert err.value == pytest.approx(1e6)
+    assert err.limit is not None and 0 < err.limit < 1e6
+    assert configured is not None
+
+
+def test_not_enabled_and_lease_held_are_their_classes(robot, server):
+    with robot.lease("pytest-errors-2"):
+        robot.disable()
+        with pytest.raises(d2delta.NotEnabledError):
+            robot.move_line(0, -150)
+        with d2delta.connect(server.target) as other:
+            with pytest.raises(d2delta.LeaseError) as e:
+                other.lease("someone else")
+            assert e.value.metadata.get("holder") == "pytest-errors-2"
+            assert not isinstance(e.value, d2delta.LeaseLostError)
+
+
+def test_a_motion_that_fails_raises_motion_failed_with_its_status(robot):
+    with robot.lease("pytest-errors-3"):
+        robot.enable()
+        robot.move_line(0, -150)
+        started = robot.move_line(0, -170, tool_speed_mm_per_s=10,
+                                  wait=False)
+        robot.stop()
+        with pytest.raises(d2delta.MotionFailedError) as e:
+            robot.wait(started.motion_id)
+    err = e.value
+    assert err.status.motion_id == started.motion_id == err.motion_id
+    assert err.outcome == err.status.outcome != m.MOTION_OUTCOME_SUCCEEDED
+    assert err.code == grpc.StatusCode.ABORTED
+    assert m.MotionOutcome.Name(err.outcome) in err.message
+    assert isinstance(err, d2delta.D2DeltaError)
+
+
+def test_not_finite_is_a_request_error(robot):
+    with pytest.raises(d2delta.RequestError) as e:
+        robot.fk(math.nan, 0.0)
+    assert e.value.reason is d2delta.ErrorReason.NOT_FINITE
