@@ -32,8 +32,9 @@ packages=(
   python3-scipy
   python3-pip python3-setuptools python3-wheel python3-venv
   # Typed Python: .pyi for the generated modules (protoc-gen-mypy,
-  # protoc-gen-mypy_grpc; protoc 3.21's own --pyi_out does not pass mypy)
-  mypy-protobuf python3-typeshed
+  # protoc-gen-mypy_grpc; protoc 3.21's own --pyi_out does not pass mypy),
+  # and mypy --strict over the package and its examples (scripts/test.sh)
+  mypy-protobuf mypy python3-typeshed
   # Rendering the workspace SVG in tests
   librsvg2-bin
   # Driving the interactive `d2ctl jog` through a pseudo-terminal in tests

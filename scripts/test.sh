@@ -69,6 +69,9 @@ echo "buf lint: clean"
 step "build ($BUILD_DIR)"
 configure_and_build "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo
 
+step "Python types: mypy --strict on the d2delta package and its examples"
+"$ROOT/scripts/check-python-types.sh"
+
 if [ "$quick" -eq 0 ]; then
   # The sanitizer build compiles beside the tests that follow, at nice 10:
   # those spend most of their time waiting on real-time motions and servers

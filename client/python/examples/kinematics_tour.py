@@ -4,17 +4,19 @@
     ./scripts/run.sh &                      # a server on 127.0.0.1:50051
     PYTHONPATH=build/python /usr/bin/python3 client/python/examples/kinematics_tour.py
 
-Units are mm and rad.
+Units are mm and rad; batch calls take and return numpy arrays.
 """
 
 import math
 import sys
 
+import numpy as np
+
 import d2delta
 from d2delta.v1 import types_pb2 as types
 
 
-def main(target):
+def main(target: str) -> None:
     with d2delta.connect(target) as robot:
         info = robot.info()
         g = info.geometry
@@ -34,17 +36,17 @@ def main(target):
 
         try:
             robot.ik(0, -300)
-        except d2delta.D2DeltaError as err:
+        except d2delta.BeyondReachError as err:  # a d2delta.D2DeltaError
             print(f"IK(0, -300) -> {err.code.name} ({err.reason}): {err.message}")
 
         # The paper's experiment path: a 20 mm circle about (0, -155).
         circle = robot.check_arc((0, -155), 20, 0.0, 4 * math.pi)
         print(f"two turns of the 20 mm circle: {'inside' if circle.inside else 'NOT inside'}")
-        xs = [20 * math.cos(2 * math.pi * k / 360) for k in range(360)]
-        ys = [-155 + 20 * math.sin(2 * math.pi * k / 360) for k in range(360)]
-        t1, t4, statuses = robot.batch_ik(xs, ys)
-        print(f"batch IK of 360 circle points: theta1 in [{min(t1):.4f}, {max(t1):.4f}] rad,"
-              f" all OK: {all(s == types.POINT_STATUS_OK for s in statuses)}")
+        angles = np.linspace(0.0, 2 * math.pi, 360, endpoint=False)
+        t1, t4, statuses = robot.batch_ik(20 * np.cos(angles),
+                                          -155 + 20 * np.sin(angles))
+        print(f"batch IK of 360 circle points: theta1 in [{t1.min():.4f}, {t1.max():.4f}] rad,"
+              f" all OK: {bool((statuses == types.POINT_STATUS_OK).all())}")
 
         corners = {c.name: c.tool for c in robot.workspace_extremes()}
         print("extremes: " + ", ".join(

@@ -32,6 +32,7 @@ import pathlib
 import subprocess
 import sys
 import tempfile
+from typing import Sequence, Tuple
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 BUILD = pathlib.Path(os.environ.get("D2DELTA_BUILD_DIR", ROOT / "build"))
@@ -40,6 +41,8 @@ try:
 except ImportError:
     sys.path.insert(0, str(BUILD / "python"))  # or staged by the build
     import d2delta  # noqa: E402
+from d2delta.v1.motion_service_pb2 import (  # noqa: E402
+    GetExecutionRecordResponse)
 
 CENTER = (0.0, -155.0)
 RADIUS_MM = 20.0
@@ -54,12 +57,13 @@ LATE_TRACKING_TOLERANCE_MM = 2.0
 MIN_ON_TIME_FRACTION = 0.25
 
 
-def start_server():
+def start_server() -> Tuple["subprocess.Popen[str]", str]:
     state = tempfile.mkdtemp(prefix="d2delta-circle-")
     proc = subprocess.Popen(
         [str(BUILD / "bin" / "d2deltad"), "--listen", "127.0.0.1:0",
          "--state-dir", state, "--log-level", "warning"],
         stdout=subprocess.PIPE, text=True)
+    assert proc.stdout is not None
     line = proc.stdout.readline()
     if "listening on" not in line:
         proc.kill()
@@ -67,7 +71,8 @@ def start_server():
     return proc, line.split()[-1]
 
 
-def fk_error_of_commanded(robot, record):
+def fk_error_of_commanded(robot: d2delta.Robot,
+                          record: GetExecutionRecordResponse) -> float:
     """Largest |FK(commanded joints) - planned tool| over the record (mm)."""
     worst = 0.0
     for s in record.samples:
@@ -78,11 +83,11 @@ def fk_error_of_commanded(robot, record):
     return worst
 
 
-def plot(rows, path):
+def plot(rows: Sequence[Sequence[float]], path: pathlib.Path) -> bool:
     try:
-        import matplotlib
+        import matplotlib  # type: ignore[import]
         matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        import matplotlib.pyplot as plt  # type: ignore[import]
     except ImportError:
         print("matplotlib missing (apt install python3-matplotlib): no plot")
         return False
@@ -111,7 +116,7 @@ def plot(rows, path):
     return True
 
 
-def main():
+def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--target", default="127.0.0.1:50051")

@@ -28,6 +28,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from typing import Optional
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 BUILD = pathlib.Path(os.environ.get("D2DELTA_BUILD_DIR", ROOT / "build"))
@@ -36,13 +37,14 @@ try:
 except ImportError:
     sys.path.insert(0, str(BUILD / "python"))  # or staged by the build
     import d2delta  # noqa: E402
+from d2delta.v1.motion_service_pb2 import MotionStatus  # noqa: E402
 
 GRIPPER = 0  # digital output of the gripper valve
 CONVEYOR_SIGNAL = 1  # "part coming" to the conveyor's PLC
 TOLERANCE_MM = 0.2
 
 
-def fired(status):
+def fired(status: MotionStatus) -> bool:
     """Prints the motion's output events; True if all of them fired."""
     ok = True
     for e in status.output_events:
@@ -54,7 +56,8 @@ def fired(status):
     return ok
 
 
-def tcp_near(robot, frame, x_mm, y_mm):
+def tcp_near(robot: d2delta.Robot, frame: Optional[str], x_mm: float,
+             y_mm: float) -> bool:
     tcp = robot.state(frame=frame).tcp
     error = math.hypot(tcp.x_mm - x_mm, tcp.y_mm - y_mm)
     print(f"    TCP in {frame or 'robot'}: ({tcp.x_mm:.3f}, {tcp.y_mm:.3f}) "
@@ -62,7 +65,7 @@ def tcp_near(robot, frame, x_mm, y_mm):
     return error <= TOLERANCE_MM
 
 
-def run(target):
+def run(target: str) -> bool:
     ok = True
     with d2delta.connect(target) as robot:
         # The cell: the gripper's TCP, the tray and the conveyor.
@@ -72,12 +75,14 @@ def run(target):
         with robot.lease("pick-and-place"):
             robot.enable()
             print("jog up by hand (0.8 s at half the jog speed), teach home")
-            with robot.jog("cartesian") as jog:
+            with robot.jog() as jog:  # Cartesian, as d2ctl's
                 jog.set(0.0, 0.5)
                 time.sleep(0.8)
-            print(f"    {jog.result.end_reason}: o at "
-                  f"({jog.result.final_tool.x_mm:.3f}, "
-                  f"{jog.result.final_tool.y_mm:.3f}) mm")
+            result = jog.result  # the JogResponse, once it has ended
+            assert result is not None
+            print(f"    {result.end_reason}: o at "
+                  f"({result.final_tool.x_mm:.3f}, "
+                  f"{result.final_tool.y_mm:.3f}) mm")
             robot.teach("home", replace=True)
             robot.set_speed_override(50)  # the first cycle is a dry run
             robot.teach("above-pick", tcp=(0.0, 12.0), frame="tray",
@@ -105,8 +110,8 @@ def run(target):
     return ok
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main() -> int:
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--target", default="127.0.0.1:50051")
     parser.add_argument("--start-server", action="store_true")
     args = parser.parse_args()
@@ -117,6 +122,7 @@ def main():
             server = subprocess.Popen(
                 [str(BUILD / "bin" / "d2deltad"), "--listen", "127.0.0.1:0",
                  "--state-dir", state], stdout=subprocess.PIPE, text=True)
+            assert server.stdout is not None
             args.target = server.stdout.readline().split()[-1]
         ok = run(args.target)
     finally:
