@@ -152,25 +152,50 @@ protobuf_generate(TARGET d2delta_proto LANGUAGE grpc
 # (python_private_rpc.cmake says why).
 set(D2DELTA_PYTHON_DIR ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "")
 find_program(GRPC_PYTHON_PLUGIN grpc_python_plugin REQUIRED)
-find_program(PROTOC_GEN_MYPY protoc-gen-mypy REQUIRED)
-find_program(PROTOC_GEN_MYPY_GRPC protoc-gen-mypy_grpc REQUIRED)
+# Optional only for builds that ship no wheel (the container image's build
+# stage has no mypy-protobuf); scripts/test.sh's type check and
+# tests/python/test_version.py fail on a wheel without the .pyi.
+find_program(PROTOC_GEN_MYPY protoc-gen-mypy)
+find_program(PROTOC_GEN_MYPY_GRPC protoc-gen-mypy_grpc)
+set(_py_typed OFF)
+set(_py_types_args)
+if(PROTOC_GEN_MYPY AND PROTOC_GEN_MYPY_GRPC)
+  set(_py_typed ON)
+  set(_py_types_args --mypy_out=${D2DELTA_PYTHON_DIR}
+      --mypy_grpc_out=${D2DELTA_PYTHON_DIR}
+      --plugin=protoc-gen-mypy=${PROTOC_GEN_MYPY}
+      --plugin=protoc-gen-mypy_grpc=${PROTOC_GEN_MYPY_GRPC})
+else()
+  message(STATUS "protoc-gen-mypy not found (scripts/install-deps.sh: "
+    "mypy-protobuf): the Python stubs get no .pyi")
+endif()
+set(_py_exts py)
+if(_py_typed)
+  list(APPEND _py_exts pyi)
+endif()
 set(_py_outputs)
 foreach(proto ${D2DELTA_PROTOS})
   file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${proto})
   string(REGEX REPLACE "\\.proto$" "" stem ${rel})
-  list(APPEND _py_outputs ${D2DELTA_PYTHON_DIR}/${stem}_pb2.py
-                          ${D2DELTA_PYTHON_DIR}/${stem}_pb2.pyi)
-  if(proto IN_LIST D2DELTA_SERVICE_PROTOS)
-    list(APPEND _py_outputs ${D2DELTA_PYTHON_DIR}/${stem}_pb2_grpc.py
-                            ${D2DELTA_PYTHON_DIR}/${stem}_pb2_grpc.pyi)
-  endif()
+  foreach(ext ${_py_exts})
+    list(APPEND _py_outputs ${D2DELTA_PYTHON_DIR}/${stem}_pb2.${ext})
+    if(proto IN_LIST D2DELTA_SERVICE_PROTOS)
+      list(APPEND _py_outputs ${D2DELTA_PYTHON_DIR}/${stem}_pb2_grpc.${ext})
+    endif()
+  endforeach()
 endforeach()
 set(_py_rpc_tmp ${CMAKE_CURRENT_BINARY_DIR}/python_google_rpc)
 foreach(name status error_details)
-  list(APPEND _py_outputs
-    ${D2DELTA_PYTHON_DIR}/d2delta/_google_rpc/${name}_pb2.py
-    ${D2DELTA_PYTHON_DIR}/d2delta/_google_rpc/${name}_pb2.pyi)
+  foreach(ext ${_py_exts})
+    list(APPEND _py_outputs
+      ${D2DELTA_PYTHON_DIR}/d2delta/_google_rpc/${name}_pb2.${ext})
+  endforeach()
 endforeach()
+set(_py_rpc_types_args)
+if(_py_typed)
+  set(_py_rpc_types_args --mypy_out=${_py_rpc_tmp}
+      --plugin=protoc-gen-mypy=${PROTOC_GEN_MYPY})
+endif()
 set(_py_private_rpc ${CMAKE_CURRENT_SOURCE_DIR}/python_private_rpc.cmake)
 add_custom_command(
   OUTPUT ${_py_outputs}
@@ -181,18 +206,14 @@ add_custom_command(
   COMMAND protobuf::protoc -I${CMAKE_CURRENT_SOURCE_DIR} -I${D2DELTA_GOOGLEAPIS_DIR}
           --python_out=${D2DELTA_PYTHON_DIR}
           --grpc_python_out=${D2DELTA_PYTHON_DIR}
-          --mypy_out=${D2DELTA_PYTHON_DIR}
-          --mypy_grpc_out=${D2DELTA_PYTHON_DIR}
           --plugin=protoc-gen-grpc_python=${GRPC_PYTHON_PLUGIN}
-          --plugin=protoc-gen-mypy=${PROTOC_GEN_MYPY}
-          --plugin=protoc-gen-mypy_grpc=${PROTOC_GEN_MYPY_GRPC}
-          ${D2DELTA_PROTOS}
+          ${_py_types_args} ${D2DELTA_PROTOS}
   COMMAND protobuf::protoc -I${D2DELTA_GOOGLEAPIS_DIR}
-          --python_out=${_py_rpc_tmp} --mypy_out=${_py_rpc_tmp}
-          --plugin=protoc-gen-mypy=${PROTOC_GEN_MYPY}
+          --python_out=${_py_rpc_tmp} ${_py_rpc_types_args}
           ${GOOGLE_RPC_PROTOS}
   COMMAND ${CMAKE_COMMAND} -DGENERATED=${_py_rpc_tmp}
-          -DPACKAGE=${D2DELTA_PYTHON_DIR} -P ${_py_private_rpc}
+          -DPACKAGE=${D2DELTA_PYTHON_DIR} -DTYPED=${_py_typed}
+          -P ${_py_private_rpc}
   DEPENDS ${D2DELTA_PROTOS} ${GOOGLE_RPC_PROTOS} ${_py_private_rpc}
   COMMENT "Generating Python stubs and their .pyi in ${D2DELTA_PYTHON_DIR}")
 add_custom_target(d2delta_python_stubs ALL DEPENDS ${_py_outputs})

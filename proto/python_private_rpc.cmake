@@ -6,11 +6,16 @@
 # the one generated module that imports them (calibration_service, whose
 # proto imports google/rpc/status.proto) imports them through d2delta._rpc,
 # which prefers the environment's google.rpc and falls back to ours.
-#   cmake -DGENERATED=<protoc output dir> -DPACKAGE=<build/python> -P this
+#   cmake -DGENERATED=<protoc output dir> -DPACKAGE=<build/python>
+#         -DTYPED=<ON: the .pyi were generated too> -P this
 set(private ${PACKAGE}/d2delta/_google_rpc)
 file(MAKE_DIRECTORY ${private})
+set(exts py)
+if(TYPED)
+  list(APPEND exts pyi)
+endif()
 foreach(name status error_details)
-  foreach(ext py pyi)
+  foreach(ext ${exts})
     file(READ ${GENERATED}/google/rpc/${name}_pb2.${ext} text)
     if(ext STREQUAL "pyi")
       # Type stubs name each other by module path: keep them pointing here.
@@ -31,7 +36,9 @@ if(rewritten STREQUAL text)
   message(FATAL_ERROR "${module}.py: no google.rpc import to rewrite")
 endif()
 file(WRITE ${module}.py "${rewritten}")
-file(READ ${module}.pyi text)
-string(REPLACE "google.rpc.status_pb2" "d2delta._google_rpc.status_pb2"
-       text "${text}")
-file(WRITE ${module}.pyi "${text}")
+if(TYPED)
+  file(READ ${module}.pyi text)
+  string(REPLACE "google.rpc.status_pb2" "d2delta._google_rpc.status_pb2"
+         text "${text}")
+  file(WRITE ${module}.pyi "${text}")
+endif()
