@@ -7,7 +7,7 @@ target_link_libraries(bench_rpc PRIVATE d2delta::server d2delta::client
                       benchmark::benchmark)
 d2delta_target_warnings(bench_rpc)
 
-# FK and Stop while hand-overs pile up (issue 16; docs/performance.md).
+# FK and Stop while hand-overs pile up (issue 16; docs/dev/performance.md).
 add_executable(bench_hand_over hand_over_bench.cc)
 target_link_libraries(bench_hand_over PRIVATE d2delta::server
                       benchmark::benchmark)
@@ -50,7 +50,7 @@ target_link_options(bench_modbus_bus PRIVATE
 d2delta_target_warnings(bench_modbus_bus)
 
 # d2load: load and soak test against a d2deltad it starts (bench/d2load.cc;
-# docs/performance.md, Soak). A short run is part of the test command.
+# docs/dev/performance.md, Soak). A short run is part of the test command.
 add_executable(d2load d2load.cc)
 target_link_libraries(d2load PRIVATE d2delta::client d2delta::core
                       CLI11::CLI11 PkgConfig::HTTPLIB)

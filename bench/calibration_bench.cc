@@ -1,7 +1,7 @@
 // Calibration fit against scipy.optimize.least_squares (issue 5): both
 // sides are benchmarks of this one run, ratios and the solution check by
 // scripts/bench.sh and bench/report_ratios.py, figures in
-// docs/performance.md ("Calibration fit").
+// docs/dev/performance.md ("Calibration fit").
 //
 // The data: 1,000 poses uniform in the joint limits (valid in the robot's
 // modes, away from singularities, as `d2calib simulate --random` draws them)

@@ -1,4 +1,4 @@
-// d2load: load and soak test of d2deltad (docs/performance.md, Soak).
+// d2load: load and soak test of d2deltad (docs/dev/performance.md, Soak).
 //
 //   d2load [--server build/bin/d2deltad] [--clients 8] [--watchers 4]
 //          [--seconds 10] [--max-calls N] [--max-rss-growth-mb 16]

@@ -2,7 +2,7 @@
 // (issue 16): the same unary calls on an idle server (the baselines) and
 // while 24 client threads keep preempting moves in flight and 8 keep
 // Enables in flight, all on the same server and channel. Ratios (loaded /
-// idle) by scripts/bench.sh; docs/performance.md has the figures. Before
+// idle) by scripts/bench.sh; docs/dev/performance.md has the figures. Before
 // the hand-overs, 16 such movers made FK calls time out at 5 s.
 
 #include <benchmark/benchmark.h>

@@ -1,5 +1,5 @@
 // Kinematics benchmarks with their baselines in the same run (ratios are
-// computed by scripts/bench.sh, targets in docs/performance.md):
+// computed by scripts/bench.sh, targets in docs/dev/performance.md):
 //  - BM_BareClosedFormIk: the same closed form with no checks at all;
 //  - BM_NewtonIk: Newton-Raphson on the FK with the analytic Jacobian,
 //    tolerance 1e-10 mm, at most 50 iterations, seeded at the middle of the

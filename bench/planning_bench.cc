@@ -1,5 +1,5 @@
 // Planning time (issue 4), with a baseline in the same run (ratios by
-// scripts/bench.sh, figures in docs/performance.md):
+// scripts/bench.sh, figures in docs/dev/performance.md):
 //  - BM_PlanCircle: the paper circle (centre (0, -155), radius 20 mm, from
 //    (20, -155), two turns) at 100 mm/s, default limits and options, as
 //    tests/core/trajectory_test.cc plans it; one item = one plan;

@@ -2,9 +2,9 @@
 """Prints benchmark ratios against baselines measured in the same run.
 
 Reads Google Benchmark JSON (with repetitions, median aggregates) and checks
-the targets of docs/performance.md. With --check, exits 1 if one is missed.
+the targets of docs/dev/performance.md. With --check, exits 1 if one is missed.
 
-The calibration fit (docs/performance.md, "Calibration fit"): its times and
+The calibration fit (docs/dev/performance.md, "Calibration fit"): its times and
 ratios come from bench_calibration's JSON like the others (the scipy
 baseline runs inside that benchmark); the solution check needs
 --calibration-fit=FILE (bench_calibration --fit_out: every fit's parameters

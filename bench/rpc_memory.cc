@@ -1,5 +1,5 @@
 // Memory of a real d2deltad process: resident size when idle, and its growth
-// over many calls (targets in docs/performance.md).
+// over many calls (targets in docs/dev/performance.md).
 //
 //   build/bin/bench_rpc_memory [--calls N] [--threads T]
 //

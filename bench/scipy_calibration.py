@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The calibration fit of bench_calibration with scipy.optimize.least_squares.
 
-The baseline of the "Calibration fit" benchmark (docs/performance.md): reads
+The baseline of the "Calibration fit" benchmark (docs/dev/performance.md): reads
 the samples bench_calibration wrote (--samples_out, the CSV `d2calib fit`
 reads) and fits the same model as d2delta::calibration (calibration/src/
 model_fk.h, residuals.h) with the same free parameters and start values:

@@ -2,7 +2,7 @@
 # (server/) and the core: motion execution and its hand-overs, calibration
 # jobs, the cell data, geometry versions, the stream ticker, the settings and
 # the state directory. No gRPC: persisted state and settings use the
-# protobuf messages (d2delta::proto_messages). docs/design.md, "Layers".
+# protobuf messages (d2delta::proto_messages). docs/dev/design.md, "Layers".
 add_library(d2delta_runtime
   src/log.cc
   src/audit_log.cc

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs the benchmarks and prints the ratios against the baselines measured in
-# the same run (targets in docs/performance.md).
+# the same run (targets in docs/dev/performance.md).
 #   ./scripts/bench.sh            full run (about two minutes, then the memory
 #                                 measurement, 1e6 calls, about 100 s)
 #   ./scripts/bench.sh --short    quick smoke run (CI), ratios are noisier

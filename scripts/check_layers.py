@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Checks the include rules of docs/design.md ("Layers"): each folder
+"""Checks the include rules of docs/dev/design.md ("Layers"): each folder
 includes only the layers below it. Prints every breach as FILE:LINE: RULE
 and exits 1 if there is one."""
 import os
@@ -95,7 +95,7 @@ def main():
                                             f"not include {m.group(1)} ({k})")
     for b in breaches:
         print(b)
-    print(f"layers: {len(breaches)} breach(es) of docs/design.md's include "
+    print(f"layers: {len(breaches)} breach(es) of docs/dev/design.md's include "
           "rules" if breaches else "layers: include rules kept")
     return 1 if breaches else 0
 

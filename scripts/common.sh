@@ -6,7 +6,7 @@ JOBS="${D2DELTA_JOBS:-2}"
 PYTHON=/usr/bin/python3  # Debian's, which has grpcio/protobuf/numpy/pytest
 
 # A step's header, with the time since the script started (the CI budget is
-# per step in docs/testing.md). Each step's name and start are kept for
+# per step in docs/dev/testing.md). Each step's name and start are kept for
 # step_table.
 STEP_NAMES=()
 STEP_STARTS=()
@@ -65,7 +65,7 @@ ccache_args() {
 # linker_args: the cmake arguments that link with mold when it is installed
 # (scripts/install-deps.sh installs it): it links our test binaries, each
 # of which carries the server's debug information, several times faster than
-# GNU ld (docs/testing.md). Printed one per line, for unquoted use.
+# GNU ld (docs/dev/testing.md). Printed one per line, for unquoted use.
 linker_args() {
   if command -v mold >/dev/null 2>&1; then
     echo "-DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=mold"

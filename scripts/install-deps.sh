@@ -9,7 +9,7 @@ packages=(
   # binaries; scripts/common.sh uses it when present)
   build-essential cmake pkg-config git mold
   # Compiler cache: the container's build stage reuses the host build's
-  # objects (scripts/common.sh, docs/testing.md)
+  # objects (scripts/common.sh, docs/dev/testing.md)
   ccache
   # Core and server libraries
   libabsl-dev libeigen3-dev libceres-dev

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs the real-time-sensitive tests again and again while CPU-burning
 # processes keep both cores busy, and reports the failures per test and the
-# worst wall-clock figures the tests reported (docs/testing.md, "Proof under
+# worst wall-clock figures the tests reported (docs/dev/testing.md, "Proof under
 # load"). Not part of CI (it takes 15 to 25 minutes); run it after a change
 # to the control loop, the motion service, a backend or a timing test.
 #

@@ -14,8 +14,8 @@
 #                              benchmark runs, the container
 # With CI=true (.ci/run sets it) a test that would skip because a tool is
 # missing or did not start fails instead, and so does a machine that refuses
-# SCHED_FIFO (docs/testing.md).
-# Budget (docs/testing.md): at most 35 minutes from a cold cache on 2 cores
+# SCHED_FIFO (docs/dev/testing.md).
+# Budget (docs/dev/testing.md): at most 35 minutes from a cold cache on 2 cores
 # (CI allows 45); the table at the end gives each step's time.
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
@@ -41,7 +41,7 @@ stop_asan() {
 }
 trap 'stop_server; stop_prepare; stop_asan; step_table' EXIT
 # The real-time tests' bounds assume a control loop the rest of the load
-# cannot preempt (docs/testing.md); with CI=true this fails without it.
+# cannot preempt (docs/dev/testing.md); with CI=true this fails without it.
 "$ROOT/scripts/realtime-check.sh"
 
 if [ "$quick" -eq 0 ]; then
@@ -59,7 +59,7 @@ fi
 step "format (clang-format, Google style)"
 "$ROOT/scripts/check-format.sh"
 
-step "layers: each folder includes only the layers below it (docs/design.md)"
+step "layers: each folder includes only the layers below it (docs/dev/design.md)"
 /usr/bin/python3 "$ROOT/scripts/check_layers.py"
 
 step "proto lint (buf, STANDARD rules) and buf breaking against proto/d2delta-v1.binpb"
@@ -76,10 +76,10 @@ if [ "$quick" -eq 0 ]; then
   # The sanitizer build compiles beside the tests that follow, at nice 10:
   # those spend most of their time waiting on real-time motions and servers
   # (about one core busy of two), and must pass under such load anyway
-  # (docs/testing.md, "Proof under load"). Every C++ test but the
+  # (docs/dev/testing.md, "Proof under load"). Every C++ test but the
   # calibration fit's (the heaviest to compile; they run in the normal
   # build): the CI budget. Without ccache: nothing reuses these objects
-  # (docs/testing.md). -g1: line tables are what the sanitizers' reports
+  # (docs/dev/testing.md). -g1: line tables are what the sanitizers' reports
   # need (about 10 % less compile time than -g). A unity build (16 sources
   # per compile): the headers of gRPC, protobuf and Ceres are parsed once
   # per batch instead of once per source, 40 % less compile time; the
@@ -116,7 +116,7 @@ step "TypeScript client (tests/ts: @d2delta/client, Connect and gRPC, the exampl
 
 # Its own servers (one with tokens); the bundle of build/web (the build's
 # d2delta_web target) and its size gate. With CI=true a missing Chromium,
-# bundle or server fails instead of skipping (docs/testing.md).
+# bundle or server fails instead of skipping (docs/dev/testing.md).
 step "web HMI in a real browser (tests/web: playwright-core, Debian's Chromium)"
 (cd "$ROOT" && D2DELTA_BUILD_DIR="$BUILD_DIR" node --test tests/web/)
 
@@ -149,7 +149,7 @@ if [ "$quick" -eq 0 ]; then
 
   step "C++ threaded core and runtime tests under ThreadSanitizer (build-tsan)"
   # No gRPC: Debian's gRPC and Abseil are not built for TSan
-  # (docs/testing.md). Only the tests that run code on more than one
+  # (docs/dev/testing.md). Only the tests that run code on more than one
   # thread: the controller's loop thread against movers, joggers, stoppers
   # and readers, and its allocation test; the runtime layer's hand-overs
   # against a held loop (motion_runtime_test), the stream ticker, the cell
@@ -168,11 +168,11 @@ if [ "$quick" -eq 0 ]; then
     TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
     ctest --output-on-failure -j"$JOBS" -E "_NOT_BUILT")
 
-  step "load and soak smoke run (d2load, 8 s; docs/performance.md has a long run)"
+  step "load and soak smoke run (d2load, 8 s; docs/dev/performance.md has a long run)"
   "$BUILD_DIR/bin/d2load" --server "$BUILD_DIR/bin/d2deltad" --seconds 8 \
     --clients 6 --watchers 4
 
-  step "benchmark smoke run (ratios are reported, not gated: see docs/performance.md)"
+  step "benchmark smoke run (ratios are reported, not gated: see docs/dev/performance.md)"
   "$ROOT/scripts/bench.sh" --short
 
   step "container image, built and run offline (docs/deploy.md)"

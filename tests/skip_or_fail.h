@@ -18,7 +18,7 @@ inline bool InCi() {
 
 // For a test that cannot run because a tool is missing or did not start
 // (socat, say): it skips, except with CI=true, where it fails, so that CI is
-// never green without the coverage it claims (docs/testing.md). Skips by
+// never green without the coverage it claims (docs/dev/testing.md). Skips by
 // build variant (under a sanitizer) use GTEST_SKIP() directly.
 #define D2DELTA_SKIP_OR_FAIL(why)                                       \
   do {                                                                  \

@@ -2,7 +2,7 @@
 #define D2DELTA_RUNTIME_SRC_HAND_OVERS_H_
 
 // Internal: the one thread on which calls that wait for the control loop
-// are worked and answered (docs/design.md, "Hand-overs"). A task is polled
+// are worked and answered (docs/dev/design.md, "Hand-overs"). A task is polled
 // as soon as it is added and then every millisecond until it returns true
 // (it has answered its caller). No RPC thread ever waits for the loop: a
 // waiting call costs a task here, not one of gRPC's two callback threads.

@@ -1,7 +1,7 @@
 // MotionRuntime's hand-overs: starting motions and jogs, Enable and
 // ResetFaults. Each runs as a task on the hand-over thread (hand_overs.h),
 // which polls it until it has answered; none of them sleeps or waits, and
-// no RPC thread waits for them (docs/design.md, "Hand-overs"). Being on
+// no RPC thread waits for them (docs/dev/design.md, "Hand-overs"). Being on
 // one thread, they need no lock to decide who starts next.
 
 #include <algorithm>

@@ -1,6 +1,6 @@
 # d2fuzz: structure-aware fuzzing of every RPC against an in-process server
 # (tests/fuzz/rpc_fuzz.cc). The test command runs a fixed number of calls;
-# docs/testing.md has the longer run.
+# docs/dev/testing.md has the longer run.
 add_executable(d2fuzz rpc_fuzz.cc motion_seeds.cc http_fuzz.cc)
 target_link_libraries(d2fuzz PRIVATE d2delta::server CLI11::CLI11
                       PkgConfig::HTTPLIB)

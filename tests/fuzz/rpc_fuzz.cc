@@ -22,7 +22,7 @@
 // crashes (the process dies with it), or when the simulated drives receive
 // a setpoint that is not finite, too fast, or outside the joint limits of
 // the geometry in use (the backend's SetpointAuditor counts and rejects those).
-// Prints the calls by status code. docs/testing.md has the longer run.
+// Prints the calls by status code. docs/dev/testing.md has the longer run.
 
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/dynamic_message.h>

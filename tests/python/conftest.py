@@ -42,7 +42,7 @@ def shutdown_seconds(log):
 def skip_or_fail(reason):
     """For a test that cannot run because a tool is missing or did not
     start: skips, except with CI=true (.ci/run), where it fails, so that CI
-    is never green without the coverage it claims (docs/testing.md)."""
+    is never green without the coverage it claims (docs/dev/testing.md)."""
     if os.environ.get("CI") == "true":
         pytest.fail(f"{reason} (CI=true: a missing tool is a failure)")
     pytest.skip(reason)

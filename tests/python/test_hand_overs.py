@@ -1,10 +1,10 @@
 """Calls that wait for the control loop never hold the server's RPC threads
-(docs/design.md, "Hand-overs"): through a real d2deltad, another process
+(docs/dev/design.md, "Hand-overs"): through a real d2deltad, another process
 keeps 24 preempting moves and 8 Enables in flight all the time while this
 one calls FK and Stop. None of those may time out (each has 5 s, against
 milliseconds when idle). Before issue 16, 16 such movers made FK calls time
 out and a Stop not return within 10 s. The latencies are printed, not
-gated (docs/testing.md, "Real time")."""
+gated (docs/dev/testing.md, "Real time")."""
 
 import subprocess
 import textwrap

@@ -1,6 +1,6 @@
 // What the browser test reads from the page (window.__d2hmi): the first
 // live frame's time, state-to-screen latencies, the jog and lease ids.
-// Measured, never gated (docs/testing.md).
+// Measured, never gated (docs/dev/testing.md).
 export interface HmiMetrics {
   /** performance.now() (ms since navigation) when the first state was drawn. */
   firstFrameMs: number | null;

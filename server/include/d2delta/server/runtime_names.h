@@ -3,7 +3,7 @@
 
 /// @file
 /// The application layer's names as the adapters use them: the server is a
-/// thin gRPC layer over d2delta::runtime (docs/design.md, "Layers"), and
+/// thin gRPC layer over d2delta::runtime (docs/dev/design.md, "Layers"), and
 /// these using-declarations keep its code and tests reading
 /// `MotionRuntime`, `ServerSettings`, `ToProto` without a prefix.
 
