@@ -139,16 +139,20 @@ def main(args):
             return 1
         print(f"docs test: ts blocks SKIPPED: missing {ts_missing}")
 
-    failures, ran = [], collections.Counter()
+    failures = []
     server = Server(build_dir)
     for page, page_blocks in blocks.items():
+        # One working directory per page: a block may read the files an
+        # earlier block of the page wrote, in any language. The server's
+        # state does not carry over from one language to the next.
+        work = None
         for lang in RUN_LANGUAGES:
             runs = [b for b in page_blocks if b.kind == "run" and
                     b.lang == lang]
             if not runs or (lang == "ts" and ts_missing):
                 continue
             print(f"{page}: {len(runs)} {lang} block(s)", flush=True)
-            work = workdir.make(ROOT, build_dir)
+            work = work or workdir.make(ROOT, build_dir)
             try:
                 server.start()
             except ServerError as e:
@@ -163,10 +167,10 @@ def main(args):
                         failures.append(f"{failure}\n--- d2deltad's log:\n"
                                         f"{server.log().rstrip()}")
                         print(failure, file=sys.stderr, flush=True)
-                ran[lang] += len(runs)
             finally:
                 server.stop()
-                work.cleanup()
+        if work is not None:
+            work.cleanup()
 
     print("\n" + counts_table(blocks))
     took = time.monotonic() - start
