@@ -39,6 +39,10 @@ packages=(
   librsvg2-bin
   # Driving the interactive `d2ctl jog` through a pseudo-terminal in tests
   tmux
+  # The docs test (scripts/docs_test.py): the pages' HTTP examples use curl;
+  # its private network namespace needs `ip` to bring lo up (unshare is
+  # util-linux, which every Debian has)
+  curl iproute2
   # The web HMI's real-browser test (tests/web: playwright-core drives
   # Debian's Chromium; npm downloads no browser)
   chromium
