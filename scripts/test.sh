@@ -3,7 +3,8 @@
 #   ./scripts/test.sh          everything CI runs: format, proto lint, C++ tests,
 #                              the TypeScript client, the web HMI in Chromium, the
 #                              Python suite against the wheel installed in a
-#                              fresh venv, the sanitizer
+#                              fresh venv, the docs test (every block of the
+#                              user docs against a real server), the sanitizer
 #                              build and its tests, the threaded core tests
 #                              under TSan, a load smoke run, a benchmark smoke
 #                              run with the ratio report, and the container
@@ -139,6 +140,16 @@ else
   (cd "$ROOT" && D2DELTA_BUILD_DIR="$BUILD_DIR" "$PYTHON" -m pytest -q -rs \
     tests/python)
 fi
+
+# Every code block of the user docs runs, or says why not, against a fresh
+# d2deltad on the documented ports in a private network namespace
+# (docs/dev/testing.md, "The docs test"); its python blocks import the
+# package the Python suite just used (the wheel's venv; --quick: build/python).
+step "docs test (scripts/docs_test.py: every block of README.md and docs/*.md)"
+docs_python=""
+if [ "$quick" -eq 0 ]; then docs_python="$BUILD_DIR/venv"; fi
+(cd "$ROOT" && D2DELTA_BUILD_DIR="$BUILD_DIR" D2DELTA_DOCS_PYTHON="$docs_python" \
+  "$PYTHON" scripts/docs_test.py)
 
 if [ "$quick" -eq 0 ]; then
 
