@@ -16,7 +16,8 @@ Environment: D2DELTA_BUILD_DIR (default build/): d2deltad, d2ctl, the
 Python package and the generated TypeScript; D2DELTA_DOCS_PYTHON: a venv
 (or a python) to run the python blocks with, e.g. the installed wheel's
 (default /usr/bin/python3 with PYTHONPATH=BUILD/python); CI=true: what
-would be skipped (no network namespace, no TypeScript package) fails."""
+would be skipped (no network namespace, no TypeScript package) fails;
+D2DELTA_DOCS_SHOW=1: print what each bash block printed."""
 
 import collections
 import glob
