@@ -84,7 +84,7 @@ def run_docs_test(tmp_path, text):
 def test_a_page_that_matches_the_code_passes(tmp_path):
     done = run_docs_test(tmp_path, page(
         FENCE + "bash run", "d2ctl fk 0.2 -0.1", FENCE,
-        FENCE + "text output", "o = (-4.801082059, -124.382498598) mm…",
+        FENCE + "text output", "o = (-4.801082059, -124.382498598) mm", "…",
         FENCE))
     assert done.returncode == 0, done.stdout + done.stderr
     assert "all" in done.stdout and "passed" in done.stdout
