@@ -4,7 +4,8 @@
   /usr/bin/python3 scripts/docs_test.py [PAGE.md ...]   (default: all)
 
 Reads README.md and docs/*.md (not docs/dev/), checks that every fence
-carries a marker (fails naming file:line otherwise), then runs the `run`
+carries a marker and that every relative link (of docs/dev/ too) leads to a
+file (fails naming file:line otherwise), then runs the `run`
 blocks against a fresh d2deltad (sim backend, empty state directory, no
 authentication) on the documented defaults, gRPC 127.0.0.1:50051 and HTTP
 127.0.0.1:8080, inside a private network namespace, and compares each
@@ -27,7 +28,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from docstest import netns, run_bash, run_python, run_ts, workdir  # noqa: E402
+from docstest import links, netns, run_bash, run_python, run_ts, workdir  # noqa: E402
 from docstest.fences import RUN_LANGUAGES, MarkerError, read_blocks  # noqa: E402
 from docstest.server import Server, ServerError  # noqa: E402
 
@@ -55,6 +56,17 @@ def read_pages(pages):
         except MarkerError as e:
             errors.append(str(e))
     return blocks, errors
+
+
+def broken_links(pages):
+    """The relative links of the pages and of docs/dev/ that lead nowhere."""
+    dev = sorted(os.path.relpath(p, ROOT) for p in glob.glob(
+        os.path.join(ROOT, "docs/dev/*.md")))
+    problems = []
+    for page in list(pages) + [p for p in dev if p not in pages]:
+        with open(os.path.join(ROOT, page)) as f:
+            problems += links.broken(ROOT, page, f.read())
+    return problems
 
 
 def python_under_test(build_dir):
@@ -114,6 +126,11 @@ def main(args):
     if errors:
         print("docs test: FAILED: code blocks without a valid marker:\n" +
               "\n".join(errors), file=sys.stderr)
+        return 1
+    problems = broken_links(pages)
+    if problems:
+        print("docs test: FAILED: links that lead nowhere:\n" +
+              "\n".join(problems), file=sys.stderr)
         return 1
     if not netns.inside():
         skip_or_fail("no private network namespace for the docs' server (" +

@@ -99,3 +99,13 @@ def test_a_command_or_an_output_that_does_not_match_fails(tmp_path):
     assert done.returncode == 1
     assert "page.md:3 (bash): exit status 2, expected 0" in done.stderr
     assert "page.md:6 (bash): the output does not match" in done.stderr
+
+
+def test_a_link_that_leads_nowhere_is_named_by_file_and_line(tmp_path):
+    from docstest.links import broken
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "docs" / "api.md").write_text("")
+    text = page("[api](api.md) [web](https://example.org) [x](api.md#errors)",
+                "see [gone](dev/gone.md)")
+    assert broken(str(tmp_path), "docs/page.md", text) == [
+        "docs/page.md:2: link to dev/gone.md, which does not exist"]
