@@ -28,7 +28,8 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from docstest import links, netns, run_bash, run_python, run_ts, workdir  # noqa: E402
+from docstest import (links, netns, run_bash, run_python, run_ts,  # noqa: E402
+                       ts_package, workdir)
 from docstest.fences import RUN_LANGUAGES, MarkerError, read_blocks  # noqa: E402
 from docstest.server import Server, ServerError  # noqa: E402
 
@@ -148,7 +149,7 @@ def main(args):
     env = block_env(build_dir)
     python_env = dict(env, **({"PYTHONPATH": python_path} if python_path
                               else {}))
-    ts_missing = run_ts.missing(ROOT, build_dir)
+    ts_missing = ts_package.missing(ROOT, build_dir)
     if ts_missing and any(b.lang == "ts" and b.kind == "run"
                           for page in blocks.values() for b in page):
         if CI:

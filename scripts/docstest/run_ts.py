@@ -1,8 +1,7 @@
 """Runs a page's ts blocks: concatenated in order into one ES module,
 type-checked by the repository's TypeScript (node_modules/.bin/tsc, strict)
-against the client package (@d2delta/client: client/ts, with the code the
-build generates in BUILD/ts/gen), bundled by esbuild (Node 20 does not run
-.ts) and run with node."""
+against the client package (@d2delta/client, ts_package.py), bundled by
+esbuild (Node 20 does not run .ts) and run with node."""
 
 import json
 import os
@@ -10,25 +9,11 @@ import re
 import subprocess
 import tempfile
 
+from . import ts_package
 from .report import Failure
 
 TIMEOUT_S = 300
 _MARK = "\x1fd2delta-docs-block "
-
-
-def missing(root, build_dir):
-    """Why TS blocks cannot run here, or None."""
-    needs = {
-        os.path.join(root, "node_modules", ".bin", "tsc"): "npm ci",
-        os.path.join(root, "node_modules", ".bin", "esbuild"): "npm ci",
-        os.path.join(root, "client", "ts", "src", "index.ts"):
-            "the TypeScript client package",
-        os.path.join(build_dir, "ts", "gen", "d2delta"):
-            "the build's generated TypeScript (scripts/gen-ts.sh)",
-    }
-    gone = [f"{path} ({what})" for path, what in needs.items()
-            if not os.path.exists(path)]
-    return "; ".join(gone) or None
 
 
 def _module(blocks):
@@ -44,16 +29,14 @@ def _module(blocks):
     return "\n".join(lines) + "\n", where
 
 
-def _tsconfig(root, build_dir):
-    return {"compilerOptions": {
-        "target": "ES2022", "module": "ESNext",
-        "moduleResolution": "bundler", "lib": ["ES2022", "DOM"],
-        "types": ["node"], "strict": True, "noEmit": True,
-        "skipLibCheck": True,
-        "paths": {
-            "@d2delta/client": [os.path.join(root, "client/ts/src/index.ts")],
-            "@d2delta/gen/*": [os.path.join(build_dir, "ts/gen/*")],
-        }}, "files": ["page.mts"]}
+def _tsconfig(paths):
+    options = {"target": "ES2022", "module": "ESNext",
+               "moduleResolution": "bundler", "lib": ["ES2022", "DOM"],
+               "types": ["node"], "strict": True, "noEmit": True,
+               "skipLibCheck": True}
+    if paths:
+        options["paths"] = paths
+    return {"compilerOptions": options, "files": ["page.mts"]}
 
 
 def _run(cmd, cwd, env):
@@ -71,13 +54,11 @@ def run_page(blocks, root, build_dir, env, cwd):
     """Yields one Failure or None per block that ran."""
     text, where = _module(blocks)
     with tempfile.TemporaryDirectory(prefix="d2delta-docs-ts-") as tmp:
-        # The page's imports resolve from the repository's node_modules.
-        os.symlink(os.path.join(root, "node_modules"),
-                   os.path.join(tmp, "node_modules"))
+        paths = ts_package.install(root, build_dir, tmp)
         with open(os.path.join(tmp, "page.mts"), "w") as f:
             f.write(text)
         with open(os.path.join(tmp, "tsconfig.json"), "w") as f:
-            json.dump(_tsconfig(root, build_dir), f, indent=1)
+            json.dump(_tsconfig(paths), f, indent=1)
         bin_dir = os.path.join(root, "node_modules", ".bin")
         status, out = _run([os.path.join(bin_dir, "tsc"), "-p", "."], tmp,
                            env)
