@@ -143,7 +143,7 @@ fi
 
 # Every code block of the user docs runs, or says why not, against a fresh
 # d2deltad on the documented ports in a private network namespace
-# (docs/dev/testing.md, "The docs test"); its python blocks import the
+# (docs/dev/testing.md, "The docs test"; about 45 s); its python blocks import the
 # package the Python suite just used (the wheel's venv; --quick: build/python).
 step "docs test (scripts/docs_test.py: every block of README.md and docs/*.md)"
 docs_python=""
