@@ -1,6 +1,6 @@
 // Bus cycle time of the Modbus backend on loopback Modbus TCP, two fake
-// drives in this process (docs/dev/performance.md, "Modbus bus cycle"; ratios by
-// scripts/bench.sh through bench/report_ratios.py):
+// drives in this process (docs/dev/performance.md, "Modbus bus cycle"; ratios
+// by scripts/bench.sh through bench/report_ratios.py):
 //  - BM_ModbusRoundTrip, the baseline: one raw libmodbus transaction (read
 //    the statusword, one register) against a fake drive, per iteration: the
 //    floor cost of a Modbus TCP request/response here.
