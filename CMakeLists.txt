@@ -95,7 +95,7 @@ configure_package_config_file(cmake/d2deltaConfig.cmake.in
   ${PROJECT_BINARY_DIR}/d2deltaConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/d2delta)
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/d2deltaConfigVersion.cmake
-  COMPATIBILITY SameMinorVersion)
+  COMPATIBILITY SameMajorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/d2deltaConfig.cmake
               ${PROJECT_BINARY_DIR}/d2deltaConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/d2delta)

@@ -156,6 +156,8 @@ echo "runtime image: $size_mb MB (target < 200 MB)"
   { echo "the image does not run as user d2delta" >&2; exit 1; }
 pm image inspect --format '{{json .Config.Healthcheck}}' "$IMAGE" | grep -q d2ctl ||
   { echo "the image has no HEALTHCHECK (built without --format docker?)" >&2; exit 1; }
+[ "$(pm image inspect --format '{{index .Config.Labels "org.opencontainers.image.licenses"}}' "$IMAGE")" = Apache-2.0 ] ||
+  { echo "the image does not say its licence (Apache-2.0)" >&2; exit 1; }
 
 # --- TLS and tokens, made for this test (docs/security.md) ----------------------
 # A CA, a server certificate for localhost and 127.0.0.1, and one admin token
@@ -241,6 +243,11 @@ echo "plaintext: refused; no token: UNAUTHENTICATED"
 "$PYTHON" -c "import urllib.request; t = urllib.request.urlopen('http://127.0.0.1:$MPORT/metrics', timeout=5).read().decode(); assert 'd2delta_build_info' in t; print('metrics:', len(t.splitlines()), 'lines')"
 
 step "FK and IK through d2ctl from the host"
+# The image's server is the release of this tree (VERSION, docs/releasing.md).
+image_version="$("$D2CTL" --target "$TARGET" --json info |
+  "$PYTHON" -c 'import json, sys; print(json.load(sys.stdin)["build"]["version"])')"
+[ "$image_version" = "$(cat "$ROOT/VERSION")" ] ||
+  { echo "the image's d2deltad is version $image_version, VERSION says $(cat "$ROOT/VERSION")" >&2; exit 1; }
 "$D2CTL" --target "$TARGET" fk 0.2 -0.1
 "$D2CTL" --target "$TARGET" ik 10 -150
 

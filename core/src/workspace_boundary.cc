@@ -11,6 +11,7 @@
 #include "arm_math.h"
 #include "d2delta/core/differential.h"
 #include "d2delta/core/kinematics.h"
+#include "d2delta/util/error_info.h"
 #include "format.h"
 
 namespace d2delta::core {
@@ -408,10 +409,17 @@ absl::StatusOr<WorkspaceBoundary> TraceWorkspaceBoundary(
     if (p.vertices.size() >= 3) polygons.push_back(std::move(p));
   }
   if (polygons.empty()) {
-    return absl::NotFoundError(absl::StrCat(
-        "no valid workspace: the configured modes and margins leave no region "
-        "inside the joint limits (",
-        g.DebugString(), ")"));
+    // The caller's (or the configured) margins are too wide for this
+    // geometry: a value out of range, not a missing resource.
+    return util::WithErrorInfo(
+        absl::OutOfRangeError(absl::StrCat(
+            "no valid workspace: the singularity margins (type1_rad = ",
+            Num(options.margins.type1_rad),
+            ", type2_rad = ", Num(options.margins.type2_rad),
+            ") and the configured modes leave no region inside the joint "
+            "limits (",
+            g.DebugString(), ")")),
+        util::kReasonSingularity, "margins");
   }
   auto by_area = [](const Polygon& a, const Polygon& b) {
     return std::fabs(a.SignedArea()) < std::fabs(b.SignedArea());

@@ -9,6 +9,7 @@
 
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/workspace.h"
+#include "d2delta/util/error_info.h"
 #include "tests/core/test_util.h"
 
 namespace d2delta::core {
@@ -197,6 +198,24 @@ TEST(InscribedRectangleTest, IsInsideMaximalAndNearTheBruteForceOptimum) {
   }
   EXPECT_GE(r.area_mm2(), 0.99 * best);
   EXPECT_LE(r.area_mm2(), 1.01 * best + 1.0);
+}
+
+// Margins of 1.2 rad on both singularity types exclude every pose of the
+// paper's robot (the Type-2 angle of its whole workspace stays below that):
+// the caller asked for too much, so OUT_OF_RANGE naming the margins, not a
+// missing resource.
+TEST(WorkspaceBoundaryTest, MarginsThatLeaveNoWorkspaceAreOutOfRange) {
+  BoundaryOptions options;
+  options.margins.type1_rad = 1.2;
+  options.margins.type2_rad = 1.2;
+  absl::StatusOr<WorkspaceBoundary> b =
+      TraceWorkspaceBoundary(PaperGeometry(), options);
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.status().code(), absl::StatusCode::kOutOfRange);
+  EXPECT_EQ(util::ErrorReason(b.status()), util::kReasonSingularity);
+  EXPECT_EQ(util::ErrorField(b.status()), "margins");
+  EXPECT_THAT(std::string(b.status().message()),
+              ::testing::HasSubstr("type2_rad = 1.2"));
 }
 
 }  // namespace

@@ -76,10 +76,15 @@ def test_beyond_reach_is_an_out_of_range_error(robot):
     with pytest.raises(d2delta.BeyondReachError) as e:
         robot.ik(0, -300)
     assert e.value.code == grpc.StatusCode.OUT_OF_RANGE
-    # The message names the value and the limit (arm + distal link, mm).
-    # (InverseKinematics sends no `field` here, although
-    # error_reason.proto lists one for BEYOND_REACH: reported.)
-    assert "y_mm = -300" in e.value.message and "mm" in e.value.message
+    # The request field, and the facts as numbers: the distance from the
+    # left pivot A to the elbow joint E, and the reach L1 + L2. Truth from
+    # the default geometry: A = (-L5/2, 0), E = o - (L6/2, 0).
+    info = robot.info().geometry
+    ax, ex, ey = -info.l5_mm / 2, 0 - info.l6_mm / 2, -300.0
+    assert e.value.field == "tool"
+    assert e.value.value == pytest.approx(math.hypot(ex - ax, ey), abs=1e-3)
+    assert e.value.limit == pytest.approx(info.l1_mm + info.l2_mm, abs=1e-3)
+    assert "y_mm = -300" in e.value.message
     assert isinstance(e.value, d2delta.OutOfRangeError)
     assert isinstance(e.value, d2delta.D2DeltaError)
 
@@ -131,3 +136,13 @@ def test_not_finite_is_a_request_error(robot):
     with pytest.raises(d2delta.RequestError) as e:
         robot.fk(math.nan, 0.0)
     assert e.value.reason is d2delta.ErrorReason.NOT_FINITE
+
+
+def test_margins_that_leave_no_workspace_are_out_of_range(robot):
+    # 1.2 rad from both singularity types excludes every pose of the
+    # default robot: the margins are out of range, nothing is "not found".
+    with pytest.raises(d2delta.OutOfRangeError) as e:
+        robot.workspace_boundary(margins=(1.2, 1.2))
+    assert e.value.code == grpc.StatusCode.OUT_OF_RANGE
+    assert e.value.reason is d2delta.ErrorReason.SINGULARITY
+    assert e.value.field == "margins"

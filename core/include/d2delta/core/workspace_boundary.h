@@ -65,7 +65,8 @@ struct WorkspaceBoundary {
 };
 
 /// Traces the workspace boundary. @return INVALID_ARGUMENT for invalid
-/// options; NOT_FOUND if no valid region exists (e.g. margins too wide).
+/// options; OUT_OF_RANGE with reason SINGULARITY and field "margins" if no
+/// valid region exists (margins too wide for the geometry).
 absl::StatusOr<WorkspaceBoundary> TraceWorkspaceBoundary(
     const RobotGeometry& geometry, const BoundaryOptions& options);
 
