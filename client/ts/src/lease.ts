@@ -110,8 +110,26 @@ export class Lease {
     const why = `lease ${this.leaseId} of ${this.holder} (ttl ${this.ttlS} s) lost: ${d.rawMessage}`;
     this.lost = new LeaseLostError({ ...describeError(d), message: why, cause: d });
     this.#stop.abort();
-    if (!this.#released) this.#onLost?.(this.lost);
+    if (!this.#released) this.#tellOnLost(this.lost);
     return this.lost;
+  }
+
+  /**
+   * onLost is the application's code: an exception of it must neither
+   * reject the heartbeat (an unhandled rejection ends a Node process) nor
+   * replace the LeaseLostError a call rejects with, so it is reported and
+   * otherwise ignored.
+   */
+  #tellOnLost(error: LeaseLostError): void {
+    const report = (e: unknown) => console.error(
+      `@d2delta/client: onLost of lease ${this.leaseId} (${this.holder}) threw:`, e);
+    try {
+      const result: unknown = this.#onLost?.(error);
+      // An async onLost rejects instead of throwing.
+      if (result instanceof Promise) result.catch(report);
+    } catch (e) {
+      report(e);
+    }
   }
 
   /** Whether release() was called (the Robot then sends no lease id). */
