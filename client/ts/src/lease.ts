@@ -51,25 +51,30 @@ export class Lease {
   static async acquire(motion: Client<typeof MotionService>, holder: string,
     options: LeaseOptions = {}): Promise<Lease> {
     const ttl = options.ttlS === undefined ? undefined : durationFromS(options.ttlS);
+    // The lease's life is counted from before the request is sent: the
+    // server grants it somewhere between then and the answer, so this
+    // count never ends later than the server's.
+    const sentAt = nowS();
     if (options.takeOver) {
       const r = await typed(motion.takeOverLease({ holder, ttl }));
       return new Lease(motion, r.lease?.leaseId ?? "", holder, secondsOf(r.lease?.ttl, 0),
-        r.previousHolder, options.onLost);
+        r.previousHolder, options.onLost, sentAt);
     }
     const r = await typed(motion.acquireLease({ holder, ttl }));
     return new Lease(motion, r.lease?.leaseId ?? "", holder, secondsOf(r.lease?.ttl, 0),
-      "", options.onLost);
+      "", options.onLost, sentAt);
   }
 
   private constructor(motion: Client<typeof MotionService>, leaseId: string, holder: string,
-    ttlS: number, previousHolder: string, onLost: ((error: LeaseLostError) => void) | undefined) {
+    ttlS: number, previousHolder: string, onLost: ((error: LeaseLostError) => void) | undefined,
+    acquireSentAt: number) {
     this.#motion = motion;
     this.leaseId = leaseId;
     this.holder = holder;
     this.ttlS = ttlS;
     this.previousHolder = previousHolder;
     this.#onLost = onLost;
-    this.#heartbeat = this.#beat(nowS());
+    this.#heartbeat = this.#beat(acquireSentAt);
   }
 
   async #beat(renewedAt: number): Promise<void> {
