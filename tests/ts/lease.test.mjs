@@ -93,6 +93,9 @@ for (const protocol of ["connect", "grpc"]) {
       assert.ok(lost[0] instanceof d2.LeaseLostError, String(lost[0]));
       // The renewal timed out or found the server unavailable until the lease would have lapsed.
       assert.ok(["DEADLINE_EXCEEDED", "UNAVAILABLE"].includes(lost[0].codeName), lost[0].message);
+      // The client saw the lapse itself: LEASE_EXPIRED, the last try kept as the cause.
+      assert.equal(lost[0].reason, d2.ErrorReason.LEASE_EXPIRED);
+      assert.equal(lost[0].cause.codeName, lost[0].codeName);
       assert.match(lost[0].message, /lease .* of ts-frozen \(ttl 0\.5 s\) lost/);
       await assert.rejects(robot.enable(), d2.LeaseLostError);
       await lease.release();

@@ -4,12 +4,15 @@
 // time the lease has left, until the lease would have lapsed (counted from
 // when the last successful renewal was sent, never later than the server's
 // own count), so that one slow call on a loaded machine does not lose it.
-// Any other error (the lease lapsed or was taken over) ends the heartbeat at
-// once. A lost lease is reported through onLost and makes the next call
-// that uses it reject with LeaseLostError.
+// Only the lease's own reasons (lapsed, taken over, unknown) and refused
+// credentials end the heartbeat at once: anything else (a timeout, a
+// restarting proxy, an overloaded server) is tried again likewise. A lost
+// lease is reported through onLost and makes the next call that uses it
+// reject with LeaseLostError.
 import { Code, type Client } from "@connectrpc/connect";
+import { ErrorReason } from "@d2delta/gen/d2delta/v1/error_reason_pb.js";
 import type { MotionService } from "@d2delta/gen/d2delta/v1/motion_service_pb.js";
-import { LeaseLostError, toD2DeltaError, typed } from "./error_classes.js";
+import { type D2DeltaError, LeaseLostError, toD2DeltaError, typed } from "./error_classes.js";
 import { describeError } from "./errors.js";
 import { durationFromS, secondsOf, timeoutMsOf } from "./durations.js";
 import { nowS, sleep } from "./timers.js";
@@ -27,6 +30,15 @@ export interface LeaseOptions {
 const RETRY_PAUSE_S = 0.01;
 /** The shortest timeout a renewal try gets, s. */
 const MIN_TRY_S = 0.05;
+/** Reasons of a renewal that no retry can change: the lease is gone or was never this one. */
+const LEASE_GONE: ReadonlySet<ErrorReason> = new Set([ErrorReason.LEASE_EXPIRED, ErrorReason.LEASE_TAKEN,
+  ErrorReason.UNKNOWN_ID, ErrorReason.LEASE_REQUIRED]);
+/** Codes of refused credentials: retrying with the same token cannot succeed. */
+const CREDENTIALS_REFUSED: ReadonlySet<Code> = new Set([Code.Unauthenticated, Code.PermissionDenied]);
+
+function endsHeartbeatAtOnce(e: D2DeltaError): boolean {
+  return LEASE_GONE.has(e.reason) || CREDENTIALS_REFUSED.has(e.code);
+}
 
 export class Lease {
   readonly leaseId: string;
@@ -37,7 +49,7 @@ export class Lease {
   readonly previousHolder: string;
   /** Successful renewals so far. */
   renewals = 0;
-  /** Renewals that timed out or found the server unavailable and were tried again. */
+  /** Renewals that failed and were tried again (a timeout, an unavailable or overloaded server). */
   renewalRetries = 0;
   /** Set once the lease is lost; every call that uses it then rejects with it. */
   lost: LeaseLostError | null = null;
@@ -92,9 +104,12 @@ export class Lease {
         } catch (error) {
           if (signal.aborted) return;
           const e = toD2DeltaError(error);
-          const retry = e.code === Code.DeadlineExceeded || e.code === Code.Unavailable;
-          if (!retry || nowS() >= renewedAt + this.ttlS) {
+          if (endsHeartbeatAtOnce(e)) {
             this.markLost(e);
+            return;
+          }
+          if (nowS() >= renewedAt + this.ttlS) {
+            this.markLost(e, { lapsed: true });
             return;
           }
           this.renewalRetries++;
@@ -107,13 +122,22 @@ export class Lease {
 
   /**
    * Records the loss (the heartbeat's, or a call's that found the lease
-   * lapsed or taken), stops the heartbeat and tells onLost, once.
+   * lapsed or taken), stops the heartbeat and tells onLost, once. The
+   * LeaseLostError keeps the server's reason and facts (LEASE_TAKEN and the
+   * new holder); `lapsed`: no renewal was answered within the time to live,
+   * which the client saw itself, so the reason is LEASE_EXPIRED (the server
+   * counts the same lapse) and the last try's error is only its `cause`.
    */
-  markLost(cause: unknown): LeaseLostError {
+  markLost(cause: unknown, { lapsed = false } = {}): LeaseLostError {
     if (this.lost) return this.lost;
     const d = toD2DeltaError(cause);
-    const why = `lease ${this.leaseId} of ${this.holder} (ttl ${this.ttlS} s) lost: ${d.rawMessage}`;
-    this.lost = new LeaseLostError({ ...describeError(d), message: why, cause: d });
+    const lease = `lease ${this.leaseId} of ${this.holder} (ttl ${this.ttlS} s) lost`;
+    this.lost = new LeaseLostError(lapsed
+      ? { ...describeError(d), reason: ErrorReason.LEASE_EXPIRED, reasonName: "LEASE_EXPIRED",
+        message: `${lease}: no renewal was answered within its time to live (last try: ${d.codeName}: ${d.rawMessage})`,
+        metadata: { lease_id: this.leaseId, holder: this.holder }, badFields: [], field: "", value: "", limit: "",
+        cause: d }
+      : { ...describeError(d), message: `${lease}: ${d.rawMessage}`, cause: d });
     this.#stop.abort();
     if (!this.#released) this.#tellOnLost(this.lost);
     return this.lost;
