@@ -33,7 +33,7 @@ export interface NodeTransportOptions {
   target?: string;
   /** Default D2DELTA_TOKEN; empty: no Authorization header. */
   token?: TokenSource;
-  /** gRPC over TLS (default from D2DELTA_TLS_*; none set: plaintext). */
+  /** gRPC over TLS (`{}`: the system's roots; default from D2DELTA_TLS_*, any of them set: TLS; none: plaintext). */
   tls?: TlsOptions;
   /** Connect: application/proto instead of JSON (default false). */
   binary?: boolean;
@@ -48,13 +48,36 @@ function env(name: string): string | undefined {
   return v === undefined || v === "" ? undefined : v;
 }
 
+/**
+ * A client certificate without its key (or the key without its
+ * certificate) is a configuration mistake, not a request for TLS without
+ * mutual authentication: refuse it, naming both settings.
+ */
+function requireCertWithKey(hasCert: boolean, hasKey: boolean, certName: string, keyName: string): void {
+  if (hasCert === hasKey) return;
+  const [given, missing] = hasCert ? [certName, keyName] : [keyName, certName];
+  throw new TypeError(`${given} is set but ${missing} is not: a client certificate (mutual TLS) ` +
+    `needs both ${certName} and ${keyName}`);
+}
+
+/**
+ * TLS as the environment asks for it: any D2DELTA_TLS_* setting turns it on
+ * (D2DELTA_TLS_SERVER_NAME alone: TLS with the system's roots), so that a
+ * partial setting never falls back to plaintext and sends the token in the
+ * clear.
+ */
 function tlsFromEnv(): TlsOptions | undefined {
-  const file = (name: string) => { const p = env(name); return p === undefined ? undefined : readFileSync(p); };
-  const [ca, cert, key, serverName] = [file("D2DELTA_TLS_CA"), file("D2DELTA_TLS_CERT"),
-    file("D2DELTA_TLS_KEY"), env("D2DELTA_TLS_SERVER_NAME")];
-  if (!ca && !cert) return undefined;
-  return { ...(ca ? { ca } : {}), ...(cert ? { cert } : {}), ...(key ? { key } : {}),
-    ...(serverName ? { serverName } : {}) };
+  const [caPath, certPath, keyPath, serverName] = ["D2DELTA_TLS_CA", "D2DELTA_TLS_CERT",
+    "D2DELTA_TLS_KEY", "D2DELTA_TLS_SERVER_NAME"].map(env);
+  if (caPath === undefined && certPath === undefined && keyPath === undefined && serverName === undefined) {
+    return undefined;
+  }
+  requireCertWithKey(certPath !== undefined, keyPath !== undefined, "D2DELTA_TLS_CERT", "D2DELTA_TLS_KEY");
+  return {
+    ...(caPath ? { ca: readFileSync(caPath) } : {}),
+    ...(certPath && keyPath ? { cert: readFileSync(certPath), key: readFileSync(keyPath) } : {}),
+    ...(serverName ? { serverName } : {}),
+  };
 }
 
 /**
@@ -77,6 +100,9 @@ export function createTransport(options: NodeTransportOptions = {}): Transport {
     throw new RangeError(`protocol = ${JSON.stringify(protocol)} must be "connect" or "grpc"`);
   }
   const target = options.target ?? env("D2DELTA_TARGET") ?? DEFAULT_TARGET;
+  if (options.tls) {
+    requireCertWithKey(options.tls.cert !== undefined, options.tls.key !== undefined, "tls.cert", "tls.key");
+  }
   const tls = options.tls ?? tlsFromEnv();
   return createGrpcTransport({
     baseUrl: `${tls ? "https" : "http"}://${target}`,
