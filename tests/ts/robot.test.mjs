@@ -153,6 +153,13 @@ for (const protocol of ["connect", "grpc"]) {
         assert.ok(Math.abs(moving.tool.yMm + 155) < 0.05, `y ${moving.tool.yMm}`);
         const summary = await jog.end();
         assert.equal(summary.endReason, "client ended the jog");
+        // An ended session refuses commands instead of answering with its last, stale state.
+        await assert.rejects(jog.set(0.5, 0), (e) => {
+          assert.ok(e instanceof d2.StateError, String(e));
+          assert.match(e.message, new RegExp(`jog ${jog.jogId} has ended`));
+          return true;
+        });
+        await assert.rejects(jog.stop(), d2.StateError);
         assert.ok(summary.commands >= 2n, `${summary.commands} commands`);
         const rest = await until("rest", async () => { const s = await robot.state(); return atRest(s) && s; });
         assert.ok(Math.abs(summary.finalTool.xMm - rest.tool.xMm) < 0.05);

@@ -7,11 +7,13 @@
 // Fractions are of the jog limits, each in [-1, 1]: Cartesian mode (the
 // default, as d2ctl's) x and y of the tool in the work frame; joint mode
 // theta1 and theta4.
-import type { Client } from "@connectrpc/connect";
+import { Code, type Client } from "@connectrpc/connect";
+import { ErrorReason } from "@d2delta/gen/d2delta/v1/error_reason_pb.js";
 import {
   JogMode, type EndJogResponse, type MotionService, type UpdateJogResponse,
 } from "@d2delta/gen/d2delta/v1/motion_service_pb.js";
-import { type D2DeltaError, toD2DeltaError, typed } from "./error_classes.js";
+import { type D2DeltaError, StateError, toD2DeltaError, typed } from "./error_classes.js";
+import { codeName } from "./errors.js";
 import { secondsOf } from "./durations.js";
 import { unref } from "./timers.js";
 
@@ -40,6 +42,16 @@ export function jogMode(mode: JogModeName): JogMode {
     throw new RangeError(`jog mode = ${JSON.stringify(mode)} must be one of ${Object.keys(MODES).join(", ")}`);
   }
   return m;
+}
+
+/** What set() rejects with after end(): the session can no longer move the robot. */
+function jogEndedError(jogId: bigint): StateError {
+  return new StateError({
+    code: Code.FailedPrecondition, codeName: codeName(Code.FailedPrecondition),
+    message: `jog ${jogId} has ended (end() was called); start another with robot.jog()`,
+    reason: ErrorReason.UNSPECIFIED, reasonName: "", metadata: { jog_id: jogId.toString() },
+    badFields: [], field: "", value: "", limit: "", cause: undefined,
+  });
 }
 
 export class JogSession {
@@ -106,14 +118,25 @@ export class JogSession {
     return this.#inFlight;
   }
 
-  /** The wanted velocity of both axes as fractions of the jog limit; sent at once. */
+  /**
+   * The wanted velocity of both axes as fractions of the jog limit; sent at
+   * once. Rejects with the error that ended the session, or with StateError
+   * once end() was called (also while this call waited): the last answer
+   * would be stale.
+   */
   async set(axis1Fraction: number, axis2Fraction: number): Promise<UpdateJogResponse | null> {
-    if (this.error) throw this.error;
+    this.#throwUnlessRunning();
     this.#fractions = [axis1Fraction, axis2Fraction];
     await this.#inFlight;  // then this command, not an older one, goes next
+    this.#throwUnlessRunning();
     await this.#keepAlive();
-    if (this.error) throw this.error;
+    this.#throwUnlessRunning();
     return this.last;
+  }
+
+  #throwUnlessRunning(): void {
+    if (this.error) throw this.error;
+    if (!this.running) throw jogEndedError(this.jogId);
   }
 
   /** Brakes to rest; the session stays open. */
