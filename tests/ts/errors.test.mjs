@@ -17,6 +17,21 @@ function documentedCodes() {
   return codes;
 }
 
+/** client/python/d2delta/_errors.py, _BY_REASON: reason -> the Python client's class name. */
+function pythonClassOfReason() {
+  const text = readFileSync(join(ROOT, "client", "python", "d2delta", "_errors.py"), "utf8");
+  const table = /^_BY_REASON[^{]*\{([^}]*)\}/m.exec(text)?.[1] ?? "";
+  return new Map([...table.matchAll(/"([A-Z_]+)":\s*(\w+)/g)].map(([, reason, name]) => [reason, name]));
+}
+
+/** The Python client's class names where TypeScript's differ (they follow the status codes). */
+const TS_NAME_OF_PYTHON = {
+  RequestError: "InvalidArgumentError", NameTakenError: "AlreadyExistsError",
+  InterruptedCallError: "InterruptedError", CallCancelledError: "CancelledError",
+  ConnectionLostError: "ConnectionError", ResourceError: "ResourceExhaustedError",
+  InternalError: "ServerInternalError",
+};
+
 describe("typed errors", { skip: skipUnlessBuilt(["package"]) }, () => {
   let d2, connect;
   /** A ConnectError as a transport decodes the server's: an ErrorInfo detail. */
@@ -74,7 +89,24 @@ describe("typed errors", { skip: skipUnlessBuilt(["package"]) }, () => {
     assert.equal(d2.errorClassOfReason[d2.ErrorReason.NOT_ENABLED], d2.NotEnabledError);
   });
 
+  test("every reason maps to the class the Python client raises for it", () => {
+    const python = pythonClassOfReason();
+    assert.ok(python.size >= 45, `${python.size} reasons parsed from _errors.py`);
+    const names = Object.keys(d2.ErrorReason).filter((k) => Number.isNaN(Number(k)) && k !== "UNSPECIFIED");
+    for (const name of names) {
+      const pythonName = python.get(name);
+      assert.ok(pythonName, `_errors.py maps no ${name}`);
+      const expected = d2[TS_NAME_OF_PYTHON[pythonName] ?? pythonName];
+      assert.ok(expected, `no TypeScript class for Python's ${pythonName}`);
+      assert.equal(d2.errorClassOfReason[d2.ErrorReason[name]], expected,
+        `${name}: Python raises ${pythonName}, TypeScript ${d2.errorClassOfReason[d2.ErrorReason[name]].name}`);
+    }
+    assert.equal(d2.errorClassOfReason[d2.ErrorReason.REQUEST_IN_PROGRESS], d2.InterruptedError);
+    assert.equal(d2.errorClassOfReason[d2.ErrorReason.CALIBRATION_NOT_APPLICABLE], d2.CalibrationError);
+  });
+
   test("errors without a reason: by code, and a refused connection", async () => {
+    assert.ok(d2.toD2DeltaError(new connect.ConnectError("x", connect.Code.ResourceExhausted)) instanceof d2.ResourceExhaustedError);
     assert.ok(d2.toD2DeltaError(new connect.ConnectError("x", connect.Code.DeadlineExceeded)) instanceof d2.DeadlineError);
     assert.ok(d2.toD2DeltaError(new connect.ConnectError("x", connect.Code.Unavailable)) instanceof d2.ConnectionError);
     assert.equal(d2.toD2DeltaError(new connect.ConnectError("x", connect.Code.DataLoss)).constructor, d2.D2DeltaError);

@@ -72,8 +72,14 @@ export class NotEnabledError extends D2DeltaError {}
 export class FaultError extends D2DeltaError {}
 /** The robot is not in a state for this call: moving, jogging, stopping, not at a path's start. */
 export class StateError extends D2DeltaError {}
-/** A stop, a preemption or the jog's deadman ended the call or the jog. */
+/**
+ * A stop, a preemption or the jog's deadman ended the call or the jog; or
+ * (REQUEST_IN_PROGRESS) the first call with this request_id is still
+ * running: retry shortly.
+ */
 export class InterruptedError extends D2DeltaError {}
+/** Calibration does not apply here (CALIBRATION_NOT_APPLICABLE: this backend or state). */
+export class CalibrationError extends D2DeltaError {}
 /** The call's deadline passed before the command could start or the wait end. */
 export class DeadlineError extends D2DeltaError {}
 /** The caller cancelled (an AbortSignal). */
@@ -109,7 +115,12 @@ export class MotionFailedError extends D2DeltaError {
 
 type ErrorClass = new (description: ErrorDescription) => D2DeltaError;
 
-/** The class of each reason; a test walks the enum so that none is missing. */
+/**
+ * The class of each reason, as the Python client's (_BY_REASON in
+ * client/python/d2delta/_errors.py; its names differ where TypeScript's
+ * follow the status codes): a test walks the enum so that none is
+ * missing, and checks this table against Python's.
+ */
 export const errorClassOfReason: Readonly<Record<Exclude<ErrorReason, ErrorReason.UNSPECIFIED>, ErrorClass>> = {
   [ErrorReason.NOT_FINITE]: InvalidArgumentError,
   [ErrorReason.INVALID_VALUE]: InvalidArgumentError,
@@ -142,10 +153,10 @@ export const errorClassOfReason: Readonly<Record<Exclude<ErrorReason, ErrorReaso
   [ErrorReason.NO_FAULT]: StateError,
   [ErrorReason.STATE_CHANGE_TIMEOUT]: StateError,
   [ErrorReason.CHANGE_UNDER_MOTION]: StateError,
-  [ErrorReason.REQUEST_IN_PROGRESS]: StateError,
-  [ErrorReason.CALIBRATION_NOT_APPLICABLE]: StateError,
   [ErrorReason.INTERRUPTED]: InterruptedError,
   [ErrorReason.DEADMAN_TIMEOUT]: InterruptedError,
+  [ErrorReason.REQUEST_IN_PROGRESS]: InterruptedError,
+  [ErrorReason.CALIBRATION_NOT_APPLICABLE]: CalibrationError,
   [ErrorReason.DEADLINE_PASSED]: DeadlineError,
   [ErrorReason.CALLER_CANCELLED]: CancelledError,
   [ErrorReason.SHUTTING_DOWN]: ConnectionError,
@@ -168,6 +179,7 @@ const errorClassOfCode: Partial<Record<Code, ErrorClass>> = {
   [Code.Canceled]: CancelledError,
   [Code.Unauthenticated]: AuthenticationError,
   [Code.PermissionDenied]: PermissionDeniedError,
+  [Code.ResourceExhausted]: ResourceExhaustedError,
   [Code.Unimplemented]: NotSupportedError,
   [Code.InvalidArgument]: InvalidArgumentError,
   [Code.Internal]: ServerInternalError,
