@@ -2,8 +2,10 @@
 // HMI uses; docs/operating.md "Jogging"): the robot moves only while the
 // session is fed. A keep-alive timer sends the current fractions every
 // quarter of the server's deadman timeout (at most 50 ms, like the HMI and
-// the Python client's 50 ms), one call at a time, so that the deadman
-// (200 ms by default) brakes the robot if this process stalls or dies.
+// the Python client's 50 ms), one call at a time. The timer runs on the
+// event loop: a blocked loop or a dead process lets the server's deadman
+// (200 ms by default) brake the robot, but a process that runs on without
+// calling end() keeps it jogging (hence end() in finally, or await using).
 // Fractions are of the jog limits, each in [-1, 1]: Cartesian mode (the
 // default, as d2ctl's) x and y of the tool in the work frame; joint mode
 // theta1 and theta4.
