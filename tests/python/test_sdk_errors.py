@@ -3,12 +3,15 @@ d2delta.v1.ErrorReason maps to its own class under D2DeltaError, and the
 real server's errors arrive as those classes with their facts (field,
 value, limit from the ErrorInfo metadata; the final MotionStatus of a
 failed motion). Truth: the enum in the protos, the server's documented
-contract (docs/api.md "Errors") and its configured limits (info())."""
+contract (docs/api.md "Errors") and the limits of a configuration written
+here (GetRobotInfo does not report the motion limits)."""
 
 import math
 
 import grpc
 import pytest
+
+from conftest import ServerProcess
 
 import d2delta
 from d2delta.v1 import error_reason_pb2
@@ -89,18 +92,28 @@ def test_beyond_reach_is_an_out_of_range_error(robot):
     assert isinstance(e.value, d2delta.D2DeltaError)
 
 
-def test_a_limit_above_the_configured_one_carries_value_and_limit(robot):
-    configured = robot.info()  # the configured limits are the truth
-    with robot.lease("pytest-errors"):
-        robot.enable()
-        with pytest.raises(d2delta.OutOfRangeError) as e:
-            robot.move_line(0, -150, tool_speed_mm_per_s=1e6)
+# A tool speed limit no default has, so that err.limit can only be it.
+CONFIGURED_TOOL_SPEED_MM_PER_S = 123.5
+
+
+def test_a_limit_above_the_configured_one_carries_value_and_limit(tmp_path):
+    config = tmp_path / "d2deltad.yaml"
+    config.write_text("motion:\n  limits:\n    tool_speed_mm_per_s: "
+                      f"{CONFIGURED_TOOL_SPEED_MM_PER_S}\n")
+    s = ServerProcess("--config", str(config))
+    try:
+        with d2delta.connect(s.target) as robot, \
+                robot.lease("pytest-errors"):
+            robot.enable()
+            with pytest.raises(d2delta.OutOfRangeError) as e:
+                robot.move_line(0, -150, tool_speed_mm_per_s=1e6)
+    finally:
+        s.stop()
     err = e.value
     assert err.reason is d2delta.ErrorReason.LIMIT_EXCEEDED
     assert err.field.endswith("tool_speed_mm_per_s")
     assert err.value == pytest.approx(1e6)
-    assert err.limit is not None and 0 < err.limit < 1e6
-    assert configured is not None
+    assert err.limit == pytest.approx(CONFIGURED_TOOL_SPEED_MM_PER_S)
 
 
 def test_not_enabled_and_lease_held_are_their_classes(robot, server):

@@ -6,6 +6,8 @@ import importlib.metadata
 import os
 import pathlib
 
+import pytest
+
 import d2delta
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -23,7 +25,8 @@ def test_the_server_reports_the_same_version(robot):
 
 def test_the_installed_wheel_says_so_too():
     if os.environ.get("D2DELTA_PYTHON_INSTALLED") != "1":
-        return  # build/python is not an installed distribution
+        pytest.skip("build/python is not an installed distribution "
+                    "(D2DELTA_PYTHON_INSTALLED=1 tests the wheel)")
     meta = importlib.metadata.metadata("d2delta")
     assert meta["Version"] == VERSION
     assert meta["License"] == "Apache-2.0"
