@@ -2,12 +2,14 @@
 statuses int32). Truth: the paper's reference values, the round trip FK of
 IK (the points themselves) and the scalar calls."""
 
+import asyncio
 import math
 
 import numpy as np
 import pytest
 
 import d2delta
+import d2delta.aio
 from d2delta.v1 import types_pb2 as types
 from d2delta.v1 import workspace_service_pb2 as w
 
@@ -85,3 +87,65 @@ def test_results_unpack_like_before(robot):
     t1, t4, st = robot.batch_ik([10.0], [-150.0])
     assert isinstance(robot.batch_ik([10.0], [-150.0]), d2delta.IkBatch)
     assert t1.tolist() == pytest.approx([-0.367604772570])
+
+
+def chunks_then_a_matrix():
+    """A good chunk, then one that is not one-dimensional."""
+    yield np.array([10.0]), np.array([-150.0])
+    yield np.zeros((2, 2)), np.array([1.0, 2.0])
+
+
+def check_the_matrix_is_named(answers, error):
+    # The chunk before the bad one was answered; the error names the field
+    # and its shape (not gRPC's UNKNOWN or a cancelled call).
+    assert len(answers) == 1
+    assert answers[0].theta1_rad[0] == pytest.approx(-0.367604772570,
+                                                     abs=1e-11)
+    assert "x_mm" in str(error) and "(2, 2)" in str(error)
+
+
+def test_stream_ik_raises_a_bad_chunk_as_value_error_after_the_answers(robot):
+    answers = []
+    with pytest.raises(ValueError) as e:
+        for batch in robot.stream_ik(chunks_then_a_matrix()):
+            answers.append(batch)
+    check_the_matrix_is_named(answers, e.value)
+
+
+class ChunkSourceFailed(Exception):
+    pass
+
+
+def chunks_then_the_source_fails():
+    yield [10.0], [-150.0]
+    raise ChunkSourceFailed("the camera went away")
+
+
+def test_stream_ik_raises_the_chunk_sources_own_exception(robot):
+    answers = []
+    with pytest.raises(ChunkSourceFailed, match="camera"):
+        for batch in robot.stream_ik(chunks_then_the_source_fails()):
+            answers.append(batch)
+    assert len(answers) == 1
+
+
+def test_aio_stream_ik_raises_a_bad_chunk_as_value_error(server):
+    async def main():
+        answers = []
+        async with d2delta.aio.connect(server.target) as robot:
+            with pytest.raises(ValueError) as e:
+                async for batch in robot.stream_ik(chunks_then_a_matrix()):
+                    answers.append(batch)
+            check_the_matrix_is_named(answers, e.value)
+
+            async def failing_source():
+                yield [10.0], [-150.0]
+                raise ChunkSourceFailed("the camera went away")
+            answers.clear()
+            with pytest.raises(ChunkSourceFailed, match="camera"):
+                async for batch in robot.stream_ik(failing_source()):
+                    answers.append(batch)
+            assert len(answers) == 1
+            # The connection is still good.
+            assert await robot.health() == "SERVING"
+    asyncio.run(asyncio.wait_for(main(), 120))  # a hang guard

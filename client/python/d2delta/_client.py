@@ -19,6 +19,7 @@ from . import _ops
 from ._calibration import CalibrationMixin
 from ._cell import CellMixin
 from ._channel import make_channel
+from ._chunk_feed import ChunkFeed
 from ._errors import D2DeltaError
 from ._jog import JogMixin
 from ._kinematics_ops import FkBatch, IkBatch, WorkspaceGrid
@@ -130,11 +131,15 @@ class Robot(MotionMixin, JogMixin, CalibrationMixin, CellMixin):
     def stream_ik(self, chunks: Iterable[Tuple[npt.ArrayLike, npt.ArrayLike]],
                   *, timeout_s: Optional[float] = None) -> Iterator[IkBatch]:
         """IK over one stream: `chunks` yields (x_mm, y_mm) arrays; yields
-        an IkBatch per chunk, in order. No total timeout unless timeout_s."""
-        requests = (ops.stream_ik_request(x, y) for x, y in chunks)
+        an IkBatch per chunk, in order. No total timeout unless timeout_s.
+        A chunk that is not a pair of one-dimensional arrays raises
+        ValueError (naming x_mm or y_mm) after the answers to the chunks
+        before it; an exception of `chunks` itself likewise."""
+        feed = ChunkFeed()
         for r in self._stream(self._stubs.kin.StreamInverseKinematics,
-                              requests, timeout_s):
+                              feed.requests(chunks), timeout_s):
             yield ops.ik_batch(r)
+        feed.raise_error()
 
     # --- workspace -------------------------------------------------------
     def reach(self, x_mm: float, y_mm: float, *,

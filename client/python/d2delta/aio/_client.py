@@ -2,8 +2,7 @@
 request is built by the same *_ops functions as the sync client's."""
 
 import math
-from typing import (Any, AsyncIterable, AsyncIterator, Iterable, List,
-                    Optional, Tuple, Union)
+from typing import Any, AsyncIterator, List, Optional, Tuple
 
 import grpc
 import grpc.aio
@@ -17,6 +16,7 @@ from d2delta.v1 import workspace_service_pb2 as _w
 from .. import _kinematics_ops as ops
 from .. import _ops
 from .._channel import settings, with_token
+from .._chunk_feed import ChunkFeed, Chunks
 from .._client import Robot as SyncRobot
 from .._kinematics_ops import FkBatch, IkBatch, WorkspaceGrid
 from .._ops import Margins, Point
@@ -25,9 +25,6 @@ from ._calibration import CalibrationMixin
 from ._cell import CellMixin
 from ._jog import JogMixin
 from ._motion import MotionMixin
-
-Chunks = Union[Iterable[Tuple[npt.ArrayLike, npt.ArrayLike]],
-               AsyncIterable[Tuple[npt.ArrayLike, npt.ArrayLike]]]
 
 
 @docs_from(SyncRobot)
@@ -105,18 +102,12 @@ class Robot(MotionMixin, JogMixin, CalibrationMixin, CellMixin):
                         ) -> AsyncIterator[IkBatch]:
         """IK over one stream: `chunks` (an iterable or async iterable of
         (x_mm, y_mm) arrays); yields an IkBatch per chunk, in order. No
-        total timeout unless timeout_s."""
-        async def requests() -> AsyncIterator[Any]:
-            if isinstance(chunks, AsyncIterable):
-                async for x, y in chunks:
-                    yield ops.stream_ik_request(x, y)
-            else:
-                for x, y in chunks:
-                    yield ops.stream_ik_request(x, y)
-
+        total timeout unless timeout_s. A bad chunk: as d2delta.Robot's."""
+        feed = ChunkFeed()
         async for r in self._stream(self._stubs.kin.StreamInverseKinematics,
-                                    requests(), timeout_s):
+                                    feed.async_requests(chunks), timeout_s):
             yield ops.ik_batch(r)
+        feed.raise_error()
 
     async def reach(self, x_mm: float, y_mm: float, *,
                     margins: Optional[Margins] = None
