@@ -45,6 +45,10 @@ class Robot(MotionMixin, JogMixin, CalibrationMixin, CellMixin):
         self.close()
 
     def close(self) -> None:
+        """Releases a held lease (stopping its heartbeat, which would
+        otherwise renew on a closed channel) and closes the channel."""
+        if self._lease is not None:
+            self._lease.release()
         self._closable.close()
 
     # --- robot -----------------------------------------------------------

@@ -28,6 +28,9 @@ class Lease:
                  take_over: bool = False,
                  on_lost: Optional[policy.OnLost] = None) -> None:
         self._robot = robot
+        # The heartbeat's clock starts before the acquire is sent: the
+        # server's count starts when it grants the lease, never earlier.
+        asked_at = time.monotonic()
         self.info: _m.Lease
         self.info, self.previous_holder = robot._run(
             ops.acquire_lease(holder, ttl_s, take_over))
@@ -36,13 +39,17 @@ class Lease:
         #: The time to live the server granted, s.
         self.ttl_s: float = self.info.ttl.ToNanoseconds() * 1e-9
         self.lost: Optional[LeaseLostError] = None
-        #: Renewals that timed out or found the server unavailable and were
-        #: tried again (a stalled machine, a restarting proxy).
+        #: Renewals that failed and were tried again (a stalled machine, a
+        #: restarting proxy, a passing server error).
         self.renewal_retries = 0
         self._on_lost = on_lost
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._beat,
-                                        args=(time.monotonic(),), daemon=True)
+        # The renewal in flight, cancelled by release() so that it need not
+        # wait for the renewal's deadline (up to the time to live).
+        self._renewal_lock = threading.Lock()
+        self._renewal: Any = None
+        self._thread = threading.Thread(target=self._beat, args=(asked_at,),
+                                        daemon=True)
         self._thread.start()
         robot._lease = self
 
@@ -58,17 +65,16 @@ class Lease:
         return self.lease_id
 
     def _beat(self, renewed_at: float) -> None:
-        renew: Any = self._robot._stubs.motion.RenewLease
         request = _m.RenewLeaseRequest(lease_id=self.lease_id)
         while not self._stop.wait(self.ttl_s / 3.0):
             sent = time.monotonic()
             while True:
                 try:
-                    renew(request, timeout=policy.renewal_timeout(
+                    self._renew(request, policy.renewal_timeout(
                         renewed_at, self.ttl_s, time.monotonic()))
                     renewed_at = sent
                     break
-                except grpc.RpcError as e:
+                except Exception as e:  # a closed channel raises ValueError
                     if self._stop.is_set():
                         return
                     if policy.gives_up(e, renewed_at, self.ttl_s,
@@ -82,11 +88,28 @@ class Lease:
                         return
                 sent = time.monotonic()
 
+    def _renew(self, request: _m.RenewLeaseRequest, timeout_s: float) -> None:
+        with self._renewal_lock:
+            if self._stop.is_set():
+                return
+            self._renewal = self._robot._stubs.motion.RenewLease.future(
+                request, timeout=timeout_s)
+        try:
+            self._renewal.result()
+        finally:
+            with self._renewal_lock:
+                self._renewal = None
+
     def release(self) -> None:
-        """Stops the heartbeat and releases the lease (no error if it has
-        lapsed already)."""
-        self._stop.set()
-        self._thread.join()
+        """Stops the heartbeat (cancelling a renewal in flight) and releases
+        the lease (no error if it has lapsed already or the channel is
+        closed)."""
+        with self._renewal_lock:
+            self._stop.set()
+            if self._renewal is not None:
+                self._renewal.cancel()
+        if threading.current_thread() is not self._thread:  # not on_lost's
+            self._thread.join()
         if self._robot._lease is self:
             self._robot._lease = None
         try:
@@ -94,6 +117,8 @@ class Lease:
                 _m.ReleaseLeaseRequest(lease_id=self.lease_id), timeout=5)
         except grpc.RpcError:
             pass  # already lapsed or taken
+        except ValueError:
+            pass  # the channel is closed: the server lapses the lease
 
     def __enter__(self) -> "Lease":
         return self

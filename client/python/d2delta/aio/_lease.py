@@ -2,6 +2,7 @@
 (d2delta._lease_policy says when it gives up)."""
 
 import asyncio
+import logging
 from typing import TYPE_CHECKING, Any, Optional
 
 import grpc
@@ -14,6 +15,8 @@ from .._errors import LeaseLostError
 
 if TYPE_CHECKING:
     from ._base import AsyncBase
+
+_log = logging.getLogger("d2delta")
 
 
 class Lease:
@@ -40,14 +43,16 @@ class Lease:
         self._task: "Optional[asyncio.Task[None]]" = None
 
     async def acquire(self) -> "Lease":
+        # The heartbeat's clock starts before the acquire is sent: the
+        # server's count starts when it grants the lease, never earlier.
+        asked_at = asyncio.get_running_loop().time()
         info, self.previous_holder = await self._robot._run(
             ops.acquire_lease(*self._request))
         self.info = info
         self.lease_id = info.lease_id
         self.holder = info.holder
         self.ttl_s = info.ttl.ToNanoseconds() * 1e-9
-        loop = asyncio.get_running_loop()
-        self._task = asyncio.create_task(self._beat(loop.time()))
+        self._task = asyncio.create_task(self._beat(asked_at))
         self._robot._lease = self
         return self
 
@@ -70,7 +75,7 @@ class Lease:
                         renewed_at, self.ttl_s, loop.time()))
                     renewed_at = sent
                     break
-                except grpc.RpcError as e:
+                except Exception as e:  # a closed channel: not RpcError
                     if policy.gives_up(e, renewed_at, self.ttl_s,
                                        loop.time()):
                         self.lost = policy.lost_error(
@@ -84,12 +89,15 @@ class Lease:
     async def release(self) -> None:
         """Stops the heartbeat and releases the lease (no error if it has
         lapsed already)."""
-        if self._task is not None:
-            self._task.cancel()
-            try:
-                await self._task
-            except asyncio.CancelledError:
-                pass
+        task, self._task = self._task, None
+        if task is not None and task is not asyncio.current_task():
+            task.cancel()
+            # Whatever ended the task (its cancel, a bug) must not keep the
+            # lease from being released.
+            await asyncio.wait([task])
+            if not task.cancelled() and task.exception() is not None:
+                _log.error("the heartbeat of lease %s failed",
+                           self.lease_id, exc_info=task.exception())
         if self._robot._lease is self:
             self._robot._lease = None
         try:
@@ -97,6 +105,8 @@ class Lease:
                 _m.ReleaseLeaseRequest(lease_id=self.lease_id), timeout=5)
         except grpc.RpcError:
             pass  # already lapsed or taken
+        except ValueError:
+            pass  # the channel is closed: the server lapses the lease
 
     async def __aenter__(self) -> "Lease":
         return await self.acquire()
