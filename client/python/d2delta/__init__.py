@@ -30,7 +30,8 @@ Batch calls (batch_ik, batch_fk, stream_ik, sample_workspace_grid) take
 lists or numpy arrays and return numpy arrays (float64; statuses int32).
 
 Operating: `with robot.jog() as jog: jog.set(0.5, 0)` moves by hand
-(Cartesian by default, as d2ctl; deadman: the stream must stay alive),
+(Cartesian by default, as d2ctl; the server's deadman stops it only when
+this process dies or stalls, so end it with `with` or try/finally),
 `robot.set_speed_override(25)` slows programmed motions (_jog.py).
 
 Cell: taught points, work frames and the tool offset (_cell.py). asyncio:

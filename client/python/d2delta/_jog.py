@@ -9,15 +9,21 @@
         print(jog.result.final_tool, jog.result.last_limit)
         robot.set_speed_override(25)   # programmed motions at 25 %
 
-A jog moves the robot only while its stream is alive: the context manager
-sends the current command every `period_s` (default 0.05 s) from a thread,
-so the server's deadman (200 ms by default) stops the robot if this process
-stalls or dies. Leaving the block half-closes the stream; the server brakes
-to rest and answers. Fractions are of the jog limits (default 10 % of the
-motion limits), each in [-1, 1]: joint mode (theta1, theta4), Cartesian
-mode (x, y) of the tool in the work frame `frame` (None: robot frame). The
-jog stops at the edge of the workspace and the singularity margins; the
-state feed names the edge (RobotState.jog_limit).
+A jog moves the robot only while its stream is alive: a keep-alive thread
+resends the last command every `period_s` (default 0.05 s), so the server's
+deadman (200 ms by default) stops the robot if this process dies or stalls
+as a whole. It does not watch the thread that calls set(): the keep-alive
+repeats the last command whether that thread is alive or not, so a main
+thread that hangs (or forgets to stop) after jog.set(0.5, 0) keeps the robot
+jogging until the edge of the workspace. Stop it yourself: use the context
+manager, or call jog.set()/jog.stop() and close() in a try/finally. Leaving
+the block half-closes the stream; the server brakes to rest and answers.
+
+Fractions are of the jog limits (default 10 % of the motion limits), each
+in [-1, 1]: joint mode (theta1, theta4), Cartesian mode (x, y) of the tool
+in the work frame `frame` (None: robot frame). The jog stops at the edge of
+the workspace and the singularity margins; the state feed names the edge
+(RobotState.jog_limit).
 """
 
 import queue

@@ -7,7 +7,10 @@
 
 The jog's commands go out from the stream's request iterator, which sends
 the current command every period_s (the server's deadman stops the robot
-if the loop stalls). See d2delta._jog for the meaning of the fractions."""
+if the loop stalls). A coroutine that hangs while the loop runs on does not
+stop it: the last command keeps being sent, as in the sync client, so use
+`async with` or stop and close the jog in a try/finally. See d2delta._jog
+for the meaning of the fractions."""
 
 import asyncio
 from typing import Any, AsyncIterator, Optional, Tuple
