@@ -139,3 +139,15 @@ def test_docstrings_are_the_sync_clients():
     assert d2delta.aio.Robot.fk.__doc__ == d2delta.Robot.fk.__doc__
     assert d2delta.aio.Robot.move_line.__doc__ == d2delta.Robot.move_line.__doc__
     assert d2delta.aio.Robot.teach.__doc__ == d2delta.Robot.teach.__doc__
+
+
+def test_the_package_docstring_example_runs(server):
+    # The example of d2delta.aio's docstring, against this server.
+    lines = [line[4:] for line in d2delta.aio.__doc__.splitlines()
+             if line.startswith("    ")]
+    code = "\n".join(lines).replace(
+        "d2delta.aio.connect()", f"d2delta.aio.connect({server.target!r})")
+    assert "asyncio.run(main())" in code
+    namespace = {}
+    exec(code.replace("asyncio.run(main())", ""), namespace)
+    run(namespace["main"]())

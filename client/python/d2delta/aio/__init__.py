@@ -10,8 +10,9 @@ awaited, with the same arguments, units (mm, rad, s), results and errors.
             async with robot.lease("me"):
                 await robot.enable()
                 await robot.move_line(10, -150)
-            async for state in robot.watch(0.1, timeout_s=1.0):
+            async for state in robot.watch(0.1):  # endless: break out
                 print(state.tool)
+                break
 
     asyncio.run(main())
 """
