@@ -22,6 +22,9 @@ class SyncBase:
         self._timeout = timeout
         self._stubs = Stubs(channel)
         self._lease: Optional["Lease"] = None
+        # Set by close(): the CANCELLED that closing the channel gives the
+        # streams still open is ours, and ends them quietly.
+        self._closing = False
         # A lease id set by hand (robot._lease_id = ...): tests send ids
         # that are not this client's own.
         self._lease_id_override: Optional[str] = None
@@ -78,12 +81,14 @@ class SyncBase:
     def _stream(self, call: Any, request: Any,
                 timeout_s: Optional[float]) -> Iterator[Any]:
         """The messages of a streaming call: no total timeout unless
-        `timeout_s` (s); ends quietly when cancelled by us."""
+        `timeout_s` (s); ends quietly when cancelled by us (close()), raises
+        a CANCELLED of the server or a proxy (CallCancelledError)."""
         stream = call(request, timeout=timeout_s)
         try:
             yield from stream
         except grpc.RpcError as error:
-            if error.code() != grpc.StatusCode.CANCELLED:
+            if not (error.code() == grpc.StatusCode.CANCELLED
+                    and self._closing):
                 raise D2DeltaError.from_rpc_error(error) from None
         finally:
             stream.cancel()

@@ -47,6 +47,7 @@ class Robot(MotionMixin, JogMixin, CalibrationMixin, CellMixin):
     def close(self) -> None:
         """Releases a held lease (stopping its heartbeat, which would
         otherwise renew on a closed channel) and closes the channel."""
+        self._closing = True
         if self._lease is not None:
             self._lease.release()
         self._closable.close()

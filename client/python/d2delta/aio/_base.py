@@ -38,6 +38,9 @@ class AsyncBase:
         self._timeout = timeout
         self._stubs = Stubs(channel)
         self._lease: Optional["Lease"] = None
+        # Set by close(), as d2delta.Robot's: the CANCELLED of the streams
+        # the closing channel ends is ours.
+        self._closing = False
 
     @property
     def _lease_id(self) -> str:
@@ -63,13 +66,15 @@ class AsyncBase:
     async def _stream(self, call: Any, request: Any,
                       timeout_s: Optional[float]) -> AsyncIterator[Any]:
         """The messages of a streaming call: no total timeout unless
-        `timeout_s`; ends quietly when cancelled by us."""
+        `timeout_s`; ends quietly when cancelled by us (close()), raises a
+        CANCELLED of the server or a proxy (CallCancelledError)."""
         stream = call(request, timeout=timeout_s)
         try:
             async for message in stream:
                 yield message
         except grpc.RpcError as error:
-            if error.code() != grpc.StatusCode.CANCELLED:
+            if not (error.code() == grpc.StatusCode.CANCELLED
+                    and self._closing):
                 raise D2DeltaError.from_rpc_error(error) from None
         finally:
             stream.cancel()

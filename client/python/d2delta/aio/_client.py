@@ -42,6 +42,7 @@ class Robot(MotionMixin, JogMixin, CalibrationMixin, CellMixin):
 
     async def close(self) -> None:
         """Releases a held lease and closes the channel."""
+        self._closing = True
         if self._lease is not None:
             await self._lease.release()
         await self._channel.close()
