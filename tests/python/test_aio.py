@@ -151,3 +151,18 @@ def test_the_package_docstring_example_runs(server):
     namespace = {}
     exec(code.replace("asyncio.run(main())", ""), namespace)
     run(namespace["main"]())
+
+
+def test_record_csv_writes_what_the_sync_clients_writes(server, tmp_path):
+    async def main():
+        async with d2delta.aio.connect(server.target) as robot:
+            async with robot.lease("pytest-aio-csv"):
+                await robot.enable()
+                done = await robot.move_line(5, -150)
+            rows = await robot.record_csv(done.motion_id, tmp_path / "a.csv")
+            return done.motion_id, rows
+    motion_id, rows = run(main())
+    with d2delta.connect(server.target) as robot:
+        assert robot.record_csv(motion_id, tmp_path / "s.csv") == rows
+    assert len(rows) > 0
+    assert (tmp_path / "a.csv").read_text() == (tmp_path / "s.csv").read_text()

@@ -76,8 +76,7 @@ def test_every_method_of_every_service_is_wrapped(cls):
 def test_the_aio_robot_has_the_sync_robots_public_calls():
     sync = {n for n in dir(d2delta.Robot) if not n.startswith("_")}
     aio = {n for n in dir(d2delta.aio.Robot) if not n.startswith("_")}
-    # record_csv writes a file: the sync client's (aio: robot.record()).
-    assert sync - aio == {"record_csv"}
+    assert sync - aio == set()
 
 
 def test_fk_reports_joint_limits(robot):

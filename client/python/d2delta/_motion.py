@@ -14,7 +14,6 @@ in _motion_ops.py (shared with d2delta.aio). Units: mm, rad, s; limits
 (tool_speed_mm_per_s=..., ...) are MotionLimits fields.
 """
 
-import csv
 import os
 from typing import (Any, Dict, Iterable, Iterator, List, Optional, Sequence,
                     Tuple, Union)
@@ -218,12 +217,7 @@ class MotionMixin(SyncBase):
     def record_csv(self, motion_id: int, path: Union[str, "os.PathLike[str]"]
                    ) -> List[Tuple[float, ...]]:
         """Writes the record as CSV (RECORD_CSV_COLUMNS); returns the rows."""
-        rows = ops.record_rows(self.record(motion_id))
-        with open(path, "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(RECORD_CSV_COLUMNS)
-            w.writerows(rows)
-        return rows
+        return ops.write_record_csv(self.record(motion_id), path)
 
     # --- debug ---------------------------------------------------------------
     def inject_fault(self, fault: str, clear: bool = False) -> None:

@@ -7,6 +7,8 @@ not succeed. Cartesian targets are tool centre point (TCP) positions in the
 work frame `frame` (None: the robot frame); `point=` names a taught point.
 """
 
+import csv
+import os
 from typing import (Any, Dict, Iterable, List, Optional, Sequence, Tuple,
                     Union)
 
@@ -328,4 +330,17 @@ def record_rows(rec: _m.GetExecutionRecordResponse
             s.commanded.theta1_rad, s.commanded.theta4_rad,
             s.measured_joints.position.theta1_rad,
             s.measured_joints.position.theta4_rad))
+    return rows
+
+
+def write_record_csv(rec: _m.GetExecutionRecordResponse,
+                     path: Union[str, "os.PathLike[str]"]
+                     ) -> List[Tuple[float, ...]]:
+    """Writes the record to `path` as CSV (a header of RECORD_CSV_COLUMNS,
+    then record_rows()); returns the rows. Both clients' record_csv."""
+    rows = record_rows(rec)
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(RECORD_CSV_COLUMNS)
+        w.writerows(rows)
     return rows

@@ -3,8 +3,9 @@ calls of d2delta._motion, awaited; follow() and watch() are async
 iterators. Requests come from d2delta._motion_ops, shared with the sync
 client; docstrings from the sync client's methods (docs_from)."""
 
-from typing import (Any, AsyncIterator, Dict, Iterable, Optional, Sequence,
-                    Tuple, Union)
+import os
+from typing import (Any, AsyncIterator, Dict, Iterable, List, Optional,
+                    Sequence, Tuple, Union)
 
 from d2delta.v1 import motion_service_pb2 as _m
 
@@ -159,6 +160,12 @@ class MotionMixin(AsyncBase):
 
     async def record(self, motion_id: int) -> _m.GetExecutionRecordResponse:
         return await self._run(ops.record(motion_id))
+
+    async def record_csv(self, motion_id: int,
+                         path: Union[str, "os.PathLike[str]"]
+                         ) -> List[Tuple[float, ...]]:
+        # The file is written in the loop: a record is at most a few MB.
+        return ops.write_record_csv(await self.record(motion_id), path)
 
     async def inject_fault(self, fault: str, clear: bool = False) -> None:
         await self._run(ops.inject_fault(fault, clear))
