@@ -9,7 +9,7 @@ set(_py_sources
   d2delta/_motion.py d2delta/_lease.py d2delta/_lease_policy.py
   d2delta/_calibration.py d2delta/_cell.py d2delta/_jog.py
   d2delta/_channel.py d2delta/_tracking.py d2delta/_errors.py d2delta/_rpc.py
-  d2delta/_chunk_feed.py
+  d2delta/_chunk_feed.py d2delta/_error_reason.py
   d2delta/aio/__init__.py d2delta/aio/_client.py d2delta/aio/_base.py
   d2delta/aio/_motion.py d2delta/aio/_lease.py d2delta/aio/_jog.py
   d2delta/aio/_cell.py d2delta/aio/_calibration.py

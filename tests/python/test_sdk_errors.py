@@ -7,11 +7,14 @@ contract (docs/api.md "Errors") and the limits of a configuration written
 here (GetRobotInfo does not report the motion limits)."""
 
 import math
+import os
+import subprocess
+import sys
 
 import grpc
 import pytest
 
-from conftest import ServerProcess
+from conftest import BUILD, ROOT, ServerProcess, skip_or_fail
 
 import d2delta
 from d2delta.v1 import error_reason_pb2
@@ -36,6 +39,33 @@ def test_every_reason_of_the_enum_maps_to_a_subclass():
                   {"holder": "h"})
         assert err.reason is reason and err.field == "f"
         assert err.metadata == {"holder": "h"} and err.message == "msg"
+
+
+def test_the_written_out_enum_is_exactly_the_protos():
+    names = [v.name[len(PREFIX):]
+             for v in error_reason_pb2.ErrorReason.DESCRIPTOR.values]
+    assert [r.name for r in d2delta.ErrorReason] == names
+    assert all(r.value == r.name for r in d2delta.ErrorReason)
+
+
+def test_a_misspelt_reason_is_a_type_error(tmp_path):
+    # ErrorReason is a real class to mypy (not Any): a typo is caught.
+    if subprocess.run([sys.executable, "-m", "mypy", "--version"],
+                      capture_output=True).returncode != 0:
+        skip_or_fail("mypy is missing (scripts/install-deps.sh)")
+    sample = tmp_path / "typo.py"
+    sample.write_text("import d2delta\n"
+                      "ok = d2delta.ErrorReason.LEASE_TAKEN\n"
+                      "typo = d2delta.ErrorReason.LEASE_TAKEM\n")
+    out = subprocess.run(
+        [sys.executable, "-m", "mypy", "--config-file",
+         str(ROOT / "client" / "python" / "mypy.ini"), "--no-incremental",
+         "--cache-dir", str(tmp_path / "cache"), str(sample)],
+        capture_output=True, text=True,
+        env={**os.environ, "MYPYPATH": str(BUILD / "python")})
+    assert "typo.py:3:" in out.stdout and "LEASE_TAKEM" in out.stdout, \
+        out.stdout + out.stderr
+    assert "typo.py:2:" not in out.stdout, out.stdout
 
 
 @pytest.mark.parametrize("name, cls", [

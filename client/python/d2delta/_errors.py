@@ -1,5 +1,5 @@
-"""The API's error reasons as a typed value (d2delta.v1.ErrorReason), and the
-exception classes they map to (docs/api.md "Errors").
+"""The exception classes the API's error reasons (ErrorReason,
+_error_reason.py) map to (docs/api.md "Errors").
 
 Every failed call raises a subclass of D2DeltaError chosen by the reason
 the server sent (LEASE_HELD -> LeaseError, BEYOND_REACH -> BeyondReachError,
@@ -8,48 +8,23 @@ their code (UNAVAILABLE -> ConnectionLostError, DEADLINE_EXCEEDED ->
 DeadlineError). `except d2delta.D2DeltaError` still catches them all.
 """
 
-import enum
 from typing import Dict, Mapping, Optional, Type
 
 import grpc
 
-from d2delta.v1 import error_reason_pb2 as _e
 from d2delta.v1 import motion_service_pb2 as _m
 
+from ._error_reason import ErrorReason as ErrorReason  # re-exported
 from ._rpc import error_details_pb2 as _details
 from ._rpc import status_pb2 as _status
 
-_PREFIX = "ERROR_REASON_"
 
-
-def _members() -> Dict[str, str]:
-    names = [v.name[len(_PREFIX):] for v in _e.ErrorReason.DESCRIPTOR.values]
-    return {name: name for name in names}
-
-
-class _ReasonBase(str, enum.Enum):
-    # Printed as the reason itself ("LEASE_HELD"), as the server sends it.
-    def __str__(self) -> str:
-        return str(self.value)
-
-    def __format__(self, spec: str) -> str:
-        return format(str(self.value), spec)
-
-
-# A str enum: ErrorReason.LEASE_HELD == "LEASE_HELD", the ErrorInfo.reason
-# string the server sends (docs/api.md "Errors" says what to do next). Built
-# from the proto enum, so a value added there appears here.
-ErrorReason = _ReasonBase("ErrorReason", _members())  # type: ignore[call-overload]
-ErrorReason.__doc__ = ("Why a call failed: the values of d2delta.v1."
-                       "ErrorReason without their ERROR_REASON_ prefix.")
-
-
-def reason_of(text: str) -> "_ReasonBase":
+def reason_of(text: str) -> ErrorReason:
     """The ErrorReason named `text`, or ErrorReason.UNSPECIFIED."""
     try:
-        return ErrorReason(text)  # type: ignore[no-any-return]
+        return ErrorReason(text)
     except ValueError:
-        return ErrorReason.UNSPECIFIED  # type: ignore[no-any-return]
+        return ErrorReason.UNSPECIFIED
 
 
 def _number(text: Optional[str]) -> Optional[float]:
@@ -74,7 +49,7 @@ class D2DeltaError(Exception):
                           else ""))
         self.code = code
         self.message = message
-        self.reason: _ReasonBase = why
+        self.reason: ErrorReason = why
         self.field = field
         self.metadata: Dict[str, str] = dict(metadata or {})
 
@@ -267,7 +242,7 @@ _BY_CODE: Dict[grpc.StatusCode, Type[D2DeltaError]] = {
 }
 
 
-def error_class(reason: "_ReasonBase",
+def error_class(reason: ErrorReason,
                 code: grpc.StatusCode) -> Type[D2DeltaError]:
     """The exception class for `reason` (an ErrorReason), or by `code` when
     the status carried no reason."""
