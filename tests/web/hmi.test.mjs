@@ -162,8 +162,10 @@ describe("web HMI (Chromium)", { skip }, () => {
     const rest = tool(await atRest(server.url));
     assert.ok(rest.x - start.x > 2, `x rose: ${start.x} -> ${rest.x}`);
     assert.ok(Math.abs(rest.y - start.y) < 0.5, `y kept: ${start.y} -> ${rest.y}`);
+    // The page's EndJog answer may land after the robot is seen at rest
+    // (two connections): wait for it (failed once in CI when read at once).
+    await page.waitForFunction(() => window.__d2hmi.jogEndReason !== "", null, { timeout: 10000 });
     const reason = await page.evaluate(() => window.__d2hmi.jogEndReason);
-    assert.ok(reason !== "", "EndJog answered");
     assert.doesNotMatch(reason, /deadman/, "released, not timed out");
 
     // The keyboard too: ArrowUp is +y.
