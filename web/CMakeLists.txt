@@ -45,6 +45,12 @@ add_custom_command(
           ${PROJECT_SOURCE_DIR}/scripts/gen-ts.sh ${PROJECT_SOURCE_DIR}/package-lock.json
   COMMENT "Generating TypeScript for d2delta.v1 (protoc-gen-es)"
   VERBATIM)
+# One target owns the generation: the bundle, the type check and the npm
+# package all read it, and a Makefile build copies a custom command into
+# every target that lists its output, so without this two of them ran
+# gen-ts.sh at once under -j2, one deleting the tree the other compiled
+# (a clean-clone CI run failed with "Cannot find module '@d2delta/gen/...'").
+add_custom_target(d2delta_ts_gen DEPENDS ${_gen}/stamp)
 
 # The committed tsconfigs point "@d2delta/gen/*" at build/ts/gen; these,
 # written only when they change, point it at this build's.
@@ -88,6 +94,7 @@ add_custom_command(
   COMMENT "Type-checking client/ts and web (tsc --strict --noEmit)"
   VERBATIM)
 add_custom_target(d2delta_ts_typecheck DEPENDS ${CMAKE_BINARY_DIR}/ts/typecheck.stamp)
+add_dependencies(d2delta_ts_typecheck d2delta_ts_gen)
 
 # The bundle after the type check: a type error fails the build.
 add_custom_command(
@@ -100,6 +107,8 @@ add_custom_command(
   VERBATIM)
 add_custom_target(d2delta_web ALL
   DEPENDS ${_web_out}/index.html ${_web_out}/app.js ${_web_out}/app.css)
+# The type check's stamp is the bundle's input too: same reason as above.
+add_dependencies(d2delta_web d2delta_ts_typecheck)
 
 include(${PROJECT_SOURCE_DIR}/client/ts/package.cmake)
 

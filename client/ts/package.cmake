@@ -60,3 +60,4 @@ add_custom_command(
   COMMENT "Compiling client/ts/examples against @d2delta/client"
   VERBATIM)
 add_custom_target(d2delta_ts_package ALL DEPENDS ${_tarball} ${_example_outputs})
+add_dependencies(d2delta_ts_package d2delta_ts_gen)  # web/CMakeLists.txt says why
