@@ -311,6 +311,9 @@ describe("web HMI (Chromium)", { skip }, () => {
     await tab.locator("#jog-left").hover();
     await tab.mouse.down();
     await until("jogging", async () => speed(await robotState(server.url)) > 1);
+    // The robot moves as soon as the server runs StartJog; its answer (the
+    // jog id) reaches the page a moment later.
+    await tab.waitForFunction(() => window.__d2hmi.jogId !== "");
     const { jogId, leaseId } = await tab.evaluate(() => window.__d2hmi);
     latencies.push(...await tab.evaluate(() => window.__d2hmi.latenciesMs));
     await tab.close();  // the button still held
