@@ -7,6 +7,7 @@ add_library(d2delta_core
   src/singularity.cc
   src/constraint_model.cc
   src/path_check.cc
+  src/edges.cc
   src/workspace.cc
   src/workspace_boundary.cc
   src/inscribed_rectangle.cc

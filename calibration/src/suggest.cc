@@ -13,6 +13,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "d2delta/calibration/calibrate.h"
+#include "d2delta/core/edges.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/singularity.h"
 #include "d2delta/util/error_info.h"
@@ -91,6 +92,12 @@ absl::StatusOr<std::vector<core::JointAngles>> CandidatePoses(
       const core::SingularityMeasures sm =
           core::MeasureSingularity(*g, *pose, options.margins);
       if (sm.classification != core::SingularityClass::kRegular) continue;
+      // A capture pose is a rest point the service drives to: it keeps the
+      // hold margin inside every edge (d2delta/core/edges.h), so the move
+      // back from it is never refused by rounding.
+      absl::StatusOr<core::NearestEdge> edge =
+          core::FindNearestEdge(*g, options.margins, pose->tool);
+      if (!edge.ok() || !edge->holds_margin) continue;
       out.push_back(q);
     }
   }

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "arm_math.h"
+#include "d2delta/core/edges.h"
 
 namespace d2delta::core::internal {
 namespace {
@@ -28,6 +29,8 @@ double SinType1(double arm_mm, double distal_mm, double r_mm) {
 // r), so its minimum over an interval is at an end.
 double MinSin(double arm_mm, double distal_mm, double r_min, double r_max,
               double r_lo, double r_hi) {
+  r_min = std::fmax(r_min, std::fabs(arm_mm - distal_mm));
+  r_max = std::fmin(r_max, arm_mm + distal_mm);
   r_lo = std::clamp(r_lo, r_min, r_max);
   r_hi = std::clamp(r_hi, r_min, r_max);
   return std::fmin(SinType1(arm_mm, distal_mm, r_lo),
@@ -83,14 +86,16 @@ PointState ConstraintModel::Evaluate(ToolPoint tool) const {
   return s;
 }
 
-double ConstraintModel::MinSinType1Left(double r_lo, double r_hi) const {
-  return MinSin(geometry_.l1_mm(), geometry_.l2_mm(), left_r_min_, left_r_max_,
-                r_lo, r_hi);
+double ConstraintModel::MinSinType1Left(double r_lo, double r_hi,
+                                        double slack_mm) const {
+  return MinSin(geometry_.l1_mm(), geometry_.l2_mm(), left_r_min_ - slack_mm,
+                left_r_max_ + slack_mm, r_lo, r_hi);
 }
 
-double ConstraintModel::MinSinType1Right(double r_lo, double r_hi) const {
-  return MinSin(geometry_.l4_mm(), geometry_.l3_mm(), right_r_min_,
-                right_r_max_, r_lo, r_hi);
+double ConstraintModel::MinSinType1Right(double r_lo, double r_hi,
+                                         double slack_mm) const {
+  return MinSin(geometry_.l4_mm(), geometry_.l3_mm(), right_r_min_ - slack_mm,
+                right_r_max_ + slack_mm, r_lo, r_hi);
 }
 
 std::array<double, kNumConstraints> ConstraintModel::Lipschitz(
@@ -142,6 +147,48 @@ const char* ConstraintName(Constraint c) {
 
 const char* ConstraintUnit(Constraint c) {
   return c <= kRightReachInner ? "mm" : "rad";
+}
+
+double EdgeHoldMargin(Constraint c) {
+  return c <= kRightReachInner ? kEdgeHoldMarginMm : kEdgeHoldMarginRad;
+}
+
+double EdgeZone(Constraint c) {
+  return c <= kRightReachInner ? kEdgeZoneMm : kEdgeZoneRad;
+}
+
+double EdgePathTolerance(Constraint c) {
+  return c <= kRightReachInner ? kEdgePathToleranceMm : kEdgePathToleranceRad;
+}
+
+Point2Mm InwardDirection(const ConstraintModel& model, Constraint c,
+                         ToolPoint tool) {
+  // g is smooth where defined; a step far above rounding, far below any
+  // curvature of the edges.
+  constexpr double h = 1e-4;
+  const auto g = [&](double dx, double dy) {
+    return model.Evaluate({tool.x_mm + dx, tool.y_mm + dy}).g[c];
+  };
+  const Point2Mm grad{(g(h, 0) - g(-h, 0)) / (2 * h),
+                      (g(0, h) - g(0, -h)) / (2 * h)};
+  const double n = Norm(grad);
+  if (!std::isfinite(n) || !(n > 0.0)) return {0.0, 0.0};
+  return (1.0 / n) * grad;
+}
+
+const char* InwardJointHint(Constraint c) {
+  switch (c) {
+    case kTheta1Min:
+      return "theta1 increasing";
+    case kTheta1Max:
+      return "theta1 decreasing";
+    case kTheta4Min:
+      return "theta4 increasing";
+    case kTheta4Max:
+      return "theta4 decreasing";
+    default:
+      return "";
+  }
 }
 
 }  // namespace d2delta::core::internal

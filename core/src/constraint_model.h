@@ -58,8 +58,10 @@ class ConstraintModel {
 
   /// Lower bound of sin(Type-1 angle) of one arm over every point whose reach
   /// distance lies in [r_lo, r_hi] (clipped to the margin annulus).
-  double MinSinType1Left(double r_lo, double r_hi) const;
-  double MinSinType1Right(double r_lo, double r_hi) const;
+  /// `slack_mm` widens the annulus (a path may run that far beyond it).
+  double MinSinType1Left(double r_lo, double r_hi, double slack_mm = 0.0) const;
+  double MinSinType1Right(double r_lo, double r_hi,
+                          double slack_mm = 0.0) const;
 
   /// Lipschitz constants (per mm of path) of each constraint over a stretch of
   /// path on which the reach annuli hold and the arms' reach distances stay in
@@ -84,6 +86,21 @@ class ConstraintModel {
 /// limit", ...) and the unit of its margin ("mm" or "rad").
 const char* ConstraintName(Constraint c);
 const char* ConstraintUnit(Constraint c);
+
+/// The edge distances of d2delta/core/edges.h in the unit of `c`.
+double EdgeHoldMargin(Constraint c);
+double EdgeZone(Constraint c);
+double EdgePathTolerance(Constraint c);
+
+/// Unit vector of the tool's motion that increases g_c fastest at `tool`
+/// (central differences), robot frame; (0, 0) where g_c is not defined
+/// around `tool`.
+Point2Mm InwardDirection(const ConstraintModel& model, Constraint c,
+                         ToolPoint tool);
+
+/// What moving inward from edge `c` means for the joints ("theta1
+/// increasing"), or "" where no single joint says it.
+const char* InwardJointHint(Constraint c);
 
 }  // namespace d2delta::core::internal
 

@@ -108,9 +108,10 @@ bool JogMotion::Start(JointAngles joints) {
   }
   axis_[0] = axes[0];
   axis_[1] = axes[1];
-  // A constraint already broken at the start (after a fault, say) may not
-  // get worse, so the jog can drive out of it.
-  floor_.fill(0.0);
+  // The jog holds the hold margin inside every edge (d2delta/core/edges.h),
+  // so the rest point at an edge is one the path check treats as on it. A
+  // constraint the start is already closer to, or breaks (after a fault,
+  // say), may not get worse, so the jog can drive out of it.
   ToolPoint tool{axes[0].p, axes[1].p};
   if (options_.mode == JogMode::kJoint) {
     BatchStatus status;
@@ -120,7 +121,8 @@ bool JogMotion::Start(JointAngles joints) {
   }
   const internal::PointState start = model_->Evaluate(tool);
   for (int k = 0; k < internal::kNumConstraints; ++k) {
-    if (std::isfinite(start.g[k])) floor_[k] = std::min(0.0, start.g[k]);
+    floor_[k] = internal::EdgeHoldMargin(static_cast<Constraint>(k));
+    if (std::isfinite(start.g[k])) floor_[k] = std::min(floor_[k], start.g[k]);
   }
   JointAngles q;
   const char* which = "";

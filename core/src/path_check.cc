@@ -1,10 +1,12 @@
 #include "d2delta/core/path_check.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "angles.h"
 #include "constraint_model.h"
 #include "d2delta/core/kinematics.h"
@@ -24,15 +26,9 @@ struct Sample {
   PointState state;
 };
 
-// First violated constraint of a sample (most negative margin), or -1.
-int WorstViolation(const PointState& p) {
-  int worst = -1;
-  for (int k = 0; k < kNumConstraints; ++k) {
-    // A reach failure makes the other constraints undefined: report it.
-    if (p.g[k] < 0.0 && (worst < 0 || p.g[k] < p.g[worst])) worst = k;
-    if (worst >= 0 && worst <= internal::kRightReachInner) break;
-  }
-  return worst;
+std::string Direction(Point2Mm u) {
+  return absl::StrCat("(", absl::StrFormat("%.3f", u.x_mm), ", ",
+                      absl::StrFormat("%.3f", u.y_mm), ")");
 }
 
 class Certifier {
@@ -48,6 +44,7 @@ class Certifier {
   PathCheckResult Run() {
     PathCheckResult result;
     Sample a = Evaluate(0.0);
+    SetFloors(a);
     if (Fail(a, &result)) return Finish(result);
     Sample b = Evaluate(path_.length_mm);
     // Depth-first, left half first, so the first violation found is the
@@ -85,6 +82,40 @@ class Certifier {
   }
 
  private:
+  // What each constraint is certified against (d2delta/core/edges.h): the
+  // edge itself, or for an edge the start is on, a floor the path tolerance
+  // beyond the edge (or beyond the start, if that is outside already).
+  void SetFloors(const Sample& start) {
+    for (int k = 0; k < kNumConstraints; ++k) {
+      const auto c = static_cast<Constraint>(k);
+      const double g0 = start.state.g[k];
+      floor_[k] = 0.0;
+      at_edge_[k] = false;
+      if (std::isfinite(g0) && g0 < internal::EdgeZone(c) &&
+          g0 >= -internal::EdgeHoldMargin(c)) {
+        at_edge_[k] = true;
+        floor_[k] = std::min(0.0, g0) - internal::EdgePathTolerance(c);
+      }
+    }
+    start_ = start.state;
+  }
+
+  double Margin(const PointState& p, int k) const { return p.g[k] - floor_[k]; }
+
+  // First violated constraint of a sample (most negative margin), or -1.
+  int WorstViolation(const PointState& p) const {
+    int worst = -1;
+    for (int k = 0; k < kNumConstraints; ++k) {
+      // A reach failure makes the other constraints undefined: report it.
+      if (Margin(p, k) < 0.0 &&
+          (worst < 0 || Margin(p, k) < Margin(p, worst))) {
+        worst = k;
+      }
+      if (worst >= 0 && worst <= internal::kRightReachInner) break;
+    }
+    return worst;
+  }
+
   Sample Evaluate(double s_mm) {
     ++evaluations_;
     return {s_mm, model_.Evaluate(path_.point_at(s_mm))};
@@ -99,11 +130,47 @@ class Certifier {
     stack->push_back({lo, mid});  // popped first
   }
 
+  // True when the path leaves edge `k`, which its start is on, outward: up
+  // to s_mm it never gets clear of the edge's zone.
+  bool RunsOutFromStart(int k, double s_mm) {
+    if (!at_edge_[k]) return false;
+    constexpr int kProbes = 16;
+    for (int i = 1; i < kProbes; ++i) {
+      const Sample p = Evaluate(s_mm * i / kProbes);
+      if (p.state.g[k] >= internal::EdgeZone(static_cast<Constraint>(k))) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  // For a refusal at edge k that the path starts on: the edge named, how
+  // far inside the start is, and which way is free.
+  void DescribeEdgeStart(int k, PathCheckResult* result) {
+    const auto c = static_cast<Constraint>(k);
+    result->starts_at_edge = true;
+    result->start_clearance = start_.g[k];
+    result->inward_direction =
+        internal::InwardDirection(model_, c, start_.tool);
+    const char* hint = internal::InwardJointHint(c);
+    result->edge_message = absl::StrCat(
+        "the path starts at the ", internal::ConstraintName(c), " (",
+        Num(std::fabs(start_.g[k])), " ", internal::ConstraintUnit(c),
+        start_.g[k] >= 0.0 ? " inside" : " beyond",
+        " it, tool point (x_mm = ", Num(start_.tool.x_mm),
+        ", y_mm = ", Num(start_.tool.y_mm),
+        ")) and runs further out; leaving it is free inward, along ",
+        Direction(result->inward_direction), " in the robot frame",
+        hint[0] != '\0' ? absl::StrCat(" (", hint, ")") : std::string());
+  }
+
   // Fills `result` and returns true when `s` violates a constraint.
-  bool Fail(const Sample& s, PathCheckResult* result) const {
+  bool Fail(const Sample& s, PathCheckResult* result) {
     const int k = WorstViolation(s.state);
     if (k < 0) return false;
     const Constraint c = static_cast<Constraint>(k);
+    violated_ = k;
+    *result = PathCheckResult{};
     result->inside = false;
     result->violation_s_mm = s.s_mm;
     result->violation_point = s.state.tool;
@@ -120,6 +187,16 @@ class Certifier {
     return true;
   }
 
+  // The message of a final refusal: a path that runs out from an edge its
+  // start is on says so first.
+  PathCheckResult Explain(PathCheckResult result, Constraint c) {
+    if (RunsOutFromStart(c, result.violation_s_mm)) {
+      DescribeEdgeStart(c, &result);
+      result.message = absl::StrCat(result.edge_message, ": ", result.message);
+    }
+    return result;
+  }
+
   // True when [lo, hi] is proven inside; else `blocking` is the constraint
   // whose lower bound failed.
   bool Certified(const Sample& lo, const Sample& hi, int* blocking) const {
@@ -132,12 +209,19 @@ class Certifier {
         0.5 * (lo.state.r_right_mm + hi.state.r_right_mm - len);
     const double rr_hi =
         0.5 * (lo.state.r_right_mm + hi.state.r_right_mm + len);
+    // A floor beyond a reach edge lets the arm go that far past the margin
+    // annulus: its sine bound must cover that too.
+    const double slack_left = std::max({0.0, -floor_[internal::kLeftReachOuter],
+                                        -floor_[internal::kLeftReachInner]});
+    const double slack_right =
+        std::max({0.0, -floor_[internal::kRightReachOuter],
+                  -floor_[internal::kRightReachInner]});
     const auto lipschitz =
-        model_.Lipschitz(model_.MinSinType1Left(rl_lo, rl_hi),
-                         model_.MinSinType1Right(rr_lo, rr_hi));
+        model_.Lipschitz(model_.MinSinType1Left(rl_lo, rl_hi, slack_left),
+                         model_.MinSinType1Right(rr_lo, rr_hi, slack_right));
     for (int k = 0; k < kNumConstraints; ++k) {
       const double rise = lipschitz[k] * len;
-      if (!(0.5 * (lo.state.g[k] + hi.state.g[k] - rise) >= 0.0)) {
+      if (!(0.5 * (Margin(lo.state, k) + Margin(hi.state, k) - rise) >= 0.0)) {
         *blocking = k;
         return false;
       }
@@ -170,6 +254,7 @@ class Certifier {
         return result;
       }
     }
+    violated_ = blocking;
     result.inside = false;
     result.violation_s_mm = first_s;
     result.violation_point = lo.state.tool;
@@ -185,7 +270,10 @@ class Certifier {
     return result;
   }
 
-  PathCheckResult Finish(PathCheckResult result) const {
+  PathCheckResult Finish(PathCheckResult result) {
+    if (!result.inside && violated_ >= 0) {
+      result = Explain(std::move(result), static_cast<Constraint>(violated_));
+    }
     result.evaluations = evaluations_;
     return result;
   }
@@ -195,6 +283,10 @@ class Certifier {
   const PathCheckOptions& options_;
   double span1_ = 0.0, span4_ = 0.0;
   int evaluations_ = 0;
+  std::array<double, kNumConstraints> floor_{};
+  std::array<bool, kNumConstraints> at_edge_{};
+  PointState start_;
+  int violated_ = -1;  // the constraint of the last refusal
 };
 
 absl::Status CheckFinitePoint(const char* field, ToolPoint p) {

@@ -6,8 +6,10 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/types/span.h"
 #include "d2delta/core/batch_kinematics.h"
+#include "d2delta/core/edges.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/path_check.h"
 #include "d2delta/util/error_info.h"
@@ -206,6 +208,43 @@ absl::Status CheckDuration(double duration_s) {
       util::kReasonLimitExceeded, "limits");
 }
 
+// A joint target beyond a limit: when the start is on that limit (within
+// the at-edge zone), the refusal says so and names the free direction.
+absl::Status JointTargetBeyondLimit(const RobotGeometry& g, JointAngles from,
+                                    JointAngles to, const absl::Status& s) {
+  const JointLimits& lim = g.limits();
+  struct Side {
+    bool beyond;
+    double start_margin;
+    const char* edge;
+    const char* inward;
+    const char* words;
+  };
+  const Side sides[] = {
+      {to.theta1_rad < lim.theta1_min_rad, from.theta1_rad - lim.theta1_min_rad,
+       "theta1 lower limit", "theta1+", "theta1 increasing"},
+      {to.theta1_rad > lim.theta1_max_rad, lim.theta1_max_rad - from.theta1_rad,
+       "theta1 upper limit", "theta1-", "theta1 decreasing"},
+      {to.theta4_rad < lim.theta4_min_rad, from.theta4_rad - lim.theta4_min_rad,
+       "theta4 lower limit", "theta4+", "theta4 increasing"},
+      {to.theta4_rad > lim.theta4_max_rad, lim.theta4_max_rad - from.theta4_rad,
+       "theta4 upper limit", "theta4-", "theta4 decreasing"},
+  };
+  std::string message = absl::StrCat("target: ", s.message());
+  absl::Status out = s;
+  for (const Side& side : sides) {
+    if (side.beyond && side.start_margin < kEdgeZoneRad) {
+      absl::StrAppend(&message, "; the start is at the ", side.edge,
+                      ": leaving it is free (", side.words, ")");
+      out = util::WithErrorMetadata(
+          util::WithErrorMetadata(std::move(out), util::kMetaEdge, side.edge),
+          util::kMetaInward, side.inward);
+      break;
+    }
+  }
+  return util::WithFieldPrefix(util::WithMessage(out, message), "target");
+}
+
 }  // namespace
 
 absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanJointMove(
@@ -222,8 +261,7 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanJointMove(
     if (absl::Status s = CheckFinite(field, value); !s.ok()) return s;
   }
   if (absl::Status s = CheckJointLimits(*geometry, to); !s.ok()) {
-    return util::WithFieldPrefix(
-        util::WithMessage(s, absl::StrCat("target: ", s.message())), "target");
+    return JointTargetBeyondLimit(*geometry, from, to, s);
   }
   std::shared_ptr<Trajectory> t(new Trajectory());
   t->kind_ = Kind::kJointLine;
@@ -232,7 +270,20 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanJointMove(
   t->end_joints_ = to;
   t->length_ = std::max(std::fabs(to.theta1_rad - from.theta1_rad),
                         std::fabs(to.theta4_rad - from.theta4_rad));
-  // Assembly and the Type-2 margin along the line, on a fine grid.
+  // Assembly and the Type-2 margin along the line, on a fine grid. A start
+  // at the margin (d2delta/core/edges.h) is held to a floor the path
+  // tolerance beyond it, so leaving the margin is always allowed.
+  absl::StatusOr<SingularityMeasures> at_start =
+      MeasureSingularity(*t->geometry_, from, options.margins);
+  double type2_floor = options.margins.type2_rad;
+  bool type2_at_edge = false;
+  if (at_start.ok() &&
+      at_start->type2_rad < options.margins.type2_rad + kEdgeZoneRad &&
+      at_start->type2_rad >= options.margins.type2_rad - kEdgeHoldMarginRad) {
+    type2_at_edge = true;
+    type2_floor = std::min(options.margins.type2_rad, at_start->type2_rad) -
+                  kEdgePathToleranceRad;
+  }
   const int n =
       static_cast<int>(std::ceil(t->length_ / kJointLineCheckStepRad));
   for (int k = 0; k <= n; ++k) {
@@ -251,14 +302,27 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanJointMove(
                            Num(q.theta4_rad), "): ", m.status().message())),
           util::kReasonDoesNotAssemble, "target");
     }
-    if (m->type2_rad < options.margins.type2_rad) {
-      return util::WithErrorInfo(
+    if (m->type2_rad < type2_floor) {
+      absl::Status refused = util::WithErrorInfo(
           absl::OutOfRangeError(absl::StrCat(
+              type2_at_edge
+                  ? absl::StrCat("the joint move starts at the Type-2 margin (",
+                                 Num(at_start->type2_rad),
+                                 " rad from collinear) and runs further in: ")
+                  : std::string(),
               "joint move enters the Type-2 margin at s = ", Num(s),
               " rad (theta1 ", Num(q.theta1_rad), ", theta4 ",
               Num(q.theta4_rad), "): distal links ", Num(m->type2_rad),
-              " rad from collinear, margin ", Num(options.margins.type2_rad))),
+              " rad from collinear, margin ", Num(options.margins.type2_rad),
+              type2_at_edge ? "; leaving it is free: move the joints so that "
+                              "the distal links open up"
+                            : "")),
           util::kReasonSingularity, "target");
+      if (type2_at_edge) {
+        refused = util::WithErrorMetadata(std::move(refused), util::kMetaEdge,
+                                          "Type-2 margin / assembly mode");
+      }
+      return refused;
     }
   }
   Section section;
@@ -316,8 +380,16 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanToolPath(
         : c.find("limit") != std::string::npos
             ? util::kReasonJointLimit
             : util::kReasonBeyondReach;  // reach incl. Type-1 margin
-    return util::WithErrorInfo(absl::OutOfRangeError(checked->message), reason,
-                               "path");
+    absl::Status refused = util::WithErrorInfo(
+        absl::OutOfRangeError(checked->message), reason, "path");
+    if (checked->starts_at_edge) {
+      refused = util::WithErrorMetadata(
+          util::WithErrorMetadata(std::move(refused), util::kMetaEdge, c),
+          util::kMetaInward,
+          absl::StrFormat("%.3f, %.3f", checked->inward_direction.x_mm,
+                          checked->inward_direction.y_mm));
+    }
+    return refused;
   }
   std::shared_ptr<Trajectory> t(new Trajectory());
   t->kind_ = Kind::kToolPath;

@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "d2delta/core/edges.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/workspace.h"
 #include "tests/core/test_util.h"
@@ -172,6 +173,125 @@ TEST(PathCheckTest, ADegenerateSegmentIsAPointCheck) {
       CheckSegment(g, {{0.0, -150.0}, {0.0, -150.0}}, {}).value().inside);
   EXPECT_FALSE(
       CheckSegment(g, {{0.0, -50.0}, {0.0, -50.0}}, {}).value().inside);
+}
+
+// Edges the start is on (d2delta/core/edges.h). The start: FK of theta1 at
+// its lower limit (plus `offset_rad`) and theta4 = 0.3, a point on the
+// theta1-limit curve of the lower boundary.
+ToolPoint OnTheta1LowerLimit(const RobotGeometry& g, double offset_rad) {
+  return ForwardKinematics(g, {-M_PI / 2 + offset_rad, 0.3}).value().tool;
+}
+
+// theta1 of the configured working mode's IK, limits not checked (the
+// public IK, independent of the constraint model).
+double Theta1Of(const RobotGeometry& g, ToolPoint p) {
+  return InverseKinematics(g, p, g.working_mode()).value().theta1_rad;
+}
+
+// The direction that raises theta1 fastest at `p`, by central differences
+// of the public IK (independent of the constraint model).
+Point2Mm Theta1Gradient(const RobotGeometry& g, ToolPoint p) {
+  const double h = 1e-3;
+  auto t1 = [&](double dx, double dy) {
+    return Theta1Of(g, {p.x_mm + dx, p.y_mm + dy});
+  };
+  const Point2Mm grad{(t1(h, 0) - t1(-h, 0)) / (2 * h),
+                      (t1(0, h) - t1(0, -h)) / (2 * h)};
+  return (1.0 / Norm(grad)) * grad;
+}
+
+TEST(PathCheckEdgeTest, LeavingAJointLimitInwardIsCertifiedFromOnOrNearIt) {
+  const RobotGeometry g = PaperGeometry();
+  // Exactly on the limit, a rounding inside, a rounding beyond it, and half
+  // the hold margin beyond it (the rest point of a path that left an edge).
+  for (const double offset :
+       {0.0, 1e-13, -1e-13, 1e-9, -1e-9, 0.5 * kEdgeHoldMarginRad,
+        -0.5 * kEdgeHoldMarginRad, 2 * kEdgeZoneRad}) {
+    SCOPED_TRACE(offset);
+    const ToolPoint start = OnTheta1LowerLimit(g, offset);
+    const Point2Mm in = Theta1Gradient(g, start);
+    // Straight inward, and slanted 60 degrees off it either way.
+    for (const double turn : {0.0, 1.05, -1.05}) {
+      const Point2Mm d{in.x_mm * std::cos(turn) - in.y_mm * std::sin(turn),
+                       in.x_mm * std::sin(turn) + in.y_mm * std::cos(turn)};
+      const ToolPoint end = start + 10.0 * d;
+      ASSERT_TRUE(Reachable(g, end));
+      absl::StatusOr<PathCheckResult> r = CheckSegment(g, {start, end}, {});
+      ASSERT_TRUE(r.ok()) << r.status();
+      EXPECT_TRUE(r->inside) << "turn " << turn << ": " << r->message;
+    }
+  }
+}
+
+TEST(PathCheckEdgeTest, RunningFurtherOutFromAnEdgeNamesItAndTheFreeWay) {
+  const RobotGeometry g = PaperGeometry();
+  const ToolPoint start = OnTheta1LowerLimit(g, 1e-9);
+  const Point2Mm in = Theta1Gradient(g, start);
+  // Outward, and slanted 60 degrees off outward.
+  for (const double turn : {0.0, 1.05, -1.05}) {
+    SCOPED_TRACE(turn);
+    const Point2Mm d{-in.x_mm * std::cos(turn) + in.y_mm * std::sin(turn),
+                     -in.x_mm * std::sin(turn) - in.y_mm * std::cos(turn)};
+    absl::StatusOr<PathCheckResult> r =
+        CheckSegment(g, {start, start + 5.0 * d}, {});
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_FALSE(r->inside);
+    EXPECT_TRUE(r->starts_at_edge);
+    EXPECT_EQ(r->violated_constraint, "theta1 lower limit");
+    EXPECT_LT(r->violation_s_mm, 0.01);
+    EXPECT_NEAR(r->start_clearance, 1e-9, 1e-10);
+    EXPECT_NEAR(Dot(r->inward_direction, in), 1.0, 1e-6);
+    EXPECT_THAT(r->message,
+                HasSubstr("the path starts at the theta1 lower limit"));
+    EXPECT_THAT(r->message, HasSubstr("theta1 increasing"));
+  }
+}
+
+TEST(PathCheckEdgeTest, AStartFartherBeyondAnEdgeThanTheHoldMarginIsRefused) {
+  const RobotGeometry g = PaperGeometry();
+  const ToolPoint start = OnTheta1LowerLimit(g, -2 * kEdgeHoldMarginRad);
+  const ToolPoint end = start + 10.0 * Theta1Gradient(g, start);
+  absl::StatusOr<PathCheckResult> r = CheckSegment(g, {start, end}, {});
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_FALSE(r->inside);
+  EXPECT_EQ(r->violation_s_mm, 0.0);
+  EXPECT_NEAR(r->violation_amount, 2 * kEdgeHoldMarginRad, 1e-9);
+}
+
+TEST(PathCheckEdgeTest, APathFromAnEdgeRunsAtMostThePathToleranceBeyondIt) {
+  // Random segments from points on the theta1-limit curve, each either
+  // certified (then dense sampling finds theta1 never more than the path
+  // tolerance below the limit) or refused.
+  const RobotGeometry g = PaperGeometry();
+  SeededRandom rng(20);
+  D2_TRACE_SEED(rng);
+  int certified = 0, refused = 0;
+  for (int i = 0; i < 200; ++i) {
+    const ToolPoint start =
+        ForwardKinematics(
+            g, {-M_PI / 2 + rng.Uniform(-1e-6, 1e-6), rng.Uniform(0.0, 0.6)})
+            .value()
+            .tool;
+    const double a = rng.Uniform(-M_PI, M_PI);
+    const ToolPoint end =
+        start + rng.Uniform(0.001, 20.0) * Point2Mm{std::cos(a), std::sin(a)};
+    absl::StatusOr<PathCheckResult> r = CheckSegment(g, {start, end}, {});
+    ASSERT_TRUE(r.ok()) << r.status();
+    if (!r->inside) {
+      ++refused;
+      continue;
+    }
+    ++certified;
+    const double floor =
+        std::min(0.0, Theta1Of(g, start) + M_PI / 2) - kEdgePathToleranceRad;
+    for (int k = 0; k <= 2000; ++k) {
+      const ToolPoint p = start + (k / 2000.0) * (end - start);
+      ASSERT_GE(Theta1Of(g, p) + M_PI / 2, floor - 1e-12) << i << " " << k;
+    }
+  }
+  // About half of all directions lead inward.
+  EXPECT_GT(certified, 50);
+  EXPECT_GT(refused, 50);
 }
 
 }  // namespace

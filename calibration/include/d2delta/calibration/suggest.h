@@ -5,7 +5,8 @@
 /// Where to measure: a greedy D-optimal choice of poses that makes the free
 /// parameters best identifiable. Candidates form a grid in joint space inside
 /// the joint limits; only poses that assemble in the configured assembly and
-/// working modes and keep the singularity margins are kept. Each step adds
+/// working modes, keep the singularity margins and keep the hold margin of
+/// d2delta/core/edges.h inside every edge are kept. Each step adds
 /// the candidate that most increases log det of the information matrix
 /// M = sum J_i^T J_i / sigma^2 (+ the priors' 1 / prior_sigma^2), where J_i
 /// is the 2 x p Jacobian of the predicted measurement at pose i with respect

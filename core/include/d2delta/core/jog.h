@@ -17,7 +17,9 @@
 /// only if braking to rest from the state that step leads to ends, and
 /// passes, inside every constraint; otherwise it brakes, a step the cycle
 /// before proved safe. So a jog stops at the edge instead of failing, and
-/// it can always be driven back. No allocation on the loop.
+/// it can always be driven back. It holds the hold margin of
+/// d2delta/core/edges.h inside every edge, so a move from where it held
+/// back inside is always accepted. No allocation on the loop.
 
 #include <array>
 #include <atomic>
@@ -113,7 +115,8 @@ class JogMotion {
   double period_s_;
   std::unique_ptr<internal::ConstraintModel> model_;
   Axis axis_[2];
-  std::array<double, 9> floor_{};  // per constraint: min(0, its start value)
+  // Per constraint: min(hold margin, its start value).
+  std::array<double, 9> floor_{};
   JointAngles joints_;
   JogHold hold_;
 };

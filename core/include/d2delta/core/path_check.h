@@ -15,6 +15,14 @@
 /// halved. A sample with g_k < 0 is a proven violation. A stretch that can
 /// neither be certified nor refuted at `min_step_mm` is reported as a
 /// violation too ("cannot certify"): the check errs on the safe side.
+///
+/// Edges the start is on (d2delta/core/edges.h): a constraint whose margin at
+/// the start is below its at-edge zone (and not more than its hold margin
+/// negative) is certified against a floor the path tolerance beyond the edge
+/// (or beyond the start, if that is outside): leaving an edge inward is
+/// always certified, however close the start is. A path that runs further
+/// out from such an edge is refused, and the result names the edge and the
+/// inward direction.
 
 #include <functional>
 #include <string>
@@ -71,6 +79,14 @@ struct PathCheckResult {
   std::string violation_unit;
   /// Plain-words summary ("segment leaves the workspace at s = 50.2 mm ...").
   std::string message;
+  /// When not inside because the path runs further out from an edge its
+  /// start is on: true, the start's margin to that edge (violation_unit;
+  /// negative beyond it), the unit vector that moves straight inward from it
+  /// (robot frame), and the sentence that says so (the start of `message`).
+  bool starts_at_edge = false;
+  double start_clearance = 0.0;
+  Point2Mm inward_direction;
+  std::string edge_message;
   /// Work done: constraint evaluations and certified stretches.
   int evaluations = 0;
   int certified_stretches = 0;

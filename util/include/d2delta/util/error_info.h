@@ -81,6 +81,12 @@ inline constexpr char kMetaJogId[] = "jog_id";
 inline constexpr char kMetaFault[] = "fault";
 inline constexpr char kMetaFaultWord[] = "fault_word";
 inline constexpr char kMetaState[] = "state";
+// A path refused because it runs further out from an edge its start is on:
+// the edge, and the direction that leaves it inward ("0.123, 0.992": a unit
+// vector of the tool in the robot frame, or "theta1+" / "theta4-" for a
+// joint move).
+inline constexpr char kMetaEdge[] = "edge";
+inline constexpr char kMetaInward[] = "inward";
 
 /// Attaches `reason` and (if not empty) `field` to `status` and returns it.
 absl::Status WithErrorInfo(absl::Status status, const std::string& reason,
