@@ -27,6 +27,9 @@ constexpr double kSameModeRad = 1e-6;
 // Longest braking simulation (cycles); far beyond any valid limits' stop.
 constexpr int kMaxBrakeCycles = 100000;
 constexpr int kBrakeCheckEvery = 4;
+// Rounding allowance below a start value that is the floor (mm or rad): far
+// above IK(FK(q)) noise (1e-15), far below the path tolerance (1e-6).
+constexpr double kStartRounding = 1e-9;
 
 static_assert(internal::kNumConstraints == 9, "JogMotion::floor_ size");
 
@@ -122,7 +125,12 @@ bool JogMotion::Start(JointAngles joints) {
   const internal::PointState start = model_->Evaluate(tool);
   for (int k = 0; k < internal::kNumConstraints; ++k) {
     floor_[k] = internal::EdgeHoldMargin(static_cast<Constraint>(k));
-    if (std::isfinite(start.g[k])) floor_[k] = std::min(floor_[k], start.g[k]);
+    if (std::isfinite(start.g[k]) && start.g[k] < floor_[k]) {
+      // Less a rounding allowance: a direction that keeps this margin (a
+      // theta4 jog at a theta1 limit) must not be held by the noise of
+      // IK(FK(q)).
+      floor_[k] = start.g[k] - kStartRounding;
+    }
   }
   JointAngles q;
   const char* which = "";

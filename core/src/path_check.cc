@@ -44,9 +44,9 @@ class Certifier {
   PathCheckResult Run() {
     PathCheckResult result;
     Sample a = Evaluate(0.0);
-    SetFloors(a);
-    if (Fail(a, &result)) return Finish(result);
     Sample b = Evaluate(path_.length_mm);
+    SetFloors(a, b);
+    if (Fail(a, &result)) return Finish(result);
     // Depth-first, left half first, so the first violation found is the
     // earliest along the path (within min_step_mm).
     std::vector<std::pair<Sample, Sample>> stack;
@@ -74,6 +74,9 @@ class Certifier {
       }
       Split(lo, hi, &stack);
     }
+    // Certified against the floors; the end is checked last so that an
+    // earlier violation is the one reported.
+    if (EndsFurtherOut(b, &result)) return Finish(result);
     result.inside = true;
     result.message = absl::StrCat("path of ", Num(path_.length_mm),
                                   " mm certified inside the workspace with ",
@@ -84,26 +87,78 @@ class Certifier {
  private:
   // What each constraint is certified against (d2delta/core/edges.h): the
   // edge itself, or for an edge the start is on, a floor the path tolerance
-  // beyond the edge (or beyond the start, if that is outside already).
-  void SetFloors(const Sample& start) {
+  // beyond the edge (or beyond the start, if that is outside already). An
+  // edge the end is on (inside it, by less than the zone) gets the path
+  // tolerance too, so a path to a point on an edge is provable; an end
+  // beyond an edge the start is not on stays refused.
+  void SetFloors(const Sample& start, const Sample& end) {
     for (int k = 0; k < kNumConstraints; ++k) {
       const auto c = static_cast<Constraint>(k);
       const double g0 = start.state.g[k];
+      const double g1 = end.state.g[k];
+      const double zone = internal::EdgeZone(c);
+      const double tolerance = internal::EdgePathTolerance(c);
       floor_[k] = 0.0;
       at_edge_[k] = false;
-      if (std::isfinite(g0) && g0 < internal::EdgeZone(c) &&
+      if (std::isfinite(g0) && g0 < zone &&
           g0 >= -internal::EdgeHoldMargin(c)) {
         at_edge_[k] = true;
-        floor_[k] = std::min(0.0, g0) - internal::EdgePathTolerance(c);
+        floor_[k] = std::min(0.0, g0) - tolerance;
+      } else if (std::isfinite(g1) && g1 >= 0.0 && g1 < zone) {
+        floor_[k] = -tolerance;
       }
     }
+    // Below the Type-2 margin's own size lies the other assembly mode: a
+    // floor never reaches into it.
+    floor_[internal::kType2] =
+        std::max(floor_[internal::kType2],
+                 std::min(0.0, start.state.g[internal::kType2]) -
+                     model_.margins().type2_rad);
     start_ = start.state;
   }
 
   double Margin(const PointState& p, int k) const { return p.g[k] - floor_[k]; }
 
+  // A path from an edge may dip the path tolerance beyond it, but may not
+  // end beyond it further than it started: otherwise a chain of moves could
+  // creep out, each within the tolerance of its start.
+  bool EndsFurtherOut(const Sample& end, PathCheckResult* result) {
+    for (int k = 0; k < kNumConstraints; ++k) {
+      if (at_edge_[k] && end.state.g[k] < std::min(0.0, start_.g[k])) {
+        const Constraint c = static_cast<Constraint>(k);
+        const int stretches = result->certified_stretches;
+        *result = PathCheckResult{};
+        result->certified_stretches = stretches;
+        violated_ = k;
+        result->violation_s_mm = end.s_mm;
+        result->violation_point = end.state.tool;
+        result->violated_constraint = internal::ConstraintName(c);
+        result->violation_unit = internal::ConstraintUnit(c);
+        result->violation_amount = -end.state.g[k];
+        result->message = absl::StrCat(
+            "path ends beyond the ", result->violated_constraint,
+            " at s = ", Num(end.s_mm),
+            " mm, tool point (x_mm = ", Num(end.state.tool.x_mm),
+            ", y_mm = ", Num(end.state.tool.y_mm), ") by ",
+            Num(result->violation_amount), " ", result->violation_unit);
+        return true;
+      }
+    }
+    return false;
+  }
+
   // First violated constraint of a sample (most negative margin), or -1.
   int WorstViolation(const PointState& p) const {
+    if (!p.arms_reach) {
+      // Beyond the arms' reach (a reach floor can lie past it when the
+      // Type-1 margin is 0): the reach constraint that fails is the one.
+      int worst = internal::kLeftReachOuter;
+      for (int k = internal::kLeftReachOuter; k <= internal::kRightReachInner;
+           ++k) {
+        if (p.g[k] < p.g[worst]) worst = k;
+      }
+      return worst;
+    }
     int worst = -1;
     for (int k = 0; k < kNumConstraints; ++k) {
       // A reach failure makes the other constraints undefined: report it.
@@ -136,6 +191,7 @@ class Certifier {
     if (!at_edge_[k]) return false;
     constexpr int kProbes = 16;
     for (int i = 1; i < kProbes; ++i) {
+      if (!Budget()) return false;
       const Sample p = Evaluate(s_mm * i / kProbes);
       if (p.state.g[k] >= internal::EdgeZone(static_cast<Constraint>(k))) {
         return false;
@@ -170,7 +226,9 @@ class Certifier {
     if (k < 0) return false;
     const Constraint c = static_cast<Constraint>(k);
     violated_ = k;
+    const int stretches = result->certified_stretches;
     *result = PathCheckResult{};
+    result->certified_stretches = stretches;
     result->inside = false;
     result->violation_s_mm = s.s_mm;
     result->violation_point = s.state.tool;
@@ -231,8 +289,12 @@ class Certifier {
     const double rise1 = lipschitz[internal::kTheta1Min] * len;
     const double rise4 = lipschitz[internal::kTheta4Min] * len;
     *blocking = internal::kTheta1Min;
-    return rise1 < internal::kTwoPi - span1_ &&
-           rise4 < internal::kTwoPi - span4_;
+    const double slack1 = -std::min(floor_[internal::kTheta1Min], 0.0) -
+                          std::min(floor_[internal::kTheta1Max], 0.0);
+    const double slack4 = -std::min(floor_[internal::kTheta4Min], 0.0) -
+                          std::min(floor_[internal::kTheta4Max], 0.0);
+    return rise1 < internal::kTwoPi - span1_ - slack1 &&
+           rise4 < internal::kTwoPi - span4_ - slack4;
   }
 
   // A stretch that can be neither certified nor refuted at min_step: the

@@ -208,6 +208,27 @@ absl::Status CheckDuration(double duration_s) {
       util::kReasonLimitExceeded, "limits");
 }
 
+// True when no joint of `to` is further beyond a limit than `from` is, and
+// `from` is beyond by at most the hold margin: a rest point a path left
+// just past an edge (d2delta/core/edges.h) may stay or move back.
+bool NoFurtherOutThanStart(const JointLimits& lim, JointAngles from,
+                           JointAngles to) {
+  const double beyond_to[] = {
+      lim.theta1_min_rad - to.theta1_rad, to.theta1_rad - lim.theta1_max_rad,
+      lim.theta4_min_rad - to.theta4_rad, to.theta4_rad - lim.theta4_max_rad};
+  const double beyond_from[] = {lim.theta1_min_rad - from.theta1_rad,
+                                from.theta1_rad - lim.theta1_max_rad,
+                                lim.theta4_min_rad - from.theta4_rad,
+                                from.theta4_rad - lim.theta4_max_rad};
+  for (int i = 0; i < 4; ++i) {
+    if (beyond_to[i] > 0.0 && !(beyond_to[i] <= beyond_from[i] &&
+                                beyond_from[i] <= kEdgeHoldMarginRad)) {
+      return false;
+    }
+  }
+  return true;
+}
+
 // A joint target beyond a limit: when the start is on that limit (within
 // the at-edge zone), the refusal says so and names the free direction.
 absl::Status JointTargetBeyondLimit(const RobotGeometry& g, JointAngles from,
@@ -233,7 +254,8 @@ absl::Status JointTargetBeyondLimit(const RobotGeometry& g, JointAngles from,
   std::string message = absl::StrCat("target: ", s.message());
   absl::Status out = s;
   for (const Side& side : sides) {
-    if (side.beyond && side.start_margin < kEdgeZoneRad) {
+    if (side.beyond && side.start_margin < kEdgeZoneRad &&
+        side.start_margin >= -kEdgeHoldMarginRad) {
       absl::StrAppend(&message, "; the start is at the ", side.edge,
                       ": leaving it is free (", side.words, ")");
       out = util::WithErrorMetadata(
@@ -260,7 +282,8 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanJointMove(
         {"start.theta4_rad", from.theta4_rad}}) {
     if (absl::Status s = CheckFinite(field, value); !s.ok()) return s;
   }
-  if (absl::Status s = CheckJointLimits(*geometry, to); !s.ok()) {
+  if (absl::Status s = CheckJointLimits(*geometry, to);
+      !s.ok() && !NoFurtherOutThanStart(geometry->limits(), from, to)) {
     return JointTargetBeyondLimit(*geometry, from, to, s);
   }
   std::shared_ptr<Trajectory> t(new Trajectory());
@@ -301,6 +324,9 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanJointMove(
                            " rad (theta1 ", Num(q.theta1_rad), ", theta4 ",
                            Num(q.theta4_rad), "): ", m.status().message())),
           util::kReasonDoesNotAssemble, "target");
+    }
+    if (m->type2_rad >= options.margins.type2_rad + kEdgeZoneRad) {
+      type2_at_edge = false;  // it left the margin's zone: a new approach
     }
     if (m->type2_rad < type2_floor) {
       absl::Status refused = util::WithErrorInfo(

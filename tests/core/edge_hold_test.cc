@@ -8,8 +8,8 @@
 //  - a move further out along the jog's direction is refused, naming the
 //    edge the hold is at and the way back in.
 // Some cases end the jog with a stop at its first hold instead (the brake of
-// a stopped jog at an edge), and some pass the rest point under a 0 % speed
-// override to the next move (a move held by the override mid-way).
+// a stopped jog at an edge). A second test does the same for moves that end
+// on an edge, or are held there by a 0 % speed override and stopped.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -248,7 +248,7 @@ TEST_F(EdgeHoldTest, AHoldAtAnyEdgeIsInsideAndCanAlwaysBeLeftInward) {
     std::string why;
     EXPECT_TRUE(InsideBy(*geometry_, margins, hold.joints,
                          kEdgeHoldMarginRad * (1 - 1e-9),
-                         0.5 * kEdgeHoldMarginRad, &why))
+                         kEdgeHoldMarginRad * (1 - 1e-6), &why))
         << why;
     const ToolPoint at = Tool(hold.joints);
 
@@ -319,6 +319,74 @@ TEST_F(EdgeHoldTest, AHoldAtAnyEdgeIsInsideAndCanAlwaysBeLeftInward) {
   EXPECT_THAT(held, HasSubstr("limit")) << held;
   EXPECT_THAT(held, HasSubstr("reach")) << held;
   EXPECT_THAT(held, HasSubstr("Type-2")) << held;
+}
+
+// A move to a point on the theta1 lower limit (the user's own target, on the
+// edge), run to its end, or held by a 0 % speed override on its way and then
+// stopped: the rest point is on the certified path, and from there a move
+// back inside is accepted and completes; one on through the edge point and
+// 5 mm past it is refused.
+TEST_F(EdgeHoldTest, AMoveEndedOrHeldAtAnEdgeCanBeLeftInward) {
+  const JointLimits& lim = geometry_->limits();
+  for (uint64_t seed = 1; seed <= 8; ++seed) {
+    SeededRandom rng(seed);
+    D2_TRACE_SEED(rng);
+    const bool override_hold = seed % 2 == 0;
+    const JointAngles on_edge{lim.theta1_min_rad, rng.Uniform(0.05, 0.55)};
+    const ToolPoint edge_point = Tool(on_edge);
+    const ToolPoint from = Tool(Commanded());
+    auto to_edge = Trajectory::PlanToolPath(
+        geometry_, Commanded(), ToolPath::Line(from, edge_point).value(),
+        MotionLimits(), PlanOptions());
+    ASSERT_TRUE(to_edge.ok()) << to_edge.status();
+    if (override_hold) {
+      const int hold_at = static_cast<int>((*to_edge)->duration_s() * 1000 *
+                                           rng.Uniform(0.4, 0.8));
+      auto m = Submit(*to_edge);
+      Cycle(hold_at);
+      ASSERT_TRUE(controller_->SetSpeedOverride(0.0).ok());
+      Cycle(1000);
+      controller_->RequestStop(StopCategory::kCategory2);
+      for (int i = 0; i < 5000 && !IsFinal(m->outcome()); ++i) Cycle();
+      // Stopped on its way, or (a short move) already at its end.
+      ASSERT_TRUE(m->outcome() == MotionOutcome::kStopped ||
+                  m->outcome() == MotionOutcome::kSucceeded)
+          << ToString(m->outcome());
+      ASSERT_TRUE(controller_->SetSpeedOverride(1.0).ok());
+      Cycle(100);
+    } else {
+      ASSERT_EQ(Run(*to_edge), MotionOutcome::kSucceeded);
+    }
+    const JointAngles rest = Commanded();
+    const ToolPoint at = Tool(rest);
+    // On the path: between its start and the edge point.
+    const Point2Mm along = edge_point - from;
+    const double u = Dot(at - from, along) / Dot(along, along);
+    EXPECT_LT(Norm(from + u * along - at), 1e-6);
+    EXPECT_GE(rest.theta1_rad - lim.theta1_min_rad, -kEdgePathToleranceRad);
+    SCOPED_TRACE(absl::StrCat("rest ", rest.theta1_rad - lim.theta1_min_rad,
+                              " rad from the theta1 lower limit"));
+
+    auto further = Trajectory::PlanToolPath(
+        geometry_, rest,
+        ToolPath::Line(at, edge_point + (5.0 / Norm(along)) * along).value(),
+        MotionLimits(), PlanOptions());
+    ASSERT_FALSE(further.ok());
+    EXPECT_EQ(further.status().code(), absl::StatusCode::kOutOfRange);
+    if (rest.theta1_rad - lim.theta1_min_rad < kEdgeZoneRad) {
+      EXPECT_EQ(util::ErrorMetadata(further.status())["edge"],
+                "theta1 lower limit");
+    }
+
+    std::optional<ToolPoint> target = InteriorTarget(
+        *geometry_, SingularityMargins(), JogMode::kCartesian, rest, rng);
+    ASSERT_TRUE(target.has_value());
+    auto back = Trajectory::PlanToolPath(geometry_, rest,
+                                         ToolPath::Line(at, *target).value(),
+                                         MotionLimits(), PlanOptions());
+    ASSERT_TRUE(back.ok()) << back.status();
+    ASSERT_EQ(Run(*back), MotionOutcome::kSucceeded);
+  }
 }
 
 }  // namespace

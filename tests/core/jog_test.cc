@@ -185,6 +185,34 @@ TEST(JogTest, AJogStopsAtTheJointLimitAndCanBeDrivenBack) {
   EXPECT_FALSE(jog.hold().held);
 }
 
+// A jog that starts exactly on a joint limit (a joint move put it there)
+// moves along it: the other joint is free, whatever the rounding of
+// IK(FK(q)) says about the limit's margin; and it may leave the limit.
+TEST(JogTest, AJogFromExactlyOnALimitMovesAlongItAndAwayFromIt) {
+  const JogOptions o = Options(JogMode::kJoint);
+  for (const double f4 : {1.0, -1.0}) {
+    JogMotion jog(o, kDt);
+    ASSERT_TRUE(jog.Start({-M_PI / 2, 0.3}));
+    Jog(
+        &jog,
+        [f4](double) {
+          return std::pair{0.0, f4};
+        },
+        0.5);
+    EXPECT_GT(std::fabs(jog.position(1) - 0.3), 0.1) << f4;
+    EXPECT_GE(jog.position(0), -M_PI / 2 - 1e-9);
+  }
+  JogMotion away(o, kDt);
+  ASSERT_TRUE(away.Start({-M_PI / 2, 0.3}));
+  Jog(
+      &away,
+      [](double) {
+        return std::pair{1.0, 0.0};
+      },
+      0.5);
+  EXPECT_GT(away.position(0), -M_PI / 2 + 0.1);
+}
+
 // The invariant: whatever the operator does, a jog never leaves the
 // workspace or enters a singularity margin, and keeps its limits.
 TEST(JogTest, RandomJogsNeverLeaveTheWorkspace) {

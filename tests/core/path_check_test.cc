@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
+#include <string>
 
+#include "absl/strings/str_cat.h"
 #include "d2delta/core/edges.h"
 #include "d2delta/core/kinematics.h"
 #include "d2delta/core/workspace.h"
@@ -256,6 +259,89 @@ TEST(PathCheckEdgeTest, AStartFartherBeyondAnEdgeThanTheHoldMarginIsRefused) {
   EXPECT_FALSE(r->inside);
   EXPECT_EQ(r->violation_s_mm, 0.0);
   EXPECT_NEAR(r->violation_amount, 2 * kEdgeHoldMarginRad, 1e-9);
+}
+
+TEST(PathCheckEdgeTest, APathToAPointOnAnEdgeIsCertifiedButNotBeyondIt) {
+  const RobotGeometry g = PaperGeometry();
+  const ToolPoint from{0.0, -150.0};
+  for (const double offset : {0.0, 1e-9, 0.5 * kEdgeZoneRad}) {
+    const ToolPoint on = OnTheta1LowerLimit(g, offset);
+    absl::StatusOr<PathCheckResult> r = CheckSegment(g, {from, on}, {});
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_TRUE(r->inside) << offset << ": " << r->message;
+  }
+  const ToolPoint beyond = OnTheta1LowerLimit(g, -1e-7);
+  absl::StatusOr<PathCheckResult> r = CheckSegment(g, {from, beyond}, {});
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_FALSE(r->inside);
+  EXPECT_EQ(r->violated_constraint, "theta1 lower limit");
+  EXPECT_FALSE(r->starts_at_edge);
+}
+
+TEST(PathCheckEdgeTest, APathMayNotEndBeyondAnEdgeItStartedOn) {
+  const RobotGeometry g = PaperGeometry();
+  // Both ends on the theta1-limit curve, the far one 5e-7 rad beyond it
+  // (within the path tolerance, but further out than the start).
+  const ToolPoint start = ForwardKinematics(g, {-M_PI / 2, 0.3}).value().tool;
+  const ToolPoint end =
+      ForwardKinematics(g, {-M_PI / 2 - 5e-7, 0.35}).value().tool;
+  absl::StatusOr<PathCheckResult> r = CheckSegment(g, {start, end}, {});
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_FALSE(r->inside);
+  EXPECT_EQ(r->violated_constraint, "theta1 lower limit");
+}
+
+// Every kind of edge: from (0, -150) along rays in 16 directions, bisect
+// (with the public reachability check) to the last reachable point, then a
+// line back to (0, -150) is certified and one 2 mm further out is refused
+// naming the edge the start is on. Wider margins make the reach (Type-1)
+// and Type-2 edges part of the boundary (within the default joint limits
+// the default margins always hold).
+TEST(PathCheckEdgeTest, EveryKindOfEdgeCanBeLeftInwardAndNotCrossed) {
+  const RobotGeometry g = PaperGeometry();
+  SingularityMargins wide_type1, wide_type2;
+  wide_type1.type1_rad = 0.6;
+  wide_type2.type2_rad = 0.45;
+  const ToolPoint centre{0.0, -150.0};
+  std::set<std::string> edges;
+  for (const SingularityMargins& m :
+       {SingularityMargins(), wide_type1, wide_type2}) {
+    ASSERT_TRUE(Reachable(g, centre, m));
+    PathCheckOptions options;
+    options.margins = m;
+    for (int i = 0; i < 16; ++i) {
+      SCOPED_TRACE(absl::StrCat("type1 ", m.type1_rad, " type2 ", m.type2_rad,
+                                " ray ", i));
+      const Point2Mm d{std::cos(i * M_PI / 8), std::sin(i * M_PI / 8)};
+      double in = 0.0, out = 400.0;
+      for (int k = 0; k < 200; ++k) {
+        const double mid = 0.5 * (in + out);
+        (Reachable(g, centre + mid * d, m) ? in : out) = mid;
+      }
+      const ToolPoint edge = centre + in * d;
+      absl::StatusOr<PathCheckResult> back =
+          CheckSegment(g, {edge, centre}, options);
+      ASSERT_TRUE(back.ok()) << back.status();
+      // A ray may first cross a hole of the workspace on its way out; only
+      // edges the straight way back certifies are the boundary seen from
+      // the centre.
+      absl::StatusOr<PathCheckResult> outward =
+          CheckSegment(g, {centre, edge}, options);
+      if (!outward->inside) continue;
+      EXPECT_TRUE(back->inside) << back->message;
+      absl::StatusOr<PathCheckResult> further =
+          CheckSegment(g, {edge, edge + 2.0 * d}, options);
+      ASSERT_TRUE(further.ok()) << further.status();
+      EXPECT_FALSE(further->inside);
+      EXPECT_TRUE(further->starts_at_edge) << further->message;
+      EXPECT_GT(Dot(further->inward_direction, -1.0 * d), 0.0);
+      edges.insert(further->violated_constraint);
+    }
+  }
+  const std::string seen = ::testing::PrintToString(edges);
+  EXPECT_THAT(seen, HasSubstr("limit")) << seen;
+  EXPECT_THAT(seen, HasSubstr("reach")) << seen;
+  EXPECT_THAT(seen, HasSubstr("Type-2")) << seen;
 }
 
 TEST(PathCheckEdgeTest, APathFromAnEdgeRunsAtMostThePathToleranceBeyondIt) {

@@ -115,7 +115,8 @@ class JogMotion {
   double period_s_;
   std::unique_ptr<internal::ConstraintModel> model_;
   Axis axis_[2];
-  // Per constraint: min(hold margin, its start value).
+  // Per constraint: the hold margin, or the start value (less a rounding
+  // allowance) when that is smaller.
   std::array<double, 9> floor_{};
   JointAngles joints_;
   JogHold hold_;

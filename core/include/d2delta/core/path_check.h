@@ -22,7 +22,8 @@
 /// (or beyond the start, if that is outside): leaving an edge inward is
 /// always certified, however close the start is. A path that runs further
 /// out from such an edge is refused, and the result names the edge and the
-/// inward direction.
+/// inward direction. An edge the end is on (0 <= margin < zone) gets the
+/// path tolerance too, so a path to a point exactly on an edge is provable.
 
 #include <functional>
 #include <string>
