@@ -651,7 +651,7 @@ bool Controller::JogSetpoint(int64_t now_ns, JointSetpoint* sp) {
   JogMotion& m = jog_->motion();
   m.Step(commanded ? jog_->fraction(0) : 0.0,
          commanded ? jog_->fraction(1) : 0.0, sp);
-  jog_->NoteHold(m.hold().held ? m.hold().constraint : "");
+  jog_->NoteHold(m.hold());
   return !commanded && m.at_rest();
 }
 

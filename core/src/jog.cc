@@ -181,8 +181,9 @@ void JogMotion::Advance(Axis* axes, const double* w) const {
   }
 }
 
-bool JogMotion::Valid(const Axis* axes, JointAngles* joints,
-                      const char** which) const {
+bool JogMotion::Valid(const Axis* axes, JointAngles* joints, const char** which,
+                      int* edge) const {
+  if (edge != nullptr) *edge = -1;
   const RobotGeometry& g = *options_.geometry;
   ToolPoint tool{axes[0].p, axes[1].p};
   JointAngles q{axes[0].p, axes[1].p};
@@ -201,6 +202,7 @@ bool JogMotion::Valid(const Axis* axes, JointAngles* joints,
   for (int k = 0; k < internal::kNumConstraints; ++k) {
     if (!(st.g[k] >= floor_[k])) {
       *which = ConstraintName(static_cast<Constraint>(k));
+      if (edge != nullptr) *edge = k;
       return false;
     }
   }
@@ -217,7 +219,8 @@ bool JogMotion::Valid(const Axis* axes, JointAngles* joints,
   return true;
 }
 
-bool JogMotion::CanStop(const Axis* from, const char** which) const {
+bool JogMotion::CanStop(const Axis* from, const char** which, int* edge) const {
+  *edge = -1;
   Axis axes[2] = {from[0], from[1]};
   const double zero[2] = {0.0, 0.0};
   JointAngles q;
@@ -228,7 +231,7 @@ bool JogMotion::CanStop(const Axis* from, const char** which) const {
     // Every kBrakeCheckEvery-th cycle and the rest point: the brake runs on
     // a straight line, at jog speeds well under a tenth of a millimetre
     // between checks.
-    if ((rest || i % kBrakeCheckEvery == 0) && !Valid(axes, &q, which)) {
+    if ((rest || i % kBrakeCheckEvery == 0) && !Valid(axes, &q, which, edge)) {
       return false;
     }
     if (rest) return true;
@@ -244,11 +247,19 @@ void JogMotion::Step(double fraction1, double fraction2,
   Advance(next, w);
   JointAngles q;
   const char* which = "";
-  if (Valid(next, &q, &which) && CanStop(next, &which)) {
+  int edge = -1;
+  if (Valid(next, &q, &which, &edge) && CanStop(next, &which, &edge)) {
     hold_ = {};
+    hold_edge_ = -1;
   } else {
-    // Brake: the cycle before proved this keeps every constraint.
-    hold_ = {true, which};
+    // Brake: the cycle before proved this keeps every constraint. The way
+    // out is worked out once per edge held at (a few evaluations).
+    if (!hold_.held || edge != hold_edge_) {
+      hold_edge_ = edge;
+      InwardAxes(edge, hold_.inward);
+    }
+    hold_.held = true;
+    hold_.constraint = which;
     next[0] = axis_[0];
     next[1] = axis_[1];
     const double zero[2] = {0.0, 0.0};
@@ -271,6 +282,42 @@ void JogMotion::Step(double fraction1, double fraction2,
   if (at_rest()) setpoint->velocity_feedforward = {0.0, 0.0};
 }
 
+void JogMotion::InwardAxes(int edge, double out[2]) const {
+  out[0] = out[1] = 0.0;
+  if (edge < 0) return;
+  const auto c = static_cast<Constraint>(edge);
+  const RobotGeometry& g = *options_.geometry;
+  ToolPoint tool{axis_[0].p, axis_[1].p};
+  if (options_.mode == JogMode::kCartesian) {
+    const Point2Mm d = internal::InwardDirection(*model_, c, tool);
+    out[0] = d.x_mm;
+    out[1] = d.y_mm;
+    return;
+  }
+  // Joint axes: the margin's gradient in (theta1, theta4), by central
+  // differences through FK.
+  constexpr double h = 1e-6;
+  auto margin = [&](double d1, double d4) {
+    const JointAngles q{axis_[0].p + d1, axis_[1].p + d4};
+    ToolPoint t;
+    BatchStatus status;
+    if (!ForwardKinematicsBatch(g, absl::MakeConstSpan(&q, 1),
+                                absl::MakeSpan(&t, 1),
+                                absl::MakeSpan(&status, 1))
+             .ok() ||
+        status != BatchStatus::kOk) {
+      return std::nan("");
+    }
+    return model_->Evaluate(t).g[c];
+  };
+  const double g1 = (margin(h, 0) - margin(-h, 0)) / (2 * h);
+  const double g4 = (margin(0, h) - margin(0, -h)) / (2 * h);
+  const double n = std::hypot(g1, g4);
+  if (!std::isfinite(n) || !(n > 0.0)) return;
+  out[0] = g1 / n;
+  out[1] = g4 / n;
+}
+
 bool JogMotion::at_rest() const {
   return axis_[0].v == 0.0 && axis_[0].a == 0.0 && axis_[1].v == 0.0 &&
          axis_[1].a == 0.0;
@@ -285,6 +332,8 @@ JogSession::JogSession(uint64_t id, const JogOptions& options, double period_s,
       motion_(options, period_s) {
   fraction_[0].store(0.0);
   fraction_[1].store(0.0);
+  last_inward_[0].store(0.0);
+  last_inward_[1].store(0.0);
 }
 
 void JogSession::Command(double fraction1, double fraction2, int64_t now_ns) {
@@ -293,10 +342,14 @@ void JogSession::Command(double fraction1, double fraction2, int64_t now_ns) {
   deadline_ns_.store(now_ns + options_.timeout_ns, std::memory_order_release);
 }
 
-void JogSession::NoteHold(const char* constraint) {
-  const bool held = constraint != nullptr && constraint[0] != '\0';
+void JogSession::NoteHold(const JogHold& hold) {
+  const bool held = hold.held && hold.constraint[0] != '\0';
+  if (held) {
+    last_inward_[0].store(hold.inward[0], std::memory_order_release);
+    last_inward_[1].store(hold.inward[1], std::memory_order_release);
+  }
   if (held && !was_held_) {
-    last_hold_.store(constraint, std::memory_order_release);
+    last_hold_.store(hold.constraint, std::memory_order_release);
     hold_count_.fetch_add(1, std::memory_order_acq_rel);
   }
   was_held_ = held;

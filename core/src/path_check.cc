@@ -125,26 +125,35 @@ class Certifier {
   bool EndsFurtherOut(const Sample& end, PathCheckResult* result) {
     for (int k = 0; k < kNumConstraints; ++k) {
       if (at_edge_[k] && end.state.g[k] < std::min(0.0, start_.g[k])) {
-        const Constraint c = static_cast<Constraint>(k);
-        const int stretches = result->certified_stretches;
-        *result = PathCheckResult{};
-        result->certified_stretches = stretches;
-        violated_ = k;
-        result->violation_s_mm = end.s_mm;
-        result->violation_point = end.state.tool;
-        result->violated_constraint = internal::ConstraintName(c);
-        result->violation_unit = internal::ConstraintUnit(c);
-        result->violation_amount = -end.state.g[k];
-        result->message = absl::StrCat(
-            "path ends beyond the ", result->violated_constraint,
-            " at s = ", Num(end.s_mm),
-            " mm, tool point (x_mm = ", Num(end.state.tool.x_mm),
-            ", y_mm = ", Num(end.state.tool.y_mm), ") by ",
-            Num(result->violation_amount), " ", result->violation_unit);
+        Report(end, k, "ends beyond", result);
         return true;
       }
     }
     return false;
+  }
+
+  // Fills `result` with a refusal at sample `s` by constraint k ("path
+  // <verb> the theta1 lower limit at s = ...").
+  void Report(const Sample& s, int k, const char* verb,
+              PathCheckResult* result) {
+    const Constraint c = static_cast<Constraint>(k);
+    violated_ = k;
+    const int stretches = result->certified_stretches;
+    *result = PathCheckResult{};
+    result->certified_stretches = stretches;
+    result->inside = false;
+    result->violation_s_mm = s.s_mm;
+    result->violation_point = s.state.tool;
+    result->violated_constraint = internal::ConstraintName(c);
+    result->violation_unit = internal::ConstraintUnit(c);
+    result->violation_amount =
+        std::isfinite(s.state.g[k]) ? -s.state.g[k] : 0.0;
+    result->message = absl::StrCat(
+        "path ", verb, " the ", result->violated_constraint,
+        " at s = ", Num(s.s_mm),
+        " mm, tool point (x_mm = ", Num(s.state.tool.x_mm),
+        ", y_mm = ", Num(s.state.tool.y_mm), ") by ",
+        Num(result->violation_amount), " ", result->violation_unit);
   }
 
   // First violated constraint of a sample (most negative margin), or -1.
@@ -224,24 +233,7 @@ class Certifier {
   bool Fail(const Sample& s, PathCheckResult* result) {
     const int k = WorstViolation(s.state);
     if (k < 0) return false;
-    const Constraint c = static_cast<Constraint>(k);
-    violated_ = k;
-    const int stretches = result->certified_stretches;
-    *result = PathCheckResult{};
-    result->certified_stretches = stretches;
-    result->inside = false;
-    result->violation_s_mm = s.s_mm;
-    result->violation_point = s.state.tool;
-    result->violated_constraint = internal::ConstraintName(c);
-    result->violation_unit = internal::ConstraintUnit(c);
-    result->violation_amount =
-        std::isfinite(s.state.g[k]) ? -s.state.g[k] : 0.0;
-    result->message = absl::StrCat(
-        "path violates the ", result->violated_constraint,
-        " at s = ", Num(s.s_mm),
-        " mm, tool point (x_mm = ", Num(s.state.tool.x_mm),
-        ", y_mm = ", Num(s.state.tool.y_mm), ") by ",
-        Num(result->violation_amount), " ", result->violation_unit);
+    Report(s, k, "violates", result);
     return true;
   }
 

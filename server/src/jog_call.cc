@@ -166,7 +166,8 @@ class JogCall final : public grpc::ServerReadReactor<v1::JogRequest> {
 
   absl::Status EndStatus() {
     if (!pending_error_.ok()) return pending_error_;
-    internal::FillJogSummary(sc_, *jog_, commands_, start_ns_, response_);
+    internal::FillJogSummary(sc_, *jog_, frame_, commands_, start_ns_,
+                             response_);
     return internal::JogEndStatus(sc_, *jog_, client_ended_);
   }
 

@@ -34,6 +34,18 @@ absl::Status JogFractions(core::JogMode mode, const core::WorkFrame& frame,
   return absl::OkStatus();
 }
 
+bool LastHoldInward(const core::JogSession& jog, const core::WorkFrame& frame,
+                    v1::JogDirection* out) {
+  core::Point2Mm d{jog.last_hold_inward(0), jog.last_hold_inward(1)};
+  if (jog.hold_count() == 0 || (d.x_mm == 0.0 && d.y_mm == 0.0)) return false;
+  if (jog.options().mode == core::JogMode::kCartesian) {
+    d = frame.VectorFromRobot(d);
+  }
+  out->set_axis1(d.x_mm);
+  out->set_axis2(d.y_mm);
+  return true;
+}
+
 absl::StatusOr<CheckedJogStart> CheckJogStart(const ServiceContext& sc,
                                               const std::string& lease_id,
                                               v1::JogMode mode,

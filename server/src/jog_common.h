@@ -51,14 +51,24 @@ absl::Status JogEndStatus(const ServiceContext& sc, const core::JogSession& jog,
 
 /// Fills a jog's summary (JogResponse or EndJogResponse: the same fields)
 /// with where it came to rest.
+/// The inward direction of the jog's last hold in the jog's axes (a
+/// Cartesian jog's in its work frame); false when there is none.
+bool LastHoldInward(const core::JogSession& jog, const core::WorkFrame& frame,
+                    v1::JogDirection* out);
+
 template <typename Summary>
 void FillJogSummary(const ServiceContext& sc, const core::JogSession& jog,
-                    int64_t commands, int64_t start_ns, Summary* out) {
+                    const core::WorkFrame& frame, int64_t commands,
+                    int64_t start_ns, Summary* out) {
   MotionRuntime& rt = *sc.motion;
   const core::ControllerSnapshot snap = rt.controller().Snapshot();
   out->set_end_reason(core::ToString(jog.end_reason()));
   out->set_limit_holds(jog.hold_count());
   out->set_last_limit(jog.last_hold());
+  v1::JogDirection inward;
+  if (LastHoldInward(jog, frame, &inward)) {
+    *out->mutable_last_limit_inward() = inward;
+  }
   *out->mutable_final_joints() = server::ToProto(snap.commanded);
   if (absl::StatusOr<core::Configuration> c =
           core::ForwardKinematics(*sc.geometry->Get(), snap.commanded);

@@ -104,7 +104,13 @@ grpc::ServerUnaryReactor* MotionServiceImpl::UpdateJog(
         }
         jog.Command(f[0], f[1], rt.clock().NowNs());
         const core::ControllerSnapshot snap = rt.controller().Snapshot();
-        if (snap.active_jog_id == jog.id()) response->set_limit(snap.jog_hold);
+        if (snap.active_jog_id == jog.id() && snap.jog_hold[0] != '\0') {
+          response->set_limit(snap.jog_hold);
+          v1::JogDirection inward;
+          if (internal::LastHoldInward(jog, e->frame, &inward)) {
+            *response->mutable_limit_inward() = inward;
+          }
+        }
         response->set_limit_holds(jog.hold_count());
         return absl::OkStatus();
       });
@@ -129,8 +135,8 @@ grpc::ServerUnaryReactor* MotionServiceImpl::EndJog(
             return true;
           }
           if (entry.jog->finished()) {
-            internal::FillJogSummary(sc, *entry.jog, entry.commands,
-                                     entry.start_ns, response);
+            internal::FillJogSummary(sc, *entry.jog, entry.frame,
+                                     entry.commands, entry.start_ns, response);
             reactor->Answer(absl::OkStatus());
           } else {
             reactor->Answer(util::WithErrorInfo(

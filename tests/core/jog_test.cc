@@ -174,6 +174,10 @@ TEST(JogTest, AJogStopsAtTheJointLimitAndCanBeDrivenBack) {
   // At rest at the edge: the last second barely moved.
   EXPECT_NEAR(s.a0.back(), s.a0[s.a0.size() - 1000], 1e-4);
   EXPECT_STRNE(jog.hold().constraint, "");
+  // Held at a theta1 limit pushing theta1 up: the way out is theta1 down.
+  EXPECT_STREQ(jog.hold().constraint, "theta1 upper limit");
+  EXPECT_NEAR(jog.hold().inward[0], -1.0, 1e-6);
+  EXPECT_NEAR(jog.hold().inward[1], 0.0, 1e-6);
   const double edge = s.a0.back();
   const Samples back = Jog(
       &jog,
@@ -304,12 +308,14 @@ TEST(JogSessionTest, CommandsAreClampedAndReArmTheDeadman) {
   EXPECT_EQ(s.fraction(0), 1.0);
   EXPECT_EQ(s.fraction(1), 0.0);
   EXPECT_EQ(s.deadline_ns(), 1000 + 200'000'000);
-  s.NoteHold("theta1 upper limit");
-  s.NoteHold("theta1 upper limit");
-  s.NoteHold("");
-  s.NoteHold("Type-2 margin / assembly mode");
+  s.NoteHold({true, "theta1 upper limit", {-1.0, 0.0}});
+  s.NoteHold({true, "theta1 upper limit", {-1.0, 0.0}});
+  s.NoteHold({});
+  s.NoteHold({true, "Type-2 margin / assembly mode", {0.6, 0.8}});
   EXPECT_EQ(s.hold_count(), 2);
   EXPECT_STREQ(s.last_hold(), "Type-2 margin / assembly mode");
+  EXPECT_EQ(s.last_hold_inward(0), 0.6);
+  EXPECT_EQ(s.last_hold_inward(1), 0.8);
   s.Finish(JogEndReason::kDeadman);
   EXPECT_TRUE(s.finished());
   EXPECT_STREQ(ToString(s.end_reason()),

@@ -55,6 +55,11 @@ def test_a_jog_held_at_the_edge_can_always_be_driven_back_by_a_line(
     robot.move_line(x0, -150)
     held = jog_down_to_the_edge(robot)
     assert held.limit_holds >= 1 and held.last_limit, held
+    # The jog names the way out: a unit direction in its axes (x, y here)
+    # with a component up, away from the lower edge.
+    way_out = held.last_limit_inward
+    assert abs(math.hypot(way_out.axis1, way_out.axis2) - 1) < 1e-6, held
+    assert way_out.axis2 > 0, held
     # Where it rests is where our forward kinematics says, inside the joint
     # limits by the hold margin.
     fk = robot.fk(held.final_joints.theta1_rad,

@@ -424,9 +424,14 @@ def test_a_unary_session_holds_at_the_edge_and_checks_its_input(enabled):
     limit = ""
     end = time.monotonic() + 8
     while time.monotonic() < end and not limit:
-        limit = jog.update(0.0, -1.0).limit  # straight down, past the edge
+        answer = jog.update(0.0, -1.0)  # straight down, past the edge
+        limit = answer.limit
         time.sleep(0.05)
     assert limit, "the jog never reached an edge"
+    # While held it names the way out: up, away from the lower edge.
+    assert answer.limit_inward.axis2 > 0, answer
+    assert abs(math.hypot(answer.limit_inward.axis1,
+                          answer.limit_inward.axis2) - 1) < 1e-6, answer
     # Bad commands are refused by field and leave the session running.
     for a, field in ((2.0, "axis1_fraction"), (math.nan, "axis1_fraction")):
         with pytest.raises(grpc.RpcError) as e:
@@ -442,6 +447,7 @@ def test_a_unary_session_holds_at_the_edge_and_checks_its_input(enabled):
     assert e.value.metadata["jog_id"] == str(jog.jog_id)
     result = jog.end()
     assert result.limit_holds >= 1 and result.last_limit == limit
+    assert result.last_limit_inward.axis2 > 0, result
     held = wait_at_rest(robot)
     assert robot.reach(held.tool.x_mm, held.tool.y_mm).reachable
     # Unknown sessions and other leases.

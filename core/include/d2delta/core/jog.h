@@ -70,10 +70,14 @@ struct JogOptions {
 };
 
 /// What a JogMotion is held by, if anything: the constraint whose edge it
-/// stopped at ("theta1 upper limit", "Type-2 singularity margin", ...).
+/// stopped at ("theta1 upper limit", "Type-2 singularity margin", ...), and
+/// the way out: the unit direction in the jog's axes (joint: theta1,
+/// theta4; Cartesian: x, y of the robot frame) that moves straight inward
+/// from that edge ((0, 0) when no single edge says: assembly, working mode).
 struct JogHold {
   bool held = false;
   const char* constraint = "";
+  double inward[2] = {0.0, 0.0};
 };
 
 /// The loop's side of a jog: pure computation, no clock or backend.
@@ -106,10 +110,15 @@ class JogMotion {
   };
   // Advances `axes` one cycle toward wanted velocities w.
   void Advance(Axis* axes, const double* w) const;
-  // Joints of an axis state; false (and *which set) if outside.
-  bool Valid(const Axis* axes, JointAngles* joints, const char** which) const;
+  // Joints of an axis state; false (and *which set, *edge the constraint
+  // or -1) if outside.
+  bool Valid(const Axis* axes, JointAngles* joints, const char** which,
+             int* edge = nullptr) const;
   // Whether braking to rest from `axes` stays valid.
-  bool CanStop(const Axis* axes, const char** which) const;
+  bool CanStop(const Axis* axes, const char** which, int* edge) const;
+  // The inward direction from constraint `edge` at the current axes, in the
+  // jog's axes (unit; 0, 0 for edge < 0).
+  void InwardAxes(int edge, double out[2]) const;
 
   JogOptions options_;
   double period_s_;
@@ -120,6 +129,7 @@ class JogMotion {
   std::array<double, 9> floor_{};
   JointAngles joints_;
   JogHold hold_;
+  int hold_edge_ = -1;  // the constraint of hold_, -1 if none
 };
 
 /// Shared between the service and the loop. Service side: Command, End.
@@ -167,7 +177,11 @@ class JogSession {
   }
   JogMotion& motion() { return motion_; }
   void MarkStarted() { started_.store(true, std::memory_order_release); }
-  void NoteHold(const char* constraint);
+  void NoteHold(const JogHold& hold);
+  /// The inward direction of the last hold (JogHold::inward), axis 0 or 1.
+  double last_hold_inward(int axis) const {
+    return last_inward_[axis].load(std::memory_order_acquire);
+  }
   void Finish(JogEndReason reason);
 
  private:
@@ -183,6 +197,7 @@ class JogSession {
   std::atomic<bool> finished_{false};
   std::atomic<JogEndReason> end_reason_{JogEndReason::kNone};
   std::atomic<const char*> last_hold_{""};
+  std::atomic<double> last_inward_[2];
   std::atomic<int> hold_count_{0};
   bool was_held_ = false;  // the loop's
 };
