@@ -111,3 +111,26 @@ def test_a_joint_move_from_a_held_joint_limit_is_free_inward_only(enabled):
     # Inward: accepted, and done.
     status = robot.move_joints(q.theta1_rad + 0.2, q.theta4_rad)
     assert status.outcome == 3  # SUCCEEDED
+
+
+def test_d2ctl_names_the_way_out_of_the_edge_a_jog_held_at(server, robot):
+    import re
+    import subprocess
+
+    from conftest import BUILD
+    with robot.lease("pytest-edge-hold"):  # d2ctl takes a lease of its own
+        robot.enable()
+        robot.move_line(0, -150)
+    # theta1 up at full jog speed (0.4 rad/s) for 3 s: into its upper limit.
+    out = subprocess.run([str(BUILD / "bin" / "d2ctl"), "--target",
+                          server.target, "jog", "joint", "--axis1", "1",
+                          "--fraction", "1", "--for", "3"],
+                         capture_output=True, text=True, timeout=30)
+    assert out.returncode == 0, out.stderr
+    assert "last: theta1 upper limit" in out.stdout, out.stdout
+    way = re.search(r"the way out: axis1 ([-+.\d]+), axis2 ([-+.\d]+)",
+                    out.stdout)
+    assert way, out.stdout
+    # Straight back down theta1, theta4 untouched.
+    assert float(way.group(1)) == pytest.approx(-1.0, abs=1e-3)
+    assert float(way.group(2)) == pytest.approx(0.0, abs=1e-3)

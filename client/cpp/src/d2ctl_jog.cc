@@ -110,6 +110,12 @@ int PrintResult(const absl::StatusOr<v1::JogResponse>& r) {
   if (r->limit_holds() > 0) {
     std::printf("held at an edge %d time(s), last: %s\n", r->limit_holds(),
                 r->last_limit().c_str());
+    if (r->has_last_limit_inward()) {
+      std::printf(
+          "the way out: axis1 %+.3f, axis2 %+.3f (any jog with a "
+          "positive component along it)\n",
+          r->last_limit_inward().axis1(), r->last_limit_inward().axis2());
+    }
   }
   return 0;
 }
