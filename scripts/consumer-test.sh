@@ -32,7 +32,7 @@ for variant in ours own; do
       echo "d2delta's google.rpc copy is linked despite D2DELTA_GOOGLE_RPC_TARGET" >&2
       exit 1
     fi
-    if nm -C --defined-only "$work/own/consumer" | grep -q "google::rpc::Status::Status("; then
+    if nm -C --defined-only "$work/own/consumer" | grep "google::rpc::Status::Status(" >/dev/null; then
       echo "the consumer defines google.rpc.Status itself" >&2
       exit 1
     fi

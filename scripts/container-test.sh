@@ -22,6 +22,9 @@
 #                                          storage live (default
 #                                          /var/tmp/d2delta-container)
 set -euo pipefail
+# Never `producer | grep -q`: grep -q exits at its first match, the
+# producer then dies of SIGPIPE, and pipefail fails the check (seen once in
+# a clean-clone CI run). `grep PATTERN >/dev/null` reads all its input.
 source "$(dirname "$0")/common.sh"
 prepare=0
 case "${1:-}" in
@@ -39,7 +42,7 @@ export BUILD_DIR
 
 need=()
 for p in podman buildah debootstrap uidmap runc podman-compose systemd; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' ||
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep 'install ok installed' >/dev/null ||
     need+=("$p")
 done
 if [ ${#need[@]} -gt 0 ]; then
@@ -154,7 +157,7 @@ echo "runtime image: $size_mb MB (target < 200 MB)"
 [ "$size_mb" -lt 200 ] || { echo "image too large" >&2; exit 1; }
 [ "$(pm image inspect --format '{{.Config.User}}' "$IMAGE")" = d2delta ] ||
   { echo "the image does not run as user d2delta" >&2; exit 1; }
-pm image inspect --format '{{json .Config.Healthcheck}}' "$IMAGE" | grep -q d2ctl ||
+pm image inspect --format '{{json .Config.Healthcheck}}' "$IMAGE" | grep d2ctl >/dev/null ||
   { echo "the image has no HEALTHCHECK (built without --format docker?)" >&2; exit 1; }
 [ "$(pm image inspect --format '{{index .Config.Labels "org.opencontainers.image.licenses"}}' "$IMAGE")" = Apache-2.0 ] ||
   { echo "the image does not say its licence (Apache-2.0)" >&2; exit 1; }
@@ -227,7 +230,7 @@ step "run, health"
 run_container
 wait_healthy
 "$D2CTL" --target "$TARGET" info | sed -n '1p;$p'
-"$D2CTL" --target "$TARGET" info | grep -q "^control loop: SCHED_FIFO" ||
+"$D2CTL" --target "$TARGET" info | grep "^control loop: SCHED_FIFO" >/dev/null ||
   echo "note: the control loop did not get real-time priority here"
 
 step "TLS and tokens: refused without them, metrics served"
@@ -237,7 +240,7 @@ env -u D2DELTA_TLS_CA "$D2CTL" --target "$TARGET" --timeout 10 info >/dev/null 2
   { echo "a plaintext client was served by the TLS container" >&2; exit 1; }
 out=$(env -u D2DELTA_TOKEN "$D2CTL" --target "$TARGET" --timeout 10 info 2>&1) &&
   { echo "a client without a token was served" >&2; exit 1; }
-echo "$out" | grep -q UNAUTHENTICATED ||
+echo "$out" | grep UNAUTHENTICATED >/dev/null ||
   { echo "no token: expected UNAUTHENTICATED, got: $out" >&2; exit 1; }
 echo "plaintext: refused; no token: UNAUTHENTICATED"
 "$PYTHON" -c "import urllib.request; t = urllib.request.urlopen('http://127.0.0.1:$MPORT/metrics', timeout=5).read().decode(); assert 'd2delta_build_info' in t; print('metrics:', len(t.splitlines()), 'lines')"
@@ -358,7 +361,7 @@ wait_healthy "$CNAME"
 "$PYTHON" -c "import urllib.request; assert 'd2delta_build_info' in urllib.request.urlopen('http://127.0.0.1:$CMPORT/metrics', timeout=5).read().decode()"
 echo "TLS, token and metrics through the published ports"
 pm inspect --format '{{range .Mounts}}{{.Destination}} rw={{.RW}}{{"\n"}}{{end}}' "$CNAME" |
-  grep -qx "/etc/d2delta/d2deltad.yaml rw=false" ||
+  grep -x "/etc/d2delta/d2deltad.yaml rw=false" >/dev/null ||
   { echo "the config is not mounted read-only" >&2; exit 1; }
 # restart: unless-stopped brings a crashed server back.
 kill -KILL "$(pm inspect --format '{{.State.Pid}}' "$CNAME")"

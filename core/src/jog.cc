@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "absl/strings/str_cat.h"
 #include "approach.h"
@@ -250,16 +251,14 @@ void JogMotion::Step(double fraction1, double fraction2,
   int edge = -1;
   if (Valid(next, &q, &which, &edge) && CanStop(next, &which, &edge)) {
     hold_ = {};
-    hold_edge_ = -1;
   } else {
     // Brake: the cycle before proved this keeps every constraint. The way
-    // out is worked out once per edge held at (a few evaluations).
-    if (!hold_.held || edge != hold_edge_) {
-      hold_edge_ = edge;
-      InwardAxes(edge, hold_.inward);
+    // out is worked out when the edge held at changes (a few evaluations).
+    if (edge != inward_edge_) {
+      inward_edge_ = edge;
+      InwardAxes(edge, inward_);
     }
-    hold_.held = true;
-    hold_.constraint = which;
+    hold_ = {true, which, {inward_[0], inward_[1]}};
     next[0] = axis_[0];
     next[1] = axis_[1];
     const double zero[2] = {0.0, 0.0};
@@ -332,8 +331,6 @@ JogSession::JogSession(uint64_t id, const JogOptions& options, double period_s,
       motion_(options, period_s) {
   fraction_[0].store(0.0);
   fraction_[1].store(0.0);
-  last_inward_[0].store(0.0);
-  last_inward_[1].store(0.0);
 }
 
 void JogSession::Command(double fraction1, double fraction2, int64_t now_ns) {
@@ -344,15 +341,25 @@ void JogSession::Command(double fraction1, double fraction2, int64_t now_ns) {
 
 void JogSession::NoteHold(const JogHold& hold) {
   const bool held = hold.held && hold.constraint[0] != '\0';
-  if (held) {
-    last_inward_[0].store(hold.inward[0], std::memory_order_release);
-    last_inward_[1].store(hold.inward[1], std::memory_order_release);
-  }
-  if (held && !was_held_) {
+  if (held && (!was_held_ || hold.constraint != last_hold_.load())) {
+    // The edge and its way out, published together (a unit direction
+    // needs no more than float precision).
+    const float f[2] = {static_cast<float>(hold.inward[0]),
+                        static_cast<float>(hold.inward[1])};
+    uint64_t word = 0;
+    std::memcpy(&word, f, sizeof(word));
+    last_inward_.store(word, std::memory_order_release);
     last_hold_.store(hold.constraint, std::memory_order_release);
-    hold_count_.fetch_add(1, std::memory_order_acq_rel);
+    if (!was_held_) hold_count_.fetch_add(1, std::memory_order_acq_rel);
   }
   was_held_ = held;
+}
+
+std::array<double, 2> JogSession::last_hold_inward() const {
+  const uint64_t word = last_inward_.load(std::memory_order_acquire);
+  float f[2];
+  std::memcpy(f, &word, sizeof(f));
+  return {f[0], f[1]};
 }
 
 void JogSession::Finish(JogEndReason reason) {

@@ -59,7 +59,9 @@ class Certifier {
         if (hi.s_mm - lo.s_mm > options_.min_step_mm && Budget()) {
           stack.clear();
           Split(lo, hi, &stack);
+          const int stretches = result.certified_stretches;
           result = PathCheckResult{};
+          result.certified_stretches = stretches;
           continue;
         }
         return Finish(result);
@@ -70,7 +72,10 @@ class Certifier {
         continue;
       }
       if (hi.s_mm - lo.s_mm <= options_.min_step_mm || !Budget()) {
-        return Finish(Uncertifiable(lo, hi, static_cast<Constraint>(blocking)));
+        PathCheckResult stuck =
+            Uncertifiable(lo, hi, static_cast<Constraint>(blocking));
+        stuck.certified_stretches = result.certified_stretches;
+        return Finish(std::move(stuck));
       }
       Split(lo, hi, &stack);
     }
@@ -108,12 +113,11 @@ class Certifier {
         floor_[k] = -tolerance;
       }
     }
-    // Below the Type-2 margin's own size lies the other assembly mode: a
-    // floor never reaches into it.
-    floor_[internal::kType2] =
-        std::max(floor_[internal::kType2],
-                 std::min(0.0, start.state.g[internal::kType2]) -
-                     model_.margins().type2_rad);
+    // Below minus the Type-2 margin lies the other assembly mode (phi < 0):
+    // a floor never reaches into it.
+    floor_[internal::kType2] = std::max(
+        floor_[internal::kType2],
+        std::min(-model_.margins().type2_rad, start.state.g[internal::kType2]));
     start_ = start.state;
   }
 

@@ -208,6 +208,32 @@ absl::Status CheckDuration(double duration_s) {
       util::kReasonLimitExceeded, "limits");
 }
 
+// A path that leaves an edge may run the path tolerance beyond a joint limit
+// (d2delta/core/edges.h), from a start up to the hold margin beyond it; the
+// drives never get a setpoint beyond a limit: such a joint is held at the
+// limit (a deviation of at most 1.1e-5 rad). False when a joint lies
+// farther beyond.
+bool ClampToJointLimits(const JointLimits& lim, JointAngles* q) {
+  constexpr double kSlack = kEdgeHoldMarginRad + kEdgePathToleranceRad;
+  double* v[2] = {&q->theta1_rad, &q->theta4_rad};
+  const double lo[2] = {lim.theta1_min_rad, lim.theta4_min_rad};
+  const double hi[2] = {lim.theta1_max_rad, lim.theta4_max_rad};
+  for (int i = 0; i < 2; ++i) {
+    if (!(*v[i] >= lo[i] - kSlack && *v[i] <= hi[i] + kSlack)) return false;
+    *v[i] = std::clamp(*v[i], lo[i], hi[i]);
+  }
+  return true;
+}
+
+// IK of a point of a certified tool path in the configured modes, joints
+// clamped as above; the limit-checked IK's error when beyond that.
+absl::StatusOr<JointAngles> PathPointJoints(const RobotGeometry& g,
+                                            ToolPoint p) {
+  absl::StatusOr<JointAngles> q = InverseKinematics(g, p, g.working_mode());
+  if (q.ok() && ClampToJointLimits(g.limits(), &*q)) return q;
+  return InverseKinematics(g, p);
+}
+
 // True when no joint of `to` is further beyond a limit than `from` is, and
 // `from` is beyond by at most the hold margin: a rest point a path left
 // just past an edge (d2delta/core/edges.h) may stay or move back.
@@ -307,6 +333,7 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanJointMove(
     type2_floor = std::min(options.margins.type2_rad, at_start->type2_rad) -
                   kEdgePathToleranceRad;
   }
+  const bool type2_start_at_edge = type2_at_edge;
   const int n =
       static_cast<int>(std::ceil(t->length_ / kJointLineCheckStepRad));
   for (int k = 0; k <= n; ++k) {
@@ -349,6 +376,24 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanJointMove(
                                           "Type-2 margin / assembly mode");
       }
       return refused;
+    }
+    // From the margin the move may dip the path tolerance into it, but not
+    // end further in than it started (no chain of moves creeps inward).
+    if (k == n && type2_start_at_edge &&
+        m->type2_rad <
+            std::min(options.margins.type2_rad, at_start->type2_rad)) {
+      return util::WithErrorMetadata(
+          util::WithErrorInfo(
+              absl::OutOfRangeError(absl::StrCat(
+                  "the joint move starts at the Type-2 margin (",
+                  Num(at_start->type2_rad),
+                  " rad from collinear) and ends further in (",
+                  Num(m->type2_rad), " rad, margin ",
+                  Num(options.margins.type2_rad),
+                  "); leaving it is free: move the joints so that the distal "
+                  "links open up")),
+              util::kReasonSingularity, "target"),
+          util::kMetaEdge, "Type-2 margin / assembly mode");
     }
   }
   Section section;
@@ -441,14 +486,14 @@ absl::StatusOr<std::shared_ptr<const Trajectory>> Trajectory::PlanToolPath(
   }
   t->path_ = std::move(path);
   absl::StatusOr<JointAngles> end =
-      InverseKinematics(*t->geometry_, t->path_->At(t->length_).position);
+      PathPointJoints(*t->geometry_, t->path_->At(t->length_).position);
   if (!end.ok()) return end.status();  // excluded by CheckPath
   t->end_joints_ = *end;
   // The first setpoint is IK of the path's start in the configured modes: it
   // must be where the joints are, or the robot would jump (e.g. an arm in
   // the other elbow mode than configured).
   absl::StatusOr<JointAngles> first =
-      InverseKinematics(*t->geometry_, t->path_->At(0.0).position);
+      PathPointJoints(*t->geometry_, t->path_->At(0.0).position);
   if (!first.ok()) return first.status();
   const double jump = std::max(std::fabs(first->theta1_rad - from.theta1_rad),
                                std::fabs(first->theta4_rad - from.theta4_rad));
@@ -688,8 +733,14 @@ bool Trajectory::Evaluate(const PathState& st, bool with_acceleration,
   if (!InverseKinematicsBatch(g, absl::MakeConstSpan(&out->tool, 1),
                               absl::MakeSpan(&out->joints, 1),
                               absl::MakeSpan(&status, 1))
-           .ok() ||
-      status != BatchStatus::kOk) {
+           .ok()) {
+    return false;
+  }
+  // A certified path may run the path tolerance beyond a joint limit where
+  // it leaves one: the joint is held at the limit instead.
+  if (status == BatchStatus::kJointLimit) {
+    if (!ClampToJointLimits(g.limits(), &out->joints)) return false;
+  } else if (status != BatchStatus::kOk) {
     return false;
   }
   const Configuration c = ConfigurationOf(g, out->joints, out->tool);

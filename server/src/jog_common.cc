@@ -1,5 +1,6 @@
 #include "jog_common.h"
 
+#include <array>
 #include <cmath>
 #include <utility>
 #include <vector>
@@ -36,7 +37,8 @@ absl::Status JogFractions(core::JogMode mode, const core::WorkFrame& frame,
 
 bool LastHoldInward(const core::JogSession& jog, const core::WorkFrame& frame,
                     v1::JogDirection* out) {
-  core::Point2Mm d{jog.last_hold_inward(0), jog.last_hold_inward(1)};
+  const std::array<double, 2> inward = jog.last_hold_inward();
+  core::Point2Mm d{inward[0], inward[1]};
   if (jog.hold_count() == 0 || (d.x_mm == 0.0 && d.y_mm == 0.0)) return false;
   if (jog.options().mode == core::JogMode::kCartesian) {
     d = frame.VectorFromRobot(d);

@@ -49,13 +49,13 @@ absl::Status JogFractions(core::JogMode mode, const core::WorkFrame& frame,
 absl::Status JogEndStatus(const ServiceContext& sc, const core::JogSession& jog,
                           bool client_ended);
 
-/// Fills a jog's summary (JogResponse or EndJogResponse: the same fields)
-/// with where it came to rest.
 /// The inward direction of the jog's last hold in the jog's axes (a
 /// Cartesian jog's in its work frame); false when there is none.
 bool LastHoldInward(const core::JogSession& jog, const core::WorkFrame& frame,
                     v1::JogDirection* out);
 
+/// Fills a jog's summary (JogResponse or EndJogResponse: the same fields)
+/// with where it came to rest.
 template <typename Summary>
 void FillJogSummary(const ServiceContext& sc, const core::JogSession& jog,
                     const core::WorkFrame& frame, int64_t commands,

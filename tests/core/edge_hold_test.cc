@@ -341,7 +341,7 @@ TEST_F(EdgeHoldTest, AMoveEndedOrHeldAtAnEdgeCanBeLeftInward) {
     ASSERT_TRUE(to_edge.ok()) << to_edge.status();
     if (override_hold) {
       const int hold_at = static_cast<int>((*to_edge)->duration_s() * 1000 *
-                                           rng.Uniform(0.4, 0.8));
+                                           rng.Uniform(0.97, 0.995));
       auto m = Submit(*to_edge);
       Cycle(hold_at);
       ASSERT_TRUE(controller_->SetSpeedOverride(0.0).ok());
@@ -387,6 +387,47 @@ TEST_F(EdgeHoldTest, AMoveEndedOrHeldAtAnEdgeCanBeLeftInward) {
     ASSERT_TRUE(back.ok()) << back.status();
     ASSERT_EQ(Run(*back), MotionOutcome::kSucceeded);
   }
+}
+
+// Paths that leave the theta1 lower limit along its tangent for a few
+// micrometres (on the side where the tangent runs outside the limit curve),
+// then turn inward: certified with the path tolerance, and every setpoint
+// the trajectory gives is at or inside the limit (the joint is held at the
+// limit where the path dips beyond it), while the path itself does dip.
+TEST_F(EdgeHoldTest, NoSetpointLiesBeyondAJointLimit) {
+  const RobotGeometry& g = *geometry_;
+  const double lo = g.limits().theta1_min_rad;
+  auto theta1 = [&](ToolPoint p) {  // reach-only IK: limits not applied
+    return InverseKinematics(g, p, g.working_mode()).value().theta1_rad;
+  };
+  int planned = 0, dipping_samples = 0;
+  SeededRandom rng(7);
+  D2_TRACE_SEED(rng);
+  for (int i = 0; i < 40; ++i) {
+    const double t4 = rng.Uniform(0.05, 0.55);
+    const ToolPoint start = Tool({lo, t4});
+    const Point2Mm along = Tool({lo, t4 + 1e-6}) - Tool({lo, t4 - 1e-6});
+    Point2Mm tangent = (1.0 / Norm(along)) * along;
+    // The side where the tangent leaves the limit curve outward.
+    if (theta1(start + 0.1 * tangent) > lo) tangent = -1.0 * tangent;
+    const ToolPoint mid = start + rng.Uniform(0.005, 0.03) * tangent;
+    const ToolPoint end{rng.Uniform(-20, 20), rng.Uniform(-160, -140)};
+    auto t = Trajectory::PlanToolPath(
+        geometry_, {lo, t4}, ToolPath::Waypoints({start, mid, end}, 0).value(),
+        MotionLimits(), PlanOptions());
+    if (!t.ok()) continue;  // the dip was deeper than the path tolerance
+    ++planned;
+    for (double ts = 0; ts <= (*t)->duration_s(); ts += 1e-3) {
+      TrajectorySample sample;
+      ASSERT_TRUE((*t)->SampleAt(ts, false, &sample)) << i << " at " << ts;
+      // At or inside the limit, up to its documented 1e-12 rad tolerance
+      // (docs/kinematics.md), far below the dips the clamp removes.
+      ASSERT_GE(sample.joints.theta1_rad, lo - 1e-12) << i << " at " << ts;
+      if (theta1(sample.tool) < lo - 1e-9) ++dipping_samples;
+    }
+  }
+  EXPECT_GT(planned, 10);
+  EXPECT_GT(dipping_samples, 0) << "no path dipped: the test proves nothing";
 }
 
 }  // namespace

@@ -314,8 +314,14 @@ TEST(JogSessionTest, CommandsAreClampedAndReArmTheDeadman) {
   s.NoteHold({true, "Type-2 margin / assembly mode", {0.6, 0.8}});
   EXPECT_EQ(s.hold_count(), 2);
   EXPECT_STREQ(s.last_hold(), "Type-2 margin / assembly mode");
-  EXPECT_EQ(s.last_hold_inward(0), 0.6);
-  EXPECT_EQ(s.last_hold_inward(1), 0.8);
+  EXPECT_NEAR(s.last_hold_inward()[0], 0.6, 1e-7);
+  EXPECT_NEAR(s.last_hold_inward()[1], 0.8, 1e-7);
+  // Held on, at another edge (a corner): the name and its way out change
+  // together; it is still one hold.
+  s.NoteHold({true, "theta4 lower limit", {0.0, 1.0}});
+  EXPECT_EQ(s.hold_count(), 2);
+  EXPECT_STREQ(s.last_hold(), "theta4 lower limit");
+  EXPECT_NEAR(s.last_hold_inward()[1], 1.0, 1e-7);
   s.Finish(JogEndReason::kDeadman);
   EXPECT_TRUE(s.finished());
   EXPECT_STREQ(ToString(s.end_reason()),

@@ -134,3 +134,23 @@ def test_d2ctl_names_the_way_out_of_the_edge_a_jog_held_at(server, robot):
     # Straight back down theta1, theta4 untouched.
     assert float(way.group(1)) == pytest.approx(-1.0, abs=1e-3)
     assert float(way.group(2)) == pytest.approx(0.0, abs=1e-3)
+
+
+def test_the_way_out_of_a_cartesian_jog_is_in_its_work_frame(enabled):
+    """A frame turned a quarter: its -x is the robot's -y, so jogging along
+    its -x runs into the lower edge, and the way out, given in the frame's
+    axes, points along its +x (the robot's +y)."""
+    robot = enabled
+    robot.move_line(15, -150)
+    robot.set_frame("quarter-edge", 0, -155, math.pi / 2, replace=True)
+    with robot.jog("cartesian", frame="quarter-edge") as jog:
+        end = time.monotonic() + 4
+        while time.monotonic() < end:
+            jog.set(-1.0, 0.0)
+            time.sleep(0.05)
+    held = jog.result
+    assert held.last_limit, held
+    way_out = held.last_limit_inward
+    # In the robot frame (jog straight down) the way out points up; turned
+    # into the frame, that is its +x.
+    assert way_out.axis1 > 0, held

@@ -129,7 +129,10 @@ class JogMotion {
   std::array<double, 9> floor_{};
   JointAngles joints_;
   JogHold hold_;
-  int hold_edge_ = -1;  // the constraint of hold_, -1 if none
+  // The last edge held at and its inward direction, kept across free cycles
+  // (a jog pushing at an edge alternates held and free).
+  int inward_edge_ = -1;
+  double inward_[2] = {0.0, 0.0};
 };
 
 /// Shared between the service and the loop. Service side: Command, End.
@@ -178,10 +181,9 @@ class JogSession {
   JogMotion& motion() { return motion_; }
   void MarkStarted() { started_.store(true, std::memory_order_release); }
   void NoteHold(const JogHold& hold);
-  /// The inward direction of the last hold (JogHold::inward), axis 0 or 1.
-  double last_hold_inward(int axis) const {
-    return last_inward_[axis].load(std::memory_order_acquire);
-  }
+  /// The inward direction of the last hold (JogHold::inward), both axes
+  /// from one atomic word, so they always belong together.
+  std::array<double, 2> last_hold_inward() const;
   void Finish(JogEndReason reason);
 
  private:
@@ -197,7 +199,7 @@ class JogSession {
   std::atomic<bool> finished_{false};
   std::atomic<JogEndReason> end_reason_{JogEndReason::kNone};
   std::atomic<const char*> last_hold_{""};
-  std::atomic<double> last_inward_[2];
+  std::atomic<uint64_t> last_inward_{0};  // two floats: axis 0 low, 1 high
   std::atomic<int> hold_count_{0};
   bool was_held_ = false;  // the loop's
 };

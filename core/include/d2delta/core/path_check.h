@@ -17,10 +17,11 @@
 /// violation too ("cannot certify"): the check errs on the safe side.
 ///
 /// Edges the start is on (d2delta/core/edges.h): a constraint whose margin at
-/// the start is below its at-edge zone (and not more than its hold margin
-/// negative) is certified against a floor the path tolerance beyond the edge
-/// (or beyond the start, if that is outside): leaving an edge inward is
-/// always certified, however close the start is. A path that runs further
+/// the start is below its at-edge zone (and at most its hold margin beyond
+/// the edge) is certified against a floor the path
+/// tolerance beyond the edge (or beyond the start, if that is outside), and
+/// the path may not end further out than it started: leaving an edge inward
+/// is always certified, however close the start is. A path that runs further
 /// out from such an edge is refused, and the result names the edge and the
 /// inward direction. An edge the end is on (0 <= margin < zone) gets the
 /// path tolerance too, so a path to a point exactly on an edge is provable.
