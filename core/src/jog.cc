@@ -31,6 +31,8 @@ constexpr int kBrakeCheckEvery = 4;
 // Rounding allowance below a start value that is the floor (mm or rad): far
 // above IK(FK(q)) noise (1e-15), far below the path tolerance (1e-6).
 constexpr double kStartRounding = 1e-9;
+// Held cycles between refreshes of the way out (JogHold::inward).
+constexpr int kInwardRefreshCycles = 50;
 
 static_assert(internal::kNumConstraints == 9, "JogMotion::floor_ size");
 
@@ -253,8 +255,10 @@ void JogMotion::Step(double fraction1, double fraction2,
     hold_ = {};
   } else {
     // Brake: the cycle before proved this keeps every constraint. The way
-    // out is worked out when the edge held at changes (a few evaluations).
-    if (edge != inward_edge_) {
+    // out is worked out when the edge held at changes, and refreshed every
+    // kInwardRefreshCycles held cycles so that it describes where the jog
+    // comes to rest (a few evaluations each time).
+    if (edge != inward_edge_ || ++held_cycles_ % kInwardRefreshCycles == 0) {
       inward_edge_ = edge;
       InwardAxes(edge, inward_);
     }
@@ -341,15 +345,17 @@ void JogSession::Command(double fraction1, double fraction2, int64_t now_ns) {
 
 void JogSession::NoteHold(const JogHold& hold) {
   const bool held = hold.held && hold.constraint[0] != '\0';
-  if (held && (!was_held_ || hold.constraint != last_hold_.load())) {
-    // The edge and its way out, published together (a unit direction
-    // needs no more than float precision).
+  if (held) {
+    // The way out as one word (a unit direction needs no more than float
+    // precision), then the edge it belongs to.
     const float f[2] = {static_cast<float>(hold.inward[0]),
                         static_cast<float>(hold.inward[1])};
     uint64_t word = 0;
     std::memcpy(&word, f, sizeof(word));
     last_inward_.store(word, std::memory_order_release);
-    last_hold_.store(hold.constraint, std::memory_order_release);
+    if (!was_held_ || hold.constraint != last_hold_.load()) {
+      last_hold_.store(hold.constraint, std::memory_order_release);
+    }
     if (!was_held_) hold_count_.fetch_add(1, std::memory_order_acq_rel);
   }
   was_held_ = held;

@@ -80,6 +80,10 @@ def test_a_jog_held_at_the_edge_can_always_be_driven_back_by_a_line(
     inward = [float(v) for v in refused.value.metadata["inward"].split(",")]
     assert abs(math.hypot(*inward) - 1) < 1e-2
     assert inward[1] > 0, inward  # back up is inward from the lower edge
+    # The jog's way out describes where it came to rest: the same direction
+    # the refusal names there.
+    assert way_out.axis1 * inward[0] + way_out.axis2 * inward[1] > 0.999, \
+        (way_out, inward)
     assert "leaving it is free inward" in str(refused.value)
     assert robot.state().commanded_joints == before
 

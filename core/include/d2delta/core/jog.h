@@ -133,6 +133,7 @@ class JogMotion {
   // (a jog pushing at an edge alternates held and free).
   int inward_edge_ = -1;
   double inward_[2] = {0.0, 0.0};
+  int held_cycles_ = 0;
 };
 
 /// Shared between the service and the loop. Service side: Command, End.
