@@ -36,6 +36,17 @@ constexpr int kInwardRefreshCycles = 50;
 
 static_assert(internal::kNumConstraints == 9, "JogMotion::floor_ size");
 
+// FK of one joint pair, allocation-free (the loop's). False when the distal
+// links do not meet.
+bool ToolOf(const RobotGeometry& g, JointAngles q, ToolPoint* tool) {
+  BatchStatus status;
+  return ForwardKinematicsBatch(g, absl::MakeConstSpan(&q, 1),
+                                absl::MakeSpan(tool, 1),
+                                absl::MakeSpan(&status, 1))
+             .ok() &&
+         status == BatchStatus::kOk;
+}
+
 double Clamp1(double f) {
   return std::isfinite(f) ? std::clamp(f, -1.0, 1.0) : 0.0;
 }
@@ -101,14 +112,7 @@ bool JogMotion::Start(JointAngles joints) {
     axes[1].p = joints.theta4_rad;
   } else {
     ToolPoint tool;
-    BatchStatus status;
-    if (!ForwardKinematicsBatch(
-             *options_.geometry, absl::MakeConstSpan(&joints, 1),
-             absl::MakeSpan(&tool, 1), absl::MakeSpan(&status, 1))
-             .ok() ||
-        status != BatchStatus::kOk) {
-      return false;
-    }
+    if (!ToolOf(*options_.geometry, joints, &tool)) return false;
     axes[0].p = tool.x_mm;
     axes[1].p = tool.y_mm;
   }
@@ -120,10 +124,7 @@ bool JogMotion::Start(JointAngles joints) {
   // say), may not get worse, so the jog can drive out of it.
   ToolPoint tool{axes[0].p, axes[1].p};
   if (options_.mode == JogMode::kJoint) {
-    BatchStatus status;
-    (void)ForwardKinematicsBatch(
-        *options_.geometry, absl::MakeConstSpan(&joints, 1),
-        absl::MakeSpan(&tool, 1), absl::MakeSpan(&status, 1));
+    (void)ToolOf(*options_.geometry, joints, &tool);
   }
   const internal::PointState start = model_->Evaluate(tool);
   for (int k = 0; k < internal::kNumConstraints; ++k) {
@@ -191,12 +192,7 @@ bool JogMotion::Valid(const Axis* axes, JointAngles* joints, const char** which,
   ToolPoint tool{axes[0].p, axes[1].p};
   JointAngles q{axes[0].p, axes[1].p};
   if (options_.mode == JogMode::kJoint) {
-    BatchStatus status;
-    if (!ForwardKinematicsBatch(g, absl::MakeConstSpan(&q, 1),
-                                absl::MakeSpan(&tool, 1),
-                                absl::MakeSpan(&status, 1))
-             .ok() ||
-        status != BatchStatus::kOk) {
+    if (!ToolOf(g, q, &tool)) {
       *which = "assembly (the distal links do not meet)";
       return false;
     }
@@ -301,14 +297,8 @@ void JogMotion::InwardAxes(int edge, double out[2]) const {
   // differences through FK.
   constexpr double h = 1e-6;
   auto margin = [&](double d1, double d4) {
-    const JointAngles q{axis_[0].p + d1, axis_[1].p + d4};
     ToolPoint t;
-    BatchStatus status;
-    if (!ForwardKinematicsBatch(g, absl::MakeConstSpan(&q, 1),
-                                absl::MakeSpan(&t, 1),
-                                absl::MakeSpan(&status, 1))
-             .ok() ||
-        status != BatchStatus::kOk) {
+    if (!ToolOf(g, {axis_[0].p + d1, axis_[1].p + d4}, &t)) {
       return std::nan("");
     }
     return model_->Evaluate(t).g[c];
