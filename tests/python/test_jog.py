@@ -15,6 +15,12 @@ import pytest
 from conftest import BUILD, skip_or_fail
 
 JOG_SPEED_MM_PER_S = 25.0  # 10 % of 250 mm/s
+# The control period of the test server (motion.cycle_hz, default 1000). A
+# jog advances one period per loop cycle, so its speed per counted cycle is
+# exact, where its speed by the clock drops on a loaded machine whose loop
+# misses cycles (once 15.5 mm/s in CI): the cycle figure is gated, the
+# clock figure reported.
+CYCLE_S = 1e-3
 
 
 def d2ctl(server, *args, timeout=30):
@@ -34,6 +40,32 @@ def tool_at(robot):
     how long the state call took on a loaded machine."""
     s = robot.state()
     return s.tool.x_mm, s.tool.y_mm, s.time.ToNanoseconds() * 1e-9
+
+
+def tool_at_cycle(robot):
+    """(x_mm, y_mm, t_s, cycle): tool_at and the loop cycle it was
+    measured in (RobotState.cycle)."""
+    s = robot.state()
+    return (s.tool.x_mm, s.tool.y_mm, s.time.ToNanoseconds() * 1e-9,
+            s.cycle)
+
+
+def at_jog_speed(robot, timeout_s=3.0):
+    """tool_at_cycle once the tool moves along x at the jog speed (a
+    loaded machine's loop may have run fewer cycles than the clock says)."""
+    end = time.monotonic() + timeout_s
+    while robot.state().tool_velocity.vx_mm_per_s < \
+            0.99 * JOG_SPEED_MM_PER_S:
+        assert time.monotonic() < end, "the jog did not get to its speed"
+        time.sleep(0.01)
+    return tool_at_cycle(robot)
+
+
+def jog_speeds(a, b):
+    """(per cycle, by the clock) in mm/s between two tool_at_cycle samples
+    along x: the first gated, the second reported."""
+    dx = b[0] - a[0]
+    return dx / ((b[3] - a[3]) * CYCLE_S), dx / (b[2] - a[2])
 
 
 def wait_at_rest(robot, timeout_s=3.0):
@@ -78,16 +110,19 @@ def test_a_cartesian_jog_moves_at_the_jog_speed_while_fed(enabled):
     with robot.jog("cartesian") as jog:
         jog.set(1.0, 0.0)
         time.sleep(0.3)
-        xa, _, ta = tool_at(robot)
+        a = at_jog_speed(robot)
         time.sleep(0.4)
-        xb, yb, tb = tool_at(robot)
+        b = tool_at_cycle(robot)
+        yb = b[1]
         state = robot.state()
         assert state.active_jog_id != 0
         assert state.controller_state == 3  # MOVING
     result = jog.result
     assert result.end_reason == "client ended the jog"
-    speed = (xb - xa) / (tb - ta)  # both on the loop's clock
-    assert speed == pytest.approx(JOG_SPEED_MM_PER_S, rel=0.1)
+    per_cycle, by_clock = jog_speeds(a, b)
+    print(f"jog speed {per_cycle:.3f} mm/s per cycle, {by_clock:.3f} mm/s "
+          "by the loop's clock")
+    assert per_cycle == pytest.approx(JOG_SPEED_MM_PER_S, rel=0.02)
     assert yb == pytest.approx(y0, abs=0.05)  # along x only
     s = wait_at_rest(robot)
     assert s.tool.x_mm > x0 + 10
@@ -377,14 +412,22 @@ def test_a_unary_jog_session_moves_at_the_jog_speed_while_fed(enabled):
     jog = UnaryJog(robot, m.JOG_MODE_CARTESIAN)
     assert jog.deadman_s == pytest.approx(0.2)
     first = jog.feed(1.0, 0.0, 0.3)
-    xa, _, ta = tool_at(robot)
+    end = time.monotonic() + 3.0
+    while robot.state().tool_velocity.vx_mm_per_s < \
+            0.99 * JOG_SPEED_MM_PER_S:  # at_jog_speed, feeding meanwhile
+        assert time.monotonic() < end, "the jog did not get to its speed"
+        first += jog.feed(1.0, 0.0, 0.05)
+    a = tool_at_cycle(robot)
     replies = jog.feed(1.0, 0.0, 0.4)
-    xb, yb, tb = tool_at(robot)
+    b = tool_at_cycle(robot)
+    yb = b[1]
     assert robot.state().active_jog_id == jog.jog_id
     result = jog.end()
     assert result.end_reason == "client ended the jog"
-    speed = (xb - xa) / (tb - ta)
-    assert speed == pytest.approx(JOG_SPEED_MM_PER_S, rel=0.1)
+    per_cycle, by_clock = jog_speeds(a, b)
+    print(f"jog speed {per_cycle:.3f} mm/s per cycle, {by_clock:.3f} mm/s "
+          "by the loop's clock")
+    assert per_cycle == pytest.approx(JOG_SPEED_MM_PER_S, rel=0.02)
     assert yb == pytest.approx(y0, abs=0.05)
     s = wait_at_rest(robot)
     assert s.tool.x_mm > x0 + 10
