@@ -5,6 +5,9 @@
 # test calib_d2calib_links_no_grpc checks). docs/calibration.md.
 find_package(Ceres REQUIRED)
 find_package(yaml-cpp REQUIRED)
+# The JSON samples reader (strict JSON with each value's offset, for line
+# numbers): Debian's libjsoncpp-dev, target JsonCpp::JsonCpp.
+find_package(jsoncpp CONFIG REQUIRED)
 
 # d2delta::calibration_result: the result file's one writer and reader
 # (result_json.h), on the messages alone: what d2ctl links to read a result
@@ -24,7 +27,9 @@ add_library(d2delta_calibration
   src/parameters.cc
   src/options.cc
   src/yaml_util.cc
+  src/sample_check.cc
   src/samples.cc
+  src/samples_json.cc
   src/geometry_io.cc
   src/identifiability.cc
   src/progress.cc
@@ -49,7 +54,7 @@ target_include_directories(d2delta_calibration
 target_link_libraries(d2delta_calibration
   PUBLIC d2delta::core d2delta::calibration_result d2delta::proto_messages
          absl::status absl::statusor absl::strings
-  PRIVATE Ceres::ceres yaml-cpp absl::str_format)
+  PRIVATE Ceres::ceres yaml-cpp JsonCpp::JsonCpp absl::str_format)
 d2delta_target_warnings(d2delta_calibration)
 
 add_executable(d2calib tools/d2calib_main.cc)
@@ -57,7 +62,7 @@ target_link_libraries(d2calib PRIVATE d2delta::calibration CLI11::CLI11)
 d2delta_target_warnings(d2calib)
 
 # Exported as d2delta::calibration (find_package(d2delta)). The library is
-# static, so its private Ceres and yaml-cpp stay link dependencies of its
+# static, so its private Ceres, yaml-cpp and jsoncpp stay link dependencies of its
 # users: d2deltaConfig.cmake finds them. Only the public headers
 # (include/d2delta/calibration) are installed, not src/.
 install(TARGETS d2delta_calibration_result d2delta_calibration d2calib EXPORT d2deltaTargets

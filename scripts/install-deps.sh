@@ -14,7 +14,7 @@ packages=(
   # Core and server libraries
   libabsl-dev libeigen3-dev libceres-dev
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc grpc-proto
-  libyaml-cpp-dev libcli11-dev
+  libyaml-cpp-dev libjsoncpp-dev libcli11-dev
   # TLS, token hashing (OpenSSL), the /metrics endpoint (cpp-httplib), and
   # the certificates the security tests make (openssl)
   libssl-dev libcpp-httplib-dev openssl

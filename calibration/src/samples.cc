@@ -12,54 +12,22 @@
 #include "absl/strings/str_format.h"
 #include "d2delta/util/csv_table.h"
 #include "d2delta/util/error_info.h"
-#include "yaml_util.h"
+#include "sample_check.h"
 
 namespace d2delta::calibration {
 namespace {
 
+using internal::CheckSample;
+using internal::kColumnCount;
+using internal::kColumnNames;
+using internal::kSigma;
+using internal::kTheta1;
+using internal::kTheta4;
+using internal::kX;
+using internal::kY;
+using internal::SampleErrors;
+
 constexpr char kExpectedHeader[] = "theta1_rad,theta4_rad,x_mm,y_mm[,sigma_mm]";
-
-enum Column { kTheta1 = 0, kTheta4, kX, kY, kSigma, kColumnCount };
-constexpr const char* kColumnNames[kColumnCount] = {"theta1_rad", "theta4_rad",
-                                                    "x_mm", "y_mm", "sigma_mm"};
-
-// The error listing every bad line of a samples file.
-util::LineErrors SampleErrors(absl::string_view source,
-                              const SampleReadOptions& options) {
-  util::LineErrorsOptions o;
-  o.max_listed = options.max_listed_errors;
-  o.error_field = "samples";
-  return util::LineErrors(source, o);
-}
-
-// Checks one parsed sample's values; appends each problem to `errors`.
-// @return true when there was none.
-bool CheckSample(const Sample& s, bool sigma_present, int line,
-                 absl::string_view label, util::LineErrors* errors) {
-  bool ok = true;
-  const struct {
-    const char* name;
-    double value;
-    bool check;
-  } values[] = {{"theta1_rad", s.joints.theta1_rad, true},
-                {"theta4_rad", s.joints.theta4_rad, true},
-                {"x_mm", s.measured.x_mm, s.measured_valid},
-                {"y_mm", s.measured.y_mm, s.measured_valid}};
-  for (const auto& v : values) {
-    if (v.check && !std::isfinite(v.value)) {
-      errors->Add(
-          line, absl::StrCat(label, v.name, " = ", v.value, " is not finite"));
-      ok = false;
-    }
-  }
-  if (sigma_present && !(std::isfinite(s.sigma_mm) && s.sigma_mm > 0.0)) {
-    errors->Add(line, absl::StrCat(label, "sigma_mm = ", s.sigma_mm,
-                                   " must be finite and > 0 (or left out for "
-                                   "the default)"));
-    ok = false;
-  }
-  return ok;
-}
 
 std::string FormatNumber(double v) { return absl::StrFormat("%.17g", v); }
 
@@ -166,96 +134,6 @@ absl::StatusOr<std::vector<Sample>> ParseSamplesCsv(
     return util::WithErrorInfo(absl::InvalidArgumentError(absl::StrCat(
                                    source, ": no samples after the header")),
                                util::kReasonInvalidValue, "samples");
-  }
-  return samples;
-}
-
-absl::StatusOr<std::vector<Sample>> ParseSamplesJson(
-    absl::string_view text, absl::string_view source,
-    const SampleReadOptions& options) {
-  absl::StatusOr<YAML::Node> root = internal::ParseYamlText(text, source);
-  if (!root.ok()) return root.status();
-  YAML::Node list = *root;
-  if (root->IsMap()) {
-    static const char* const kTop[] = {"samples", nullptr};
-    if (absl::Status s = internal::CheckKeys(*root, kTop, source, "the file");
-        !s.ok()) {
-      return s;
-    }
-    list = (*root)["samples"];
-  }
-  if (!list.IsSequence()) {
-    return util::WithErrorInfo(
-        absl::InvalidArgumentError(absl::StrCat(
-            internal::Where(source, list),
-            ": expected an array of samples or {\"samples\": [...]}")),
-        util::kReasonInvalidValue, "samples");
-  }
-  util::LineErrors errors = SampleErrors(source, options);
-  std::vector<Sample> samples;
-  static const char* const kKeys[] = {"theta1_rad", "theta4_rad", "x_mm",
-                                      "y_mm",       "sigma_mm",   nullptr};
-  for (size_t i = 0; i < list.size(); ++i) {
-    const YAML::Node item = list[i];
-    const int line = internal::LineOf(item);
-    const std::string label =
-        absl::StrCat("sample ", i, line > 0 ? "" : " (line unknown)");
-    if (!item.IsMap()) {
-      errors.Add(line, absl::StrCat(label, ": not an object"));
-      continue;
-    }
-    bool ok = true;
-    for (const auto& kv : item) {
-      bool known = false;
-      for (const char* const* k = kKeys; *k != nullptr; ++k) {
-        known = known || kv.first.Scalar() == *k;
-      }
-      if (!known) {
-        errors.Add(line, absl::StrCat(label, ": unknown key '",
-                                      kv.first.Scalar(), "'"));
-        ok = false;
-      }
-    }
-    double value[kColumnCount] = {0.0, 0.0, 0.0, 0.0, 0.0};
-    bool present[kColumnCount] = {false, false, false, false, false};
-    for (int k = 0; k < kColumnCount; ++k) {
-      const YAML::Node n = item[kColumnNames[k]];
-      if (!n.IsDefined() || n.IsNull()) continue;
-      present[k] = true;
-      if (!internal::ScalarToDouble(n, &value[k])) {
-        errors.Add(line,
-                   absl::StrCat(label, ": ", kColumnNames[k], " = '",
-                                n.IsScalar() ? n.Scalar() : "(not a number)",
-                                "' is not a number"));
-        ok = false;
-      }
-    }
-    const bool unmeasured = !present[kX] && !present[kY];
-    for (int k = 0; k < kSigma; ++k) {
-      if (present[k]) continue;
-      if (options.allow_unmeasured && unmeasured && (k == kX || k == kY))
-        continue;
-      errors.Add(line,
-                 absl::StrCat(label, ": ", kColumnNames[k], " is missing"));
-      ok = false;
-    }
-    if (!ok) continue;
-    Sample s;
-    s.line = line;
-    s.joints = {value[kTheta1], value[kTheta4]};
-    s.measured = {value[kX], value[kY]};
-    s.measured_valid = !unmeasured;
-    s.sigma_mm = present[kSigma] ? value[kSigma] : 0.0;
-    if (CheckSample(s, present[kSigma], line, absl::StrCat(label, ": "),
-                    &errors)) {
-      samples.push_back(s);
-    }
-  }
-  if (!errors.empty()) return errors.ToStatus();
-  if (samples.empty()) {
-    return util::WithErrorInfo(
-        absl::InvalidArgumentError(absl::StrCat(source, ": no samples")),
-        util::kReasonInvalidValue, "samples");
   }
   return samples;
 }

@@ -1,8 +1,8 @@
 #ifndef D2DELTA_CALIBRATION_SRC_YAML_UTIL_H_
 #define D2DELTA_CALIBRATION_SRC_YAML_UTIL_H_
 
-// Internal: reading YAML and JSON (JSON is read as YAML, of which it is a
-// subset here) with yaml-cpp, with strict numbers and line numbers.
+// Internal: reading YAML (the fit config) with yaml-cpp, with strict numbers
+// and line numbers. JSON is read by a JSON parser (samples_json.cc).
 
 #include <yaml-cpp/yaml.h>
 

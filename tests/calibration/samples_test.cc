@@ -224,6 +224,67 @@ TEST(SamplesJsonTest, SyntaxAndShapeErrors) {
   EXPECT_FALSE(ParseSamplesJson("[]", "x.json").ok());
 }
 
+// The reader is a JSON parser, not a YAML one: what YAML would also read
+// (unquoted keys, comments, single quotes, trailing commas, special floats)
+// is a syntax error with its line and column, a key given twice is refused,
+// and a quoted number is a string.
+TEST(SamplesJsonTest, StrictJsonOnly) {
+  const std::string sample = "\"theta4_rad\": 0.2, \"x_mm\": 1, \"y_mm\": 2}";
+  struct Case {
+    std::string text;
+    const char* expected;
+  } cases[] = {
+      {"[{theta1_rad: 0.1, " + sample + "]", "x.json:1:3: "},
+      {"[\n# a comment\n{\"theta1_rad\": 0.1, " + sample + "]", "x.json:2:1: "},
+      {"[{'theta1_rad': 0.1, " + sample + "]", "x.json:1:3: "},
+      {"[{\"theta1_rad\": 0.1, " + sample + ",]", "x.json:1:"},
+      {"[{\"theta1_rad\": NaN, " + sample + "]", "x.json:1:17: "},
+      {"[{\"theta1_rad\": .inf, " + sample + "]", "x.json:1:17: "},
+      {"[{\"theta1_rad\": 0.1,\n  \"theta1_rad\": 0.2, " + sample + "]",
+       "x.json:2:3: Duplicate key: 'theta1_rad'"},
+  };
+  for (const Case& c : cases) {
+    const auto s = ParseSamplesJson(c.text, "x.json");
+    ASSERT_FALSE(s.ok()) << c.text;
+    EXPECT_EQ(s.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_NE(std::string(s.status().message()).find(c.expected),
+              std::string::npos)
+        << c.text << "\n -> " << s.status();
+  }
+  const auto quoted =
+      ParseSamplesJson("[{\"theta1_rad\": \"0.1\", " + sample + "]", "q.json");
+  ASSERT_FALSE(quoted.ok());
+  EXPECT_NE(std::string(quoted.status().message())
+                .find("line 1: sample 0: theta1_rad = '0.1' is not a number"),
+            std::string::npos)
+      << quoted.status();
+  // A number beyond double range is refused where it stands.
+  const auto huge = ParseSamplesJson(
+      "[{\"theta1_rad\": 0.1, \"theta4_rad\": 0.2, \"x_mm\": 1e400, "
+      "\"y_mm\": 2}]",
+      "h.json");
+  ASSERT_FALSE(huge.ok());
+  EXPECT_NE(std::string(huge.status().message())
+                .find("h.json:1:49: '1e400' is not a number"),
+            std::string::npos)
+      << huge.status();
+  // Valid JSON in any layout: tabs, no spaces, CRLF, exponents, null as
+  // left out (sigma_mm), unmeasured poses when allowed.
+  const auto tight = ParseSamplesJson(
+      "[\r\n\t{\"theta1_rad\":1E-1,\"theta4_rad\":-2e-1,\"x_mm\":3.5,"
+      "\"y_mm\":-130.25,\"sigma_mm\":null},\r\n\t{\"theta1_rad\":0,"
+      "\"theta4_rad\":0}\r\n]",
+      "t.json", SampleReadOptions{true, 20});
+  ASSERT_TRUE(tight.ok()) << tight.status();
+  ASSERT_EQ(tight->size(), 2u);
+  EXPECT_EQ((*tight)[0].joints.theta1_rad, 0.1);
+  EXPECT_EQ((*tight)[0].joints.theta4_rad, -0.2);
+  EXPECT_EQ((*tight)[0].sigma_mm, 0.0);
+  EXPECT_EQ((*tight)[0].line, 2);
+  EXPECT_EQ((*tight)[1].line, 3);
+  EXPECT_FALSE((*tight)[1].measured_valid);
+}
+
 TEST(SamplesFileTest, ChoosesTheReaderByExtensionAndReportsMissingFiles) {
   const std::string dir = ::testing::TempDir();
   const std::string csv = dir + "/calib_samples_test.csv";
