@@ -99,3 +99,6 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/d2deltaConfigVersion.cmak
 install(FILES ${PROJECT_BINARY_DIR}/d2deltaConfig.cmake
               ${PROJECT_BINARY_DIR}/d2deltaConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/d2delta)
+# The licence travels with the package (Apache-2.0, docs/releasing.md);
+# d2deltaConfig.cmake names it in d2delta_LICENSE.
+install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/d2delta)

@@ -1,5 +1,5 @@
-# The wheel ships no top-level `google` package (docs/design.md, "The
-# Python wheel and google.rpc"): a consumer that also has
+# The wheel ships no top-level `google` package (docs/dev/design.md, "The
+# Python SDK 1.0"): a consumer that also has
 # googleapis-common-protos would get overwritten files, or "File already
 # exists in database" when both copies register google/rpc/status.proto.
 # So the generated google/rpc modules move into d2delta/_google_rpc, and

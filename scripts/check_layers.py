@@ -15,6 +15,9 @@ KINDS = [
      "proto"),
     (r"^yaml-cpp/", "yaml"),
     (r"^d2delta/util/", "util"),
+    # The simulated robot's class lives in core (core's own tests use it),
+    # but to the layers above it is a concrete backend like the others.
+    (r"^d2delta/core/sim_backend\.h$", "sim backend"),
     (r"^d2delta/core/", "core"),
     (r"^d2delta/(sim|modbus)/", "backend"),
     (r"^d2delta/backends/", "builtin"),
@@ -43,10 +46,13 @@ FORBIDDEN = {
                     "client"},
     "proto/yaml": {"grpc", "core", "backend", "builtin", "calibration",
                    "runtime", "server", "client"},
-    "runtime": {"grpc", "backend", "server", "client"},
-    "server": {"backend", "client"},
-    "client": {"core", "backend", "builtin", "config_yaml", "runtime",
-               "server"},
+    "runtime": {"grpc", "backend", "sim backend", "server", "client"},
+    "server": {"backend", "sim backend", "client"},
+    "client": {"core", "backend", "sim backend", "builtin", "config_yaml",
+               "runtime", "server"},
+    # d2fuzz drives a server through its API and hooks only.
+    "tests/fuzz": {"backend", "sim backend", "builtin", "calibration",
+                   "client"},
     "tests/runtime": {"grpc", "server", "client"},
 }
 # d2delta::calibration's Ceres code is not the client's: only the result's

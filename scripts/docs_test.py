@@ -28,8 +28,8 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from docstest import (links, netns, run_bash, run_python, run_ts,  # noqa: E402
-                       ts_package, workdir)
+from docstest import (  # noqa: E402
+    links, netns, run_bash, run_cpp, run_python, run_ts, ts_package, workdir)
 from docstest.fences import RUN_LANGUAGES, MarkerError, read_blocks  # noqa: E402
 from docstest.server import Server, ServerError  # noqa: E402
 
@@ -116,6 +116,8 @@ def run_language(lang, blocks, build_dir, env, cwd, python):
         return run_bash.run_page(blocks, env, cwd)
     if lang == "python":
         return run_python.run_page(blocks, python, env, cwd)
+    if lang == "cpp":
+        return run_cpp.run_page(blocks, build_dir, env, cwd)
     return run_ts.run_page(blocks, ROOT, build_dir, env, cwd)
 
 

@@ -14,7 +14,7 @@ info string (docs/dev/testing.md, "The docs test"):
 import dataclasses
 import re
 
-RUN_LANGUAGES = ("bash", "python", "ts")
+RUN_LANGUAGES = ("bash", "python", "ts", "cpp")
 _FENCE = re.compile(r"^(\s*)(```+|~~~+)(.*)$")
 _EXIT = re.compile(r"^exit=(\d+)$")
 

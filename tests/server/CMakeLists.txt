@@ -4,7 +4,7 @@ d2delta_add_test(server_test server_test.cc d2delta::server d2delta::client)
 d2delta_add_realtime_test(motion_service_test motion_service_test.cc d2delta::server
                           d2delta::sim)
 # The same tests again on the recording backend of the test tree (one
-# registration line, tests/server/recording_backend.h): every backend the
+# registration line, tests/runtime/recording_backend.h): every backend the
 # server does not know plugs in the same way.
 gtest_discover_tests(motion_service_test DISCOVERY_TIMEOUT 60
                      TEST_PREFIX "recording."

@@ -1,7 +1,7 @@
 """google.rpc's Status and ErrorInfo messages, wherever they come from.
 
-The wheel ships no top-level `google` package (docs/design.md, "The Python
-wheel and google.rpc"): when googleapis-common-protos is installed, its
+The wheel ships no top-level `google` package (docs/dev/design.md, "The Python
+SDK 1.0"): when googleapis-common-protos is installed, its
 google.rpc modules are the ones registered in protobuf's descriptor pool, and
 we use them; a second registration of google/rpc/status.proto with other
 bytes would fail ("File already exists in database"). Otherwise our private
