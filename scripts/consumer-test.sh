@@ -15,6 +15,12 @@ if grep -rl -e "$ROOT" "$prefix/lib/cmake/d2delta"; then
   echo "the installed package config names the source or build tree" >&2
   exit 1
 fi
+# The licence travels with the package and its config names it.
+if ! cmp -s "$ROOT/LICENSE" "$prefix/share/doc/d2delta/LICENSE" ||
+   ! grep 'd2delta_LICENSE "Apache-2.0"' "$prefix/lib/cmake/d2delta/d2deltaConfig.cmake" >/dev/null; then
+  echo "the installed package lacks share/doc/d2delta/LICENSE or d2delta_LICENSE" >&2
+  exit 1
+fi
 version="$(cat "$ROOT/VERSION")"
 D2DELTA_SERVER_BIN="$prefix/bin/d2deltad" start_server
 googleapis="$(sed -n 's/^D2DELTA_GOOGLEAPIS_DIR:PATH=//p' "$BUILD_DIR/CMakeCache.txt")"
