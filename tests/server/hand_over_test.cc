@@ -243,19 +243,25 @@ TEST_F(HandOverTest, EnablesWaitingForAHeldLoopLeaveFkAndStopFree) {
   FireMoves(kMovers, &flight, &refused);
   ASSERT_TRUE(refused.AwaitCount(kMovers));
   EXPECT_EQ(refused.code(grpc::StatusCode::FAILED_PRECONDITION), kMovers);
-  // Each Enable waits for an IDLE that cannot come while the loop is held
-  // (before issue 16, each held an RPC thread for up to 0.5 s).
+  // Each of 64 Enables waits for an IDLE that cannot come while the loop is
+  // held (before issue 16, each held an RPC thread for up to 0.5 s: two
+  // such calls stalled every other RPC on a 2-core machine).
+  constexpr int kHeldEnables = 64;
   Answers enables;
-  FireEnables(4 * kEnablers, &flight, &enables);
+  FireEnables(kHeldEnables, &flight, &enables);
   EXPECT_EQ(ForwardKinematicsCalls(), 20);
+  // How many still waited when the Stop was sent depends on the machine
+  // (each gives up after 0.5 s of the runtime's clock): reported.
+  RecordProperty("enables_waiting_at_stop",
+                 kHeldEnables - enables.count());
   ExpectStopGetsThrough();
   gate_.Release();
   // Each Enable is answered: OK once the loop took the request, UNAVAILABLE
   // if 0.5 s passed first (how many of each depends on the machine).
-  ASSERT_TRUE(enables.AwaitCount(4 * kEnablers));
+  ASSERT_TRUE(enables.AwaitCount(kHeldEnables));
   EXPECT_EQ(enables.code(grpc::StatusCode::OK) +
                 enables.code(grpc::StatusCode::UNAVAILABLE),
-            4 * kEnablers);
+            kHeldEnables);
 }
 
 }  // namespace
