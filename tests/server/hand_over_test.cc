@@ -252,8 +252,7 @@ TEST_F(HandOverTest, EnablesWaitingForAHeldLoopLeaveFkAndStopFree) {
   EXPECT_EQ(ForwardKinematicsCalls(), 20);
   // How many still waited when the Stop was sent depends on the machine
   // (each gives up after 0.5 s of the runtime's clock): reported.
-  RecordProperty("enables_waiting_at_stop",
-                 kHeldEnables - enables.count());
+  RecordProperty("enables_waiting_at_stop", kHeldEnables - enables.count());
   ExpectStopGetsThrough();
   gate_.Release();
   // Each Enable is answered: OK once the loop took the request, UNAVAILABLE
