@@ -146,6 +146,8 @@ absl::StatusOr<GeometryVersion> GeometryVersions::Apply(
   if (absl::Status s = internal::WriteFileAtomically(
           dir_ + "/" + kStateGeometryFile, Json(ToProto(spec)));
       !s.ok()) {
+    // Not applied: a restart must not list it as a version.
+    fs::remove(VersionFile(dir_, v.version), ec);
     return s;
   }
   store_->Set(*g, absl::StrCat(dir_, "/", kStateGeometryFile, " (v", v.version,

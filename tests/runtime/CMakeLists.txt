@@ -13,4 +13,6 @@ d2delta_add_test(state_files_test state_files_test.cc d2delta::runtime)
 target_compile_definitions(state_files_test PRIVATE
   D2DELTA_RUNTIME_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 d2delta_add_test(ticker_test ticker_test.cc d2delta::runtime)
+d2delta_add_test(geometry_versions_test geometry_versions_test.cc
+                 d2delta::runtime)
 d2delta_add_test(request_ids_test request_ids_test.cc d2delta::runtime)
