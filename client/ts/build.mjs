@@ -5,7 +5,8 @@
 //      relative ("./gen/"), so the package carries its generated code;
 //   2. tsc (strict) compiles the stage to OUT_DIR/dist: JavaScript for
 //      Node 20 and bundlers, with .d.ts;
-//   3. package.json, README.md and the repository's LICENSE beside it;
+//   3. package.json (with VERSION as its version), README.md and the
+//      repository's LICENSE beside it;
 //      `npm pack` makes the tarball a user installs.
 // The build calls it (web/CMakeLists.txt) after generating the code.
 //
@@ -23,11 +24,15 @@ const out = resolve(process.argv[2] ?? join(root, "build", "ts", "package"));
 const gen = resolve(process.argv[3] ?? join(root, "build", "ts", "gen"));
 const stage = join(dirname(out), "package-stage");
 
+// The version is VERSION's, written into the packed manifest: the source
+// manifest has none, so there is no second place to keep in step.
 const version = readFileSync(join(root, "VERSION"), "utf8").trim();
-const manifest = JSON.parse(readFileSync(join(here, "package.json"), "utf8"));
-if (manifest.version !== version) {
-  throw new Error(`client/ts/package.json version = ${manifest.version} must equal VERSION = ${version}`);
+const source = JSON.parse(readFileSync(join(here, "package.json"), "utf8"));
+if ("version" in source) {
+  throw new Error(`client/ts/package.json has a version (${source.version}): the package's is VERSION's (${version})`);
 }
+const { name, ...rest } = source;
+const manifest = { name, version, ...rest };
 
 // A fresh stage and output each time: a removed source must not linger.
 for (const dir of [stage, out]) rmSync(dir, { recursive: true, force: true });

@@ -7,12 +7,17 @@ import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
 import { readFileSync } from "node:fs";
 import { join } from "node:path";
-import { ROOT, TARBALL, VERSION, compileInProject, consumerProject, skipUnlessBuilt } from "./package.mjs";
+import { PACKAGE, ROOT, TARBALL, VERSION, compileInProject, consumerProject, skipUnlessBuilt } from "./package.mjs";
 
-const manifest = JSON.parse(readFileSync(join(ROOT, "client", "ts", "package.json"), "utf8"));
+const source = JSON.parse(readFileSync(join(ROOT, "client", "ts", "package.json"), "utf8"));
+const skipPackage = skipUnlessBuilt(["package"]);
 
-test("package.json: the version is VERSION's, the licence the repository's", () => {
+test("package.json: the version is VERSION's, the licence the repository's", { skip: skipPackage }, () => {
+  // One version source: the source manifest has none, the packed one VERSION's.
+  assert.equal(source.version, undefined);
+  const manifest = JSON.parse(readFileSync(join(PACKAGE, "package.json"), "utf8"));
   assert.equal(manifest.version, VERSION);
+  assert.deepEqual({ ...manifest, version: undefined }, { ...source, version: undefined });
   assert.equal(manifest.license, "Apache-2.0");
   assert.match(readFileSync(join(ROOT, "LICENSE"), "utf8"), /Apache License\s+Version 2\.0/);
   assert.equal(manifest.name, "@d2delta/client");
@@ -40,7 +45,7 @@ describe("the tarball", { skip: skipUnlessBuilt(["package"]) }, () => {
 
   test("imports nothing outside itself but its dependencies", () => {
     const dir = consumerProject();
-    const deps = new Set(Object.keys(manifest.dependencies));
+    const deps = new Set(Object.keys(source.dependencies));
     const js = execFileSync("find", [join(dir, "node_modules", "@d2delta", "client", "dist"), "-name", "*.js"],
       { encoding: "utf8" }).trim().split("\n");
     for (const file of js) {

@@ -1,8 +1,8 @@
 // @d2delta/client/node: everything of @d2delta/client plus transports over
 // Node's http2 (@connectrpc/connect-node), the native gRPC protocol among
-// them, with the defaults of d2ctl: D2DELTA_TARGET (gRPC, else
-// 127.0.0.1:50051), D2DELTA_HTTP_URL (Connect, else http://127.0.0.1:8080),
-// D2DELTA_TOKEN, and for gRPC over TLS D2DELTA_TLS_CA, D2DELTA_TLS_CERT,
+// them, reading the environment d2ctl reads: D2DELTA_TARGET (gRPC, else
+// 127.0.0.1:50051), and D2DELTA_HTTP_URL (Connect, the default, else
+// http://127.0.0.1:8080), D2DELTA_TOKEN, and for gRPC over TLS D2DELTA_TLS_CA, D2DELTA_TLS_CERT,
 // D2DELTA_TLS_KEY, D2DELTA_TLS_SERVER_NAME (docs/security.md). A module of
 // its own so that a browser bundle never pulls node:http2.
 import { readFileSync } from "node:fs";
@@ -38,10 +38,37 @@ export interface NodeTransportOptions {
   /** Connect: application/proto instead of JSON (default false). */
   binary?: boolean;
   interceptors?: Interceptor[];
+  /**
+   * Deadline of each unary call that sets none itself, s (default 10, as
+   * the Python and C++ clients' and d2ctl's; 0: none). Streams (state
+   * feed, jog) get no total deadline.
+   */
+  timeoutS?: number;
 }
 
 export const DEFAULT_HTTP_URL = "http://127.0.0.1:8080";
 export const DEFAULT_TARGET = "127.0.0.1:50051";
+/** The unary deadline of createTransport(), s (d2ctl's --timeout, Python's connect()). */
+export const DEFAULT_TIMEOUT_S = 10;
+
+/**
+ * `inner` with a deadline on each unary call that has none: a call to a
+ * server that stopped answering fails with DEADLINE_EXCEEDED instead of
+ * hanging. A transport-wide defaultTimeoutMs would cut streams too.
+ */
+export function withUnaryDeadline(inner: Transport, timeoutS: number): Transport {
+  if (!(Number.isFinite(timeoutS) && timeoutS >= 0)) {
+    throw new RangeError(`timeoutS = ${timeoutS} must be a finite number >= 0 (0: no deadline)`);
+  }
+  if (timeoutS === 0) return inner;
+  const timeoutMs = Math.round(timeoutS * 1000);
+  return {
+    unary: (method, signal, callTimeoutMs, header, message, contextValues) =>
+      inner.unary(method, signal, callTimeoutMs ?? timeoutMs, header, message, contextValues),
+    stream: (method, signal, callTimeoutMs, header, input, contextValues) =>
+      inner.stream(method, signal, callTimeoutMs, header, input, contextValues),
+  };
+}
 
 function env(name: string): string | undefined {
   const v = process.env[name];
@@ -87,6 +114,10 @@ function tlsFromEnv(): TlsOptions | undefined {
  * listener refuses (501: a body needs its Content-Length, docs/http.md).
  */
 export function createTransport(options: NodeTransportOptions = {}): Transport {
+  return withUnaryDeadline(createTransportWithoutDeadline(options), options.timeoutS ?? DEFAULT_TIMEOUT_S);
+}
+
+function createTransportWithoutDeadline(options: NodeTransportOptions): Transport {
   const token = options.token ?? env("D2DELTA_TOKEN") ?? "";
   const extra = options.interceptors ? { interceptors: options.interceptors } : {};
   const protocol = options.protocol ?? "connect";
