@@ -156,8 +156,8 @@ int Interactive(Client& client, JogStream* jog, const JogArgs& a,
         "jog: stdin is not a terminal; give --axis1/--axis2 --for S"));
   }
   std::printf(
-      "jogging (%s%s): arrows move while held, space stops, 1-9/0 speed "
-      "10-100 %%, q quits\n",
+      "jogging (%s%s): arrows move while held, space stops, 1-9/0 fraction "
+      "0.1-1 of the jog speed, q quits\n",
       cartesian ? "cartesian" : "joint: left/right theta1, up/down theta4",
       a.frame.empty() ? "" : absl::StrCat(", frame ", a.frame).c_str());
   std::fflush(stdout);
