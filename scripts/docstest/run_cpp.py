@@ -5,9 +5,9 @@ program runs in the page's working directory against the docs' server."""
 
 import os
 import shutil
-import subprocess
 import tempfile
 
+from . import process
 from .report import Failure
 
 TIMEOUT_S = 300
@@ -24,17 +24,7 @@ target_link_libraries(block{i} PRIVATE d2delta::client)
 
 
 def _run(cmd, cwd, env):
-    try:
-        done = subprocess.run(cmd, cwd=cwd, env=env, stdin=subprocess.DEVNULL,
-                              stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT, text=True,
-                              errors="replace", timeout=TIMEOUT_S)
-        return done.returncode, done.stdout
-    except subprocess.TimeoutExpired as e:
-        out = e.stdout or ""
-        if isinstance(out, bytes):
-            out = out.decode(errors="replace")
-        return None, out + f"\n(took more than {TIMEOUT_S} s)"
+    return process.run(cmd, cwd, env, TIMEOUT_S)
 
 
 def run_page(blocks, build_dir, env, cwd):

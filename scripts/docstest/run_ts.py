@@ -6,10 +6,9 @@ esbuild (Node 20 does not run .ts) and run with node."""
 import json
 import os
 import re
-import subprocess
 import tempfile
 
-from . import ts_package
+from . import process, ts_package
 from .report import Failure
 
 TIMEOUT_S = 300
@@ -40,14 +39,7 @@ def _tsconfig(paths):
 
 
 def _run(cmd, cwd, env):
-    try:
-        done = subprocess.run(cmd, cwd=cwd, env=env, stdin=subprocess.DEVNULL,
-                              stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT, text=True,
-                              errors="replace", timeout=TIMEOUT_S)
-        return done.returncode, done.stdout
-    except subprocess.TimeoutExpired:
-        return None, f"took more than {TIMEOUT_S} s"
+    return process.run(cmd, cwd, env, TIMEOUT_S)
 
 
 def run_page(blocks, root, build_dir, env, cwd):
