@@ -30,8 +30,8 @@ KINDS = [
 
 # Folder -> the kinds it must not include.
 FORBIDDEN = {
-    "util": {"grpc", "proto", "yaml", "core", "backend", "builtin",
-             "calibration", "config_yaml", "runtime", "server", "client"},
+    "util": {"grpc", "proto", "yaml", "core", "backend", "sim backend",
+             "builtin", "calibration", "config_yaml", "runtime", "server", "client"},
     "core/include": {"grpc", "proto", "yaml", "backend", "builtin",
                      "calibration", "config_yaml", "runtime", "server",
                      "client"},
@@ -42,10 +42,10 @@ FORBIDDEN = {
                           "server", "client"},
     "core/backends/modbus": {"grpc", "builtin", "calibration", "runtime",
                              "server", "client"},
-    "calibration": {"grpc", "backend", "builtin", "runtime", "server",
-                    "client"},
-    "proto/yaml": {"grpc", "core", "backend", "builtin", "calibration",
-                   "runtime", "server", "client"},
+    "calibration": {"grpc", "backend", "sim backend", "builtin", "runtime",
+                    "server", "client"},
+    "proto/yaml": {"grpc", "core", "backend", "sim backend", "builtin",
+                   "calibration", "runtime", "server", "client"},
     "runtime": {"grpc", "backend", "sim backend", "server", "client"},
     "server": {"backend", "sim backend", "client"},
     "client": {"core", "backend", "sim backend", "builtin", "config_yaml",

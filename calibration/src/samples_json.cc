@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/strip.h"
 #include "d2delta/calibration/samples.h"
 #include "d2delta/util/error_info.h"
 #include "sample_check.h"
@@ -80,15 +81,22 @@ std::string Shown(const Json::Value& value) {
 absl::StatusOr<std::vector<Sample>> ParseSamplesJson(
     absl::string_view text, absl::string_view source,
     const SampleReadOptions& options) {
+  // A UTF-8 BOM is accepted, as by the CSV reader; dropped here so that
+  // jsoncpp's offsets are offsets into `text`.
+  absl::ConsumePrefix(&text, "\xEF\xBB\xBF");
   Json::CharReaderBuilder builder;
   Json::CharReaderBuilder::strictMode(&builder.settings_);
   const std::unique_ptr<Json::CharReader> reader(builder.newCharReader());
   Json::Value root;
   std::string parse_errors;
-  if (!reader->parse(text.data(), text.data() + text.size(), &root,
-                     &parse_errors)) {
-    return InvalidSamples(SyntaxError(source, parse_errors));
+  bool parsed = false;
+  try {
+    parsed = reader->parse(text.data(), text.data() + text.size(), &root,
+                           &parse_errors);
+  } catch (const Json::Exception& e) {  // nesting beyond its stack limit
+    return InvalidSamples(absl::StrCat(source, ": ", e.what()));
   }
+  if (!parsed) return InvalidSamples(SyntaxError(source, parse_errors));
   const LineIndex lines(text);
   Json::Value list = root;
   if (root.isObject()) {

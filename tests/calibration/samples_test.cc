@@ -258,16 +258,35 @@ TEST(SamplesJsonTest, StrictJsonOnly) {
                 .find("line 1: sample 0: theta1_rad = '0.1' is not a number"),
             std::string::npos)
       << quoted.status();
-  // A number beyond double range is refused where it stands.
+  // A number beyond double range is refused, on its line: jsoncpp 1.9.5
+  // (Debian 12) calls it no number, later versions read infinity, which the
+  // sample check refuses.
   const auto huge = ParseSamplesJson(
       "[{\"theta1_rad\": 0.1, \"theta4_rad\": 0.2, \"x_mm\": 1e400, "
       "\"y_mm\": 2}]",
       "h.json");
   ASSERT_FALSE(huge.ok());
-  EXPECT_NE(std::string(huge.status().message())
-                .find("h.json:1:49: '1e400' is not a number"),
-            std::string::npos)
+  const std::string huge_message(huge.status().message());
+  EXPECT_TRUE(
+      huge_message.find("h.json:1:49: '1e400' is not a number") !=
+          std::string::npos ||
+      huge_message.find("line 1: sample 0: x_mm = inf is not finite") !=
+          std::string::npos)
       << huge.status();
+  // A BOM is skipped and lines still count from the file's first.
+  const auto bom = ParseSamplesJson(
+      "\xEF\xBB\xBF[\n{\"theta1_rad\": 0.1, \"theta4_rad\": 0.2},\n"
+      "{\"theta1_rad\": \"x\", \"theta4_rad\": 0.2}]",
+      "b.json", SampleReadOptions{true, 20});
+  ASSERT_FALSE(bom.ok());
+  EXPECT_NE(std::string(bom.status().message())
+                .find("line 3: sample 1: theta1_rad = 'x' is not a number"),
+            std::string::npos)
+      << bom.status();
+  // Nesting beyond the parser's limit is an error, not a crash.
+  const auto deep = ParseSamplesJson(std::string(5000, '['), "d.json");
+  ASSERT_FALSE(deep.ok());
+  EXPECT_EQ(deep.status().code(), absl::StatusCode::kInvalidArgument);
   // Valid JSON in any layout: tabs, no spaces, CRLF, exponents, null as
   // left out (sigma_mm), unmeasured poses when allowed.
   const auto tight = ParseSamplesJson(

@@ -16,10 +16,12 @@ from conftest import BUILD, skip_or_fail
 
 JOG_SPEED_MM_PER_S = 25.0  # 10 % of 250 mm/s
 # The control period of the test server (motion.cycle_hz, default 1000). A
-# jog advances one period per loop cycle, so its speed per counted cycle is
-# exact, where its speed by the clock drops on a loaded machine whose loop
-# misses cycles (once 15.5 mm/s in CI): the cycle figure is gated, the
-# clock figure reported.
+# jog advances its setpoint one period per loop cycle, so the commanded tool
+# point (the FK of RobotState.commanded_joints) moves at exactly the jog
+# speed per counted cycle, where the speed by the clock drops on a loaded
+# machine whose loop misses cycles (once 15.5 mm/s in CI), and the measured
+# tool lags the setpoint by the servo: the cycle figure is gated, the clock
+# figure reported.
 CYCLE_S = 1e-3
 
 
@@ -42,30 +44,41 @@ def tool_at(robot):
     return s.tool.x_mm, s.tool.y_mm, s.time.ToNanoseconds() * 1e-9
 
 
-def tool_at_cycle(robot):
-    """(x_mm, y_mm, t_s, cycle): tool_at and the loop cycle it was
-    measured in (RobotState.cycle)."""
+def commanded_at(robot):
+    """(x_mm, y_mm, t_s, cycle): the commanded tool point (FK of the
+    commanded joints) and the loop's time and cycle of that setpoint."""
     s = robot.state()
-    return (s.tool.x_mm, s.tool.y_mm, s.time.ToNanoseconds() * 1e-9,
+    c = robot.fk(s.commanded_joints.theta1_rad, s.commanded_joints.theta4_rad)
+    return (c.tool.x_mm, c.tool.y_mm, s.time.ToNanoseconds() * 1e-9,
             s.cycle)
 
 
-def at_jog_speed(robot, timeout_s=3.0):
-    """tool_at_cycle once the tool moves along x at the jog speed (a
-    loaded machine's loop may have run fewer cycles than the clock says)."""
-    end = time.monotonic() + timeout_s
-    while robot.state().tool_velocity.vx_mm_per_s < \
-            0.99 * JOG_SPEED_MM_PER_S:
+def per_cycle_speed(a, b):
+    """mm/s along x between two commanded_at samples, by counted cycles."""
+    return (b[0] - a[0]) / ((b[3] - a[3]) * CYCLE_S)
+
+
+def at_jog_speed(robot, wait=lambda: time.sleep(0.02), guard_s=10.0):
+    """commanded_at once the setpoint moves along x at the jog speed per
+    cycle (however many cycles the loop managed meanwhile); wait() runs
+    between samples (a unary jog keeps feeding there). guard_s: a hang
+    guard only."""
+    end = time.monotonic() + guard_s
+    a = commanded_at(robot)
+    while True:
+        wait()
+        b = commanded_at(robot)
+        if b[3] > a[3] and \
+                per_cycle_speed(a, b) > (1 - 1e-4) * JOG_SPEED_MM_PER_S:
+            return b
         assert time.monotonic() < end, "the jog did not get to its speed"
-        time.sleep(0.01)
-    return tool_at_cycle(robot)
+        a = b
 
 
 def jog_speeds(a, b):
-    """(per cycle, by the clock) in mm/s between two tool_at_cycle samples
+    """(per cycle, by the clock) in mm/s between two commanded_at samples
     along x: the first gated, the second reported."""
-    dx = b[0] - a[0]
-    return dx / ((b[3] - a[3]) * CYCLE_S), dx / (b[2] - a[2])
+    return per_cycle_speed(a, b), (b[0] - a[0]) / (b[2] - a[2])
 
 
 def wait_at_rest(robot, timeout_s=3.0):
@@ -109,10 +122,9 @@ def test_a_cartesian_jog_moves_at_the_jog_speed_while_fed(enabled):
     x0, y0 = tool(robot)
     with robot.jog("cartesian") as jog:
         jog.set(1.0, 0.0)
-        time.sleep(0.3)
         a = at_jog_speed(robot)
         time.sleep(0.4)
-        b = tool_at_cycle(robot)
+        b = commanded_at(robot)
         yb = b[1]
         state = robot.state()
         assert state.active_jog_id != 0
@@ -122,7 +134,7 @@ def test_a_cartesian_jog_moves_at_the_jog_speed_while_fed(enabled):
     per_cycle, by_clock = jog_speeds(a, b)
     print(f"jog speed {per_cycle:.3f} mm/s per cycle, {by_clock:.3f} mm/s "
           "by the loop's clock")
-    assert per_cycle == pytest.approx(JOG_SPEED_MM_PER_S, rel=0.02)
+    assert per_cycle == pytest.approx(JOG_SPEED_MM_PER_S, rel=1e-4)
     assert yb == pytest.approx(y0, abs=0.05)  # along x only
     s = wait_at_rest(robot)
     assert s.tool.x_mm > x0 + 10
@@ -411,15 +423,11 @@ def test_a_unary_jog_session_moves_at_the_jog_speed_while_fed(enabled):
     x0, y0 = tool(robot)
     jog = UnaryJog(robot, m.JOG_MODE_CARTESIAN)
     assert jog.deadman_s == pytest.approx(0.2)
-    first = jog.feed(1.0, 0.0, 0.3)
-    end = time.monotonic() + 3.0
-    while robot.state().tool_velocity.vx_mm_per_s < \
-            0.99 * JOG_SPEED_MM_PER_S:  # at_jog_speed, feeding meanwhile
-        assert time.monotonic() < end, "the jog did not get to its speed"
-        first += jog.feed(1.0, 0.0, 0.05)
-    a = tool_at_cycle(robot)
+    first = jog.feed(1.0, 0.0, 0.05)
+    a = at_jog_speed(robot,
+                     wait=lambda: first.extend(jog.feed(1.0, 0.0, 0.05)))
     replies = jog.feed(1.0, 0.0, 0.4)
-    b = tool_at_cycle(robot)
+    b = commanded_at(robot)
     yb = b[1]
     assert robot.state().active_jog_id == jog.jog_id
     result = jog.end()
@@ -427,7 +435,7 @@ def test_a_unary_jog_session_moves_at_the_jog_speed_while_fed(enabled):
     per_cycle, by_clock = jog_speeds(a, b)
     print(f"jog speed {per_cycle:.3f} mm/s per cycle, {by_clock:.3f} mm/s "
           "by the loop's clock")
-    assert per_cycle == pytest.approx(JOG_SPEED_MM_PER_S, rel=0.02)
+    assert per_cycle == pytest.approx(JOG_SPEED_MM_PER_S, rel=1e-4)
     assert yb == pytest.approx(y0, abs=0.05)
     s = wait_at_rest(robot)
     assert s.tool.x_mm > x0 + 10

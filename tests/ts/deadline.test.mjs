@@ -68,11 +68,11 @@ describe("unary deadline of createTransport", { skip }, () => {
     });
   }
 
-  test("timeoutS must be a finite number >= 0", async () => {
-    for (const timeoutS of [-1, Number.NaN, Number.POSITIVE_INFINITY]) {
+  test("timeoutS must be in [0, 2147483] s", async () => {
+    for (const timeoutS of [-1, Number.NaN, Number.POSITIVE_INFINITY, 3e6]) {
       assert.throws(() => d2.createTransport({ timeoutS }), (e) => {
         assert.ok(e instanceof RangeError);
-        assert.match(e.message, /timeoutS = .* must be a finite number >= 0/);
+        assert.match(e.message, /timeoutS = .* must be in \[0, 2147483\]/);
         return true;
       });
     }

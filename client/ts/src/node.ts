@@ -8,6 +8,7 @@
 import { readFileSync } from "node:fs";
 import type { Interceptor, Transport } from "@connectrpc/connect";
 import { createGrpcTransport } from "@connectrpc/connect-node";
+import { timeoutMsOf } from "./durations.js";
 import { createTransport as createFetchTransport, interceptorsOf, type TokenSource } from "./transport.js";
 
 export * from "./index.js";
@@ -57,11 +58,13 @@ export const DEFAULT_TIMEOUT_S = 10;
  * hanging. A transport-wide defaultTimeoutMs would cut streams too.
  */
 export function withUnaryDeadline(inner: Transport, timeoutS: number): Transport {
-  if (!(Number.isFinite(timeoutS) && timeoutS >= 0)) {
-    throw new RangeError(`timeoutS = ${timeoutS} must be a finite number >= 0 (0: no deadline)`);
+  // setTimeout's limit (about 24.8 days): a longer one would fire at once.
+  const maxS = 2_147_483;
+  if (!(Number.isFinite(timeoutS) && timeoutS >= 0 && timeoutS <= maxS)) {
+    throw new RangeError(`timeoutS = ${timeoutS} must be in [0, ${maxS}] (0: no deadline)`);
   }
   if (timeoutS === 0) return inner;
-  const timeoutMs = Math.round(timeoutS * 1000);
+  const timeoutMs = timeoutMsOf(timeoutS);  // at least 1 ms: 0 would mean "now"
   return {
     unary: (method, signal, callTimeoutMs, header, message, contextValues) =>
       inner.unary(method, signal, callTimeoutMs ?? timeoutMs, header, message, contextValues),
