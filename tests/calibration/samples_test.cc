@@ -267,11 +267,10 @@ TEST(SamplesJsonTest, StrictJsonOnly) {
       "h.json");
   ASSERT_FALSE(huge.ok());
   const std::string huge_message(huge.status().message());
-  EXPECT_TRUE(
-      huge_message.find("h.json:1:49: '1e400' is not a number") !=
-          std::string::npos ||
-      huge_message.find("line 1: sample 0: x_mm = inf is not finite") !=
-          std::string::npos)
+  EXPECT_TRUE(huge_message.find("h.json:1:49: '1e400' is not a number") !=
+                  std::string::npos ||
+              huge_message.find("line 1: sample 0: x_mm = inf is not finite") !=
+                  std::string::npos)
       << huge.status();
   // A BOM is skipped and lines still count from the file's first.
   const auto bom = ParseSamplesJson(
