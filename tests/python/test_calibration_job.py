@@ -148,3 +148,29 @@ def test_d2ctl_fit_apply_and_exit_codes(robot, server, tmp_path):
     assert jobs.returncode == 0 and "not_identifiable" in jobs.stdout
     with robot.lease("pytest-reset"):
         robot.rollback_calibration(0)
+
+
+def test_a_json_samples_file_is_refused_naming_the_format(robot, server,
+                                                          tmp_path):
+    """The job reads CSV text: a .json samples file (which d2calib fit
+    reads) is refused by the client before anything is sent, instead of
+    being refused line by line as bad CSV."""
+    import subprocess
+
+    from conftest import BUILD
+    path = tmp_path / "samples.json"
+    path.write_text('[{"theta1_rad": 0.1, "theta4_rad": 0.2, "x_mm": 1, '
+                    '"y_mm": -150}]')
+    from d2delta.v1 import calibration_service_pb2 as c
+    jobs_before = len(robot._stubs.calibration.ListCalibrationJobs(
+        c.ListCalibrationJobsRequest()).jobs)
+    with pytest.raises(ValueError, match="samples CSV file.*d2calib fit"):
+        robot.start_calibration(path)
+    run = subprocess.run([str(BUILD / "bin" / "d2ctl"), "--target",
+                          server.target, "calibrate", "fit", str(path)],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode != 0
+    assert "a server fit takes a samples CSV file" in run.stderr
+    assert "d2calib fit" in run.stderr
+    assert len(robot._stubs.calibration.ListCalibrationJobs(
+        c.ListCalibrationJobsRequest()).jobs) == jobs_before

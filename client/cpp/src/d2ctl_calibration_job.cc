@@ -5,6 +5,7 @@
 #include <fstream>
 #include <vector>
 
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
@@ -169,6 +170,14 @@ absl::StatusOr<v1::CalibrationPrior> ParsePrior(const std::string& text) {
 
 absl::StatusOr<v1::CreateCalibrationJobRequest> BuildRequest(const JobArgs& a) {
   v1::CreateCalibrationJobRequest req;
+  // The job reads CSV text (samples_csv): a JSON file would be refused
+  // line by line as CSV, saying nothing useful.
+  if (absl::EndsWithIgnoreCase(a.samples, ".json")) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "samples '", a.samples,
+        "': a server fit takes a samples CSV file; JSON samples are for "
+        "d2calib fit"));
+  }
   std::string text;
   if (absl::Status s = ReadFile(a.samples, &text); !s.ok()) return s;
   req.set_samples_csv(text);

@@ -43,10 +43,11 @@ class CalibrationMixin(SyncBase):
                           loss: Optional[str] = None, label: str = "",
                           **options: Any) -> _c.CalibrationJob:
         """Queues a fit in the server; returns the CalibrationJob at once.
-        samples: a CSV path, the CSV text, or rows (theta1_rad, theta4_rad,
-        x_mm, y_mm[, sigma_mm]); free: parameters to fit; priors: {name:
-        sigma} or {name: (sigma, value)}; loss: "none", "huber", "cauchy";
-        options: CalibrationOptions fields (OPTION_FIELDS)."""
+        samples: a CSV path (not JSON: ValueError), the CSV text, or rows
+        (theta1_rad, theta4_rad, x_mm, y_mm[, sigma_mm]); free: parameters
+        to fit; priors: {name: sigma} or {name: (sigma, value)}; loss:
+        "none", "huber", "cauchy"; options: CalibrationOptions fields
+        (OPTION_FIELDS)."""
         return self._run(ops.create_job(samples, free, priors, loss, label,
                                         options))
 

@@ -77,6 +77,11 @@ def create_job(samples: Samples, free: Optional[Iterable[str]],
     request = _c.CreateCalibrationJobRequest(label=label)
     if isinstance(samples, os.PathLike) or (
             isinstance(samples, str) and "\n" not in samples):
+        if os.fspath(samples).lower().endswith(".json"):
+            # The job reads CSV text (samples_csv), never JSON as CSV.
+            raise ValueError(
+                f"samples = {os.fspath(samples)!r}: a server fit takes a "
+                "samples CSV file (or rows); JSON samples are for d2calib fit")
         with open(samples, encoding="utf-8") as f:
             request.samples_csv = f.read()
     elif isinstance(samples, str):
