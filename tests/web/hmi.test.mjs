@@ -190,6 +190,37 @@ describe("web HMI (Chromium)", { skip }, () => {
     await until("override 100 %", async () => f(await robotState(server.url), "speed_override_percent") === 100);
   });
 
+  test("a jog held at the workspace edge shows the way out, and that button leads back", async () => {
+    // Issue 20's case: straight down until the jog holds at an edge.
+    await page.locator("#jog-speed").fill("100");
+    await page.locator("#jog-down").hover();
+    await page.mouse.down();
+    await page.waitForFunction(() => document.getElementById("jog-way-out").dataset.limit !== "",
+      null, { timeout: 20000 });
+    // Truth: the server's state names the edge the jog is held at.
+    const heldAt = await until("the state names the edge", async () =>
+      f(await robotState(server.url), "jog_limit", "") || false);
+    const shown = await page.evaluate(() => {
+      const e = document.getElementById("jog-way-out");
+      return { limit: e.dataset.limit, text: e.textContent };
+    });
+    await page.mouse.up();
+    assert.equal(shown.limit, heldAt);
+    assert.match(shown.text, new RegExp(`^Held at the ${heldAt}: the way out is \\+y`), shown.text);
+    const edge = tool(await atRest(server.url));
+    await page.waitForFunction(() => document.getElementById("jog-way-out").textContent.startsWith("Last held"),
+      null, { timeout: 10000 });
+    await shot(page, "jog-way-out");
+    // The button it names moves the robot back inside, unheld.
+    const first = shown.text.match(/the way out is (\S+)/)[1];
+    const button = { "-x": "#jog-left", "+x": "#jog-right", "+y": "#jog-up", "-y": "#jog-down" }[first];
+    const during = await hold(page, server.url, button, 1500);
+    assert.equal(f(during, "jog_limit", ""), "", "not held on the way back");
+    const back = tool(await atRest(server.url));
+    assert.ok(back.y - edge.y > 5, `back inside: y ${edge.y} -> ${back.y}`);
+    await page.locator("#jog-speed").fill("50");
+  });
+
   test("taught points: teach, rename, line to (previewed), delete", async () => {
     await page.fill("#teach-name", "pick");
     await page.click("#btn-teach");

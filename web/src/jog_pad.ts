@@ -22,7 +22,14 @@ import { el } from "./ui.js";
 
 type Dir = [number, number];
 
-interface Session { jogId: bigint; leaseId: string; timer: number; periodMs: number }
+interface Session { jogId: bigint; leaseId: string; timer: number; periodMs: number; mode: JogMode }
+
+type PadMode = JogMode.JOINT | JogMode.CARTESIAN;
+const LABELS: Record<PadMode, [string, string, string, string]> = {
+  [JogMode.CARTESIAN]: ["-x", "+x", "+y", "-y"],
+  [JogMode.JOINT]: ["θ1 -", "θ1 +", "θ4 +", "θ4 -"],
+};
+const DIRS: [string, Dir][] = [["jog-left", [-1, 0]], ["jog-right", [1, 0]], ["jog-up", [0, 1]], ["jog-down", [0, -1]]];
 
 const held = new Map<string, Dir>();
 let mode: JogMode = JogMode.CARTESIAN;
@@ -30,6 +37,32 @@ let speed = 0.5;
 let session: Session | null = null;
 let starting = false;
 let inFlight = false;
+let wayOut: HTMLElement | null = null;
+
+/**
+ * The pad's buttons that lead back inside from the edge a jog is held at,
+ * most inward first: those whose direction has a positive share of the
+ * server's way out (UpdateJogResponse.limit_inward, in the jog's axes).
+ */
+export function wayOutButtons(padMode: JogMode, inward: { axis1: number; axis2: number }): string[] {
+  const labels = LABELS[padMode as PadMode];
+  return DIRS.map(([, d], i) => ({ label: labels[i]!, share: d[0] * inward.axis1 + d[1] * inward.axis2 }))
+    .filter((b) => b.share > 0.1)
+    .sort((a, b) => b.share - a.share)
+    .map((b) => b.label);
+}
+
+/** Says which way is free from the edge the jog is (or was last) held at. */
+function showWayOut(padMode: JogMode, limit: string, inward: { axis1: number; axis2: number } | undefined,
+  last: boolean): void {
+  if (!wayOut) return;
+  const text = limit && inward
+    ? `${last ? "Last held" : "Held"} at the ${limit}: the way out is ${wayOutButtons(padMode, inward).join(" or ")}` +
+      ` (${inward.axis1.toFixed(2)}, ${inward.axis2.toFixed(2)})`
+    : "";
+  if (wayOut.textContent !== text) wayOut.textContent = text;
+  wayOut.dataset["limit"] = limit && inward ? limit : "";
+}
 
 function wanted(): Dir {
   let a = 0, b = 0;
@@ -58,7 +91,8 @@ async function start(a1: number, a2: number): Promise<void> {
     const r = await motion.startJog({ leaseId, mode, axis1Fraction: a1, axis2Fraction: a2 });
     const deadman = r.deadmanTimeout ? durationMs(r.deadmanTimeout) : 200;
     const periodMs = Math.max(10, Math.min(50, deadman / 4));
-    session = { jogId: r.jogId, leaseId, periodMs, timer: window.setInterval(() => void sendUpdate(), periodMs) };
+    session = { jogId: r.jogId, leaseId, periodMs, mode, timer: window.setInterval(() => void sendUpdate(), periodMs) };
+    showWayOut(mode, "", undefined, false);
     metrics.jogId = r.jogId.toString();
     metrics.leaseId = leaseId;
     info(`jog ${r.jogId} started (deadman ${deadman} ms, updates every ${periodMs} ms)`);
@@ -81,8 +115,9 @@ async function sendUpdate(): Promise<void> {
   inFlight = true;
   const [a1, a2] = wanted();
   try {
-    await motion.updateJog({ leaseId: s.leaseId, jogId: s.jogId, axis1Fraction: a1, axis2Fraction: a2 },
+    const r = await motion.updateJog({ leaseId: s.leaseId, jogId: s.jogId, axis1Fraction: a1, axis2Fraction: a2 },
       { timeoutMs: 1000 });
+    if (session === s) showWayOut(s.mode, r.limit, r.limitInward, false);
   } catch (error) {
     if (session === s) {
       stopSending();
@@ -107,6 +142,7 @@ async function end(why: string): Promise<void> {
   await attempt("EndJog", async () => {
     const r = await motion.endJog({ leaseId: s.leaseId, jogId: s.jogId });
     metrics.jogEndReason = r.endReason;
+    showWayOut(s.mode, r.lastLimit, r.lastLimitInward, true);
     info(`jog ${s.jogId} ended (${why}): ${r.endReason}; ${r.commands} commands` +
       (r.lastLimit ? `; held at ${r.lastLimit} ${r.limitHolds}x` : ""));
   });
@@ -135,12 +171,7 @@ export function buildJogPad(root: HTMLElement): void {
     // Never disabled during a jog: a disabled button gets no pointerup.
     when: () => session || starting ? null : store.state && !store.state.enabled ? "enable the drives first" : null,
   };
-  const labels: Record<JogMode.JOINT | JogMode.CARTESIAN, [string, string, string, string]> = {
-    [JogMode.CARTESIAN]: ["-x", "+x", "+y", "-y"],
-    [JogMode.JOINT]: ["θ1 -", "θ1 +", "θ4 +", "θ4 -"],
-  };
-  const dirs: [string, Dir][] = [["jog-left", [-1, 0]], ["jog-right", [1, 0]], ["jog-up", [0, 1]], ["jog-down", [0, -1]]];
-  const buttons = dirs.map(([id, dir]) => {
+  const buttons = DIRS.map(([id, dir]) => {
     const b = gate(el("button", { id, cls: `jog ${id}`, type: "button",
       title: "Hold to move; release to stop" }), req);
     b.addEventListener("pointerdown", (ev) => {
@@ -157,7 +188,7 @@ export function buildJogPad(root: HTMLElement): void {
     return b;
   });
   const relabel = () => {
-    const l = labels[mode as JogMode.JOINT | JogMode.CARTESIAN];
+    const l = LABELS[mode as PadMode];
     buttons.forEach((b, i) => { b.textContent = l[i]!; });
   };
   relabel();
@@ -199,9 +230,11 @@ export function buildJogPad(root: HTMLElement): void {
   });
   window.addEventListener("pagehide", () => { held.clear(); stopSending(); });
 
+  wayOut = el("p", { id: "jog-way-out", cls: "hint way-out", attrs: { "aria-live": "polite" } });
   root.append(
     el("div", { cls: "row" }, modeSelect),
     el("div", { cls: "jogpad" }, ...buttons),
+    wayOut,
     el("label", { cls: "row field" }, el("span", { text: "Jog speed" }), speedInput, speedLabel),
     el("p", { cls: "hint", text: "Hold a button, or arrows / WASD. Release, leaving the window or hiding the tab stops the jog; a closed tab stops it by the server's deadman." }),
   );
