@@ -161,9 +161,7 @@ def test_a_json_samples_file_is_refused_naming_the_format(robot, server,
     path = tmp_path / "samples.json"
     path.write_text('[{"theta1_rad": 0.1, "theta4_rad": 0.2, "x_mm": 1, '
                     '"y_mm": -150}]')
-    from d2delta.v1 import calibration_service_pb2 as c
-    jobs_before = len(robot._stubs.calibration.ListCalibrationJobs(
-        c.ListCalibrationJobsRequest()).jobs)
+    jobs_before = len(robot.calibration_jobs())
     with pytest.raises(ValueError, match="samples CSV file.*d2calib fit"):
         robot.start_calibration(path)
     run = subprocess.run([str(BUILD / "bin" / "d2ctl"), "--target",
@@ -172,5 +170,4 @@ def test_a_json_samples_file_is_refused_naming_the_format(robot, server,
     assert run.returncode != 0
     assert "a server fit takes a samples CSV file" in run.stderr
     assert "d2calib fit" in run.stderr
-    assert len(robot._stubs.calibration.ListCalibrationJobs(
-        c.ListCalibrationJobsRequest()).jobs) == jobs_before
+    assert len(robot.calibration_jobs()) == jobs_before

@@ -44,7 +44,7 @@ let wayOut: HTMLElement | null = null;
  * most inward first: those whose direction has a positive share of the
  * server's way out (UpdateJogResponse.limit_inward, in the jog's axes).
  */
-export function wayOutButtons(padMode: JogMode, inward: { axis1: number; axis2: number }): string[] {
+function wayOutButtons(padMode: JogMode, inward: { axis1: number; axis2: number }): string[] {
   const labels = LABELS[padMode as PadMode];
   return DIRS.map(([, d], i) => ({ label: labels[i]!, share: d[0] * inward.axis1 + d[1] * inward.axis2 }))
     .filter((b) => b.share > 0.1)
